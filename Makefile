@@ -1,0 +1,66 @@
+# bolt_vib_ros: one command to set up and run, one to set up and test.
+# DDS discovery stays on this machine's loopback in every target.
+SHELL := /bin/bash
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 100 + 100 )))
+export PYTHONPATH := $(CURDIR)$(if $(PYTHONPATH),:$(PYTHONPATH))
+export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+
+VENV := .venv
+# Where a ROS distro is sourced (rclpy importable by python3), use it instead of the wheels.
+SYSTEM_ROS := $(shell [ -n "$$ROS_DISTRO" ] && python3 -c 'import rclpy' 2>/dev/null && echo yes)
+ifeq ($(SYSTEM_ROS),yes)
+PY := python3
+STAMP :=
+else
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+endif
+
+PARAMS ?= config/params.yaml
+ARGS ?=
+
+.PHONY: help venv run test test-slow study study-levels bench soak colcon clean
+
+help:
+	@echo 'make run    - set up .venv (first time) and run sim_node with $(PARAMS) until Ctrl-C'
+	@echo 'make test   - set up .venv (first time) and run the test suite'
+	@echo 'make study  - reproduce Table 1 (python -m bolt_vib_ros.study --preset table1)'
+	@echo 'make bench  - print the speed benchmark'
+
+$(VENV)/.installed: requirements.txt
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q --upgrade pip
+	$(VENV)/bin/pip install -q -r requirements.txt
+	touch $@
+
+venv: $(STAMP)
+
+run: $(STAMP)
+	$(PY) -m bolt_vib_ros.sim_node --ros-args --params-file $(PARAMS) $(ARGS)
+
+test: $(STAMP)
+	$(PY) -m pytest -q $(ARGS)
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -m slow $(ARGS)
+
+study: $(STAMP)
+	$(PY) -m bolt_vib_ros.study --preset table1 --out results/table1 $(ARGS)
+
+study-levels: $(STAMP)
+	$(PY) -m bolt_vib_ros.study --preset levels --out results/levels $(ARGS)
+
+bench: $(STAMP)
+	$(PY) -m bolt_vib_ros.bench $(ARGS)
+
+soak: $(STAMP)
+	$(PY) -m bolt_vib_ros.soak $(ARGS)
+
+colcon: $(STAMP)
+	rm -rf /tmp/bolt_vib_ros_ws && mkdir -p /tmp/bolt_vib_ros_ws/src
+	ln -s $(CURDIR) /tmp/bolt_vib_ros_ws/src/bolt_vib_ros
+	cd /tmp/bolt_vib_ros_ws && PATH=$(CURDIR)/$(VENV)/bin:$$PATH colcon build --symlink-install
+
+clean:
+	rm -rf build install log .pytest_cache .numba_cache results

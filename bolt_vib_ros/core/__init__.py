@@ -1,0 +1,19 @@
+"""Pure numerical core of bolt_vib_ros: the Basava-Hess single-bolt assembly model.
+
+Nothing in this subpackage imports rclpy (a test enforces it), so it can be
+used from plain Python::
+
+    from bolt_vib_ros.core import BoltParameters, simulate
+"""
+
+from bolt_vib_ros.core.parameters import (
+    BoltParameters, PARAMETER_TABLE, PARAMETERS, ParameterError, ParameterSpec)
+from bolt_vib_ros.core.simulate import (
+    Chunk, DEFAULT_DT, SimulationResult, Simulator, simulate)
+from bolt_vib_ros.core.steady import SteadyState, detect_steady_state
+
+__all__ = [
+    'BoltParameters', 'Chunk', 'DEFAULT_DT', 'PARAMETERS', 'PARAMETER_TABLE', 'ParameterError',
+    'ParameterSpec', 'SimulationResult', 'Simulator', 'SteadyState', 'detect_steady_state',
+    'simulate',
+]

@@ -1,0 +1,440 @@
+"""Batched fixed-step fifth-order Runge-Kutta integration of the bolt model.
+
+One call of :func:`advance` integrates a whole chunk of steps inside numba and
+returns decimated samples and per-cycle statistics; Python is never called
+per step. The method is the fifth-order Dormand-Prince formula of
+:mod:`bolt_vib_ros.core.tableau` with its first-same-as-last stage, so a step
+costs six evaluations of :func:`bolt_vib_ros.core.model.bolt_forces`; the
+friction and contact switches are re-evaluated at every stage.
+
+The step is isolated in :func:`_dp_step`, which also returns the embedded
+error estimate, so that a step-size controller or event location can reuse it.
+
+Arrays (all float64 unless stated):
+
+* ``state``: shape (``N_STATE``,): ``x, y, z, x', y', z'`` (m, m/s), ``t`` (s),
+  start time of the current statistics cycle (s);
+* ``counters``: int64, shape (``N_COUNTERS``,): running totals since the last
+  reset (steps in contact, stick, slip, separations, transitions), see ``K_*``;
+* ``cycle_acc``: shape (``N_CYCLE_ACC``,): accumulators of the open cycle;
+* ``samples``: shape (capacity, ``N_SAMPLE``): one row per ``decimation``
+  steps, columns ``S_*``;
+* ``cycles``: shape (capacity, ``N_CYCLE``): one row per completed
+  excitation period, columns ``Y_*``.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from bolt_vib_ros.core import tableau
+from bolt_vib_ros.core.model import (
+    MODE_SLIP, MODE_STICK, P_ACCEL, P_COS_B, P_OMEGA, P_W0, bolt_forces)
+
+# State vector layout.
+N_STATE = 8
+X_T = 6            #: simulated time in s
+X_CYCLE_T0 = 7     #: start time of the open statistics cycle in s
+
+# Sample columns.
+S_T = 0
+S_CLAMP = 1
+S_X = 2
+S_XD = 3
+S_Y = 4
+S_Z = 5
+S_W = 6
+S_THREAD_N = 7
+S_HEAD_N = 8
+S_BASE_N = 9
+S_THREAD_F = 10
+S_HEAD_F = 11
+S_THREAD_MODE = 12
+S_HEAD_MODE = 13
+N_SAMPLE = 14
+SAMPLE_COLUMNS = ('t', 'clamp_force', 'x', 'x_dot', 'y', 'z', 'w', 'thread_normal_force',
+                  'head_normal_force', 'base_normal_force', 'thread_friction_force',
+                  'head_friction_force', 'thread_mode', 'head_mode')
+
+# Per-cycle columns.
+Y_INDEX = 0
+Y_T_END = 1
+Y_MEAN_CLAMP = 2
+Y_MIN_CLAMP = 3
+Y_MAX_CLAMP = 4
+Y_END_CLAMP = 5
+Y_MEAN_X = 6
+Y_MIN_THREAD_N = 7
+Y_MIN_HEAD_N = 8
+Y_MIN_BASE_N = 9
+Y_CONTACT_THREAD = 10
+Y_CONTACT_HEAD = 11
+Y_CONTACT_BASE = 12
+Y_STICK_THREAD = 13
+Y_SLIP_THREAD = 14
+Y_STICK_HEAD = 15
+Y_SLIP_HEAD = 16
+N_CYCLE = 17
+CYCLE_COLUMNS = ('cycle', 't_end', 'mean_clamp_force', 'min_clamp_force', 'max_clamp_force',
+                 'end_clamp_force', 'mean_x', 'min_thread_normal_force',
+                 'min_head_normal_force', 'min_base_normal_force', 'contact_thread',
+                 'contact_head', 'contact_base', 'stick_thread', 'slip_thread', 'stick_head',
+                 'slip_head')
+
+# Open-cycle accumulators.
+A_N = 0
+A_SUM_CLAMP = 1
+A_MIN_CLAMP = 2
+A_MAX_CLAMP = 3
+A_SUM_X = 4
+A_MIN_THREAD_N = 5
+A_MIN_HEAD_N = 6
+A_MIN_BASE_N = 7
+A_CONTACT_THREAD = 8
+A_CONTACT_HEAD = 9
+A_CONTACT_BASE = 10
+A_STICK_THREAD = 11
+A_SLIP_THREAD = 12
+A_STICK_HEAD = 13
+A_SLIP_HEAD = 14
+A_INDEX = 15
+N_CYCLE_ACC = 16
+
+# Running counters (int64).
+K_DECIM = 0          #: steps since the last sample
+K_STEPS = 1
+K_CONTACT_THREAD = 2
+K_CONTACT_HEAD = 3
+K_CONTACT_BASE = 4
+K_STICK_THREAD = 5
+K_SLIP_THREAD = 6
+K_STICK_HEAD = 7
+K_SLIP_HEAD = 8
+K_LOWER_FLANK = 9
+K_SEPARATIONS_THREAD = 10
+K_SEPARATIONS_HEAD = 11
+K_SEPARATIONS_BASE = 12
+K_TRANSITIONS_THREAD = 13   #: stick <-> slip changes
+K_TRANSITIONS_HEAD = 14
+K_PREV_THREAD = 15          #: mode at the previous step
+K_PREV_HEAD = 16
+K_PREV_BASE = 17            #: 1 while the component touches the base
+N_COUNTERS = 18
+
+# Base motion sources.
+BASE_SINE = 0    #: w = w_0 sin(omega t) generated inside the kernel
+BASE_TABLE = 1   #: w, w', w'' given at every step boundary, linear inside the step
+
+# Kernel status codes.
+STATUS_OK = 0
+STATUS_DIVERGED = 1
+
+#: Largest |y - w cos(beta)| or |z - w| in m accepted as physical (the bolt or
+#: component moved more than 10 mm away from the base: the joint fell apart
+#: or the integration diverged).
+MAX_RELATIVE_DISPLACEMENT = 1.0e-2
+#: Largest |x| in m accepted (a circumferential travel of 1 m).
+MAX_TWIST_DISPLACEMENT = 1.0
+
+#: Steps after which sin and cos of omega t are recomputed instead of rotated
+#: (keeps the rounding drift of the rotation below 1e-13).
+RESYNC_STEPS = 1024
+
+_C = tableau.C
+_A = tableau.A
+_B = tableau.B
+_E = tableau.E
+
+
+@njit(cache=True)
+def _base(mode, p, sn, cs, rot_c, rot_s, i, n, table_w, table_wd, table_wdd):
+    """Base displacement, velocity and acceleration at stage node i of step n.
+
+    For the sine, ``sn, cs`` are sin and cos of omega t at the step start and
+    ``rot_c[i], rot_s[i]`` cos and sin of omega c_i h, so that no trigonometric
+    function is evaluated per stage. For the table, the values at the step
+    boundaries n and n + 1 are interpolated linearly at c_i.
+    """
+    if mode == BASE_SINE:
+        s = sn * rot_c[i] + cs * rot_s[i]
+        c = cs * rot_c[i] - sn * rot_s[i]
+        return p[P_W0] * s, p[P_W0] * p[P_OMEGA] * c, -p[P_ACCEL] * s
+    frac = _C[i]
+    a = 1.0 - frac
+    return (a * table_w[n] + frac * table_w[n + 1],
+            a * table_wd[n] + frac * table_wd[n + 1],
+            a * table_wdd[n] + frac * table_wdd[n + 1])
+
+
+# Tableau entries as scalars, so that the unrolled step below folds them into
+# constants; the values come from the arrays of bolt_vib_ros.core.tableau.
+_A10 = float(_A[1, 0])
+_A20, _A21 = float(_A[2, 0]), float(_A[2, 1])
+_A30, _A31, _A32 = float(_A[3, 0]), float(_A[3, 1]), float(_A[3, 2])
+_A40, _A41, _A42, _A43 = (float(v) for v in _A[4, :4])
+_A50, _A51, _A52, _A53, _A54 = (float(v) for v in _A[5, :5])
+_B0, _B1, _B2, _B3, _B4, _B5 = (float(v) for v in _B[:6])
+_E0, _E1, _E2, _E3, _E4, _E5, _E6 = (float(v) for v in _E)
+
+
+@njit(cache=True)
+def _derivative(p, s, w, wd, wdd):
+    """Return (ds/dt as a 6-tuple, auxiliary forces) at state tuple ``s``."""
+    r = bolt_forces(p, s[0], s[1], s[2], s[3], s[4], s[5], w, wd, wdd)
+    return (s[3], s[4], s[5], r[0], r[1], r[2]), r
+
+
+@njit(cache=True)
+def _combine(s, h, a0, k0, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5):
+    """Return s + h (a0 k0 + ... + a5 k5) for 6-tuples."""
+    return (s[0] + h * (a0 * k0[0] + a1 * k1[0] + a2 * k2[0] + a3 * k3[0] + a4 * k4[0]
+                        + a5 * k5[0]),
+            s[1] + h * (a0 * k0[1] + a1 * k1[1] + a2 * k2[1] + a3 * k3[1] + a4 * k4[1]
+                        + a5 * k5[1]),
+            s[2] + h * (a0 * k0[2] + a1 * k1[2] + a2 * k2[2] + a3 * k3[2] + a4 * k4[2]
+                        + a5 * k5[2]),
+            s[3] + h * (a0 * k0[3] + a1 * k1[3] + a2 * k2[3] + a3 * k3[3] + a4 * k4[3]
+                        + a5 * k5[3]),
+            s[4] + h * (a0 * k0[4] + a1 * k1[4] + a2 * k2[4] + a3 * k3[4] + a4 * k4[4]
+                        + a5 * k5[4]),
+            s[5] + h * (a0 * k0[5] + a1 * k1[5] + a2 * k2[5] + a3 * k3[5] + a4 * k4[5]
+                        + a5 * k5[5]))
+
+
+@njit(cache=True)
+def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, table_w, table_wd, table_wdd):
+    """One Dormand-Prince step of size h from state tuple ``s`` at step n.
+
+    :param k1: derivative at the step start (FSAL from the previous step).
+    :param sn, cs, rot_c, rot_s: sine base motion, see :func:`_base`.
+    :returns: (new state, its derivative (the next ``k1``), auxiliary forces at
+        the new state, local error estimate max_i |h sum_j e_j k_ji|, base
+        displacement w at the new state).
+    """
+    z = k1
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 1, n, table_w, table_wd, table_wdd)
+    k2 = _derivative(p, _combine(s, h, _A10, k1, 0.0, z, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
+                     w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 2, n, table_w, table_wd, table_wdd)
+    k3 = _derivative(p, _combine(s, h, _A20, k1, _A21, k2, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
+                     w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 3, n, table_w, table_wd, table_wdd)
+    k4 = _derivative(p, _combine(s, h, _A30, k1, _A31, k2, _A32, k3, 0.0, z, 0.0, z, 0.0, z),
+                     w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 4, n, table_w, table_wd, table_wdd)
+    k5 = _derivative(p, _combine(s, h, _A40, k1, _A41, k2, _A42, k3, _A43, k4, 0.0, z,
+                                 0.0, z), w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 5, n, table_w, table_wd, table_wdd)
+    k6 = _derivative(p, _combine(s, h, _A50, k1, _A51, k2, _A52, k3, _A53, k4, _A54, k5,
+                                 0.0, z), w, wd, wdd)[0]
+    new = _combine(s, h, _B0, k1, _B1, k2, _B2, k3, _B3, k4, _B4, k5, _B5, k6)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 6, n, table_w, table_wd, table_wdd)
+    k7, aux = _derivative(p, new, w, wd, wdd)
+    err = 0.0
+    for c in range(6):
+        e = abs(h * (_E0 * k1[c] + _E1 * k2[c] + _E2 * k3[c] + _E3 * k4[c] + _E4 * k5[c]
+                     + _E5 * k6[c] + _E6 * k7[c]))
+        if e > err:
+            err = e
+    return new, k7, aux, err, w
+
+
+@njit(cache=True)
+def reset_accumulators(cycle_acc):
+    """Open a new statistics cycle."""
+    index = cycle_acc[A_INDEX]
+    cycle_acc[:] = 0.0
+    cycle_acc[A_INDEX] = index
+    cycle_acc[A_MIN_CLAMP] = np.inf
+    cycle_acc[A_MAX_CLAMP] = -np.inf
+    cycle_acc[A_MIN_THREAD_N] = np.inf
+    cycle_acc[A_MIN_HEAD_N] = np.inf
+    cycle_acc[A_MIN_BASE_N] = np.inf
+
+
+@njit(cache=True)
+def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table_wd,
+            table_wdd, counters, cycle_acc, samples, cycles):
+    """Integrate ``n_steps`` steps of size ``dt`` in place.
+
+    :param state: float64 (N_STATE,), updated in place.
+    :param p: packed parameters (``BoltParameters.to_array()``).
+    :param dt: step in s.
+    :param n_steps: number of steps.
+    :param period: length of a statistics cycle in s (the excitation period).
+    :param decimation: a sample row every ``decimation`` steps (0: no samples).
+    :param base_mode: ``BASE_SINE`` or ``BASE_TABLE``.
+    :param table_w, table_wd, table_wdd: base motion at the ``n_steps + 1`` step
+        boundaries (m, m/s, m/s^2), used with ``BASE_TABLE``.
+    :param counters: int64 (N_COUNTERS,), running totals, updated.
+    :param cycle_acc: (N_CYCLE_ACC,), open-cycle accumulators, updated.
+    :param samples: (capacity >= n_steps // decimation + 1, N_SAMPLE) output.
+    :param cycles: (capacity >= n_steps * dt / period + 2, N_CYCLE) output.
+    :returns: (steps done, sample rows written, cycle rows written, status).
+        On ``STATUS_DIVERGED`` the state is left at the last finite, physical
+        step.
+    """
+    s = (state[0], state[1], state[2], state[3], state[4], state[5])
+    t0 = state[X_T]
+    omega = p[P_OMEGA]
+    rot_c = np.empty(7)
+    rot_s = np.empty(7)
+    for i in range(7):
+        rot_c[i] = math.cos(omega * _C[i] * dt)
+        rot_s[i] = math.sin(omega * _C[i] * dt)
+    sn = math.sin(omega * t0)
+    cs = math.cos(omega * t0)
+    w, wd, wdd = _base(base_mode, p, sn, cs, rot_c, rot_s, 0, 0, table_w, table_wd,
+                       table_wdd)
+    k1 = _derivative(p, s, w, wd, wdd)[0]
+    n_samples = 0
+    n_cycles = 0
+    status = STATUS_OK
+    cb = p[P_COS_B]
+    steps = 0
+    t = t0
+    for n in range(n_steps):
+        new, k7, aux, err, w = _dp_step(p, s, k1, dt, base_mode, sn, cs, rot_c, rot_s, n,
+                                        table_w, table_wd, table_wdd)
+        ok = True
+        for c in range(6):
+            if not math.isfinite(new[c]):
+                ok = False
+        if (abs(new[1] - w * cb) > MAX_RELATIVE_DISPLACEMENT
+                or abs(new[2] - w) > MAX_RELATIVE_DISPLACEMENT
+                or abs(new[0]) > MAX_TWIST_DISPLACEMENT):
+            ok = False
+        if not ok:
+            status = STATUS_DIVERGED
+            break
+        s = new
+        k1 = k7
+        steps += 1
+        t = t0 + steps * dt
+        if steps % RESYNC_STEPS == 0:
+            sn = math.sin(omega * t)
+            cs = math.cos(omega * t)
+        else:
+            sn, cs = sn * rot_c[6] + cs * rot_s[6], cs * rot_c[6] - sn * rot_s[6]
+
+        clamp = aux[3]
+        thread_n = aux[4]
+        head_n = aux[5]
+        base_n = aux[6]
+        thread_mode = aux[9]
+        head_mode = aux[10]
+
+        # Running counters.
+        counters[K_STEPS] += 1
+        if thread_mode != 0:
+            counters[K_CONTACT_THREAD] += 1
+        elif counters[K_PREV_THREAD] != 0:
+            counters[K_SEPARATIONS_THREAD] += 1
+        if head_mode != 0:
+            counters[K_CONTACT_HEAD] += 1
+        elif counters[K_PREV_HEAD] != 0:
+            counters[K_SEPARATIONS_HEAD] += 1
+        base_contact = 1 if base_n > 0.0 else 0
+        if base_contact:
+            counters[K_CONTACT_BASE] += 1
+        elif counters[K_PREV_BASE] != 0:
+            counters[K_SEPARATIONS_BASE] += 1
+        if thread_mode == MODE_STICK:
+            counters[K_STICK_THREAD] += 1
+        elif thread_mode == MODE_SLIP:
+            counters[K_SLIP_THREAD] += 1
+        if head_mode == MODE_STICK:
+            counters[K_STICK_HEAD] += 1
+        elif head_mode == MODE_SLIP:
+            counters[K_SLIP_HEAD] += 1
+        if aux[11] > 0.0:
+            counters[K_LOWER_FLANK] += 1
+        if ((thread_mode == MODE_STICK and counters[K_PREV_THREAD] == MODE_SLIP)
+                or (thread_mode == MODE_SLIP and counters[K_PREV_THREAD] == MODE_STICK)):
+            counters[K_TRANSITIONS_THREAD] += 1
+        if ((head_mode == MODE_STICK and counters[K_PREV_HEAD] == MODE_SLIP)
+                or (head_mode == MODE_SLIP and counters[K_PREV_HEAD] == MODE_STICK)):
+            counters[K_TRANSITIONS_HEAD] += 1
+        counters[K_PREV_THREAD] = int(thread_mode)
+        counters[K_PREV_HEAD] = int(head_mode)
+        counters[K_PREV_BASE] = base_contact
+
+        # Open-cycle statistics.
+        cycle_acc[A_N] += 1.0
+        cycle_acc[A_SUM_CLAMP] += clamp
+        cycle_acc[A_SUM_X] += s[0]
+        if clamp < cycle_acc[A_MIN_CLAMP]:
+            cycle_acc[A_MIN_CLAMP] = clamp
+        if clamp > cycle_acc[A_MAX_CLAMP]:
+            cycle_acc[A_MAX_CLAMP] = clamp
+        if abs(thread_n) < cycle_acc[A_MIN_THREAD_N]:
+            cycle_acc[A_MIN_THREAD_N] = abs(thread_n)
+        if head_n < cycle_acc[A_MIN_HEAD_N]:
+            cycle_acc[A_MIN_HEAD_N] = head_n
+        if base_n < cycle_acc[A_MIN_BASE_N]:
+            cycle_acc[A_MIN_BASE_N] = base_n
+        if thread_mode != 0:
+            cycle_acc[A_CONTACT_THREAD] += 1.0
+        if head_mode != 0:
+            cycle_acc[A_CONTACT_HEAD] += 1.0
+        if base_contact:
+            cycle_acc[A_CONTACT_BASE] += 1.0
+        if thread_mode == MODE_STICK:
+            cycle_acc[A_STICK_THREAD] += 1.0
+        elif thread_mode == MODE_SLIP:
+            cycle_acc[A_SLIP_THREAD] += 1.0
+        if head_mode == MODE_STICK:
+            cycle_acc[A_STICK_HEAD] += 1.0
+        elif head_mode == MODE_SLIP:
+            cycle_acc[A_SLIP_HEAD] += 1.0
+        if t >= state[X_CYCLE_T0] + period - 0.5 * dt:
+            nn = cycle_acc[A_N]
+            row = cycles[n_cycles]
+            row[Y_INDEX] = cycle_acc[A_INDEX]
+            row[Y_T_END] = t
+            row[Y_MEAN_CLAMP] = cycle_acc[A_SUM_CLAMP] / nn
+            row[Y_MIN_CLAMP] = cycle_acc[A_MIN_CLAMP]
+            row[Y_MAX_CLAMP] = cycle_acc[A_MAX_CLAMP]
+            row[Y_END_CLAMP] = clamp
+            row[Y_MEAN_X] = cycle_acc[A_SUM_X] / nn
+            row[Y_MIN_THREAD_N] = cycle_acc[A_MIN_THREAD_N]
+            row[Y_MIN_HEAD_N] = cycle_acc[A_MIN_HEAD_N]
+            row[Y_MIN_BASE_N] = cycle_acc[A_MIN_BASE_N]
+            row[Y_CONTACT_THREAD] = cycle_acc[A_CONTACT_THREAD] / nn
+            row[Y_CONTACT_HEAD] = cycle_acc[A_CONTACT_HEAD] / nn
+            row[Y_CONTACT_BASE] = cycle_acc[A_CONTACT_BASE] / nn
+            row[Y_STICK_THREAD] = cycle_acc[A_STICK_THREAD] / nn
+            row[Y_SLIP_THREAD] = cycle_acc[A_SLIP_THREAD] / nn
+            row[Y_STICK_HEAD] = cycle_acc[A_STICK_HEAD] / nn
+            row[Y_SLIP_HEAD] = cycle_acc[A_SLIP_HEAD] / nn
+            n_cycles += 1
+            cycle_acc[A_INDEX] += 1.0
+            reset_accumulators(cycle_acc)
+            state[X_CYCLE_T0] += period
+
+        # Decimated samples.
+        if decimation > 0:
+            counters[K_DECIM] += 1
+            if counters[K_DECIM] >= decimation:
+                counters[K_DECIM] = 0
+                row = samples[n_samples]
+                row[S_T] = t
+                row[S_CLAMP] = clamp
+                row[S_X] = s[0]
+                row[S_XD] = s[3]
+                row[S_Y] = s[1]
+                row[S_Z] = s[2]
+                row[S_W] = w
+                row[S_THREAD_N] = thread_n
+                row[S_HEAD_N] = head_n
+                row[S_BASE_N] = base_n
+                row[S_THREAD_F] = aux[7]
+                row[S_HEAD_F] = aux[8]
+                row[S_THREAD_MODE] = thread_mode
+                row[S_HEAD_MODE] = head_mode
+                n_samples += 1
+    for c in range(6):
+        state[c] = s[c]
+    state[X_T] = t
+    return steps, n_samples, n_cycles, status

@@ -1,0 +1,337 @@
+"""The one table of parameters, and the validated model parameter set.
+
+Every model and run setting of bolt_vib_ros is declared once, in
+:data:`PARAMETER_TABLE`: name, default, SI unit, description, allowed range and
+whether it may change while the node runs. The ROS node declares its
+parameters from this table and :class:`BoltParameters` validates against it,
+so the two can never disagree.
+
+Defaults are the values of section 3 of Basava & Hess ("Bolted joint clamping
+force variation due to axial vibration"): omega = 2 pi 500 rad/s,
+m_b = 0.0096 kg, m_c = 0.049 kg, k_h = 2.025e7 N/m, k_i = 7.578e4 N/m,
+k_t = 2.80e7 N/m, c_h = 8.0e6 N s/m^2, c_i = 1.80e4 N s/m^2, c_t = 1.3e8 N s/m^2,
+mu_h = mu_t = 0.2, mu_hs = mu_ts = 0.22, r_p = 3.17 mm, beta = 0.05 rad,
+d_o = 0.015 mm, g = 9.81 m/s^2, v_min = 1e-4 m/s; 750 m/s^2 and 20 N.
+"""
+
+from dataclasses import dataclass, fields, replace
+import math
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One row of the parameter table.
+
+    :ivar name: parameter name (the paper's symbol where it has one).
+    :ivar default: default value; its Python type is the parameter's type.
+    :ivar unit: SI unit ('' for dimensionless or text).
+    :ivar description: one line for ``ros2 param describe``.
+    :ivar low: lowest allowed value (numbers), or ``None``.
+    :ivar high: highest allowed value (numbers), or ``None``.
+    :ivar choices: allowed values (text), or ``None``.
+    :ivar runtime: whether the value may change while the node runs.
+    :ivar group: 'model' (part of :class:`BoltParameters`) or 'node'.
+    :ivar low_open: ``True`` if ``low`` itself is excluded.
+    """
+
+    name: str
+    default: object
+    unit: str
+    description: str
+    low: float = None
+    high: float = None
+    choices: tuple = None
+    runtime: bool = True
+    group: str = 'model'
+    low_open: bool = False
+
+    def range_text(self):
+        """Return the allowed range as text, e.g. ``'(0, 100] kg'``."""
+        if self.choices is not None:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        if self.low is None and self.high is None:
+            return 'any'
+        left = '(' if self.low_open else '['
+        unit = (' ' + self.unit) if self.unit else ''
+        return f'{left}{self.low:g}, {self.high:g}]{unit}'
+
+    def check(self, value):
+        """Return ``None`` if ``value`` is allowed, else a reason (text)."""
+        kind = type(self.default)
+        if kind is bool:
+            if not isinstance(value, bool):
+                return f'{self.name} must be a boolean, got {value!r}'
+            return None
+        if kind is str:
+            if not isinstance(value, str):
+                return f'{self.name} must be text, got {value!r}'
+            if self.choices is not None and value not in self.choices:
+                return f'{self.name} must be {self.range_text()}, got {value!r}'
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f'{self.name} must be a number in {self.unit or "1"}, got {value!r}'
+        value = float(value)
+        if not math.isfinite(value):
+            return f'{self.name} must be finite, got {value!r}'
+        too_low = self.low is not None and (
+            value <= self.low if self.low_open else value < self.low)
+        too_high = self.high is not None and value > self.high
+        if too_low or too_high:
+            return f'{self.name} = {value:g} is outside the allowed range {self.range_text()}'
+        return None
+
+
+def _spec(*args, **kwargs):
+    return ParameterSpec(*args, **kwargs)
+
+
+#: Every parameter of the project, model and node, in declaration order.
+PARAMETER_TABLE = (
+    # Load case.
+    _spec('preload', 20.0, 'N', 'initial pre-load P of the joint (eq 9); a change re-tightens '
+          'the joint to the new pre-load', 0.1, 1000.0),
+    _spec('accel_amplitude', 750.0, 'm/s^2', 'base acceleration amplitude A = omega^2 w_0 of '
+          'the sine excitation (w = w_0 sin(omega t))', 0.0, 20000.0),
+    _spec('frequency', 500.0, 'Hz', 'excitation frequency f = omega / (2 pi); also the length '
+          'of one statistics cycle', 1.0, 10000.0),
+    _spec('v_min', 1.0e-4, 'm/s', 'Karnopp dead-zone half width v_min (eqs 10-19)',
+          1.0e-12, 1.0e-1),
+    # Masses.
+    _spec('m_b', 0.0096, 'kg', 'bolt mass m_b', 0.0, 100.0, low_open=True),
+    _spec('m_c', 0.049, 'kg', 'clamped component mass m_c', 0.0, 100.0, low_open=True),
+    # Contact stiffness and damping (N = penetration * (k + c * penetration rate)).
+    _spec('k_h', 2.025e7, 'N/m', 'bolt head / component contact stiffness k_h', 0.0, 1.0e11,
+          low_open=True),
+    _spec('k_i', 7.578e4, 'N/m', 'component / base contact stiffness k_i', 0.0, 1.0e11,
+          low_open=True),
+    _spec('k_t', 2.80e7, 'N/m', 'thread contact stiffness k_t', 0.0, 1.0e11, low_open=True),
+    _spec('c_h', 8.0e6, 'N s/m^2', 'bolt head contact damping c_h (non-linear: force '
+          'penetration * c_h * rate)', 0.0, 1.0e11),
+    _spec('c_i', 1.80e4, 'N s/m^2', 'component / base contact damping c_i (non-linear)',
+          0.0, 1.0e11),
+    _spec('c_t', 1.3e8, 'N s/m^2', 'thread contact damping c_t (non-linear)', 0.0, 1.0e11),
+    # Friction.
+    _spec('mu_h', 0.2, '', 'bolt head sliding friction coefficient mu_h', 0.0, 2.0),
+    _spec('mu_t', 0.2, '', 'thread sliding friction coefficient mu_t', 0.0, 2.0),
+    _spec('mu_hs', 0.22, '', 'bolt head static (breakaway) friction coefficient mu_hs',
+          0.0, 2.0),
+    _spec('mu_ts', 0.22, '', 'thread static (breakaway) friction coefficient mu_ts', 0.0, 2.0),
+    # Geometry and gravity.
+    _spec('r_p', 3.17e-3, 'm', 'pitch radius r_p (twist theta = x / r_p)', 0.0, 1.0,
+          low_open=True),
+    _spec('beta', 0.05, 'rad', 'thread lead angle beta', 0.0, 0.5, low_open=True),
+    _spec('d_o', 1.5e-5, 'm', 'thread clearance d_o without pre-load (gap to the lower '
+          'flank)', 0.0, 1.0e-2),
+    _spec('g', 9.81, 'm/s^2', 'gravitational acceleration g (along the bolt axis, towards '
+          'the base)', 0.0, 100.0),
+    # Transcription choices (see docs/model.md).
+    _spec('deflection_model', 'paper', '', "'paper': eq 9 re-evaluated with the current x "
+          "and w at every evaluation and F_c = k_i delta_i (reproduces Table 1); 'frozen': "
+          'static deflections fixed at the pre-loaded state and F_c = k_i (w + delta_i - z)',
+          choices=('paper', 'frozen')),
+    _spec('thread_slip_coefficient', 'mu_t', '', "coefficient used in eq 17 for thread "
+          "sliding: 'mu_t' (the text's sliding coefficient) or 'mu_ts' (as eq 17 prints it)",
+          choices=('mu_t', 'mu_ts')),
+    _spec('initial_motion', 'rest', '', "initial condition (not stated in the paper): 'rest' "
+          "(bolt and component at rest, x = y = z = 0, while the base starts moving) or 'base' "
+          '(bolt and component moving with the base at t = 0)', choices=('rest', 'base')),
+    # Integration.
+    _spec('dt', 1.0e-6, 's', 'integration time step (fixed-step fifth-order Runge-Kutta); '
+          'must also satisfy the stability bound of docs/model.md', 1.0e-9, 1.0e-4,
+          group='run'),
+    # Node settings.
+    _spec('excitation', 'sine', '', "base excitation: 'sine' (generated) or 'topic' "
+          '(base_accel samples)', choices=('sine', 'topic'), group='node'),
+    _spec('real_time_factor', 1.0, '', 'simulated seconds per wall second; 0 means as fast '
+          'as possible', 0.0, 1000.0, group='node'),
+    _spec('publish_rate', 1000.0, 'Hz', 'rate (in simulated time) of clamp_force, bolt_twist '
+          'and contact_forces samples, decimated from the integration steps', 1.0, 100000.0,
+          group='node'),
+    _spec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics', 0.1, 100.0,
+          group='node'),
+    _spec('publish_clock', True, '', 'publish rosgraph_msgs/Clock on /clock in simulated time',
+          group='node'),
+    _spec('clock_rate', 100.0, 'Hz', 'rate (simulated time) of /clock messages', 1.0, 10000.0,
+          group='node'),
+    _spec('frame_id', 'bolt', '', 'header.frame_id of every published message', group='node'),
+    _spec('input_type', 'accel_stamped', '', "message type on base_accel: 'accel_stamped' "
+          "(geometry_msgs/AccelStamped) or 'imu' (sensor_msgs/Imu)",
+          choices=('accel_stamped', 'imu'), runtime=False, group='node'),
+    _spec('input_axis', 'z', '', 'axis of the input acceleration along the bolt',
+          choices=('x', 'y', 'z'), group='node'),
+    _spec('input_timeout', 0.5, 's', 'input silence after which the base is held still and '
+          'diagnostics warn', 0.001, 3600.0, group='node'),
+    _spec('input_highpass', 5.0, 'Hz', 'corner frequency of the drift-free double integrator '
+          'that turns base_accel into base velocity and displacement', 0.01, 1000.0,
+          group='node'),
+    _spec('status_period', 5.0, 's', 'period (wall time) of the status log line; 0 disables',
+          0.0, 3600.0, group='node'),
+)
+
+#: Table rows by name.
+PARAMETERS = {spec.name: spec for spec in PARAMETER_TABLE}
+
+#: Names of the model parameters that make up :class:`BoltParameters`.
+MODEL_PARAMETER_NAMES = tuple(s.name for s in PARAMETER_TABLE if s.group == 'model')
+
+
+class ParameterError(ValueError):
+    """A parameter value that the model cannot use; the message names it and its range."""
+
+
+@dataclass(frozen=True)
+class BoltParameters:
+    """Model parameters of the single-bolt assembly, SI units, paper defaults.
+
+    Construct with keyword arguments to change any of them, e.g.
+    ``BoltParameters(preload=45.0)``; invalid values raise
+    :class:`ParameterError` naming the parameter and its allowed range.
+    """
+
+    preload: float = PARAMETERS['preload'].default
+    accel_amplitude: float = PARAMETERS['accel_amplitude'].default
+    frequency: float = PARAMETERS['frequency'].default
+    v_min: float = PARAMETERS['v_min'].default
+    m_b: float = PARAMETERS['m_b'].default
+    m_c: float = PARAMETERS['m_c'].default
+    k_h: float = PARAMETERS['k_h'].default
+    k_i: float = PARAMETERS['k_i'].default
+    k_t: float = PARAMETERS['k_t'].default
+    c_h: float = PARAMETERS['c_h'].default
+    c_i: float = PARAMETERS['c_i'].default
+    c_t: float = PARAMETERS['c_t'].default
+    mu_h: float = PARAMETERS['mu_h'].default
+    mu_t: float = PARAMETERS['mu_t'].default
+    mu_hs: float = PARAMETERS['mu_hs'].default
+    mu_ts: float = PARAMETERS['mu_ts'].default
+    r_p: float = PARAMETERS['r_p'].default
+    beta: float = PARAMETERS['beta'].default
+    d_o: float = PARAMETERS['d_o'].default
+    g: float = PARAMETERS['g'].default
+    deflection_model: str = PARAMETERS['deflection_model'].default
+    thread_slip_coefficient: str = PARAMETERS['thread_slip_coefficient'].default
+    initial_motion: str = PARAMETERS['initial_motion'].default
+
+    def __post_init__(self):
+        for f in fields(self):
+            reason = PARAMETERS[f.name].check(getattr(self, f.name))
+            if reason is not None:
+                raise ParameterError(reason)
+            if isinstance(getattr(self, f.name), int) and not isinstance(
+                    getattr(self, f.name), bool):
+                object.__setattr__(self, f.name, float(getattr(self, f.name)))
+        # The pre-loaded state must be a compression at every contact (eqs 7, 8).
+        if self.preload <= self.m_c * self.g + self.m_b * self.g:
+            raise ParameterError(
+                f'preload = {self.preload:g} N must exceed the weight of bolt and component '
+                f'(m_b + m_c) g = {(self.m_b + self.m_c) * self.g:g} N')
+
+    def replace(self, **changes):
+        """Return a copy with ``changes`` applied (validated)."""
+        return replace(self, **changes)
+
+    @property
+    def omega(self):
+        """Excitation angular frequency omega = 2 pi f in rad/s."""
+        return 2.0 * math.pi * self.frequency
+
+    @property
+    def w0(self):
+        """Base displacement amplitude w_0 = A / omega^2 in m."""
+        return self.accel_amplitude / self.omega ** 2
+
+    @property
+    def period(self):
+        """Excitation period 1 / f in s."""
+        return 1.0 / self.frequency
+
+    def static_deflections(self):
+        """Return (delta_i, delta_h, delta_t) in m of the pre-loaded state at rest (eqs 7-9).
+
+        At x = 0 and w = 0 eq 9 gives delta_i = P / k_i.
+        """
+        delta_i = self.preload / self.k_i
+        delta_h = (self.k_i * delta_i - self.m_c * self.g) / self.k_h
+        delta_t = (self.k_h * delta_h - self.m_b * self.g) / self.k_t * math.cos(self.beta)
+        return delta_i, delta_h, delta_t
+
+    def max_stable_dt(self):
+        """Largest step in s that the fifth-order Runge-Kutta method can survive.
+
+        The stiffest motion is the bolt mass between thread and head contacts,
+        with angular frequency omega_b = sqrt((k_t + k_h) / m_b), and the component
+        between head and base, omega_c = sqrt((k_h + k_i) / m_c). The Dormand-Prince
+        method is stable for h |lambda| below about 3.3 on the imaginary axis;
+        with the contact damping at the static penetration added as a real part
+        (c delta / m) and a safety factor of 1/2 the bound is
+        ``1.6 / (omega_max + damping_rate_max)``.
+        """
+        delta_i, delta_h, delta_t = self.static_deflections()
+        omega_b = math.sqrt((self.k_t + self.k_h) / self.m_b)
+        omega_c = math.sqrt((self.k_h + self.k_i) / self.m_c)
+        damping_b = (self.c_t * abs(delta_t) + self.c_h * abs(delta_h)) / self.m_b
+        damping_c = (self.c_h * abs(delta_h) + self.c_i * abs(delta_i)) / self.m_c
+        rate = max(omega_b + damping_b, omega_c + damping_c)
+        return 1.6 / rate
+
+    def check_dt(self, dt):
+        """Raise :class:`ParameterError` unless ``dt`` (s) is allowed and stable."""
+        reason = PARAMETERS['dt'].check(dt)
+        if reason is not None:
+            raise ParameterError(reason)
+        bound = self.max_stable_dt()
+        if dt > bound:
+            raise ParameterError(
+                f'dt = {dt:g} s exceeds the stability bound {bound:.3g} s of these contact '
+                'stiffnesses and masses (1.6 / (omega_max + c delta / m), docs/model.md)')
+        if dt > 0.05 * self.period:
+            raise ParameterError(
+                f'dt = {dt:g} s is more than 1/20 of the excitation period {self.period:g} s')
+        return float(dt)
+
+    def to_array(self):
+        """Pack the parameters, and derived constants, for the jitted kernel.
+
+        :returns: float64 array indexed by the ``P_*`` constants of
+            :mod:`bolt_vib_ros.core.model`.
+        """
+        from bolt_vib_ros.core import model
+        p = np.zeros(model.N_PARAMS)
+        p[model.P_M_B] = self.m_b
+        p[model.P_M_C] = self.m_c
+        p[model.P_K_H] = self.k_h
+        p[model.P_K_I] = self.k_i
+        p[model.P_K_T] = self.k_t
+        p[model.P_C_H] = self.c_h
+        p[model.P_C_I] = self.c_i
+        p[model.P_C_T] = self.c_t
+        p[model.P_MU_H] = self.mu_h
+        p[model.P_MU_T_SLIP] = self.mu_t if self.thread_slip_coefficient == 'mu_t' else self.mu_ts
+        p[model.P_MU_HS] = self.mu_hs
+        p[model.P_MU_TS] = self.mu_ts
+        p[model.P_SIN_B] = math.sin(self.beta)
+        p[model.P_COS_B] = math.cos(self.beta)
+        p[model.P_D_O] = self.d_o
+        p[model.P_G] = self.g
+        p[model.P_V_MIN] = self.v_min
+        p[model.P_PRELOAD] = self.preload
+        p[model.P_TWIST_GAIN] = math.sin(self.beta) / (
+            1.0 + self.k_i / self.k_h + self.k_i / self.k_t)
+        p[model.P_FROZEN] = 1.0 if self.deflection_model == 'frozen' else 0.0
+        p[model.P_OMEGA] = self.omega
+        p[model.P_W0] = self.w0
+        p[model.P_ACCEL] = self.accel_amplitude
+        p[model.P_INV_K_H] = 1.0 / self.k_h
+        p[model.P_INV_K_T] = 1.0 / self.k_t
+        p[model.P_INV_SIN_B] = 1.0 / math.sin(self.beta)
+        p[model.P_INV_M_B] = 1.0 / self.m_b
+        p[model.P_INV_M_C] = 1.0 / self.m_c
+        p[model.P_DELTA_I0] = self.preload / self.k_i
+        return p
+
+
+def defaults():
+    """Return ``{name: default}`` for every row of the table."""
+    return {spec.name: spec.default for spec in PARAMETER_TABLE}

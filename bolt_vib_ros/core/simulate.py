@@ -1,0 +1,252 @@
+"""Python API of the model core: a resumable :class:`Simulator` and :func:`simulate`.
+
+Example (no ROS needed)::
+
+    from bolt_vib_ros.core import BoltParameters, simulate
+    result = simulate(BoltParameters(preload=45.0), cycles=3000)
+    print(result.steady.clamp_force, result.steady.change_pct)
+
+Initial condition (not stated in the paper, see docs/model.md): the assembly
+is at rest in its pre-loaded static equilibrium, x = y = z = 0 and zero
+velocities, when the base starts to move with w = w_0 sin(omega t) at t = 0.
+"""
+
+from dataclasses import dataclass
+import math
+import time
+
+import numpy as np
+
+from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.parameters import BoltParameters, ParameterError
+from bolt_vib_ros.core.steady import detect_steady_state
+
+#: Default integration step in s, chosen by the step-size study (docs/model.md).
+DEFAULT_DT = 1.0e-6
+
+
+@dataclass
+class Chunk:
+    """Output of one :meth:`Simulator.advance` call.
+
+    :ivar samples: (n, N_SAMPLE) rows, columns ``integrator.SAMPLE_COLUMNS``.
+    :ivar cycles: (m, N_CYCLE) completed cycles, columns ``integrator.CYCLE_COLUMNS``.
+    :ivar steps: steps actually taken.
+    :ivar diverged: True if the integration stopped on a non-finite or unphysical state.
+    """
+
+    samples: np.ndarray
+    cycles: np.ndarray
+    steps: int
+    diverged: bool
+
+
+class Simulator:
+    """Resumable integration of one bolt assembly.
+
+    :param params: :class:`BoltParameters`.
+    :param dt: integration step in s (validated against the stability bound).
+    :param t0: simulated start time in s.
+    """
+
+    def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0):
+        self.params = params if params is not None else BoltParameters()
+        if not isinstance(self.params, BoltParameters):
+            raise ParameterError('params must be a BoltParameters instance')
+        self.dt = self.params.check_dt(dt)
+        self._p = self.params.to_array()
+        self.state = np.zeros(ig.N_STATE)
+        self.counters = np.zeros(ig.N_COUNTERS, dtype=np.int64)
+        self.cycle_acc = np.zeros(ig.N_CYCLE_ACC)
+        self._empty = np.zeros(1)
+        self.diverged = False
+        self.reset(t0)
+
+    @property
+    def time(self):
+        """Simulated time in s."""
+        return float(self.state[ig.X_T])
+
+    @property
+    def twist_displacement(self):
+        """Bolt circumferential displacement x in m."""
+        return float(self.state[0])
+
+    def clamp_force(self):
+        """Clamp force F_c in N at the current state (base still at its current phase)."""
+        w, wd, wdd = self.base_motion(self.time)
+        s = self.state
+        return ig.bolt_forces(self._p, s[0], s[1], s[2], s[3], s[4], s[5], w, wd, wdd)[3]
+
+    def base_motion(self, t):
+        """Sine base motion (w, w', w'') at time t in s (m, m/s, m/s^2)."""
+        p = self.params
+        phase = p.omega * t
+        return (p.w0 * math.sin(phase), p.w0 * p.omega * math.cos(phase),
+                -p.accel_amplitude * math.sin(phase))
+
+    def reset(self, t0=None):
+        """Restart from the pre-loaded state at rest; counters and statistics are cleared.
+
+        :param t0: new simulated time in s (default: keep the current time).
+        """
+        t = self.time if t0 is None else float(t0)
+        self.state[:] = 0.0
+        self.state[ig.X_T] = t
+        self.state[ig.X_CYCLE_T0] = t
+        w = 0.0
+        if t != 0.0:
+            w = self.base_motion(t)[0]
+        self.retighten(w)
+        self.counters[:] = 0
+        self.counters[ig.K_PREV_THREAD] = 1
+        self.counters[ig.K_PREV_HEAD] = 1
+        self.counters[ig.K_PREV_BASE] = 1
+        self.cycle_acc[:] = 0.0
+        ig.reset_accumulators(self.cycle_acc)
+        self.diverged = False
+
+    def retighten(self, w=0.0):
+        """Put the joint back to its pre-loaded state (F_c = P) without changing time.
+
+        The bolt and component are placed at the pre-loaded position relative
+        to a base at displacement ``w`` (m): x = w sin(beta), y = w cos(beta),
+        z = w, with zero velocity (``initial_motion = 'rest'``) or the base
+        velocity of the sine at the current time (``'base'``).
+        """
+        p = self.params
+        sb = math.sin(p.beta)
+        cb = math.cos(p.beta)
+        v = 0.0
+        if p.initial_motion == 'base':
+            v = self.base_motion(self.time)[1]
+        self.state[0:6] = (w * sb, w * cb, w, v * sb, v * cb, v)
+        self.diverged = False
+
+    def set_params(self, params, dt=None):
+        """Swap in new parameters (and step) without resetting the state."""
+        if not isinstance(params, BoltParameters):
+            raise ParameterError('params must be a BoltParameters instance')
+        new_dt = params.check_dt(self.dt if dt is None else dt)
+        self.params = params
+        self.dt = new_dt
+        self._p = params.to_array()
+
+    def advance(self, n_steps, decimation=0, base=None):
+        """Integrate ``n_steps`` steps in one jitted call.
+
+        :param n_steps: number of steps of ``self.dt``.
+        :param decimation: one sample row every ``decimation`` steps (0: none).
+        :param base: ``None`` for the sine excitation, or a tuple of three arrays
+            (w in m, w' in m/s, w'' in m/s^2) of length ``n_steps + 1`` giving the base
+            motion at the step boundaries.
+        :returns: :class:`Chunk`.
+        """
+        n_steps = int(n_steps)
+        if n_steps < 0:
+            raise ValueError('n_steps must be >= 0')
+        if self.diverged:
+            return Chunk(np.zeros((0, ig.N_SAMPLE)), np.zeros((0, ig.N_CYCLE)), 0, True)
+        decimation = int(decimation)
+        n_sample_cap = n_steps // decimation + 1 if decimation > 0 else 1
+        period = self.params.period
+        n_cycle_cap = int(n_steps * self.dt / period) + 2
+        samples = np.empty((n_sample_cap, ig.N_SAMPLE))
+        cycles = np.empty((n_cycle_cap, ig.N_CYCLE))
+        if base is None:
+            mode = ig.BASE_SINE
+            bw = bwd = bwdd = self._empty
+        else:
+            mode = ig.BASE_TABLE
+            bw, bwd, bwdd = (np.ascontiguousarray(a, dtype=np.float64) for a in base)
+            if not (bw.size == bwd.size == bwdd.size == n_steps + 1):
+                raise ValueError('base arrays must have n_steps + 1 entries')
+        steps, ns, nc, status = ig.advance(
+            self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
+            self.counters, self.cycle_acc, samples, cycles)
+        self.diverged = status == ig.STATUS_DIVERGED
+        return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
+
+
+@dataclass
+class SimulationResult:
+    """Result of :func:`simulate`.
+
+    :ivar params: the parameters simulated.
+    :ivar dt: step in s.
+    :ivar cycles: (n_cycles, N_CYCLE) per-cycle statistics.
+    :ivar samples: (n, N_SAMPLE) decimated samples (may be empty).
+    :ivar steady: :class:`~bolt_vib_ros.core.steady.SteadyState` or ``None``.
+    :ivar diverged: True if the integration diverged.
+    :ivar wall_time: wall time in s.
+    """
+
+    params: BoltParameters
+    dt: float
+    cycles: np.ndarray
+    samples: np.ndarray
+    steady: object
+    diverged: bool
+    wall_time: float
+
+    @property
+    def cycle_clamp_force(self):
+        """Per-cycle mean clamp force in N, shape (n_cycles,)."""
+        return self.cycles[:, ig.Y_MEAN_CLAMP]
+
+
+def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
+             progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None):
+    """Integrate from the pre-loaded state for a number of excitation cycles.
+
+    :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
+    :param cycles: number of excitation periods to simulate (the maximum with
+        ``stop_when_settled``).
+    :param dt: step in s.
+    :param sample_rate: rate in Hz of the returned samples (0: none).
+    :param chunk_cycles: cycles per jitted call (progress granularity).
+    :param progress: callable ``progress(done_cycles, total_cycles)`` or ``None``.
+    :param stop_when_settled: stop early once the steady state is detected
+        (after ``min_cycles``, and after it has held for as long as it took to
+        reach it, at least the final window).
+    :returns: :class:`SimulationResult`.
+    """
+    params = params if params is not None else BoltParameters()
+    sim = Simulator(params, dt)
+    steps_per_cycle = params.period / sim.dt
+    decimation = 0
+    if sample_rate > 0:
+        decimation = max(1, int(round(1.0 / (sample_rate * sim.dt))))
+    started = time.perf_counter()
+    cycle_rows = []
+    sample_rows = []
+    done = 0
+    total = int(cycles)
+    steady = None
+    while done < total:
+        n = min(chunk_cycles, total - done)
+        target_steps = int(round((done + n) * steps_per_cycle)) - int(
+            round(done * steps_per_cycle))
+        chunk = sim.advance(target_steps, decimation)
+        cycle_rows.append(chunk.cycles)
+        if decimation:
+            sample_rows.append(chunk.samples)
+        done += n
+        if progress is not None:
+            progress(done, total)
+        if chunk.diverged:
+            break
+        if stop_when_settled and done >= min_cycles:
+            series = np.concatenate(cycle_rows)[:, ig.Y_MEAN_CLAMP]
+            st = detect_steady_state(series, params.preload, params.period, settle_window)
+            held = series.size - st.cycles_to_steady
+            if st.settled and held >= max(st.cycles_to_steady, 1000):
+                break
+    all_cycles = np.concatenate(cycle_rows) if cycle_rows else np.zeros((0, ig.N_CYCLE))
+    all_samples = (np.concatenate(sample_rows) if sample_rows
+                   else np.zeros((0, ig.N_SAMPLE)))
+    if all_cycles.shape[0] and not sim.diverged:
+        steady = detect_steady_state(all_cycles[:, ig.Y_MEAN_CLAMP], params.preload,
+                                     params.period, settle_window)
+    return SimulationResult(params, sim.dt, all_cycles, all_samples, steady, sim.diverged,
+                            time.perf_counter() - started)

@@ -1,0 +1,87 @@
+"""Steady-state detection on the per-cycle clamp force, as Table 1 reports it.
+
+The input is the series ``F[k]`` of per-cycle mean clamp forces (N), one value
+per excitation period (``k = 0`` is the first cycle). The criterion:
+
+1. The *final window* is the last ``window`` cycles (default: the larger of 500
+   cycles and 10 % of the run).
+2. The steady clamp force ``F_ss`` is the mid-range of the final window and the
+   ``+-`` oscillation its half range, ``(max - min) / 2``.
+3. The settling band is ``+-(plusminus + tol)`` around ``F_ss`` with
+   ``tol = max(abs_tol, rel_tol * |F_ss - P|)`` (defaults 0.02 N and 1 %
+   of the total change): the run has settled from the first cycle after which
+   every value stays inside the band. ``cycles_to_steady`` is that cycle's
+   number (0 when the force never left the band, like Table 1's 30 N row).
+4. The run counts as *settled* when it settled before the final window began
+   and the two halves of the final window agree within ``drift_tol``
+   (default 0.02 N): otherwise the force is still drifting and more cycles are
+   needed.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """Steady state of a run, in the terms of Table 1.
+
+    :ivar clamp_force: steady clamp force F_ss in N.
+    :ivar plusminus: half range of the per-cycle clamp force in the final window, N.
+    :ivar change_pct: 100 (F_ss - P) / P.
+    :ivar cycles_to_steady: cycle after which the force stays in the settling band.
+    :ivar time_to_steady: ``cycles_to_steady`` times the period, s.
+    :ivar settled: whether the run settled (see the module criterion).
+    :ivar drift: difference of the means of the two halves of the final window, N.
+    """
+
+    clamp_force: float
+    plusminus: float
+    change_pct: float
+    cycles_to_steady: int
+    time_to_steady: float
+    settled: bool
+    drift: float
+
+
+def detect_steady_state(cycle_clamp, preload, period, window=None, abs_tol=0.02,
+                        rel_tol=0.01, drift_tol=0.02):
+    """Detect the steady state of a per-cycle clamp force series.
+
+    :param cycle_clamp: per-cycle mean clamp force in N, shape (n_cycles,).
+    :param preload: initial pre-load P in N.
+    :param period: excitation period in s.
+    :param window: final window length in cycles (``None``: max(500, n / 10)).
+    :returns: :class:`SteadyState`.
+    :raises ValueError: if the series is empty or not finite.
+    """
+    f = np.asarray(cycle_clamp, dtype=float)
+    n = f.size
+    if n == 0:
+        raise ValueError('no complete cycle to detect a steady state from')
+    if not np.all(np.isfinite(f)):
+        raise ValueError('the clamp force series is not finite')
+    if window is None:
+        window = max(500, n // 10)
+    window = int(min(max(window, 2), n))
+    tail = f[n - window:]
+    hi = float(tail.max())
+    lo = float(tail.min())
+    steady = 0.5 * (hi + lo)
+    plusminus = 0.5 * (hi - lo)
+    tol = max(abs_tol, rel_tol * abs(steady - preload))
+    outside = np.nonzero(np.abs(f - steady) > plusminus + tol)[0]
+    cycles_to_steady = int(outside[-1] + 1) if outside.size else 0
+    half = window // 2
+    drift = float(tail[half:].mean() - tail[:half].mean()) if half > 0 else 0.0
+    settled = cycles_to_steady <= n - window and abs(drift) <= drift_tol
+    return SteadyState(
+        clamp_force=steady,
+        plusminus=plusminus,
+        change_pct=100.0 * (steady - preload) / preload,
+        cycles_to_steady=cycles_to_steady,
+        time_to_steady=cycles_to_steady * period,
+        settled=bool(settled),
+        drift=drift,
+    )

@@ -1,0 +1,53 @@
+"""Butcher tableau of the fifth-order Runge-Kutta method used by the integrator.
+
+The method is the explicit 5(4) pair of Dormand and Prince, used here as a
+fixed-step fifth-order method (the solution is advanced with the fifth-order
+weights ``B``); the embedded fourth-order weights give the local error
+estimate ``E`` for step control.
+
+Reference: J. R. Dormand and P. J. Prince, "A family of embedded Runge-Kutta
+formulae", Journal of Computational and Applied Mathematics 6 (1980) 19-26.
+The coefficients are the same as SciPy's ``scipy/integrate/_ivp/rk.py``
+(class ``RK45``).
+
+The last row of ``A`` equals ``B``: the seventh stage is evaluated at the new
+state and is the first stage of the next step (first same as last, FSAL), so a
+step costs six right-hand-side evaluations.
+"""
+
+import numpy as np
+
+#: Order of the solution that advances the state.
+ORDER = 5
+
+#: Order of the embedded solution used for the error estimate.
+ERROR_ESTIMATOR_ORDER = 4
+
+#: Number of stages (including the FSAL stage).
+N_STAGES = 7
+
+#: Nodes c_i (fraction of the step at which stage i is evaluated).
+C = np.array([0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0])
+
+#: Runge-Kutta matrix a_ij, shape (7, 7), strictly lower triangular.
+A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0,
+     0.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0],
+])
+
+#: Fifth-order weights b_i (the seventh weight is zero).
+B = np.array([35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0,
+              11.0 / 84.0, 0.0])
+
+#: Error weights e_i = b_i - b_hat_i (fifth minus embedded fourth order).
+E = np.array([71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
+              22.0 / 525.0, -1.0 / 40.0])
+
+#: Embedded fourth-order weights b_hat_i.
+B_HAT = B - E

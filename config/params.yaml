@@ -1,0 +1,35 @@
+# Default parameters of sim_node (ROS 2 params-file form): the paper's section 3 values,
+# 750 m/s^2 at 500 Hz, pre-load 20 N. Units are SI (see docs/parameters.md).
+bolt_sim:
+  ros__parameters:
+    preload: 20.0
+    accel_amplitude: 750.0
+    frequency: 500.0
+    v_min: 1.0e-4
+    m_b: 0.0096
+    m_c: 0.049
+    k_h: 2.025e7
+    k_i: 7.578e4
+    k_t: 2.80e7
+    c_h: 8.0e6
+    c_i: 1.80e4
+    c_t: 1.3e8
+    mu_h: 0.2
+    mu_t: 0.2
+    mu_hs: 0.22
+    mu_ts: 0.22
+    r_p: 3.17e-3
+    beta: 0.05
+    d_o: 1.5e-5
+    g: 9.81
+    dt: 1.0e-6
+    excitation: sine
+    real_time_factor: 1.0
+    publish_rate: 1000.0
+    diagnostics_rate: 1.0
+    publish_clock: true
+    clock_rate: 100.0
+    frame_id: bolt
+    input_type: accel_stamped
+    input_axis: z
+    input_timeout: 0.5
