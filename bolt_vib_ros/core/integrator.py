@@ -13,7 +13,9 @@ error estimate, so that a step-size controller or event location can reuse it.
 Arrays (all float64 unless stated):
 
 * ``state``: shape (``N_STATE``,): ``x, y, z, x', y', z'`` (m, m/s), ``t`` (s),
-  start time of the current statistics cycle (s);
+  start time of the current statistics cycle (s), and the carried values that
+  make a run split into chunks bitwise identical to one call (``X_*``); set
+  ``state[X_K1_VALID] = 0`` after changing the state or parameters from outside;
 * ``counters``: int64, shape (``N_COUNTERS``,): running totals since the last
   reset (steps in contact, stick, slip, separations, transitions), see ``K_*``;
 * ``cycle_acc``: shape (``N_CYCLE_ACC``,): accumulators of the open cycle;
@@ -33,9 +35,15 @@ from bolt_vib_ros.core.model import (
     MODE_SLIP, MODE_STICK, P_ACCEL, P_COS_B, P_OMEGA, P_W0, bolt_forces)
 
 # State vector layout.
-N_STATE = 8
 X_T = 6            #: simulated time in s
 X_CYCLE_T0 = 7     #: start time of the open statistics cycle in s
+X_SIN = 8          #: sin(omega t) carried from step to step
+X_COS = 9          #: cos(omega t)
+X_K1 = 10          #: 10..15: derivative at the current state (first-same-as-last stage)
+X_K1_VALID = 16    #: 1.0 while X_SIN, X_COS and X_K1 belong to the current state
+X_T_ORIGIN = 17    #: time of step index 0 in s (t = origin + index dt, no drift)
+X_STEP_INDEX = 18  #: steps since the origin
+N_STATE = 19
 
 # Sample columns.
 S_T = 0
@@ -283,11 +291,22 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     for i in range(7):
         rot_c[i] = math.cos(omega * _C[i] * dt)
         rot_s[i] = math.sin(omega * _C[i] * dt)
-    sn = math.sin(omega * t0)
-    cs = math.cos(omega * t0)
-    w, wd, wdd = _base(base_mode, p, sn, cs, rot_c, rot_s, 0, 0, table_w, table_wd,
-                       table_wdd)
-    k1 = _derivative(p, s, w, wd, wdd)[0]
+    if state[X_K1_VALID] == 0.0 or base_mode != BASE_SINE:
+        if state[X_K1_VALID] == 0.0:
+            state[X_T_ORIGIN] = t0
+            state[X_STEP_INDEX] = 0.0
+        sn = math.sin(omega * t0)
+        cs = math.cos(omega * t0)
+        w, wd, wdd = _base(base_mode, p, sn, cs, rot_c, rot_s, 0, 0, table_w, table_wd,
+                           table_wdd)
+        k1 = _derivative(p, s, w, wd, wdd)[0]
+    else:
+        sn = state[X_SIN]
+        cs = state[X_COS]
+        k1 = (state[X_K1], state[X_K1 + 1], state[X_K1 + 2], state[X_K1 + 3],
+              state[X_K1 + 4], state[X_K1 + 5])
+    origin = state[X_T_ORIGIN]
+    index = int(state[X_STEP_INDEX])
     n_samples = 0
     n_cycles = 0
     status = STATUS_OK
@@ -311,8 +330,9 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
         s = new
         k1 = k7
         steps += 1
-        t = t0 + steps * dt
-        if steps % RESYNC_STEPS == 0:
+        index += 1
+        t = origin + index * dt
+        if index % RESYNC_STEPS == 0:
             sn = math.sin(omega * t)
             cs = math.cos(omega * t)
         else:
@@ -436,5 +456,10 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                 n_samples += 1
     for c in range(6):
         state[c] = s[c]
+        state[X_K1 + c] = k1[c]
     state[X_T] = t
+    state[X_SIN] = sn
+    state[X_COS] = cs
+    state[X_STEP_INDEX] = index
+    state[X_K1_VALID] = 1.0
     return steps, n_samples, n_cycles, status

@@ -121,6 +121,7 @@ class Simulator:
         if p.initial_motion == 'base':
             v = self.base_motion(self.time)[1]
         self.state[0:6] = (w * sb, w * cb, w, v * sb, v * cb, v)
+        self.state[ig.X_K1_VALID] = 0.0
         self.diverged = False
 
     def set_params(self, params, dt=None):
@@ -131,6 +132,7 @@ class Simulator:
         self.params = params
         self.dt = new_dt
         self._p = params.to_array()
+        self.state[ig.X_K1_VALID] = 0.0
 
     def advance(self, n_steps, decimation=0, base=None):
         """Integrate ``n_steps`` steps in one jitted call.
@@ -207,8 +209,8 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     :param chunk_cycles: cycles per jitted call (progress granularity).
     :param progress: callable ``progress(done_cycles, total_cycles)`` or ``None``.
     :param stop_when_settled: stop early once the steady state is detected
-        (after ``min_cycles``, and after it has held for as long as it took to
-        reach it, at least the final window).
+        (after ``min_cycles``, once it has held for a quarter of the cycles it
+        took to reach it and at least 1,000 cycles).
     :returns: :class:`SimulationResult`.
     """
     params = params if params is not None else BoltParameters()
@@ -240,7 +242,7 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
             series = np.concatenate(cycle_rows)[:, ig.Y_MEAN_CLAMP]
             st = detect_steady_state(series, params.preload, params.period, settle_window)
             held = series.size - st.cycles_to_steady
-            if st.settled and held >= max(st.cycles_to_steady, 1000):
+            if st.settled and held >= max(0.25 * st.cycles_to_steady, 1000):
                 break
     all_cycles = np.concatenate(cycle_rows) if cycle_rows else np.zeros((0, ig.N_CYCLE))
     all_samples = (np.concatenate(sample_rows) if sample_rows

@@ -1,0 +1,183 @@
+"""The model core without ROS: statics, kernel against reference, chunking, errors, Table 1."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bolt_vib_ros.core import (
+    BoltParameters, ParameterError, Simulator, detect_steady_state, simulate)
+from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
+from bolt_vib_ros.study import TABLE1_PAPER
+
+
+@pytest.mark.parametrize('preload', [5.0, 20.0, 100.0])
+def test_no_vibration_keeps_preload(preload):
+    result = simulate(BoltParameters(preload=preload, accel_amplitude=0.0), cycles=1000)
+    clamp = result.cycles[:, ig.Y_MEAN_CLAMP]
+    assert clamp.size == 1000
+    assert np.max(np.abs(result.cycles[:, ig.Y_MIN_CLAMP] - preload)) < 1e-6
+    assert np.max(np.abs(result.cycles[:, ig.Y_MAX_CLAMP] - preload)) < 1e-6
+    # Every contact closed and sticking all the time.
+    for col in (ig.Y_CONTACT_THREAD, ig.Y_CONTACT_HEAD, ig.Y_CONTACT_BASE, ig.Y_STICK_THREAD,
+                ig.Y_STICK_HEAD):
+        assert np.all(result.cycles[:, col] == 1.0)
+
+
+def test_static_equilibrium_forces_balance():
+    params = BoltParameters(preload=30.0)
+    delta_i, delta_h, delta_t = params.static_deflections()
+    assert params.k_i * delta_i == pytest.approx(30.0)
+    sim = Simulator(params.replace(accel_amplitude=0.0))
+    assert sim.clamp_force() == pytest.approx(30.0, abs=1e-12)
+
+
+def test_kernel_matches_reference_integrator():
+    params = BoltParameters(preload=40.0)
+    dt = 1e-6
+    n = 300
+    sim = Simulator(params, dt)
+    sim.advance(n)
+    reference = rk_solve(bolt_rhs(params), 0.0, np.zeros(6), dt, n)
+    np.testing.assert_allclose(sim.state[:6], reference, rtol=1e-9, atol=1e-15)
+    assert sim.time == pytest.approx(n * dt)
+
+
+def test_chunked_advance_equals_one_call():
+    params = BoltParameters(preload=35.0)
+    one = Simulator(params)
+    whole = one.advance(40000, decimation=100)
+    two = Simulator(params)
+    parts = [two.advance(n, decimation=100) for n in (12345, 7655, 20000)]
+    np.testing.assert_array_equal(one.state, two.state)
+    np.testing.assert_array_equal(whole.samples, np.concatenate([p.samples for p in parts]))
+    np.testing.assert_array_equal(whole.cycles, np.concatenate([p.cycles for p in parts]))
+    np.testing.assert_array_equal(one.counters, two.counters)
+
+
+def test_table_base_equals_sine_base_to_interpolation_error():
+    params = BoltParameters(preload=40.0)
+    dt = 1e-6
+    n = 4000
+    t = np.arange(n + 1) * dt
+    base = (params.w0 * np.sin(params.omega * t),
+            params.w0 * params.omega * np.cos(params.omega * t),
+            -params.accel_amplitude * np.sin(params.omega * t))
+    sine = Simulator(params, dt).advance(n, decimation=100)
+    table = Simulator(params, dt).advance(n, decimation=100, base=base)
+    np.testing.assert_allclose(table.samples[:, ig.S_CLAMP], sine.samples[:, ig.S_CLAMP],
+                               atol=1e-3)
+
+
+def test_samples_and_cycles_are_consistent():
+    params = BoltParameters(preload=45.0)
+    chunk = Simulator(params).advance(20000, decimation=10)
+    assert chunk.samples.shape == (2000, ig.N_SAMPLE)
+    np.testing.assert_allclose(np.diff(chunk.samples[:, ig.S_T]), 1e-5, rtol=1e-9)
+    assert chunk.cycles.shape[0] == 10
+    np.testing.assert_allclose(chunk.cycles[:, ig.Y_T_END], np.arange(1, 11) * 2e-3)
+    first = chunk.samples[:200, ig.S_CLAMP]
+    assert chunk.cycles[0, ig.Y_MIN_CLAMP] <= first.min() + 1e-12
+    assert chunk.cycles[0, ig.Y_MAX_CLAMP] >= first.max() - 1e-12
+    theta = chunk.samples[:, ig.S_X]
+    assert np.all(np.isfinite(theta))
+
+
+def test_step_size_convergence_one_table1_row():
+    params = BoltParameters(preload=40.0)
+    coarse = simulate(params, cycles=2000, dt=1e-6)
+    fine = simulate(params, cycles=2000, dt=5e-7)
+    assert coarse.steady.settled and fine.steady.settled
+    assert abs(coarse.steady.clamp_force - fine.steady.clamp_force) < 0.1
+
+
+@pytest.mark.parametrize('preload', [20.0, 40.0, 45.0])
+def test_quick_table1_rows(preload):
+    paper_force, _, paper_change, _ = TABLE1_PAPER[preload]
+    result = simulate(BoltParameters(preload=preload), cycles=3000)
+    steady = result.steady
+    assert abs(steady.clamp_force - paper_force) <= 0.2
+    assert math.copysign(1.0, steady.change_pct) == math.copysign(1.0, paper_change)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('preload', sorted(TABLE1_PAPER))
+def test_every_table1_row(preload):
+    paper_force = TABLE1_PAPER[preload][0]
+    result = simulate(BoltParameters(preload=preload), cycles=40000, stop_when_settled=True)
+    assert abs(result.steady.clamp_force - paper_force) <= 0.2
+
+
+def test_divergence_is_detected_and_state_stays_finite():
+    # At 20,000 m/s^2 the impacts are too hard for a 5 us step (it survives at 1 us).
+    params = BoltParameters(preload=20.0, accel_amplitude=20000.0)
+    sim = Simulator(params, dt=5e-6)
+    chunk = sim.advance(40000)
+    assert chunk.diverged
+    assert np.all(np.isfinite(sim.state))
+    assert sim.advance(100).steps == 0
+    sim.reset()
+    assert not sim.diverged
+
+
+@pytest.mark.parametrize('name, value', [
+    ('m_b', 0.0), ('m_c', -1.0), ('k_t', 0.0), ('k_h', -5.0), ('c_t', -1.0),
+    ('mu_t', float('nan')), ('beta', 0.0), ('preload', float('inf')), ('frequency', 0.0),
+    ('v_min', 0.0), ('deflection_model', 'elastic'), ('preload', 'ten'), ('g', True),
+])
+def test_invalid_parameters_raise_clear_errors(name, value):
+    with pytest.raises(ParameterError) as info:
+        BoltParameters(**{name: value})
+    assert name in str(info.value)
+
+
+def test_preload_below_weight_is_rejected():
+    with pytest.raises(ParameterError, match='weight'):
+        BoltParameters(preload=0.2, m_c=1.0)
+
+
+@pytest.mark.parametrize('dt', [0.0, -1e-6, float('nan'), 5e-5, 1e-3])
+def test_unusable_dt_is_rejected(dt):
+    with pytest.raises(ParameterError, match='dt'):
+        Simulator(BoltParameters(), dt=dt)
+
+
+def test_stability_bound_is_real():
+    params = BoltParameters()
+    bound = params.max_stable_dt()
+    assert 5e-6 < bound < 1e-4
+    # At the bound the integration survives; at ten times it blows up.
+    stable = Simulator(params.replace(accel_amplitude=0.0), dt=bound)
+    assert not stable.advance(20000).diverged
+    assert abs(stable.clamp_force() - params.preload) < 1e-6
+
+
+def test_steady_state_detection_on_synthetic_series():
+    n = 5000
+    cycles = np.arange(n)
+    series = 25.0 - 5.0 * np.exp(-cycles / 300.0) + 0.01 * np.sin(cycles)
+    st = detect_steady_state(series, 20.0, 2e-3)
+    assert st.clamp_force == pytest.approx(25.0, abs=0.02)
+    assert st.plusminus == pytest.approx(0.01, abs=2e-3)
+    assert st.settled
+    # 5 N away, band 0.05 N + 0.01: exp(-c/300) * 5 < 0.06 -> c ~ 1330.
+    assert 1200 < st.cycles_to_steady < 1450
+    assert st.change_pct == pytest.approx(25.0, abs=0.1)
+    drifting = 20.0 + cycles * 1e-3
+    assert not detect_steady_state(drifting, 20.0, 2e-3).settled
+    with pytest.raises(ValueError):
+        detect_steady_state([], 20.0, 2e-3)
+    with pytest.raises(ValueError):
+        detect_steady_state([1.0, float('nan')], 20.0, 2e-3)
+
+
+def test_core_does_not_import_rclpy():
+    code = ('import sys; import bolt_vib_ros.core, bolt_vib_ros.study; '
+            'import bolt_vib_ros.core.reference; '
+            "bad = [m for m in sys.modules if m.startswith('rclpy') or m.startswith('rcl')]; "
+            'print(bad); sys.exit(1 if bad else 0)')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
