@@ -4,7 +4,7 @@ SHELL := /bin/bash
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 100 + 100 )))
 export PYTHONPATH := $(CURDIR)$(if $(PYTHONPATH),:$(PYTHONPATH))
-export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+
 
 VENV := .venv
 # Where a ROS distro is sourced (rclpy importable by python3), use it instead of the wheels.

@@ -6,11 +6,15 @@ used from plain Python::
     from bolt_vib_ros.core import BoltParameters, simulate
 """
 
-from bolt_vib_ros.core.parameters import (
+from bolt_vib_ros.core import _cache
+
+_cache.configure()
+
+from bolt_vib_ros.core.parameters import (  # noqa: E402
     BoltParameters, PARAMETER_TABLE, PARAMETERS, ParameterError, ParameterSpec)
-from bolt_vib_ros.core.simulate import (
+from bolt_vib_ros.core.simulate import (  # noqa: E402
     Chunk, DEFAULT_DT, SimulationResult, Simulator, simulate)
-from bolt_vib_ros.core.steady import SteadyState, detect_steady_state
+from bolt_vib_ros.core.steady import SteadyState, detect_steady_state  # noqa: E402
 
 __all__ = [
     'BoltParameters', 'Chunk', 'DEFAULT_DT', 'PARAMETERS', 'PARAMETER_TABLE', 'ParameterError',

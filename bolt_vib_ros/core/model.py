@@ -46,7 +46,8 @@ P_INV_SIN_B = 25    #: 1 / sin(beta)
 P_INV_M_B = 26      #: 1 / m_b
 P_INV_M_C = 27      #: 1 / m_c
 P_DELTA_I0 = 28     #: P / k_i
-N_PARAMS = 29
+P_LOWER_FRICTION = 29  #: 1.0: the lower flank carries friction like the upper one; 0.0: none
+N_PARAMS = 30
 
 # Friction modes of an interface.
 MODE_OPEN = 0     #: no contact (normal force zero)
@@ -122,7 +123,7 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     upper = _contact(thread_pen, thread_rate, k_t, p[P_C_T])
     lower = _contact(-thread_pen - p[P_D_O], -thread_rate, k_t, p[P_C_T])
     thread_normal = upper - lower            # N_t, acting along -y on the bolt
-    thread_abs = upper + lower               # |N_t| for the friction limits
+    thread_abs = upper + lower * p[P_LOWER_FRICTION]   # |N_t| for the friction limits
 
     # Karnopp friction, eqs 10-19.
     v_min = p[P_V_MIN]

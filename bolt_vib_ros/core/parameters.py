@@ -137,6 +137,8 @@ PARAMETER_TABLE = (
     _spec('initial_motion', 'rest', '', "initial condition (not stated in the paper): 'rest' "
           "(bolt and component at rest, x = y = z = 0, while the base starts moving) or 'base' "
           '(bolt and component moving with the base at t = 0)', choices=('rest', 'base')),
+    _spec('lower_flank_friction', True, '', 'whether the lower thread flank (reached across '
+          'd_o, not written in the paper) carries Karnopp friction like the upper flank'),
     # Integration.
     _spec('dt', 1.0e-6, 's', 'integration time step (fixed-step fifth-order Runge-Kutta); '
           'must also satisfy the stability bound of docs/model.md', 1.0e-9, 1.0e-4,
@@ -213,6 +215,7 @@ class BoltParameters:
     deflection_model: str = PARAMETERS['deflection_model'].default
     thread_slip_coefficient: str = PARAMETERS['thread_slip_coefficient'].default
     initial_motion: str = PARAMETERS['initial_motion'].default
+    lower_flank_friction: bool = PARAMETERS['lower_flank_friction'].default
 
     def __post_init__(self):
         for f in fields(self):
@@ -329,6 +332,7 @@ class BoltParameters:
         p[model.P_INV_M_B] = 1.0 / self.m_b
         p[model.P_INV_M_C] = 1.0 / self.m_c
         p[model.P_DELTA_I0] = self.preload / self.k_i
+        p[model.P_LOWER_FRICTION] = 1.0 if self.lower_flank_friction else 0.0
         return p
 
 

@@ -17,12 +17,23 @@ import time
 
 import numpy as np
 
+from bolt_vib_ros.core import adaptive as ad
 from bolt_vib_ros.core import integrator as ig
 from bolt_vib_ros.core.parameters import BoltParameters, ParameterError
 from bolt_vib_ros.core.steady import detect_steady_state
 
 #: Default integration step in s, chosen by the step-size study (docs/model.md).
 DEFAULT_DT = 1.0e-6
+
+#: Integration methods: ``'fixed'`` (fixed-step RK5, :mod:`.integrator`, the
+#: reference) and ``'adaptive'`` (Dormand-Prince 5(4) with switch location,
+#: :mod:`.adaptive`; ``dt`` is then only the sample/statistics grid).
+METHODS = ('fixed', 'adaptive')
+DEFAULT_METHOD = 'fixed'
+#: Default tolerances of the adaptive method (docs/speed.md).
+DEFAULT_RTOL = 1.0e-6
+DEFAULT_ATOL = 1.0e-10
+DEFAULT_H_EVENT = 1.0e-8
 
 
 @dataclass
@@ -47,9 +58,21 @@ class Simulator:
     :param params: :class:`BoltParameters`.
     :param dt: integration step in s (validated against the stability bound).
     :param t0: simulated start time in s.
+    :param method: ``'fixed'`` or ``'adaptive'`` (see ``METHODS``).
+    :param rtol, atol, h_event: tolerances of the adaptive method
+        (:func:`bolt_vib_ros.core.adaptive.advance`).
     """
 
-    def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0):
+    def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None, rtol=DEFAULT_RTOL,
+                 atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT):
+        method = DEFAULT_METHOD if method is None else method
+        if method not in METHODS:
+            raise ParameterError(f'method must be one of {METHODS}, not {method!r}')
+        self.method = method
+        self.rtol = float(rtol)
+        self.atol = float(atol)
+        self.h_event = float(h_event)
+        self.astate = np.zeros(ad.N_ASTATE)
         self.params = params if params is not None else BoltParameters()
         if not isinstance(self.params, BoltParameters):
             raise ParameterError('params must be a BoltParameters instance')
@@ -104,6 +127,7 @@ class Simulator:
         self.counters[ig.K_PREV_BASE] = 1
         self.cycle_acc[:] = 0.0
         ig.reset_accumulators(self.cycle_acc)
+        self.astate[:] = 0.0
         self.diverged = False
 
     def retighten(self, w=0.0):
@@ -163,9 +187,15 @@ class Simulator:
             bw, bwd, bwdd = (np.ascontiguousarray(a, dtype=np.float64) for a in base)
             if not (bw.size == bwd.size == bwdd.size == n_steps + 1):
                 raise ValueError('base arrays must have n_steps + 1 entries')
-        steps, ns, nc, status = ig.advance(
-            self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
-            self.counters, self.cycle_acc, samples, cycles)
+        if self.method == 'adaptive':
+            steps, ns, nc, status = ad.advance(
+                self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
+                self.counters, self.cycle_acc, samples, cycles, self.rtol, self.atol,
+                self.params.max_stable_dt(), self.h_event, self.astate)
+        else:
+            steps, ns, nc, status = ig.advance(
+                self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
+                self.counters, self.cycle_acc, samples, cycles)
         self.diverged = status == ig.STATUS_DIVERGED
         return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
 
@@ -198,7 +228,8 @@ class SimulationResult:
 
 
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
-             progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None):
+             progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None,
+             method=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT):
     """Integrate from the pre-loaded state for a number of excitation cycles.
 
     :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
@@ -211,10 +242,12 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     :param stop_when_settled: stop early once the steady state is detected
         (after ``min_cycles``, once it has held for a quarter of the cycles it
         took to reach it and at least 1,000 cycles).
+    :param method, rtol, atol, h_event: integration method, see :class:`Simulator`
+        (with ``'adaptive'``, ``dt`` is the sample and statistics grid).
     :returns: :class:`SimulationResult`.
     """
     params = params if params is not None else BoltParameters()
-    sim = Simulator(params, dt)
+    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, h_event=h_event)
     steps_per_cycle = params.period / sim.dt
     decimation = 0
     if sample_rate > 0:
