@@ -1,0 +1,356 @@
+"""Drift-free double integrator that turns base acceleration samples into base motion.
+
+The node's ``excitation = topic`` mode receives base acceleration samples
+``(t_k, a_k)`` at irregular times (a few kHz) and the model needs the base
+displacement, velocity and acceleration ``(w, w', w'')`` at every integration
+step boundary (1 MHz). This module does that on the integration grid, in one
+jitted call per chunk (never one Python call per step):
+
+1. **Interpolation.** Between samples the acceleration is a cubic Hermite
+   curve whose slope at sample k is the derivative of the polynomial through
+   samples k-2 .. k+2 (fourth-order accurate on any spacing; fewer points at
+   the start of a segment). A 500 Hz sine sampled at 4 kHz keeps its
+   amplitude within 0.1 % (linear interpolation loses 5 %, the three-point
+   Catmull-Rom slope 0.45 %). The interval [t_k, t_k+1] needs sample k+3, so
+   the integration can run up to the third-to-last received sample (two
+   samples of latency).
+
+2. **High-passed double integration.** With corner omega_c = 2 pi f_c
+   (parameter ``input_highpass``) the base motion is the ideal double integral
+   passed through the third-order critically damped high-pass
+   ``H(s) = (s / (s + omega_c))^3``::
+
+       W(s) = A(s) / s^2 * H(s) = A(s) s / (s + omega_c)^3,
+       W'(s) = s W(s),  W''(s) = s^2 W(s) = A(s) H(s).
+
+   It is realised as the state equation
+   ``q''' + 3 omega_c q'' + 3 omega_c^2 q' + omega_c^3 q = a`` with
+   ``w = q'``, ``w' = q''`` and ``w'' = q''' ``, integrated with the classical
+   fourth-order Runge-Kutta method on the integration grid
+   (``omega_c dt`` is about 3e-5, so the discretisation error is negligible).
+   Because all three outputs come from one state, they are exact derivatives
+   of each other, which the contact model needs: a base velocity that does not
+   match the displacement would move the assembly against the base.
+
+   Well above the corner ``H`` is 1 with a phase lead of ``3 atan(f_c / f)``
+   (1.7 degrees and -0.015 % amplitude at 500 Hz with f_c = 5 Hz). Below the
+   corner the motion is suppressed, ``|H| ~ (f / f_c)^3`` (-60 dB/decade; at
+   f = f_c it is 0.354 with a 135 degree lead). A constant acceleration (such
+   as gravity in ``sensor_msgs/Imu.linear_acceleration``) gives no lasting
+   displacement, velocity or acceleration: after a step ``a_0`` the
+   displacement ``w(t) = a_0 t^2 exp(-omega_c t) / 2`` peaks at
+   ``0.27 a_0 / omega_c^2`` (2.7 mm for 9.81 m/s^2 at 5 Hz) and decays within
+   about ``10 / omega_c`` (0.3 s). Displacement drift from sensor offsets or
+   integration noise is therefore impossible.
+
+3. **Segments and hold.** Samples form a *segment* while they keep arriving.
+   A segment starts with the filter at rest at the current base displacement
+   (``q = 0, q' = w_held, q'' = 0``). When the input is silent for longer
+   than the timeout the segment ends and the base is *held*: ``w`` stays at
+   its last value and ``w' = w'' = 0``. The first sample after that starts a
+   new segment.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Result codes of :meth:`BaseInput.push`.
+ACCEPTED = 0
+DROPPED_NONFINITE = 1
+DROPPED_OUT_OF_ORDER = 2
+DROPPED_DUPLICATE = 3
+DROP_REASONS = {DROPPED_NONFINITE: 'non-finite', DROPPED_OUT_OF_ORDER: 'out-of-order',
+                DROPPED_DUPLICATE: 'duplicate'}
+
+# Filter state layout: q (m s), w = q' (m), w' = q'' (m/s).
+F_Q = 0
+F_W = 1
+F_WD = 2
+
+
+@njit(cache=True)
+def _tangent(ts, acc, n, k):
+    """Slope of the acceleration at sample k.
+
+    The derivative at t_k of the polynomial through samples k-2 .. k+2 (those
+    that exist): fourth-order accurate inside a segment, on any spacing.
+    """
+    lo = max(0, k - 2)
+    hi = min(n - 1, k + 2)
+    if hi <= lo:
+        return 0.0
+    tk = ts[k]
+    d = 0.0
+    for j in range(lo, hi + 1):
+        # L_j'(t_k) of the Lagrange basis polynomial j.
+        s = 0.0
+        for m in range(lo, hi + 1):
+            if m == j:
+                continue
+            p = 1.0 / (ts[j] - ts[m])
+            for q in range(lo, hi + 1):
+                if q == j or q == m:
+                    continue
+                p *= (tk - ts[q]) / (ts[j] - ts[q])
+            s += p
+        d += acc[j] * s
+    return d
+
+
+@njit(cache=True)
+def _hermite(a0, a1, m0, m1, t0, h, t):
+    """Cubic Hermite value at t in [t0, t0 + h] (slopes scaled by h)."""
+    u = (t - t0) / h
+    if u < 0.0:
+        u = 0.0
+    elif u > 1.0:
+        u = 1.0
+    u2 = u * u
+    u3 = u2 * u
+    return ((2.0 * u3 - 3.0 * u2 + 1.0) * a0 + (u3 - 2.0 * u2 + u) * m0
+            + (-2.0 * u3 + 3.0 * u2) * a1 + (u3 - u2) * m1)
+
+
+@njit(cache=True)
+def _rhs(f, a, wc):
+    """Derivative of the filter state (q, q', q'') for input a."""
+    q3 = a - 3.0 * wc * f[2] - 3.0 * wc * wc * f[1] - wc * wc * wc * f[0]
+    return f[1], f[2], q3
+
+
+@njit(cache=True)
+def fill_base(ts, acc, n, k, fstate, wc, t0, dt, n_steps, i_start, w_hold,
+              out_w, out_wd, out_wdd):
+    """Base motion at the step boundaries t0 + i dt, i = 0 .. n_steps.
+
+    Boundaries before ``i_start`` get the held base ``(w_hold, 0, 0)``; at
+    ``i_start`` the filter starts from ``fstate`` and follows the samples.
+    The caller guarantees ``ts[k] <= t0 + i_start dt`` and
+    ``t0 + n_steps dt <= ts[n - 3]`` (see :meth:`BaseInput.horizon`).
+
+    :returns: the interval index at the end (to resume from).
+    """
+    for i in range(min(i_start, n_steps + 1)):
+        out_w[i] = w_hold
+        out_wd[i] = 0.0
+        out_wdd[i] = 0.0
+    if i_start > n_steps:
+        return k
+    f0 = fstate[0]
+    f1 = fstate[1]
+    f2 = fstate[2]
+    wc2 = wc * wc
+    wc3 = wc2 * wc
+    # The current interval [ts[k], ts[k + 1]] and its Hermite data.
+    kc = -1
+    ta = tb = a0 = a1 = m0 = m1 = 0.0
+    h = dt
+    a = a_mid = a_end = 0.0
+    for i in range(i_start, n_steps + 1):
+        for sub in range(3):
+            if i == i_start:
+                if sub > 0:
+                    break
+                t = t0 + i * dt
+            elif sub == 0:
+                continue
+            elif sub == 1:
+                t = t0 + (i - 0.5) * dt
+            else:
+                t = t0 + i * dt
+            while k + 3 < n and t > ts[k + 1]:
+                k += 1
+            if k != kc:
+                kc = k
+                ta = ts[k]
+                tb = ts[k + 1]
+                a0 = acc[k]
+                a1 = acc[k + 1]
+                m0 = _tangent(ts, acc, n, k) * (tb - ta)
+                m1 = _tangent(ts, acc, n, k + 1) * (tb - ta)
+            value = _hermite(a0, a1, m0, m1, ta, tb - ta, t)
+            if i == i_start:
+                a = value
+            elif sub == 1:
+                a_mid = value
+            else:
+                a_end = value
+        if i > i_start:
+            # One classical Runge-Kutta step from boundary i - 1 to i.
+            s = (f0, f1, f2)
+            k1 = _rhs(s, a, wc)
+            k2 = _rhs((f0 + 0.5 * h * k1[0], f1 + 0.5 * h * k1[1], f2 + 0.5 * h * k1[2]),
+                      a_mid, wc)
+            k3 = _rhs((f0 + 0.5 * h * k2[0], f1 + 0.5 * h * k2[1], f2 + 0.5 * h * k2[2]),
+                      a_mid, wc)
+            k4 = _rhs((f0 + h * k3[0], f1 + h * k3[1], f2 + h * k3[2]), a_end, wc)
+            f0 += h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            f1 += h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            f2 += h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            a = a_end
+        out_w[i] = f1
+        out_wd[i] = f2
+        out_wdd[i] = a - 3.0 * wc * f2 - 3.0 * wc2 * f1 - wc3 * f0
+    fstate[0] = f0
+    fstate[1] = f1
+    fstate[2] = f2
+    return k
+
+
+class BaseInput:
+    """Buffer of base acceleration samples and the drift-free integrator.
+
+    Times are simulated seconds of the node (the sample's header stamp minus
+    the node's start stamp, plus :attr:`offset`).
+
+    :param highpass: corner frequency f_c in Hz.
+    :param max_gap: largest lead in s of the first sample of a segment over the
+        simulated time that keeps the stamp mapping; a segment that starts
+        further ahead, or in the simulated past, is re-anchored to start now.
+    """
+
+    def __init__(self, highpass=5.0, max_gap=0.5):
+        self.wc = 2.0 * math.pi * float(highpass)
+        self.max_gap = float(max_gap)
+        self._ts = np.zeros(4096)
+        self._acc = np.zeros(4096)
+        self._n = 0             # valid samples in the buffer
+        self._k = 0             # current interval index
+        self.fstate = np.zeros(3)
+        self.live = False       # a segment is open
+        self.started = False    # the open segment has reached the simulated time
+        self.w_hold = 0.0
+        self.offset = 0.0       # s added to stamps (re-anchoring)
+        self.last_stamp = None  # raw stamp (s) of the last accepted sample
+        self.accepted = 0
+        self.anchors = 0        # segments re-anchored
+        self.segments = 0
+
+    def set_highpass(self, highpass):
+        """Change the corner frequency in Hz (the state is kept)."""
+        self.wc = 2.0 * math.pi * float(highpass)
+
+    @property
+    def buffered(self):
+        """Samples waiting in the buffer (not yet passed by the simulation)."""
+        return max(0, self._n - self._k - 2)
+
+    @property
+    def w(self):
+        """Current base displacement in m."""
+        return float(self.fstate[F_W]) if self.live and self.started else self.w_hold
+
+    @property
+    def wd(self):
+        """Current base velocity in m/s."""
+        return float(self.fstate[F_WD]) if self.live and self.started else 0.0
+
+    def push(self, stamp, accel, sim_time):
+        """Offer one sample.
+
+        :param stamp: header stamp in s, relative to the node's start stamp.
+        :param accel: acceleration in m/s^2 along the bolt axis.
+        :param sim_time: current simulated time in s.
+        :returns: ``ACCEPTED`` or a ``DROPPED_*`` code.
+        """
+        if not (math.isfinite(stamp) and math.isfinite(accel)):
+            return DROPPED_NONFINITE
+        if self.live and self.last_stamp is not None:
+            if stamp == self.last_stamp:
+                return DROPPED_DUPLICATE
+            if stamp < self.last_stamp:
+                return DROPPED_OUT_OF_ORDER
+        if not self.live:
+            # A new segment: keep the stamp mapping unless the sample lies in the simulated
+            # past or too far ahead of it.
+            t = stamp + self.offset
+            if t < sim_time or t > sim_time + self.max_gap:
+                self.offset = sim_time - stamp
+                self.anchors += 1
+            self.live = True
+            self.started = False
+            self.segments += 1
+            self._n = 0
+            self._k = 0
+        if self._n == self._ts.size:
+            self._compact(grow=True)
+        self._ts[self._n] = stamp + self.offset
+        self._acc[self._n] = accel
+        self._n += 1
+        self.last_stamp = stamp
+        self.accepted += 1
+        return ACCEPTED
+
+    def _compact(self, grow=False):
+        """Drop samples the integration no longer needs (keeps k - 2 for the slope)."""
+        keep_from = max(0, self._k - 2)
+        if keep_from > 0:
+            m = self._n - keep_from
+            self._ts[:m] = self._ts[keep_from:self._n]
+            self._acc[:m] = self._acc[keep_from:self._n]
+            self._n = m
+            self._k -= keep_from
+        if grow and self._n == self._ts.size:
+            self._ts = np.concatenate([self._ts, np.zeros(self._ts.size)])
+            self._acc = np.concatenate([self._acc, np.zeros(self._acc.size)])
+
+    def horizon(self):
+        """Latest simulated time in s the samples cover (``None``: nothing to follow)."""
+        if not self.live or self._n < 4:
+            return None
+        return float(self._ts[self._n - 3])
+
+    def segment_start(self):
+        """Simulated time in s of the first sample of the open segment (or ``None``)."""
+        if not self.live or self._n == 0 or self.started:
+            return None
+        return float(self._ts[0])
+
+    def end_segment(self):
+        """Input went silent: hold the base where it is; buffered samples are discarded.
+
+        :returns: the number of samples discarded.
+        """
+        discarded = self.buffered if self.started else self._n
+        self.w_hold = self.w
+        self.live = False
+        self.started = False
+        self._n = 0
+        self._k = 0
+        return discarded
+
+    def hold(self, n_steps):
+        """Held base for ``n_steps`` steps: arrays of ``n_steps + 1`` values."""
+        w = np.full(n_steps + 1, self.w_hold)
+        z = np.zeros(n_steps + 1)
+        return w, z, z.copy()
+
+    def fill(self, t0, dt, n_steps):
+        """Base motion (w, w', w'') at the boundaries t0 + i dt, i = 0..n_steps.
+
+        Boundaries before the start of a new segment hold the base; the caller
+        limits ``t0 + n_steps dt`` to :meth:`horizon`.
+        """
+        out_w = np.empty(n_steps + 1)
+        out_wd = np.empty(n_steps + 1)
+        out_wdd = np.empty(n_steps + 1)
+        i_start = 0
+        if not self.started:
+            t_first = float(self._ts[0])
+            i_start = max(0, int(math.ceil((t_first - t0) / dt - 1e-9)))
+            if i_start <= n_steps:
+                self.fstate[:] = (0.0, self.w_hold, 0.0)
+                self.started = True
+            self._k = 0
+        if self.started or i_start <= n_steps:
+            self._k = fill_base(self._ts, self._acc, self._n, self._k, self.fstate, self.wc,
+                                t0, dt, n_steps, i_start, self.w_hold, out_w, out_wd, out_wdd)
+        else:
+            out_w[:] = self.w_hold
+            out_wd[:] = 0.0
+            out_wdd[:] = 0.0
+        if self._k > 2048:
+            self._compact()
+        return out_w, out_wd, out_wdd
