@@ -47,9 +47,12 @@ TABLE1_PAPER = {
 }
 
 PRESETS = {
-    'table1': dict(preloads=sorted(TABLE1_PAPER), levels=[750.0], cycles=40000),
+    'table1': dict(preloads=sorted(TABLE1_PAPER), levels=[750.0], cycles=40000,
+                   dt=DEFAULT_DT),
+    # The level sweep needs dt = 5e-7 s: at 10 and 600 m/s^2, dt = 1e-6 s disagrees with
+    # dt/2 by 10 N and 0.2 N (README, "The vibration-level study").
     'levels': dict(preloads=[20.0], levels=[10.0, 80.0, 100.0, 250.0, 500.0, 600.0, 750.0,
-                                            1000.0, 2000.0], cycles=40000),
+                                            1000.0, 2000.0], cycles=40000, dt=5.0e-7),
 }
 
 COLUMNS = ('preload_N', 'level_mps2', 'frequency_hz', 'dt_s', 'cycles', 'steady_clamp_force_N',
@@ -106,8 +109,9 @@ def build_parser():
     parser.add_argument('--frequency', type=float, default=500.0, help='Hz (default 500)')
     parser.add_argument('--cycles', type=int, help='maximum cycles per run (default 40000 '
                         'for the presets, 5000 otherwise)')
-    parser.add_argument('--dt', type=float, default=DEFAULT_DT,
-                        help=f'integration step in s (default {DEFAULT_DT:g})')
+    parser.add_argument('--dt', type=float, default=None,
+                        help=f'integration step in s (default {DEFAULT_DT:g}; preset levels: '
+                             '5e-7)')
     parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
                         help='parallel worker processes (default: all cores)')
     parser.add_argument('--out', default='results', help='output folder (default results)')
@@ -129,6 +133,8 @@ def _cases(args):
     levels = (_parse_list(args.levels, 'levels') if args.levels
               else preset.get('levels', [750.0]))
     cycles = args.cycles if args.cycles is not None else preset.get('cycles', 5000)
+    if args.dt is None:
+        args.dt = preset.get('dt', DEFAULT_DT)
     return preloads, levels, cycles
 
 
