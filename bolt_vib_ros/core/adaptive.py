@@ -58,6 +58,10 @@ AS_EVENT_REJECTED = 3  #: steps rejected because they straddled a switch
 AS_REM = 4            #: 4..12: fractional grid-step carries of the time-weighted counters
 N_ASTATE = 16
 
+#: Regime bits located as events when ``h_event > 0`` (the friction dead
+#: zones; contacts are continuous in force and left to the error control).
+EVENT_MASK = 15
+
 _C1, _C2, _C3, _C4 = 0.2, 0.3, 0.8, 8.0 / 9.0
 # Counters weighted by time, in the order of the AS_REM carries.
 _TIME_COUNTERS = (ig.K_STEPS, ig.K_CONTACT_THREAD, ig.K_CONTACT_HEAD, ig.K_CONTACT_BASE,
@@ -120,11 +124,13 @@ def _switching(p, s, w, wd):
 
 
 @njit(cache=True)
-def _regime(p, s, w, wd):
+def _regime(p, s, w, wd, mask):
     """Bit mask of the smooth regime the state is in (see the module docstring)."""
     tv, hv, hp, bp, tp = _switching(p, s, w, wd)
     v = p[P_V_MIN]
     r = 0
+    if mask == 0:
+        return 0
     if tv > v:
         r |= 1
     elif tv < -v:
@@ -141,7 +147,7 @@ def _regime(p, s, w, wd):
         r |= 64
     if -tp - p[P_D_O] > 0.0:
         r |= 128
-    return r
+    return r & mask
 
 
 @njit(cache=True)
@@ -179,7 +185,7 @@ def _lin(s, h, a0, k0, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5):
 
 @njit(cache=True)
 def _step(p, s, k1, r0, h, mode, sn, cs, omega, t_local, dt, n_tab, tw, twd, twdd,
-          rtol, atol, atol_v):
+          rtol, atol, atol_v, mask):
     """One trial Dormand-Prince step.
 
     :returns: (new state, derivative at it, aux at it, scaled error norm, w at the
@@ -194,7 +200,7 @@ def _step(p, s, k1, r0, h, mode, sn, cs, omega, t_local, dt, n_tab, tw, twd, twd
 
     w, wd, wdd = _base_at(mode, p, sn, cs, omega, _C1 * h, t_local, dt, n_tab, tw, twd, twdd)
     st = _lin(s, h, _A10, k1, 0.0, z, 0.0, z, 0.0, z, 0.0, z, 0.0, z)
-    if _regime(p, st, w, wd) != r0:
+    if _regime(p, st, w, wd, mask) != r0:
         changed_c = _C1
         cs_state = st
         cs_w = w
@@ -203,7 +209,7 @@ def _step(p, s, k1, r0, h, mode, sn, cs, omega, t_local, dt, n_tab, tw, twd, twd
 
     w, wd, wdd = _base_at(mode, p, sn, cs, omega, _C2 * h, t_local, dt, n_tab, tw, twd, twdd)
     st = _lin(s, h, _A20, k1, _A21, k2, 0.0, z, 0.0, z, 0.0, z, 0.0, z)
-    if changed_c > 1.5 and _regime(p, st, w, wd) != r0:
+    if changed_c > 1.5 and _regime(p, st, w, wd, mask) != r0:
         changed_c = _C2
         cs_state = st
         cs_w = w
@@ -212,7 +218,7 @@ def _step(p, s, k1, r0, h, mode, sn, cs, omega, t_local, dt, n_tab, tw, twd, twd
 
     w, wd, wdd = _base_at(mode, p, sn, cs, omega, _C3 * h, t_local, dt, n_tab, tw, twd, twdd)
     st = _lin(s, h, _A30, k1, _A31, k2, _A32, k3, 0.0, z, 0.0, z, 0.0, z)
-    if changed_c > 1.5 and _regime(p, st, w, wd) != r0:
+    if changed_c > 1.5 and _regime(p, st, w, wd, mask) != r0:
         changed_c = _C3
         cs_state = st
         cs_w = w
@@ -221,7 +227,7 @@ def _step(p, s, k1, r0, h, mode, sn, cs, omega, t_local, dt, n_tab, tw, twd, twd
 
     w, wd, wdd = _base_at(mode, p, sn, cs, omega, _C4 * h, t_local, dt, n_tab, tw, twd, twdd)
     st = _lin(s, h, _A40, k1, _A41, k2, _A42, k3, _A43, k4, 0.0, z, 0.0, z)
-    if changed_c > 1.5 and _regime(p, st, w, wd) != r0:
+    if changed_c > 1.5 and _regime(p, st, w, wd, mask) != r0:
         changed_c = _C4
         cs_state = st
         cs_w = w
@@ -230,7 +236,7 @@ def _step(p, s, k1, r0, h, mode, sn, cs, omega, t_local, dt, n_tab, tw, twd, twd
 
     w, wd, wdd = _base_at(mode, p, sn, cs, omega, h, t_local, dt, n_tab, tw, twd, twdd)
     st = _lin(s, h, _A50, k1, _A51, k2, _A52, k3, _A53, k4, _A54, k5, 0.0, z)
-    if changed_c > 1.5 and _regime(p, st, w, wd) != r0:
+    if changed_c > 1.5 and _regime(p, st, w, wd, mask) != r0:
         changed_c = 1.0
         cs_state = st
         cs_w = w
@@ -238,7 +244,7 @@ def _step(p, s, k1, r0, h, mode, sn, cs, omega, t_local, dt, n_tab, tw, twd, twd
     k6 = ig._derivative(p, st, w, wd, wdd)[0]
 
     new = _lin(s, h, _B0, k1, 0.0, z, _B2, k3, _B3, k4, _B4, k5, _B5, k6)
-    r1 = _regime(p, new, w, wd)
+    r1 = _regime(p, new, w, wd, mask)
     if changed_c > 1.5 and r1 != r0:
         changed_c = 1.0
         cs_state = new
@@ -295,7 +301,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     k1, aux = ig._derivative(p, s, w, wd, wdd)
     prev_clamp = aux[3]
     prev_x = s[0]
-    r0 = _regime(p, s, w, wd)
+    mask = EVENT_MASK if h_event > 0.0 else 0
+    r0 = _regime(p, s, w, wd, mask)
     h = astate[AS_H]
     if h <= 0.0 or h > h_max:
         h = min(h_max, 10.0 * dt) if dt < h_max else h_max
@@ -310,6 +317,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     accepted = 0
     rejected = 0
     ev_rejected = 0
+    just_rejected = False
     while index < end_index and status == STATUS_OK:
         stop = end_index
         if decimation > 0:
@@ -333,7 +341,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                 landing = True
             new, k7, aux, err, w, cc, cst, cw, cwd, r1 = _step(
                 p, s, k1, r0, hh, base_mode, sn, cs, omega, t - t_start, dt, n_tab, table_w,
-                table_wd, table_wdd, rtol, atol, atol_v)
+                table_wd, table_wdd, rtol, atol, atol_v, mask)
             finite = True
             for c in range(6):
                 if not math.isfinite(new[c]):
@@ -342,6 +350,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                 if not finite:
                     err = 1e10
                 rejected += 1
+                just_rejected = True
                 fac = 0.9 * err ** -0.2
                 if fac < 0.2:
                     fac = 0.2
@@ -380,6 +389,9 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
             fac = 5.0 if err < 1.6e-4 else 0.9 * err ** -0.2
             if fac > 5.0:
                 fac = 5.0
+            if just_rejected and fac > 1.0:
+                fac = 1.0
+            just_rejected = False
             hn = hh * fac
             if not landing or hn > h:
                 h = hn

@@ -31,9 +31,9 @@ DEFAULT_DT = 1.0e-6
 METHODS = ('fixed', 'adaptive')
 DEFAULT_METHOD = 'fixed'
 #: Default tolerances of the adaptive method (docs/speed.md).
-DEFAULT_RTOL = 1.0e-6
-DEFAULT_ATOL = 1.0e-10
-DEFAULT_H_EVENT = 1.0e-8
+DEFAULT_RTOL = 1.0e-3
+DEFAULT_ATOL = 1.0e-7
+DEFAULT_H_EVENT = 0.0
 
 
 @dataclass

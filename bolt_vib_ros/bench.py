@@ -1,0 +1,363 @@
+"""Speed benchmark of the bolt model: kernel, comparison integrators, node, start-up.
+
+Usage::
+
+    python -m bolt_vib_ros.bench             # full table (a few minutes)
+    python -m bolt_vib_ros.bench --smoke     # kernel and comparison rows only (< 60 s)
+    python -m bolt_vib_ros.bench --json      # one JSON object with the same figures
+    python -m bolt_vib_ros.bench --accuracy  # Table 1 quick rows: methods vs fixed dt = 1e-6
+
+Every figure is the median of ``--repeats`` runs. "rtf" is the real-time
+factor, simulated seconds per wall second; "x kernel" is the rtf relative to
+the project's kernel at its default method and accuracy. See docs/speed.md.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from bolt_vib_ros.core import adaptive as ad
+from bolt_vib_ros.core.parameters import BoltParameters
+from bolt_vib_ros.core.simulate import (
+    DEFAULT_ATOL, DEFAULT_DT, DEFAULT_METHOD, DEFAULT_RTOL, Simulator, simulate)
+
+#: Table 1 rows that settle within 5,000 cycles (750 m/s^2).
+QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
+
+TARGETS = {
+    'kernel_rtf': 25.0,            # >= 25x real time at Table-1 accuracy
+    'node_cpu_fraction_rtf1': 0.15,  # <= 15 % of one core at rtf 1
+    'node_fast_vs_kernel': 0.80,   # as fast as possible >= 80 % of the kernel
+    'warm_start_s': 3.0,           # <= 3 s to the first clamp_force sample
+}
+
+
+def _median(values):
+    return float(statistics.median(values))
+
+
+def kernel_figure(method, dt, cycles, repeats, preload=40.0, rtol=DEFAULT_RTOL,
+                  atol=DEFAULT_ATOL, warm_cycles=50):
+    """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures."""
+    params = BoltParameters(preload=preload)
+    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol)
+    steps_per_cycle = int(round(params.period / dt))
+    sim.advance(10)   # compile / load the cache
+    walls, steps = [], []
+    for _ in range(repeats):
+        sim.reset(0.0)
+        sim.advance(warm_cycles * steps_per_cycle)
+        before = sim.astate[ad.AS_ACCEPTED:ad.AS_EVENT_REJECTED + 1].sum()
+        n = cycles * steps_per_cycle
+        started = time.perf_counter()
+        sim.advance(n)
+        walls.append(time.perf_counter() - started)
+        if method == 'adaptive':
+            steps.append(sim.astate[ad.AS_ACCEPTED:ad.AS_EVENT_REJECTED + 1].sum() - before)
+        else:
+            steps.append(n)
+    wall = _median(walls)
+    n_steps = _median(steps)
+    sim_time = cycles * params.period
+    return dict(us_per_step=1e6 * wall / n_steps, steps_per_s=n_steps / wall,
+                rtf=sim_time / wall, sim_time_s=sim_time, steps=n_steps)
+
+
+def _rhs(params):
+    from bolt_vib_ros.core.model import bolt_forces
+    p = params.to_array()
+    w0, omega, accel = params.w0, params.omega, params.accel_amplitude
+
+    def f(t, s):
+        sn = np.sin(omega * t)
+        cs = np.cos(omega * t)
+        r = bolt_forces(p, s[0], s[1], s[2], s[3], s[4], s[5], w0 * sn, w0 * omega * cs,
+                        -accel * sn)
+        return np.array([s[3], s[4], s[5], r[0], r[1], r[2]])
+
+    return f
+
+
+def _warm_state(cycles=20):
+    """State (t, s) of the 40 N row after ``cycles`` cycles of the fixed kernel."""
+    sim = Simulator(BoltParameters(preload=40.0), DEFAULT_DT)
+    sim.advance(int(round(cycles * sim.params.period / sim.dt)))
+    return sim.time, np.array(sim.state[:6])
+
+
+def scipy_figure(solver, window, repeats, rtol=1e-6, atol=1e-10):
+    """SciPy ``solve_ivp`` on the jitted right-hand side over ``window`` s, from the
+    state after 20 cycles (contacts and friction switching active)."""
+    from scipy.integrate import solve_ivp
+    params = BoltParameters(preload=40.0)
+    f = _rhs(params)
+    t0, y0 = _warm_state()
+    f(t0, y0)
+    walls, steps = [], []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        sol = solve_ivp(f, (t0, t0 + window), y0, method=solver, rtol=rtol, atol=atol)
+        walls.append(time.perf_counter() - started)
+        steps.append(sol.t.size - 1)
+    wall = _median(walls)
+    n = _median(steps)
+    return dict(us_per_step=1e6 * wall / n, steps_per_s=n / wall, rtf=window / wall,
+                sim_time_s=window, steps=n, rtol=rtol, atol=atol)
+
+
+def python_figure(n_steps, repeats, dt=DEFAULT_DT):
+    """Pure-Python fixed-step RK5 (core/reference.py) for ``n_steps`` steps."""
+    from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
+    f = bolt_rhs(BoltParameters(preload=40.0))
+    t0, y0 = _warm_state()
+    walls = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        rk_solve(f, t0, y0, dt, n_steps)
+        walls.append(time.perf_counter() - started)
+    wall = _median(walls)
+    return dict(us_per_step=1e6 * wall / n_steps, steps_per_s=n_steps / wall,
+                rtf=n_steps * dt / wall, sim_time_s=n_steps * dt, steps=n_steps)
+
+
+def jit_figures(repeats):
+    """Cold (empty NUMBA_CACHE_DIR) and warm import + first chunk, in subprocesses."""
+    code = ('import time; t = time.perf_counter(); '
+            'from bolt_vib_ros.core import Simulator; '
+            f'Simulator(method={DEFAULT_METHOD!r}).advance(10); '
+            'print(time.perf_counter() - t)')
+    cold, warm = [], []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            for out in (cold, warm):
+                r = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                                   text=True, check=True)
+                out.append(float(r.stdout.strip().splitlines()[-1]))
+    return dict(cold_compile_s=_median(cold), warm_load_s=_median(warm))
+
+
+def _cpu_seconds(pid):
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    tick = os.sysconf('SC_CLK_TCK')
+    return (int(fields[11]) + int(fields[12])) / tick
+
+
+def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
+    """Run the node as a subprocess and probe it over rclpy (see the module docstring)."""
+    try:
+        import importlib.util
+        if importlib.util.find_spec('bolt_vib_ros.sim_node') is None:
+            return dict(available=False, reason='node not available (no bolt_vib_ros.sim_node)')
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import WrenchStamped
+        from rclpy.qos import qos_profile_sensor_data
+    except ImportError as exc:
+        return dict(available=False, reason=f'node not available ({exc})')
+    rclpy.init()
+    probe = rclpy.create_node('bolt_vib_bench_probe')
+    seen = dict(first=None, rtf=[])
+    probe.create_subscription(
+        WrenchStamped, 'clamp_force',
+        lambda m: seen.__setitem__('first', seen['first'] or time.perf_counter()),
+        qos_profile_sensor_data)
+
+    def on_diag(msg):
+        for st in msg.status:
+            for kv in st.values:
+                if kv.key == 'real_time_factor':
+                    try:
+                        seen['rtf'].append((time.perf_counter(), float(kv.value)))
+                    except ValueError:
+                        pass
+
+    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+
+    def run(rtf, want_cpu):
+        seen['first'] = None
+        seen['rtf'] = []
+        started = time.perf_counter()
+        proc = subprocess.Popen(
+            [sys.executable, '-m', 'bolt_vib_ros.sim_node', '--ros-args', '-p',
+             f'real_time_factor:={rtf}'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        try:
+            while seen['first'] is None and time.perf_counter() - started < timeout:
+                rclpy.spin_once(probe, timeout_sec=0.05)
+                if proc.poll() is not None:
+                    err = proc.stderr.read().decode(errors='replace')[-300:]
+                    return dict(error=f'node exited: {err}')
+            if seen['first'] is None:
+                return dict(error='no clamp_force sample within timeout')
+            first = seen['first'] - started
+            t_end = time.perf_counter() + settle
+            while time.perf_counter() < t_end:
+                rclpy.spin_once(probe, timeout_sec=0.05)
+            cpu0, w0 = _cpu_seconds(proc.pid), time.perf_counter()
+            t_end = w0 + window
+            while time.perf_counter() < t_end:
+                rclpy.spin_once(probe, timeout_sec=0.05)
+            cpu = (_cpu_seconds(proc.pid) - cpu0) / (time.perf_counter() - w0)
+            rtfs = [v for t, v in seen['rtf'] if t >= w0]
+            return dict(first_sample_s=first, cpu_fraction=cpu,
+                        achieved_rtf=_median(rtfs) if rtfs else float('nan'))
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+    out = dict(available=True)
+    try:
+        fast = [run(0.0, False) for _ in range(repeats)]
+        rt1 = [run(1.0, True) for _ in range(repeats)]
+    finally:
+        probe.destroy_node()
+        rclpy.shutdown()
+    for name, runs in (('fast', fast), ('rtf1', rt1)):
+        bad = [r['error'] for r in runs if 'error' in r]
+        if bad:
+            out[name] = dict(error=bad[0])
+            continue
+        out[name] = {k: _median([r[k] for r in runs]) for k in runs[0]}
+    return out
+
+
+def accuracy_table(methods, cycles=5000):
+    """Steady clamp force of the quick Table 1 rows by each method and the reference."""
+    rows = []
+    for preload in QUICK_ROWS:
+        params = BoltParameters(preload=preload)
+        ref = simulate(params, cycles=cycles, dt=1e-6, method='fixed', stop_when_settled=True)
+        row = dict(preload=preload, reference=ref.steady.clamp_force,
+                   reference_settled=ref.steady.settled, reference_wall_s=ref.wall_time)
+        for name, kw in methods:
+            r = simulate(params, cycles=cycles, stop_when_settled=True, **kw)
+            row[name] = r.steady.clamp_force
+            row[name + '_diff'] = r.steady.clamp_force - ref.steady.clamp_force
+            row[name + '_settled'] = r.steady.settled
+            row[name + '_wall_s'] = r.wall_time
+        rows.append(row)
+        print(f'  {preload:5.1f} N  ref {ref.steady.clamp_force:8.3f}  '
+              + '  '.join(f'{n} {row[n]:8.3f} ({row[n + "_diff"]:+.3f})' for n, _ in methods),
+              file=sys.stderr, flush=True)
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--smoke', action='store_true', help='short run, no node, no JIT rows')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--accuracy', action='store_true',
+                    help='compare methods with the fixed dt = 1e-6 reference on the quick rows')
+    ap.add_argument('--repeats', type=int, default=None)
+    ap.add_argument('--cycles', type=int, default=None, help='kernel window in cycles')
+    ap.add_argument('--rtol', type=float, default=DEFAULT_RTOL)
+    ap.add_argument('--atol', type=float, default=DEFAULT_ATOL)
+    ap.add_argument('--no-node', action='store_true')
+    args = ap.parse_args(argv)
+    repeats = args.repeats or (1 if args.smoke else 3)
+    cycles = args.cycles or (20 if args.smoke else 200)
+    load = os.getloadavg()
+    result = dict(loadavg=load, cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
+                  default_dt=DEFAULT_DT, repeats=repeats, targets=TARGETS)
+
+    if args.accuracy:
+        methods = [('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
+                   ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
+        if DEFAULT_METHOD != 'fixed':
+            methods.insert(0, ('default', dict()))
+        rows = accuracy_table(methods)
+        result['accuracy'] = rows
+        if args.json:
+            print(json.dumps(result, indent=1))
+            return 0
+        names = [n for n, _ in methods]
+        print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; reference: fixed '
+              f'dt = 1e-6 s; adaptive rtol {args.rtol:g}, atol {args.atol:g}')
+        print('preload_N  reference_N  ' + '  '.join(f'{n:>12s}  {"diff":>7s}' for n in names)
+              + '  settled')
+        for r in rows:
+            print(f'{r["preload"]:9.1f}  {r["reference"]:11.3f}  '
+                  + '  '.join(f'{r[n]:12.3f}  {r[n + "_diff"]:+7.3f}' for n in names)
+                  + '  ' + ''.join('y' if r[k] else 'n' for k in
+                                   ['reference_settled'] + [n + '_settled' for n in names]))
+        worst = {n: max(abs(r[n + '_diff']) for r in rows) for n in names}
+        print('worst |diff| N: ' + ', '.join(f'{n} {v:.3f}' for n, v in worst.items())
+              + ' (criterion 0.1 N)')
+        return 0
+
+    kernels = {}
+    default_dt = DEFAULT_DT
+    kernels['default'] = kernel_figure(DEFAULT_METHOD, default_dt, cycles, repeats)
+    kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
+    kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
+    kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
+                                        atol=args.atol)
+    window = 2e-4 if args.smoke else 1e-3  # 0.1 / 0.5 cycle
+    kernels['scipy_RK45'] = scipy_figure('RK45', window, repeats)
+    kernels['scipy_DOP853'] = scipy_figure('DOP853', window, repeats)
+    kernels['python_rk5'] = python_figure(200 if args.smoke else 1000, repeats)
+    base = kernels['default']['rtf']
+    for k in kernels.values():
+        k['x_kernel'] = k['rtf'] / base
+    result['kernels'] = kernels
+    if args.smoke or args.no_node:
+        result['node'] = dict(available=False, reason='skipped (--smoke/--no-node)')
+    else:
+        result['node'] = node_figures(repeats)
+        if result['node'].get('available') and 'achieved_rtf' in result['node'].get('fast', {}):
+            result['node']['fast_vs_kernel'] = result['node']['fast']['achieved_rtf'] / base
+    if not args.smoke:
+        result['jit'] = jit_figures(1 if repeats < 3 else 2)
+    result['loadavg_end'] = os.getloadavg()
+
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    print(f'bolt_vib_ros bench: default method {DEFAULT_METHOD}, dt {DEFAULT_DT:g} s, '
+          f'{repeats} repeats (median), load average {load[0]:.2f} {load[1]:.2f} '
+          f'{load[2]:.2f} -> {result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus')
+    print(f'{"integrator":<16s} {"us/step":>9s} {"steps/s":>11s} {"rtf":>9s} {"x kernel":>9s}'
+          f' {"window s":>9s}')
+    for name, k in kernels.items():
+        print(f'{name:<16s} {k["us_per_step"]:9.3f} {k["steps_per_s"]:11.3g} {k["rtf"]:9.3g} '
+              f'{k["x_kernel"]:9.3g} {k["sim_time_s"]:9.3g}')
+    print(f'target: kernel >= {TARGETS["kernel_rtf"]:g}x real time at Table-1 accuracy: '
+          f'default {base:.2f}x')
+    node = result['node']
+    if not node.get('available'):
+        print(node['reason'])
+    else:
+        fast, rt1 = node.get('fast', {}), node.get('rtf1', {})
+        if 'error' in fast:
+            print(f'node as fast as possible: {fast["error"]}')
+        else:
+            print(f'node as fast as possible: achieved rtf {fast["achieved_rtf"]:.2f} '
+                  f'({node["fast_vs_kernel"]:.0%} of the kernel, target >= '
+                  f'{TARGETS["node_fast_vs_kernel"]:.0%}), cpu {fast["cpu_fraction"]:.0%}')
+        if 'error' in rt1:
+            print(f'node at rtf 1: {rt1["error"]}')
+        else:
+            print(f'node at rtf 1: achieved rtf {rt1["achieved_rtf"]:.3f}, cpu '
+                  f'{rt1["cpu_fraction"]:.1%} of one core (target <= '
+                  f'{TARGETS["node_cpu_fraction_rtf1"]:.0%}), warm start to first clamp_force '
+                  f'{rt1["first_sample_s"]:.2f} s (target <= {TARGETS["warm_start_s"]:g} s)')
+    if 'jit' in result:
+        print(f'JIT: cold cache import + compile {result["jit"]["cold_compile_s"]:.1f} s, '
+              f'warm cache {result["jit"]["warm_load_s"]:.2f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
