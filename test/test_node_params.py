@@ -1,0 +1,123 @@
+"""sim_node parameters: descriptors from PARAMETER_TABLE, live changes, rejected values."""
+
+import math
+
+import numpy as np
+
+from node_harness import Harness, stamp_ns
+
+from bolt_vib_ros.core import PARAMETER_TABLE
+from bolt_vib_ros.core import integrator as ig
+
+
+def test_descriptors_show_unit_range_and_description(ros_context):
+    from rcl_interfaces.msg import ParameterType
+    from rcl_interfaces.srv import DescribeParameters
+    h = Harness(ros_context, subscribe=False)
+    try:
+        client = h.probe.create_client(DescribeParameters, '/bolt_sim/describe_parameters')
+        names = [s.name for s in PARAMETER_TABLE if s.group in ('model', 'run', 'node')]
+        res = h.call(client, DescribeParameters.Request(names=names))
+        by_name = {d.name: d for d in res.descriptors}
+        assert set(by_name) == set(names)
+        kinds = {bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING,
+                 float: ParameterType.PARAMETER_DOUBLE}
+        for spec in PARAMETER_TABLE:
+            d = by_name[spec.name]
+            assert d.type == kinds[type(spec.default)], spec.name
+            assert spec.description in d.description
+            if spec.unit:
+                assert f'[{spec.unit}]' in d.description
+            assert spec.range_text() in d.additional_constraints
+            assert d.read_only == (not spec.runtime)
+            if isinstance(spec.default, float):
+                (r,) = d.floating_point_range
+                assert (r.from_value, r.to_value) == (spec.low, spec.high)
+        assert by_name['input_type'].read_only
+        assert '[N]' in by_name['preload'].description
+    finally:
+        h.close()
+
+
+def test_live_changes_take_effect(ros_context):
+    # 700 Hz: samples at many phases of the 500 Hz excitation.
+    h = Harness(ros_context, {'publish_rate': 700.0, 'publish_clock': False})
+    try:
+        start = h.node.start_stamp_ns
+
+        def since(t_ns, stream=None):
+            if stream is None:
+                return [m.wrench.force.z for m in h.clamp if stamp_ns(m.header.stamp) > t_ns]
+            return [m.vector.z for m in h.contact if stamp_ns(m.header.stamp) > t_ns]
+        assert h.spin_until(lambda: len(h.contact) > 100, 8.0)
+        swing = np.ptp([m.vector.z for m in h.contact[-50:]])
+        assert swing > 10.0                   # 750 m/s^2 shakes the base contact force
+
+        # A = 0: the vibration rings down within a few ms, the base force settles.
+        result = h.set_params(accel_amplitude=0.0)
+        assert result.successful, result.reason
+        assert h.node._sim.params.accel_amplitude == 0.0
+        t_change = start + round(h.node._sim.time * 1e9)
+        assert h.spin_until(lambda: len(since(t_change + 50_000_000, 'c')) >= 30, 5.0)
+        late = since(t_change + 50_000_000, 'c')[:30]
+        assert np.ptp(late) < 0.02 * swing
+
+        # Pre-load 40 N (an integer, as `ros2 param set` sends it): re-tightened to 40 N.
+        result = h.set_params(preload=40)
+        assert result.successful, result.reason
+        assert h.node.get_parameter('preload').value == 40.0
+        t_change = start + round(h.node._sim.time * 1e9)
+        assert h.spin_until(lambda: len(since(t_change)) >= 20, 5.0)
+        assert all(abs(f - 40.0) < 0.01 for f in since(t_change)[:20])
+
+        # A new step and publish rate apply at once.
+        result = h.set_params(dt=2.0e-6, publish_rate=250.0)
+        assert result.successful, result.reason
+        assert h.node._sim.dt == 2.0e-6 and h.node._decimation == 2000
+        t_change = start + round(h.node._sim.time * 1e9)
+        assert h.spin_until(lambda: len(since(t_change)) >= 6, 5.0)
+        stamps = [stamp_ns(m.header.stamp) for m in h.clamp if stamp_ns(m.header.stamp)
+                  > t_change]
+        assert set(np.diff(stamps[:6])) == {4_000_000}
+    finally:
+        h.close()
+
+
+def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
+    h = Harness(ros_context, {'publish_rate': 200.0, 'publish_clock': False})
+    try:
+        assert h.spin_until(lambda: len(h.clamp) > 20, 8.0)
+        sim = h.node._sim
+        params_before = sim.params
+        dt_before = sim.dt
+        cases = [
+            ({'preload': 'forty'}, 'type'),
+            ({'preload': True}, 'type'),
+            ({'preload': math.nan}, 'range'),
+            ({'preload': -1.0}, 'range'),
+            ({'preload': 5000.0}, 'range'),
+            ({'k_t': 0.0}, 'outside'),                 # low end excluded
+            ({'preload': 0.3}, 'weight'),              # below (m_b + m_c) g
+            ({'dt': 5.0e-5}, 'stability'),             # unstable for these stiffnesses
+            ({'dt': 1.0e-5, 'frequency': 6000.0}, '1/20'),
+            ({'excitation': 'noise'}, 'excitation'),
+            ({'input_type': 'imu'}, 'read-only'),
+            ({'accel_amplitude': 1000.0, 'dt': 5.0e-5}, 'stability'),   # atomic: none applied
+        ]
+        for change, word in cases:
+            steps_before = int(sim.counters[ig.K_STEPS])
+            t_before = sim.time
+            result = h.set_params(**change)
+            assert not result.successful, change
+            assert word.lower() in result.reason.lower(), (change, result.reason)
+            assert sim is h.node._sim and sim.params is params_before and sim.dt == dt_before
+            for name in change:
+                assert h.node.get_parameter(name).value == h.node._values[name]
+            assert h.node.get_parameter('accel_amplitude').value == 750.0
+            assert h.node.get_parameter('preload').value == 20.0
+            # Not reset: time and counters only move forward.
+            h.spin_for(0.03)
+            assert sim.time >= t_before and int(sim.counters[ig.K_STEPS]) >= steps_before
+        assert not h.node.diverged
+    finally:
+        h.close()
