@@ -183,6 +183,9 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
     probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
 
     def run(rtf, want_cpu):
+        drain = time.perf_counter() + 1.0   # drop messages of a previous node
+        while time.perf_counter() < drain:
+            rclpy.spin_once(probe, timeout_sec=0.05)
         seen['first'] = None
         seen['rtf'] = []
         started = time.perf_counter()
