@@ -523,6 +523,8 @@ class BoltSimNode(Node):
         self._publish_samples(chunk.samples)
         self._publish_clock(t_before, sim.time)
         spent = time.perf_counter() - started
+        if spent > self._window['chunk_wall_max']:
+            self._window['chunk_wall_max'] = spent
         if chunk.steps > 0:
             cost = spent / chunk.steps
             self._step_cost = 0.8 * self._step_cost + 0.2 * cost
@@ -613,7 +615,7 @@ class BoltSimNode(Node):
         self._window = {
             'wall': time.perf_counter(), 'sim': self._sim.time,
             'counters': self._sim.counters.copy(), 'steps': 0, 'kernel_wall': 0.0,
-            'samples': 0, 'input_samples': 0, 'input_dropped': 0, 'input_limited': False,
+            'samples': 0, 'chunk_wall_max': 0.0, 'input_samples': 0, 'input_dropped': 0, 'input_limited': False,
             'paused': False, 'behind': False, 'stale': False, 'diverged': False,
         }
 
@@ -698,6 +700,7 @@ class BoltSimNode(Node):
         kv('real_time_factor_target', f'{target:g}')
         kv('steps_per_second', f'{win["steps"] / wall:.1f}')
         kv('kernel_load', f'{win["kernel_wall"] / wall:.4f}')
+        kv('chunk_wall_max', f'{win["chunk_wall_max"]:.4f}')
         kv('pacing_resyncs', self._pacing_resyncs)
         kv('publish_rate', f'{win["samples"] / wall:.1f}')
         kv('samples_published', self._samples_published)
