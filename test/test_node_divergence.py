@@ -1,0 +1,58 @@
+"""sim_node divergence: ERROR, no garbage published, recovery by parameter change or ~/reset."""
+
+from node_harness import Harness, values
+
+ERROR = b'\x02'
+
+
+def _is_error(status):
+    return status.level == ERROR and 'diverged' in status.message
+
+
+def test_divergence_error_and_recovery(ros_context):
+    from std_srvs.srv import Trigger
+    h = Harness(ros_context, {'publish_rate': 200.0, 'diagnostics_rate': 5.0,
+                              'publish_clock': False})
+    try:
+        node = h.node
+        reset = h.probe.create_client(Trigger, '/bolt_sim/reset')
+        assert h.spin_until(lambda: len(h.clamp) > 10, 8.0)
+
+        # 20000 m/s^2 at 50 Hz (w_0 = 0.2 m) throws the component off within 0.2 ms.
+        result = h.set_params(accel_amplitude=20000.0, frequency=50.0)
+        assert result.successful, result.reason
+        status = h.wait_status(_is_error, 5.0)
+        assert status is not None and values(status)['diverged'] == 'True'
+        assert node.diverged
+        h.spin_for(0.1)
+        n = len(h.clamp)
+        t = node._sim.time
+        h.spin_for(0.3)
+        assert len(h.clamp) == n and node._sim.time == t      # nothing published
+        assert all(abs(m.wrench.force.z) < 1e4 for m in h.clamp)
+
+        # ~/reset with the same parameters restarts, and diverges again: still ERROR.
+        res = h.call(reset, Trigger.Request())
+        assert res.success
+        assert h.wait_status(_is_error, 5.0) is not None
+
+        # A parameter change recovers.
+        result = h.set_params(accel_amplitude=750.0, frequency=500.0)
+        assert result.successful, result.reason
+        assert not node.diverged
+        assert h.spin_until(lambda: len(h.clamp) > n + 10, 5.0)
+        status = h.wait_status(lambda s: s.level != ERROR, 5.0)
+        assert status is not None and values(status)['diverged'] == 'False'
+
+        # A non-physical state (the bolt 0.1 m off its thread) diverges at once; ~/reset
+        # recovers with the current parameters.
+        node._sim.state[1] += 0.1
+        assert h.wait_status(_is_error, 5.0) is not None
+        n = len(h.clamp)
+        res = h.call(reset, Trigger.Request())
+        assert res.success and not node.diverged
+        assert h.spin_until(lambda: len(h.clamp) > n + 10, 5.0)
+        assert all(abs(m.wrench.force.z - 20.0) < 5.0 for m in h.clamp[n:])
+        assert h.wait_status(lambda s: s.level != ERROR, 5.0) is not None
+    finally:
+        h.close()
