@@ -227,6 +227,7 @@ class BaseInput:
         self.accepted = 0
         self.anchors = 0        # segments re-anchored
         self.segments = 0
+        self.segment_t0 = None  # simulated time of the first sample of the last segment
 
     def set_highpass(self, highpass):
         """Change the corner frequency in Hz (the state is kept)."""
@@ -272,6 +273,7 @@ class BaseInput:
             self.live = True
             self.started = False
             self.segments += 1
+            self.segment_t0 = stamp + self.offset
             self._n = 0
             self._k = 0
         if self._n == self._ts.size:

@@ -65,6 +65,11 @@ INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
                        reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
 
+#: Groups of PARAMETER_TABLE rows that are parameters of this node.
+NODE_GROUPS = ('model', 'run', 'node')
+#: The rows declared as ROS parameters, in table order.
+NODE_SPECS = tuple(spec for spec in PARAMETER_TABLE if spec.group in NODE_GROUPS)
+
 _PARAM_TYPES = {bool: Parameter.Type.BOOL, str: Parameter.Type.STRING,
                 float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER}
 
@@ -102,7 +107,7 @@ def validate(values):
     :returns: ``(BoltParameters, dt)``.
     :raises ParameterError: naming the first offending parameter.
     """
-    for spec in PARAMETER_TABLE:
+    for spec in NODE_SPECS:
         reason = spec.check(values[spec.name])
         if reason is not None:
             raise ParameterError(reason)
@@ -117,9 +122,9 @@ class BoltSimNode(Node):
     def __init__(self, node_name=NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
         self._coerce_overrides()
-        for spec in PARAMETER_TABLE:   # the one declaration loop
+        for spec in NODE_SPECS:   # the one declaration loop
             self.declare_parameter(spec.name, _coerce(spec, spec.default), descriptor_for(spec))
-        self._values = {s.name: self.get_parameter(s.name).value for s in PARAMETER_TABLE}
+        self._values = {s.name: self.get_parameter(s.name).value for s in NODE_SPECS}
         model, dt = validate(self._values)
 
         # Warm the jitted kernels (compiles, or loads the cache) before any timer exists.
@@ -151,6 +156,7 @@ class BoltSimNode(Node):
         self._anchor_wall = time.perf_counter()
         self._anchor_sim = 0.0
         self._pacing_resyncs = 0
+        self._input_limited = False
         self._input_state = 'n/a'
         self._input_drops = {reason: 0 for reason in DROP_REASONS.values()}
         self._input_discarded = 0
@@ -226,7 +232,7 @@ class BoltSimNode(Node):
         candidate = dict(self._values)
         for p in parameters:
             spec = PARAMETERS.get(p.name)
-            if spec is None:
+            if spec is None or spec.group not in NODE_GROUPS:
                 continue
             if not spec.runtime:
                 return SetParametersResult(
@@ -246,7 +252,7 @@ class BoltSimNode(Node):
         """Apply an accepted change (called by rclpy after the values are stored)."""
         new = dict(self._values)
         for p in parameters:
-            if p.name in PARAMETERS:
+            if p.name in new:
                 new[p.name] = _coerce(PARAMETERS[p.name], p.value)
         changed = {n for n in new if new[n] != self._values[n]}
         if not changed:
@@ -489,9 +495,11 @@ class BoltSimNode(Node):
             max_steps = int(MAX_CHUNK_WALL / self._step_cost)
             lag = self._anchor_sim + (started - self._anchor_wall) * rtf - sim.time
             if lag > MAX_LAG_WALL * rtf:
-                # Too far behind to catch up: re-anchor and report it.
-                self._pacing_resyncs += 1
-                self._window['behind'] = True
+                # Too far behind to catch up: re-anchor, and report it unless the lag
+                # is only the wait for base_accel samples.
+                if not self._input_limited:
+                    self._pacing_resyncs += 1
+                    self._window['behind'] = True
                 self._anchor_wall = started
                 self._anchor_sim = sim.time
                 lag = min(lag, TICK_PERIOD * rtf)
@@ -505,7 +513,9 @@ class BoltSimNode(Node):
             return
         base = None
         if self._input is not None:
+            wanted = n_steps
             n_steps, base = self._input_steps(n_steps)
+            self._input_limited = n_steps < wanted
             if n_steps <= 0:
                 return
         t_before = sim.time
@@ -532,6 +542,9 @@ class BoltSimNode(Node):
     def _on_divergence(self, t_before):
         self.diverged = True
         self._window['diverged'] = True
+        if self._input is not None and self._input.live:
+            # Input is ignored until recovery; the next sample starts a new segment.
+            self._input_discarded += self._input.end_segment()
         if not self._divergence_logged:
             self._divergence_logged = True
             self.get_logger().error(

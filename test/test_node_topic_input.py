@@ -82,15 +82,20 @@ def _run_topic(ros_context, kind, axis):
     try:
         src = SinePublisher(h.probe, kind, axis)
         node = h.node
-        first = (src.t0 - node.start_stamp_ns) * 1e-9
 
         def reached():
-            return node._input.accepted and node._sim.time > first + node._input.offset + 1.0
+            first = node._input.segment_t0      # the first sample that arrived
+            return first is not None and node._sim.time > first + 1.0
         assert h.spin_until(reached, 15.0), (node._sim.time, node._input.accepted)
-        t_first = src.t0 + round(node._input.offset * 1e9)
+        assert node._input.segments == 1
+        t_first = node.start_stamp_ns + round(node._input.segment_t0 * 1e9)
+        v = values(h.last_status())
+        # The probe reads one message per executor cycle: let it catch up.
+        src.enabled = False
+        assert h.spin_until(lambda: h.clamp and stamp_ns(h.clamp[-1].header.stamp)
+                            >= t_first + 1.0e9, 15.0)
         force = np.array([m.wrench.force.z for m in h.clamp
                           if 0.5e9 < stamp_ns(m.header.stamp) - t_first <= 1.0e9])
-        v = values(h.last_status())
         assert v['input_state'] == 'live'
         assert int(v['input_dropped_non_finite']) == 0
         assert int(v['input_dropped_out_of_order']) == 0
