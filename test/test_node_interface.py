@@ -121,7 +121,7 @@ def test_default_level_warns_about_separation(ros_context):
         assert float(v['contact_fraction_base']) == 1.0
         assert int(v['transitions_thread']) > 0
         fractions = [float(v[k]) for k in ('stick_fraction_thread', 'slip_fraction_thread')]
-        assert abs(sum(fractions) - float(v['contact_fraction_thread'])) < 1e-9
+        assert abs(sum(fractions) - float(v['contact_fraction_thread'])) < 2e-6   # 6 decimals
     finally:
         h.close()
 
