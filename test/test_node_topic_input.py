@@ -171,3 +171,31 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         assert status is not None
     finally:
         h.close()
+
+
+def test_switching_excitation_at_runtime(ros_context):
+    h = Harness(ros_context, {'publish_rate': 200.0, 'diagnostics_rate': 5.0,
+                              'input_timeout': 0.1, 'publish_clock': False})
+    try:
+        node = h.node
+        assert h.spin_until(lambda: len(h.clamp) > 10, 8.0)
+        assert node._input_sub is None
+        result = h.set_params(excitation='topic')
+        assert result.successful, result.reason
+        assert h.spin_until(lambda: h.probe.count_subscribers('/base_accel') == 1, 5.0)
+        # No input: after input_timeout the base is held and time goes on.
+        status = h.wait_status(lambda s: values(s).get('input_state') == 'stale', 5.0)
+        assert status is not None and not node.diverged
+        n = len(h.clamp)
+        assert h.spin_until(lambda: len(h.clamp) > n + 10, 5.0)
+        result = h.set_params(excitation='sine')
+        assert result.successful, result.reason
+        assert node._input is None and node._input_sub is None
+        assert h.spin_until(lambda: h.probe.count_subscribers('/base_accel') == 0, 5.0)
+        n = len(h.clamp)
+        assert h.spin_until(lambda: len(h.clamp) > n + 20, 5.0)
+        assert not node.diverged
+        status = h.wait_status(lambda s: 'input_state' not in values(s), 5.0)
+        assert status is not None and status.level != b'\x02'
+    finally:
+        h.close()
