@@ -20,11 +20,12 @@ import sys
 import time
 
 import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import (InvalidParameterTypeException,
+                              InvalidParameterValueException)
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -244,7 +245,7 @@ class BoltSimNode(Node):
             candidate[p.name] = value
         try:
             validate(candidate)
-        except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
@@ -628,7 +629,8 @@ class BoltSimNode(Node):
         self._window = {
             'wall': time.perf_counter(), 'sim': self._sim.time,
             'counters': self._sim.counters.copy(), 'steps': 0, 'kernel_wall': 0.0,
-            'samples': 0, 'chunk_wall_max': 0.0, 'input_samples': 0, 'input_dropped': 0, 'input_limited': False,
+            'samples': 0, 'chunk_wall_max': 0.0, 'input_samples': 0, 'input_dropped': 0,
+            'input_limited': False,
             'paused': False, 'behind': False, 'stale': False, 'diverged': False,
         }
 
