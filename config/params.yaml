@@ -8,12 +8,12 @@ bolt_sim:
     v_min: 1.0e-4
     m_b: 0.0096
     m_c: 0.049
-    k_h: 2.025e7
-    k_i: 7.578e4
-    k_t: 2.80e7
-    c_h: 8.0e6
-    c_i: 1.80e4
-    c_t: 1.3e8
+    k_h: 2.025e+7
+    k_i: 7.578e+4
+    k_t: 2.80e+7
+    c_h: 8.0e+6
+    c_i: 1.80e+4
+    c_t: 1.3e+8
     mu_h: 0.2
     mu_t: 0.2
     mu_hs: 0.22
@@ -33,3 +33,10 @@ bolt_sim:
     input_type: accel_stamped
     input_axis: z
     input_timeout: 0.5
+    input_highpass: 5.0
+    status_period: 5.0
+    # Transcription choices (docs/model.md):
+    deflection_model: paper
+    thread_slip_coefficient: mu_t
+    initial_motion: rest
+    lower_flank_friction: true

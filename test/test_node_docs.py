@@ -30,3 +30,19 @@ def test_diagnostics_keys_are_documented():
     assert len(keys) > 30
     for key in keys:
         assert f'`{key}`' in text, key
+
+
+def test_params_file_holds_every_parameter_at_its_default():
+    import yaml
+    from bolt_vib_ros.core.parameters import PARAMETERS
+    path = os.path.join(os.path.dirname(DOC), '..', 'config', 'params.yaml')
+    with open(path) as fh:
+        values = yaml.safe_load(fh)['bolt_sim']['ros__parameters']
+    names = {spec.name for spec in sim_node.NODE_SPECS}
+    assert set(values) == names
+    for name, value in values.items():
+        default = PARAMETERS[name].default
+        if name == 'dt':
+            from bolt_vib_ros.core.simulate import DEFAULT_DT
+            default = DEFAULT_DT
+        assert value == default and type(value) is type(default), name
