@@ -25,6 +25,7 @@ import numpy as np
 
 from bolt_vib_ros.core import adaptive as ad
 from bolt_vib_ros.core.parameters import BoltParameters
+from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
 from bolt_vib_ros.core.simulate import (
     DEFAULT_ATOL, DEFAULT_DT, DEFAULT_METHOD, DEFAULT_RTOL, Simulator, simulate)
 
@@ -70,21 +71,6 @@ def kernel_figure(method, dt, cycles, repeats, preload=40.0, rtol=DEFAULT_RTOL,
                 rtf=sim_time / wall, sim_time_s=sim_time, steps=n_steps)
 
 
-def _rhs(params):
-    from bolt_vib_ros.core.model import bolt_forces
-    p = params.to_array()
-    w0, omega, accel = params.w0, params.omega, params.accel_amplitude
-
-    def f(t, s):
-        sn = np.sin(omega * t)
-        cs = np.cos(omega * t)
-        r = bolt_forces(p, s[0], s[1], s[2], s[3], s[4], s[5], w0 * sn, w0 * omega * cs,
-                        -accel * sn)
-        return np.array([s[3], s[4], s[5], r[0], r[1], r[2]])
-
-    return f
-
-
 def _warm_state(cycles=20):
     """State (t, s) of the 40 N row after ``cycles`` cycles of the fixed kernel."""
     sim = Simulator(BoltParameters(preload=40.0), DEFAULT_DT)
@@ -97,7 +83,7 @@ def scipy_figure(solver, window, repeats, rtol=1e-6, atol=1e-10):
     state after 20 cycles (contacts and friction switching active)."""
     from scipy.integrate import solve_ivp
     params = BoltParameters(preload=40.0)
-    f = _rhs(params)
+    f = bolt_rhs(params, jitted=True)
     t0, y0 = _warm_state()
     f(t0, y0)
     walls, steps = [], []
@@ -114,7 +100,6 @@ def scipy_figure(solver, window, repeats, rtol=1e-6, atol=1e-10):
 
 def python_figure(n_steps, repeats, dt=DEFAULT_DT):
     """Pure-Python fixed-step RK5 (core/reference.py) for ``n_steps`` steps."""
-    from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
     f = bolt_rhs(BoltParameters(preload=40.0))
     t0, y0 = _warm_state()
     walls = []

@@ -42,14 +42,16 @@ def rk_solve(f, t0, y0, h, n_steps, **tableau_kw):
     return y
 
 
-def bolt_rhs(params):
-    """Right-hand side ``f(t, s)`` of the bolt model with the sine base, pure Python.
+def bolt_rhs(params, jitted=False):
+    """Right-hand side ``f(t, s)`` of the bolt model with the sine base.
 
     :param params: :class:`~bolt_vib_ros.core.parameters.BoltParameters`.
+    :param jitted: call the compiled ``bolt_forces`` (for SciPy comparisons)
+        instead of its plain-Python source.
     :returns: callable on the state ``s = (x, y, z, x', y', z')``.
     """
     p = params.to_array()
-    forces = bolt_forces.py_func
+    forces = bolt_forces if jitted else bolt_forces.py_func
     w0, omega, accel = params.w0, params.omega, params.accel_amplitude
 
     def f(t, s):
