@@ -61,8 +61,22 @@ ACCEPTED = 0
 DROPPED_NONFINITE = 1
 DROPPED_OUT_OF_ORDER = 2
 DROPPED_DUPLICATE = 3
+DROPPED_OUT_OF_RANGE = 4
+DROPPED_STAMP_JUMP = 5
 DROP_REASONS = {DROPPED_NONFINITE: 'non-finite', DROPPED_OUT_OF_ORDER: 'out-of-order',
-                DROPPED_DUPLICATE: 'duplicate'}
+                DROPPED_DUPLICATE: 'duplicate', DROPPED_OUT_OF_RANGE: 'out-of-range',
+                DROPPED_STAMP_JUMP: 'stamp-jump'}
+
+#: Largest |acceleration| in m/s^2 a sample may have (5 times the upper end, 20000 m/s^2,
+#: of ``accel_amplitude`` in the parameter table); larger ones are dropped as out-of-range.
+MAX_ACCEL = 1.0e5
+#: Consecutive samples that agree on a jumped stamp clock (each more than the jump bound
+#: away from the open segment, at most that after the previous one) after which
+#: the segment is given up (:attr:`BaseInput.resync`) and the next sample starts anew.
+RESYNC_SAMPLES = 8
+#: Smallest stamp distance in s from the open segment that counts as a stamp jump (the
+#: jump bound is ``max(max_gap, MIN_JUMP)``, so slow inputs with a short timeout still pass).
+MIN_JUMP = 1.0
 
 # Filter state layout: q (m s), w = q' (m), w' = q'' (m/s).
 F_Q = 0
@@ -228,6 +242,10 @@ class BaseInput:
         self.anchors = 0        # segments re-anchored
         self.segments = 0
         self.segment_t0 = None  # simulated time of the first sample of the last segment
+        self.max_accel = MAX_ACCEL
+        self.resync = False     # the publisher's stamps jumped: end the segment
+        self._jump_last = None  # last stamp-jump sample (raw s) and how many agree
+        self._jump_count = 0
 
     def set_highpass(self, highpass):
         """Change the corner frequency in Hz (the state is kept)."""
@@ -258,11 +276,27 @@ class BaseInput:
         """
         if not (math.isfinite(stamp) and math.isfinite(accel)):
             return DROPPED_NONFINITE
+        if abs(accel) > self.max_accel:
+            return DROPPED_OUT_OF_RANGE
         if self.live and self.last_stamp is not None:
+            jump = max(self.max_gap, MIN_JUMP)
+            if abs(stamp - self.last_stamp) > jump:
+                # Far from the open segment: an outlier, or the publisher's clock jumped
+                # (restarted, a bag looped). Enough consistent ones end the segment.
+                if self._jump_last is not None and 0.0 < stamp - self._jump_last <= jump:
+                    self._jump_count += 1
+                else:
+                    self._jump_count = 1
+                self._jump_last = stamp
+                if self._jump_count >= RESYNC_SAMPLES:
+                    self.resync = True
+                return DROPPED_STAMP_JUMP
             if stamp == self.last_stamp:
                 return DROPPED_DUPLICATE
             if stamp < self.last_stamp:
                 return DROPPED_OUT_OF_ORDER
+        self._jump_last = None
+        self._jump_count = 0
         if not self.live:
             # A new segment: keep the stamp mapping unless the sample lies in the simulated
             # past or too far ahead of it.
@@ -317,6 +351,9 @@ class BaseInput:
         """
         discarded = self.buffered if self.started else self._n
         self.w_hold = self.w
+        self.resync = False
+        self._jump_last = None
+        self._jump_count = 0
         self.live = False
         self.started = False
         self._n = 0

@@ -15,8 +15,11 @@ drift-free integrator of :mod:`bolt_vib_ros.base_input`.
 Run with ``ros2 run bolt_vib_ros sim_node`` or ``python -m bolt_vib_ros.sim_node``.
 """
 
+import functools
 import math
+import struct
 import sys
+import threading
 import time
 
 import rclpy
@@ -26,6 +29,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -102,6 +106,50 @@ def _stamp(ns):
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
+_HEADER = struct.Struct('<iII')         # stamp.sec, stamp.nanosec, len(frame_id) + 1
+_VEC3 = struct.Struct('<3d')
+#: Offset of Imu.linear_acceleration after the header (orientation 4, orientation_covariance
+#: 9, angular_velocity 3, angular_velocity_covariance 9 doubles).
+_IMU_SKIP = 25 * 8
+_AXIS_INDEX = {'x': 0, 'y': 1, 'z': 2}
+
+
+def parse_input(data, msg_type, axis):
+    """Stamp (ns) and acceleration (m/s^2) of one serialized base_accel message.
+
+    The subscription takes messages raw (a Python message costs 27 us to build, the raw
+    take 3 us; at 10 kHz that is a quarter of a core): the two fields are read straight
+    from the little-endian CDR (XCDR1, 8-byte alignment of doubles, or XCDR2, 4-byte),
+    anything else goes through ``rclpy.serialization.deserialize_message``.
+    """
+    enc = data[:4]
+    align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
+    if align:
+        try:
+            sec, nanosec, n = _HEADER.unpack_from(data, 4)
+            off = 12 + n
+            off = (off + align - 1) // align * align
+            if msg_type is Imu:
+                off += _IMU_SKIP
+            vec = _VEC3.unpack_from(data, 4 + off)
+            return sec * 1_000_000_000 + nanosec, vec[_AXIS_INDEX[axis]]
+        except struct.error:
+            pass
+    msg = deserialize_message(data, msg_type)
+    vec = msg.linear_acceleration if msg_type is Imu else msg.accel.linear
+    stamp = msg.header.stamp
+    return stamp.sec * 1_000_000_000 + stamp.nanosec, getattr(vec, axis)
+
+
+def _locked(method):
+    """Run a callback under the node's state lock (see ``BoltSimNode._lock``)."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+    return wrapper
+
+
 def validate(values):
     """Check a complete parameter set.
 
@@ -122,6 +170,11 @@ class BoltSimNode(Node):
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
+        #: Guards the simulator and run state: every callback that reads or changes them
+        #: (tick, input, services, parameter callbacks, diagnostics) holds it, so a
+        #: multi-threaded executor, or set_parameters() from another thread, cannot
+        #: interleave with a chunk. Re-entrant: set_parameters() calls _on_set/_post_set.
+        self._lock = threading.RLock()
         self._coerce_overrides()
         for spec in NODE_SPECS:   # the one declaration loop
             self.declare_parameter(spec.name, _coerce(spec, spec.default), descriptor_for(spec))
@@ -228,6 +281,7 @@ class BoltSimNode(Node):
             out.append(p)
         return out
 
+    @_locked
     def _on_set(self, parameters):
         """Validate a change (type, range, model consistency and step stability)."""
         candidate = dict(self._values)
@@ -249,6 +303,7 @@ class BoltSimNode(Node):
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
+    @_locked
     def _post_set(self, parameters):
         """Apply an accepted change (called by rclpy after the values are stored)."""
         new = dict(self._values)
@@ -381,7 +436,7 @@ class BoltSimNode(Node):
         self._input_state = 'waiting'
         if self._input_sub is None:
             self._input_sub = self.create_subscription(
-                self._input_msg_type, 'base_accel', self._on_input, INPUT_QOS)
+                self._input_msg_type, 'base_accel', self._on_input, INPUT_QOS, raw=True)
 
     def _stop_input(self):
         if self._input_sub is not None:
@@ -390,6 +445,7 @@ class BoltSimNode(Node):
         self._input = None
         self._input_state = 'n/a'
 
+    @_locked
     def _on_input(self, msg):
         self._take_input(msg)
         self._drain_input()
@@ -421,13 +477,7 @@ class BoltSimNode(Node):
         if self.paused or self.diverged:
             self._input_ignored += 1
             return
-        if self._input_msg_type is Imu:
-            vec = msg.linear_acceleration
-        else:
-            vec = msg.accel.linear
-        axis = self._values['input_axis']
-        value = vec.z if axis == 'z' else (vec.x if axis == 'x' else vec.y)
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        stamp_ns, value = parse_input(msg, self._input_msg_type, self._values['input_axis'])
         code = inp.push((stamp_ns - self.start_stamp_ns) * 1e-9, value, self._sim.time)
         if code != ACCEPTED:
             reason = DROP_REASONS[code]
@@ -436,8 +486,22 @@ class BoltSimNode(Node):
             self.get_logger().warn(
                 f'dropped {reason} base_accel sample (stamp {stamp_ns} ns, value {value!r}); '
                 f'dropped so far: {self._input_drops}', throttle_duration_sec=5.0)
+            if inp.resync:
+                self._end_segment()
+                self.get_logger().warn(
+                    f'base_accel stamps jumped by more than {max(inp.max_gap, 1.0):g} s: '
+                    'holding the base, the next sample starts a new segment',
+                    throttle_duration_sec=5.0)
         else:
             self._window['input_samples'] += 1
+
+    def _end_segment(self):
+        """End the open input segment: hold the base still."""
+        inp = self._input
+        w_before, v_before = inp.w, inp.wd
+        self._input_discarded += inp.end_segment()
+        # The base stops: move the assembly with it (see _shift_assembly).
+        self._shift_assembly(inp.w - w_before, -v_before)
 
     def _input_steps(self, n_steps):
         """Limit a chunk by the input and build its base motion.
@@ -449,10 +513,7 @@ class BoltSimNode(Node):
         wall = time.perf_counter()
         silent = wall - self._last_rx_wall > self._values['input_timeout']
         if inp.live and silent:
-            w_before, v_before = inp.w, inp.wd
-            self._input_discarded += inp.end_segment()
-            # The base stops: move the assembly with it (see _shift_assembly).
-            self._shift_assembly(inp.w - w_before, -v_before)
+            self._end_segment()
             self.get_logger().warn(
                 f"base_accel silent for more than {self._values['input_timeout']:g} s: "
                 'holding the base still', throttle_duration_sec=5.0)
@@ -480,6 +541,7 @@ class BoltSimNode(Node):
 
     # ------------------------------------------------------------------ simulation
 
+    @_locked
     def _tick(self):
         """Advance one chunk, paced by the wall clock, and publish its samples."""
         started = time.perf_counter()
@@ -605,6 +667,7 @@ class BoltSimNode(Node):
 
     # ------------------------------------------------------------------ services
 
+    @_locked
     def _on_reset(self, request, response):
         self._reset_state('~/reset')
         response.success = True
@@ -612,6 +675,7 @@ class BoltSimNode(Node):
                             f'{self._sim.params.preload:g} N) at t = {self._sim.time:.6f} s')
         return response
 
+    @_locked
     def _on_pause(self, request, response):
         self.paused = bool(request.data)
         if not self.paused:
@@ -743,6 +807,7 @@ class BoltSimNode(Node):
                                 hardware_id=f"bolt_vib_ros/{self._values['frame_id']}",
                                 values=values)
 
+    @_locked
     def _publish_diagnostics(self):
         msg = DiagnosticArray()
         msg.header.stamp = self._sim_stamp()
@@ -751,6 +816,7 @@ class BoltSimNode(Node):
         self._pub_diag.publish(msg)
         self._last_status = msg.status[0]
 
+    @_locked
     def _log_status(self):
         sim = self._sim
         row = self._last_row
@@ -772,7 +838,7 @@ class BoltSimNode(Node):
 
 
 def main(args=None):
-    """Entry point of ``sim_node`` (Ctrl-C and SIGTERM exit 0)."""
+    """Entry point of ``sim_node`` (Ctrl-C and SIGTERM exit 0, also mid-callback)."""
     rclpy.init(args=args)
     node = None
     code = 0
@@ -784,6 +850,13 @@ def main(args=None):
     except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'invalid parameters: {exc}')
         code = 2
+    except Exception:
+        # SIGINT / SIGTERM shut the context down from rclpy's signal handler, which runs
+        # beside the Python thread: a callback that was publishing at that moment fails
+        # with "publisher's context is invalid" (RCLError). That is the shutdown, not a
+        # fault; anything raised while the context is still valid is.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

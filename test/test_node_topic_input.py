@@ -145,7 +145,8 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         src.pub.publish(src.message(last - 1_000_000, 1.0))
         assert h.spin_until(lambda: sum(node._input_drops.values()) >= 3, 3.0), \
             node._input_drops
-        assert node._input_drops == {'non-finite': 1, 'out-of-order': 1, 'duplicate': 1}
+        assert node._input_drops == {'non-finite': 1, 'out-of-order': 1, 'duplicate': 1,
+                                     'out-of-range': 0, 'stamp-jump': 0}
 
         # Silence: after input_timeout the base is held still and diagnostics warn.
         src.enabled = False
