@@ -263,6 +263,8 @@ def main(argv=None):
     if args.accuracy:
         methods = [('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
                    ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
+        if DEFAULT_METHOD != 'hybrid':
+            methods.insert(0, ('hybrid', dict(method='hybrid')))
         if DEFAULT_METHOD != 'fixed':
             methods.insert(0, ('default', dict()))
         rows = accuracy_table(methods)
@@ -290,6 +292,8 @@ def main(argv=None):
     kernels['default'] = kernel_figure(DEFAULT_METHOD, default_dt, cycles, repeats)
     kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
     kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
+    if DEFAULT_METHOD != 'hybrid':
+        kernels['hybrid'] = kernel_figure('hybrid', 1e-6, cycles, repeats)
     kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
                                         atol=args.atol)
     window = 2e-4 if args.smoke else 1e-3  # 0.1 / 0.5 cycle

@@ -39,7 +39,7 @@ def test_kernel_matches_reference_integrator():
     params = BoltParameters(preload=40.0)
     dt = 1e-6
     n = 300
-    sim = Simulator(params, dt)
+    sim = Simulator(params, dt, method='fixed')
     sim.advance(n)
     reference = rk_solve(bolt_rhs(params), 0.0, np.zeros(6), dt, n)
     np.testing.assert_allclose(sim.state[:6], reference, rtol=1e-9, atol=1e-15)
@@ -48,9 +48,9 @@ def test_kernel_matches_reference_integrator():
 
 def test_chunked_advance_equals_one_call():
     params = BoltParameters(preload=35.0)
-    one = Simulator(params)
+    one = Simulator(params, method='fixed')
     whole = one.advance(40000, decimation=100)
-    two = Simulator(params)
+    two = Simulator(params, method='fixed')
     parts = [two.advance(n, decimation=100) for n in (12345, 7655, 20000)]
     np.testing.assert_array_equal(one.state, two.state)
     np.testing.assert_array_equal(whole.samples, np.concatenate([p.samples for p in parts]))

@@ -43,7 +43,8 @@ X_K1 = 10          #: 10..15: derivative at the current state (first-same-as-las
 X_K1_VALID = 16    #: 1.0 while X_SIN, X_COS and X_K1 belong to the current state
 X_T_ORIGIN = 17    #: time of step index 0 in s (t = origin + index dt, no drift)
 X_STEP_INDEX = 18  #: steps since the origin
-N_STATE = 19
+X_REGIME = 19      #: switch regime of the model at the current state (bolt_forces)
+N_STATE = 20
 
 # Sample columns.
 S_T = 0
@@ -211,41 +212,62 @@ def _combine(s, h, a0, k0, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5):
 
 
 @njit(cache=True)
-def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, table_w, table_wd, table_wdd):
+def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, table_w, table_wd, table_wdd,
+             regime, stop_on_switch):
     """One Dormand-Prince step of size h from state tuple ``s`` at step n.
 
     :param k1: derivative at the step start (FSAL from the previous step).
     :param sn, cs, rot_c, rot_s: sine base motion, see :func:`_base`.
+    :param regime: switch regime of the model at the step start (``bolt_forces``).
+    :param stop_on_switch: give up (returning ``same = False`` and the start
+        state) as soon as a stage is in another regime.
     :returns: (new state, its derivative (the next ``k1``), auxiliary forces at
         the new state, local error estimate max_i |h sum_j e_j k_ji|, base
-        displacement w at the new state).
+        displacement w at the new state, whether every stage and the new state
+        are in ``regime``: the step did not cross a switch).
     """
     z = k1
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 1, n, table_w, table_wd, table_wdd)
-    k2 = _derivative(p, _combine(s, h, _A10, k1, 0.0, z, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
-                     w, wd, wdd)[0]
+    k2, r = _derivative(p, _combine(s, h, _A10, k1, 0.0, z, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
+                        w, wd, wdd)
+    same = r[12] == regime
+    if stop_on_switch and not same:
+        return s, k1, r, 0.0, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 2, n, table_w, table_wd, table_wdd)
-    k3 = _derivative(p, _combine(s, h, _A20, k1, _A21, k2, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
-                     w, wd, wdd)[0]
+    k3, r = _derivative(p, _combine(s, h, _A20, k1, _A21, k2, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
+                        w, wd, wdd)
+    same = same and r[12] == regime
+    if stop_on_switch and not same:
+        return s, k1, r, 0.0, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 3, n, table_w, table_wd, table_wdd)
-    k4 = _derivative(p, _combine(s, h, _A30, k1, _A31, k2, _A32, k3, 0.0, z, 0.0, z, 0.0, z),
-                     w, wd, wdd)[0]
+    k4, r = _derivative(p, _combine(s, h, _A30, k1, _A31, k2, _A32, k3, 0.0, z, 0.0, z,
+                                    0.0, z), w, wd, wdd)
+    same = same and r[12] == regime
+    if stop_on_switch and not same:
+        return s, k1, r, 0.0, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 4, n, table_w, table_wd, table_wdd)
-    k5 = _derivative(p, _combine(s, h, _A40, k1, _A41, k2, _A42, k3, _A43, k4, 0.0, z,
-                                 0.0, z), w, wd, wdd)[0]
+    k5, r = _derivative(p, _combine(s, h, _A40, k1, _A41, k2, _A42, k3, _A43, k4, 0.0, z,
+                                    0.0, z), w, wd, wdd)
+    same = same and r[12] == regime
+    if stop_on_switch and not same:
+        return s, k1, r, 0.0, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 5, n, table_w, table_wd, table_wdd)
-    k6 = _derivative(p, _combine(s, h, _A50, k1, _A51, k2, _A52, k3, _A53, k4, _A54, k5,
-                                 0.0, z), w, wd, wdd)[0]
+    k6, r = _derivative(p, _combine(s, h, _A50, k1, _A51, k2, _A52, k3, _A53, k4, _A54, k5,
+                                    0.0, z), w, wd, wdd)
+    same = same and r[12] == regime
+    if stop_on_switch and not same:
+        return s, k1, r, 0.0, w, False
     new = _combine(s, h, _B0, k1, _B1, k2, _B2, k3, _B3, k4, _B4, k5, _B5, k6)
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 6, n, table_w, table_wd, table_wdd)
     k7, aux = _derivative(p, new, w, wd, wdd)
+    same = same and aux[12] == regime
     err = 0.0
     for c in range(6):
         e = abs(h * (_E0 * k1[c] + _E1 * k2[c] + _E2 * k3[c] + _E3 * k4[c] + _E4 * k5[c]
                      + _E5 * k6[c] + _E6 * k7[c]))
         if e > err:
             err = e
-    return new, k7, aux, err, w
+    return new, k7, aux, err, w, same
 
 
 @njit(cache=True)
@@ -262,8 +284,148 @@ def reset_accumulators(cycle_acc):
 
 
 @njit(cache=True)
+def _physical(new, w, cb):
+    """Whether a new state is finite and the bolt and component are near the base."""
+    for c in range(6):
+        if not math.isfinite(new[c]):
+            return False
+    return (abs(new[1] - w * cb) <= MAX_RELATIVE_DISPLACEMENT
+            and abs(new[2] - w) <= MAX_RELATIVE_DISPLACEMENT
+            and abs(new[0]) <= MAX_TWIST_DISPLACEMENT)
+
+
+@njit(cache=True)
+def _record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux, s, w, t,
+            dt, period, decimation, weight):
+    """Book one step that ends at time t and stands for ``weight`` grid steps.
+
+    Updates the running counters and the open cycle (closing it when t reaches
+    its end), and writes a sample row when the decimation counter is due.
+    :returns: (n_samples, n_cycles) after the step.
+    """
+    clamp = aux[3]
+    thread_n = aux[4]
+    head_n = aux[5]
+    base_n = aux[6]
+    thread_mode = aux[9]
+    head_mode = aux[10]
+
+    # Running counters.
+    counters[K_STEPS] += weight
+    if thread_mode != 0:
+        counters[K_CONTACT_THREAD] += weight
+    elif counters[K_PREV_THREAD] != 0:
+        counters[K_SEPARATIONS_THREAD] += 1
+    if head_mode != 0:
+        counters[K_CONTACT_HEAD] += weight
+    elif counters[K_PREV_HEAD] != 0:
+        counters[K_SEPARATIONS_HEAD] += 1
+    base_contact = 1 if base_n > 0.0 else 0
+    if base_contact:
+        counters[K_CONTACT_BASE] += weight
+    elif counters[K_PREV_BASE] != 0:
+        counters[K_SEPARATIONS_BASE] += 1
+    if thread_mode == MODE_STICK:
+        counters[K_STICK_THREAD] += weight
+    elif thread_mode == MODE_SLIP:
+        counters[K_SLIP_THREAD] += weight
+    if head_mode == MODE_STICK:
+        counters[K_STICK_HEAD] += weight
+    elif head_mode == MODE_SLIP:
+        counters[K_SLIP_HEAD] += weight
+    if aux[11] > 0.0:
+        counters[K_LOWER_FLANK] += weight
+    if ((thread_mode == MODE_STICK and counters[K_PREV_THREAD] == MODE_SLIP)
+            or (thread_mode == MODE_SLIP and counters[K_PREV_THREAD] == MODE_STICK)):
+        counters[K_TRANSITIONS_THREAD] += 1
+    if ((head_mode == MODE_STICK and counters[K_PREV_HEAD] == MODE_SLIP)
+            or (head_mode == MODE_SLIP and counters[K_PREV_HEAD] == MODE_STICK)):
+        counters[K_TRANSITIONS_HEAD] += 1
+    counters[K_PREV_THREAD] = int(thread_mode)
+    counters[K_PREV_HEAD] = int(head_mode)
+    counters[K_PREV_BASE] = base_contact
+
+    # Open-cycle statistics.
+    u = float(weight)
+    cycle_acc[A_N] += u
+    cycle_acc[A_SUM_CLAMP] += u * clamp
+    cycle_acc[A_SUM_X] += u * s[0]
+    if clamp < cycle_acc[A_MIN_CLAMP]:
+        cycle_acc[A_MIN_CLAMP] = clamp
+    if clamp > cycle_acc[A_MAX_CLAMP]:
+        cycle_acc[A_MAX_CLAMP] = clamp
+    if abs(thread_n) < cycle_acc[A_MIN_THREAD_N]:
+        cycle_acc[A_MIN_THREAD_N] = abs(thread_n)
+    if head_n < cycle_acc[A_MIN_HEAD_N]:
+        cycle_acc[A_MIN_HEAD_N] = head_n
+    if base_n < cycle_acc[A_MIN_BASE_N]:
+        cycle_acc[A_MIN_BASE_N] = base_n
+    if thread_mode != 0:
+        cycle_acc[A_CONTACT_THREAD] += u
+    if head_mode != 0:
+        cycle_acc[A_CONTACT_HEAD] += u
+    if base_contact:
+        cycle_acc[A_CONTACT_BASE] += u
+    if thread_mode == MODE_STICK:
+        cycle_acc[A_STICK_THREAD] += u
+    elif thread_mode == MODE_SLIP:
+        cycle_acc[A_SLIP_THREAD] += u
+    if head_mode == MODE_STICK:
+        cycle_acc[A_STICK_HEAD] += u
+    elif head_mode == MODE_SLIP:
+        cycle_acc[A_SLIP_HEAD] += u
+    if t >= state[X_CYCLE_T0] + period - 0.5 * dt:
+        nn = cycle_acc[A_N]
+        row = cycles[n_cycles]
+        row[Y_INDEX] = cycle_acc[A_INDEX]
+        row[Y_T_END] = t
+        row[Y_MEAN_CLAMP] = cycle_acc[A_SUM_CLAMP] / nn
+        row[Y_MIN_CLAMP] = cycle_acc[A_MIN_CLAMP]
+        row[Y_MAX_CLAMP] = cycle_acc[A_MAX_CLAMP]
+        row[Y_END_CLAMP] = clamp
+        row[Y_MEAN_X] = cycle_acc[A_SUM_X] / nn
+        row[Y_MIN_THREAD_N] = cycle_acc[A_MIN_THREAD_N]
+        row[Y_MIN_HEAD_N] = cycle_acc[A_MIN_HEAD_N]
+        row[Y_MIN_BASE_N] = cycle_acc[A_MIN_BASE_N]
+        row[Y_CONTACT_THREAD] = cycle_acc[A_CONTACT_THREAD] / nn
+        row[Y_CONTACT_HEAD] = cycle_acc[A_CONTACT_HEAD] / nn
+        row[Y_CONTACT_BASE] = cycle_acc[A_CONTACT_BASE] / nn
+        row[Y_STICK_THREAD] = cycle_acc[A_STICK_THREAD] / nn
+        row[Y_SLIP_THREAD] = cycle_acc[A_SLIP_THREAD] / nn
+        row[Y_STICK_HEAD] = cycle_acc[A_STICK_HEAD] / nn
+        row[Y_SLIP_HEAD] = cycle_acc[A_SLIP_HEAD] / nn
+        n_cycles += 1
+        cycle_acc[A_INDEX] += 1.0
+        reset_accumulators(cycle_acc)
+        state[X_CYCLE_T0] += period
+
+    # Decimated samples.
+    if decimation > 0:
+        counters[K_DECIM] += weight
+        if counters[K_DECIM] >= decimation:
+            counters[K_DECIM] = 0
+            row = samples[n_samples]
+            row[S_T] = t
+            row[S_CLAMP] = clamp
+            row[S_X] = s[0]
+            row[S_XD] = s[3]
+            row[S_Y] = s[1]
+            row[S_Z] = s[2]
+            row[S_W] = w
+            row[S_THREAD_N] = thread_n
+            row[S_HEAD_N] = head_n
+            row[S_BASE_N] = base_n
+            row[S_THREAD_F] = aux[7]
+            row[S_HEAD_F] = aux[8]
+            row[S_THREAD_MODE] = thread_mode
+            row[S_HEAD_MODE] = head_mode
+            n_samples += 1
+    return n_samples, n_cycles
+
+
+@njit(cache=True)
 def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table_wd,
-            table_wdd, counters, cycle_acc, samples, cycles):
+            table_wdd, counters, cycle_acc, samples, cycles, coarse=1):
     """Integrate ``n_steps`` steps of size ``dt`` in place.
 
     :param state: float64 (N_STATE,), updated in place.
@@ -279,181 +441,107 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     :param cycle_acc: (N_CYCLE_ACC,), open-cycle accumulators, updated.
     :param samples: (capacity >= n_steps // decimation + 1, N_SAMPLE) output.
     :param cycles: (capacity >= n_steps * dt / period + 2, N_CYCLE) output.
-    :returns: (steps done, sample rows written, cycle rows written, status).
-        On ``STATUS_DIVERGED`` the state is left at the last finite, physical
-        step.
+    :param coarse: 1 for the plain fixed step. With ``coarse > 1`` (a power of
+        two; sine base only) the kernel first tries one step of ``coarse dt`` on
+        its own grid and keeps it if no stage crossed a switch of the model
+        (``regime`` unchanged); otherwise it discards it and takes the
+        ``coarse`` plain steps of ``dt`` (docs/speed.md).
+    :returns: (steps done, sample rows written, cycle rows written, status),
+        counting in steps of ``dt``. On ``STATUS_DIVERGED`` the state is left at
+        the last finite, physical step.
     """
     s = (state[0], state[1], state[2], state[3], state[4], state[5])
     t0 = state[X_T]
     omega = p[P_OMEGA]
-    rot_c = np.empty(7)
-    rot_s = np.empty(7)
-    for i in range(7):
-        rot_c[i] = math.cos(omega * _C[i] * dt)
-        rot_s[i] = math.sin(omega * _C[i] * dt)
+    # Steps dt and (hybrid) dt * 2^top; rotations by omega c_i h for each level.
+    top = 0
+    if coarse > 1 and base_mode == BASE_SINE:
+        while (1 << (top + 1)) <= coarse:
+            top += 1
+    rot_c = np.empty((top + 1, 7))
+    rot_s = np.empty((top + 1, 7))
+    for level in range(top + 1):
+        for i in range(7):
+            rot_c[level, i] = math.cos(omega * _C[i] * dt * (1 << level))
+            rot_s[level, i] = math.sin(omega * _C[i] * dt * (1 << level))
     if state[X_K1_VALID] == 0.0 or base_mode != BASE_SINE:
         if state[X_K1_VALID] == 0.0:
             state[X_T_ORIGIN] = t0
             state[X_STEP_INDEX] = 0.0
         sn = math.sin(omega * t0)
         cs = math.cos(omega * t0)
-        w, wd, wdd = _base(base_mode, p, sn, cs, rot_c, rot_s, 0, 0, table_w, table_wd,
+        w, wd, wdd = _base(base_mode, p, sn, cs, rot_c[0], rot_s[0], 0, 0, table_w, table_wd,
                            table_wdd)
-        k1 = _derivative(p, s, w, wd, wdd)[0]
+        k1, aux0 = _derivative(p, s, w, wd, wdd)
+        regime = aux0[12]
     else:
         sn = state[X_SIN]
         cs = state[X_COS]
         k1 = (state[X_K1], state[X_K1 + 1], state[X_K1 + 2], state[X_K1 + 3],
               state[X_K1 + 4], state[X_K1 + 5])
+        regime = int(state[X_REGIME])
     origin = state[X_T_ORIGIN]
     index = int(state[X_STEP_INDEX])
     n_samples = 0
     n_cycles = 0
     status = STATUS_OK
     cb = p[P_COS_B]
-    steps = 0
+    size_coarse = 1 << top
+    n = 0
     t = t0
-    for n in range(n_steps):
-        new, k7, aux, err, w = _dp_step(p, s, k1, dt, base_mode, sn, cs, rot_c, rot_s, n,
-                                        table_w, table_wd, table_wdd)
-        ok = True
-        for c in range(6):
-            if not math.isfinite(new[c]):
-                ok = False
-        if (abs(new[1] - w * cb) > MAX_RELATIVE_DISPLACEMENT
-                or abs(new[2] - w) > MAX_RELATIVE_DISPLACEMENT
-                or abs(new[0]) > MAX_TWIST_DISPLACEMENT):
-            ok = False
-        if not ok:
+    while n < n_steps:
+        # A coarse step where it fits the grid, the chunk, the next sample and
+        # the cycle end; it is kept only if no stage crossed a switch.
+        trials = 1
+        if (top > 0 and index % size_coarse == 0 and n + size_coarse <= n_steps
+                and (decimation == 0 or counters[K_DECIM] + size_coarse <= decimation)
+                and origin + (index + size_coarse) * dt
+                <= state[X_CYCLE_T0] + period + 0.5 * dt):
+            new, k7, aux, err, w, same = _dp_step(p, s, k1, dt * size_coarse, base_mode, sn,
+                                                  cs, rot_c[top], rot_s[top], n, table_w,
+                                                  table_wd, table_wdd, regime, True)
+            if same and _physical(new, w, cb):
+                s = new
+                k1 = k7
+                n += size_coarse
+                index += size_coarse
+                t = origin + index * dt
+                if index // RESYNC_STEPS != (index - size_coarse) // RESYNC_STEPS:
+                    sn = math.sin(omega * t)
+                    cs = math.cos(omega * t)
+                else:
+                    sn, cs = (sn * rot_c[top, 6] + cs * rot_s[top, 6],
+                              cs * rot_c[top, 6] - sn * rot_s[top, 6])
+                n_samples, n_cycles = _record(state, counters, cycle_acc, samples, cycles,
+                                              n_samples, n_cycles, aux, s, w, t, dt, period,
+                                              decimation, size_coarse)
+                continue
+            trials = size_coarse      # a switch inside: take the plain steps instead
+        diverged = False
+        for _ in range(trials):
+            new, k7, aux, err, w, same = _dp_step(p, s, k1, dt, base_mode, sn, cs, rot_c[0],
+                                                  rot_s[0], n, table_w, table_wd, table_wdd,
+                                                  regime, False)
+            if not _physical(new, w, cb):
+                diverged = True
+                break
+            s = new
+            k1 = k7
+            regime = aux[12]
+            n += 1
+            index += 1
+            t = origin + index * dt
+            if index % RESYNC_STEPS == 0:
+                sn = math.sin(omega * t)
+                cs = math.cos(omega * t)
+            else:
+                sn, cs = sn * rot_c[0, 6] + cs * rot_s[0, 6], cs * rot_c[0, 6] - sn * rot_s[0, 6]
+            n_samples, n_cycles = _record(state, counters, cycle_acc, samples, cycles,
+                                          n_samples, n_cycles, aux, s, w, t, dt, period,
+                                          decimation, 1)
+        if diverged:
             status = STATUS_DIVERGED
             break
-        s = new
-        k1 = k7
-        steps += 1
-        index += 1
-        t = origin + index * dt
-        if index % RESYNC_STEPS == 0:
-            sn = math.sin(omega * t)
-            cs = math.cos(omega * t)
-        else:
-            sn, cs = sn * rot_c[6] + cs * rot_s[6], cs * rot_c[6] - sn * rot_s[6]
-
-        clamp = aux[3]
-        thread_n = aux[4]
-        head_n = aux[5]
-        base_n = aux[6]
-        thread_mode = aux[9]
-        head_mode = aux[10]
-
-        # Running counters.
-        counters[K_STEPS] += 1
-        if thread_mode != 0:
-            counters[K_CONTACT_THREAD] += 1
-        elif counters[K_PREV_THREAD] != 0:
-            counters[K_SEPARATIONS_THREAD] += 1
-        if head_mode != 0:
-            counters[K_CONTACT_HEAD] += 1
-        elif counters[K_PREV_HEAD] != 0:
-            counters[K_SEPARATIONS_HEAD] += 1
-        base_contact = 1 if base_n > 0.0 else 0
-        if base_contact:
-            counters[K_CONTACT_BASE] += 1
-        elif counters[K_PREV_BASE] != 0:
-            counters[K_SEPARATIONS_BASE] += 1
-        if thread_mode == MODE_STICK:
-            counters[K_STICK_THREAD] += 1
-        elif thread_mode == MODE_SLIP:
-            counters[K_SLIP_THREAD] += 1
-        if head_mode == MODE_STICK:
-            counters[K_STICK_HEAD] += 1
-        elif head_mode == MODE_SLIP:
-            counters[K_SLIP_HEAD] += 1
-        if aux[11] > 0.0:
-            counters[K_LOWER_FLANK] += 1
-        if ((thread_mode == MODE_STICK and counters[K_PREV_THREAD] == MODE_SLIP)
-                or (thread_mode == MODE_SLIP and counters[K_PREV_THREAD] == MODE_STICK)):
-            counters[K_TRANSITIONS_THREAD] += 1
-        if ((head_mode == MODE_STICK and counters[K_PREV_HEAD] == MODE_SLIP)
-                or (head_mode == MODE_SLIP and counters[K_PREV_HEAD] == MODE_STICK)):
-            counters[K_TRANSITIONS_HEAD] += 1
-        counters[K_PREV_THREAD] = int(thread_mode)
-        counters[K_PREV_HEAD] = int(head_mode)
-        counters[K_PREV_BASE] = base_contact
-
-        # Open-cycle statistics.
-        cycle_acc[A_N] += 1.0
-        cycle_acc[A_SUM_CLAMP] += clamp
-        cycle_acc[A_SUM_X] += s[0]
-        if clamp < cycle_acc[A_MIN_CLAMP]:
-            cycle_acc[A_MIN_CLAMP] = clamp
-        if clamp > cycle_acc[A_MAX_CLAMP]:
-            cycle_acc[A_MAX_CLAMP] = clamp
-        if abs(thread_n) < cycle_acc[A_MIN_THREAD_N]:
-            cycle_acc[A_MIN_THREAD_N] = abs(thread_n)
-        if head_n < cycle_acc[A_MIN_HEAD_N]:
-            cycle_acc[A_MIN_HEAD_N] = head_n
-        if base_n < cycle_acc[A_MIN_BASE_N]:
-            cycle_acc[A_MIN_BASE_N] = base_n
-        if thread_mode != 0:
-            cycle_acc[A_CONTACT_THREAD] += 1.0
-        if head_mode != 0:
-            cycle_acc[A_CONTACT_HEAD] += 1.0
-        if base_contact:
-            cycle_acc[A_CONTACT_BASE] += 1.0
-        if thread_mode == MODE_STICK:
-            cycle_acc[A_STICK_THREAD] += 1.0
-        elif thread_mode == MODE_SLIP:
-            cycle_acc[A_SLIP_THREAD] += 1.0
-        if head_mode == MODE_STICK:
-            cycle_acc[A_STICK_HEAD] += 1.0
-        elif head_mode == MODE_SLIP:
-            cycle_acc[A_SLIP_HEAD] += 1.0
-        if t >= state[X_CYCLE_T0] + period - 0.5 * dt:
-            nn = cycle_acc[A_N]
-            row = cycles[n_cycles]
-            row[Y_INDEX] = cycle_acc[A_INDEX]
-            row[Y_T_END] = t
-            row[Y_MEAN_CLAMP] = cycle_acc[A_SUM_CLAMP] / nn
-            row[Y_MIN_CLAMP] = cycle_acc[A_MIN_CLAMP]
-            row[Y_MAX_CLAMP] = cycle_acc[A_MAX_CLAMP]
-            row[Y_END_CLAMP] = clamp
-            row[Y_MEAN_X] = cycle_acc[A_SUM_X] / nn
-            row[Y_MIN_THREAD_N] = cycle_acc[A_MIN_THREAD_N]
-            row[Y_MIN_HEAD_N] = cycle_acc[A_MIN_HEAD_N]
-            row[Y_MIN_BASE_N] = cycle_acc[A_MIN_BASE_N]
-            row[Y_CONTACT_THREAD] = cycle_acc[A_CONTACT_THREAD] / nn
-            row[Y_CONTACT_HEAD] = cycle_acc[A_CONTACT_HEAD] / nn
-            row[Y_CONTACT_BASE] = cycle_acc[A_CONTACT_BASE] / nn
-            row[Y_STICK_THREAD] = cycle_acc[A_STICK_THREAD] / nn
-            row[Y_SLIP_THREAD] = cycle_acc[A_SLIP_THREAD] / nn
-            row[Y_STICK_HEAD] = cycle_acc[A_STICK_HEAD] / nn
-            row[Y_SLIP_HEAD] = cycle_acc[A_SLIP_HEAD] / nn
-            n_cycles += 1
-            cycle_acc[A_INDEX] += 1.0
-            reset_accumulators(cycle_acc)
-            state[X_CYCLE_T0] += period
-
-        # Decimated samples.
-        if decimation > 0:
-            counters[K_DECIM] += 1
-            if counters[K_DECIM] >= decimation:
-                counters[K_DECIM] = 0
-                row = samples[n_samples]
-                row[S_T] = t
-                row[S_CLAMP] = clamp
-                row[S_X] = s[0]
-                row[S_XD] = s[3]
-                row[S_Y] = s[1]
-                row[S_Z] = s[2]
-                row[S_W] = w
-                row[S_THREAD_N] = thread_n
-                row[S_HEAD_N] = head_n
-                row[S_BASE_N] = base_n
-                row[S_THREAD_F] = aux[7]
-                row[S_HEAD_F] = aux[8]
-                row[S_THREAD_MODE] = thread_mode
-                row[S_HEAD_MODE] = head_mode
-                n_samples += 1
     for c in range(6):
         state[c] = s[c]
         state[X_K1 + c] = k1[c]
@@ -461,5 +549,6 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     state[X_SIN] = sn
     state[X_COS] = cs
     state[X_STEP_INDEX] = index
+    state[X_REGIME] = regime
     state[X_K1_VALID] = 1.0
-    return steps, n_samples, n_cycles, status
+    return n, n_samples, n_cycles, status

@@ -93,10 +93,13 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     :param w, wd, wdd: base displacement (m), velocity (m/s), acceleration (m/s^2).
     :returns: tuple ``(xdd, ydd, zdd, clamp_force, thread_normal_force,
         head_normal_force, base_normal_force, thread_friction_force,
-        head_friction_force, thread_mode, head_mode, lower_flank)``:
+        head_friction_force, thread_mode, head_mode, lower_flank, regime)``:
         accelerations in m/s^2; forces in N (thread normal force signed, positive
         on the upper flank, eq 6, negative on the lower flank); modes
-        ``MODE_OPEN/STICK/SLIP``; ``lower_flank`` 1.0 while the lower flank touches.
+        ``MODE_OPEN/STICK/SLIP``; ``lower_flank`` 1.0 while the lower flank touches;
+        ``regime`` an int with one bit per switch of the model (dead zones,
+        breakaway limits, slip directions, contacts): the right-hand side is
+        smooth as long as it does not change.
     """
     m_b = p[P_M_B]
     m_c = p[P_M_C]
@@ -183,5 +186,18 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     else:
         head_mode = MODE_SLIP
     lower_flank = 1.0 if lower > 0.0 else 0.0
+    # Which branch of every switch the state is on (bit set = first alternative):
+    # dead zones, breakaway limits, slip directions, and each contact force positive.
+    regime = ((1 if thread_dead else 0)
+              | (2 if head_dead else 0)
+              | (4 if thread_friction == thread_limit or thread_friction == -thread_limit
+                 else 0)
+              | (8 if head_friction == head_limit or head_friction == -head_limit else 0)
+              | (16 if thread_vel > 0.0 else 0)
+              | (32 if head_vel > 0.0 else 0)
+              | (64 if upper > 0.0 else 0)
+              | (128 if lower > 0.0 else 0)
+              | (256 if head_normal > 0.0 else 0)
+              | (512 if base_normal > 0.0 else 0))
     return (xdd, ydd, zdd, clamp_force, thread_normal, head_normal, base_normal,
-            thread_friction, head_friction, thread_mode, head_mode, lower_flank)
+            thread_friction, head_friction, thread_mode, head_mode, lower_flank, regime)

@@ -28,12 +28,16 @@ DEFAULT_DT = 1.0e-6
 #: Integration methods: ``'fixed'`` (fixed-step RK5, :mod:`.integrator`, the
 #: reference) and ``'adaptive'`` (Dormand-Prince 5(4) with switch location,
 #: :mod:`.adaptive`; ``dt`` is then only the sample/statistics grid).
-METHODS = ('fixed', 'adaptive')
+#: ``'hybrid'`` is the fixed step that takes ``coarse`` steps at once while no
+#: switch of the model is crossed (:func:`.integrator.advance`, docs/speed.md).
+METHODS = ('fixed', 'adaptive', 'hybrid')
 DEFAULT_METHOD = 'fixed'
 #: Default tolerances of the adaptive method (docs/speed.md).
 DEFAULT_RTOL = 1.0e-3
 DEFAULT_ATOL = 1.0e-7
 DEFAULT_H_EVENT = 0.0
+#: Steps of dt merged into one by the hybrid method where the model is smooth.
+DEFAULT_COARSE = 8
 
 
 @dataclass
@@ -59,12 +63,13 @@ class Simulator:
     :param dt: integration step in s (validated against the stability bound).
     :param t0: simulated start time in s.
     :param method: ``'fixed'`` or ``'adaptive'`` (see ``METHODS``).
+    :param coarse: steps merged by the hybrid method
     :param rtol, atol, h_event: tolerances of the adaptive method
         (:func:`bolt_vib_ros.core.adaptive.advance`).
     """
 
     def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None, rtol=DEFAULT_RTOL,
-                 atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT):
+                 atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT, coarse=DEFAULT_COARSE):
         method = DEFAULT_METHOD if method is None else method
         if method not in METHODS:
             raise ParameterError(f'method must be one of {METHODS}, not {method!r}')
@@ -72,6 +77,9 @@ class Simulator:
         self.rtol = float(rtol)
         self.atol = float(atol)
         self.h_event = float(h_event)
+        if int(coarse) < 1:
+            raise ParameterError(f'coarse must be a positive integer, not {coarse!r}')
+        self.coarse = int(coarse)
         self.astate = np.zeros(ad.N_ASTATE)
         self.params = params if params is not None else BoltParameters()
         if not isinstance(self.params, BoltParameters):
@@ -195,7 +203,8 @@ class Simulator:
         else:
             steps, ns, nc, status = ig.advance(
                 self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
-                self.counters, self.cycle_acc, samples, cycles)
+                self.counters, self.cycle_acc, samples, cycles,
+                self.coarse if self.method == 'hybrid' else 1)
         self.diverged = status == ig.STATUS_DIVERGED
         return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
 
@@ -229,7 +238,8 @@ class SimulationResult:
 
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
              progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None,
-             method=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT):
+             method=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT,
+             coarse=DEFAULT_COARSE):
     """Integrate from the pre-loaded state for a number of excitation cycles.
 
     :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
@@ -242,12 +252,13 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     :param stop_when_settled: stop early once the steady state is detected
         (after ``min_cycles``, once it has held for a quarter of the cycles it
         took to reach it and at least 1,000 cycles).
-    :param method, rtol, atol, h_event: integration method, see :class:`Simulator`
+    :param method, rtol, atol, h_event, coarse: integration method, see :class:`Simulator`
         (with ``'adaptive'``, ``dt`` is the sample and statistics grid).
     :returns: :class:`SimulationResult`.
     """
     params = params if params is not None else BoltParameters()
-    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, h_event=h_event)
+    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, h_event=h_event,
+                    coarse=coarse)
     steps_per_cycle = params.period / sim.dt
     decimation = 0
     if sample_rate > 0:

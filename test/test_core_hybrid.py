@@ -1,0 +1,67 @@
+"""The hybrid step (coarse steps where the model is smooth) against the fixed reference."""
+
+import numpy as np
+import pytest
+
+from bolt_vib_ros.core import BoltParameters, Simulator, simulate
+from bolt_vib_ros.core import integrator as ig
+
+
+def test_hybrid_matches_fixed_reference_on_a_table1_row():
+    params = BoltParameters(preload=40.0)
+    fixed = simulate(params, cycles=2000, method='fixed')
+    hybrid = simulate(params, cycles=2000, method='hybrid')
+    assert hybrid.steady.settled
+    assert abs(hybrid.steady.clamp_force - fixed.steady.clamp_force) < 0.1
+
+
+def test_hybrid_takes_coarse_steps_where_smooth_and_keeps_statics():
+    params = BoltParameters(preload=30.0, accel_amplitude=0.0)
+    sim = Simulator(params, method='hybrid', coarse=8)
+    chunk = sim.advance(400000, decimation=1000)
+    np.testing.assert_allclose(chunk.samples[:, ig.S_CLAMP], 30.0, atol=1e-6)
+    assert sim.counters[ig.K_STEPS] == 400000
+    assert np.all(chunk.cycles[:, ig.Y_STICK_THREAD] == 1.0)
+
+
+def test_hybrid_grid_samples_cycles_and_chunks():
+    params = BoltParameters(preload=20.0)
+    one = Simulator(params, method='hybrid')
+    whole = one.advance(80000, decimation=100)
+    two = Simulator(params, method='hybrid')
+    parts = [two.advance(n, decimation=100) for n in (16000, 24000, 40000)]
+    np.testing.assert_array_equal(whole.samples, np.concatenate([p.samples for p in parts]))
+    np.testing.assert_array_equal(one.state, two.state)
+    np.testing.assert_allclose(np.diff(whole.samples[:, ig.S_T]), 1e-4, rtol=1e-9)
+    assert whole.cycles.shape[0] == 40
+    np.testing.assert_allclose(whole.cycles[:, ig.Y_T_END], np.arange(1, 41) * 2e-3)
+    assert one.counters[ig.K_STEPS] == 80000
+
+
+def test_hybrid_with_unit_coarse_is_the_fixed_step():
+    params = BoltParameters(preload=45.0)
+    a = Simulator(params, method='fixed')
+    b = Simulator(params, method='hybrid', coarse=1)
+    a.advance(30000)
+    b.advance(30000)
+    np.testing.assert_array_equal(a.state, b.state)
+
+
+def test_hybrid_falls_back_to_fixed_with_a_table_base():
+    params = BoltParameters(preload=40.0)
+    n = 4000
+    t = np.arange(n + 1) * 1e-6
+    base = (params.w0 * np.sin(params.omega * t),
+            params.w0 * params.omega * np.cos(params.omega * t),
+            -params.accel_amplitude * np.sin(params.omega * t))
+    a = Simulator(params, method='fixed')
+    b = Simulator(params, method='hybrid')
+    a.advance(n, base=base)
+    b.advance(n, base=base)
+    np.testing.assert_array_equal(a.state, b.state)
+
+
+def test_bad_coarse_is_rejected():
+    from bolt_vib_ros.core import ParameterError
+    with pytest.raises(ParameterError, match='coarse'):
+        Simulator(BoltParameters(), method='hybrid', coarse=0)
