@@ -169,12 +169,13 @@ class BoltSimNode(Node):
     """The virtual bolt node (see the module docstring and ``docs/node.md``)."""
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
-        super().__init__(node_name, **kwargs)
         #: Guards the simulator and run state: every callback that reads or changes them
-        #: (tick, input, services, parameter callbacks, diagnostics) holds it, so a
-        #: multi-threaded executor, or set_parameters() from another thread, cannot
-        #: interleave with a chunk. Re-entrant: set_parameters() calls _on_set/_post_set.
+        #: (tick, input, services, diagnostics) and the whole of set_parameters (validation,
+        #: store, apply) hold it, so a multi-threaded executor, or set_parameters() from
+        #: another thread, cannot interleave with a chunk or with another change.
+        #: Re-entrant: set_parameters() calls _on_set and _post_set.
         self._lock = threading.RLock()
+        super().__init__(node_name, **kwargs)
         self._coerce_overrides()
         for spec in NODE_SPECS:   # the one declaration loop
             self.declare_parameter(spec.name, _coerce(spec, spec.default), descriptor_for(spec))
@@ -270,6 +271,16 @@ class BoltSimNode(Node):
             if spec is not None and param.type_ == Parameter.Type.INTEGER \
                     and type(spec.default) is float:
                 overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(param.value))
+
+    def set_parameters(self, parameter_list):
+        """rclpy's set_parameters under the state lock (validate, store, apply as one)."""
+        with self._lock:
+            return super().set_parameters(parameter_list)
+
+    def set_parameters_atomically(self, parameter_list):
+        """rclpy's set_parameters_atomically under the state lock."""
+        with self._lock:
+            return super().set_parameters_atomically(parameter_list)
 
     def _pre_set(self, parameters):
         out = []
