@@ -225,7 +225,7 @@ def test_parameter_fuzzing_through_set_parameters(ros_context):
     names = [s.name for s in NODE_SPECS]
     outcomes = {'accepted': 0, 'rejected': 0}
 
-    @settings(max_examples=40, deadline=None, derandomize=True,
+    @settings(max_examples=100, deadline=None, derandomize=True,
               suppress_health_check=list(HealthCheck))
     @given(st.data())
     def check(data):
@@ -261,6 +261,7 @@ def test_parameter_fuzzing_through_set_parameters(ros_context):
     try:
         assert h.spin_until(lambda: h.node._sim.time > 0.01, 8.0)
         check()
+        print(f'parameter fuzzing: {outcomes}')
         assert outcomes['accepted'] >= 5 and outcomes['rejected'] >= 5, outcomes
         assert not h.node.diverged
     finally:
@@ -356,6 +357,7 @@ def test_reset_and_parameters_during_ticks_multithreaded(ros_context):
         probe_exec.shutdown()
         node.destroy_node()
         probe.destroy_node()
+    print(f'hammering for 3 s: {calls}, {len(got)} clamp_force samples')
     assert not errors, errors
     assert calls['service_reset'] > 20 and calls['direct_set'] > 100, calls
     assert np.isfinite(node._sim.state).all() and not node.diverged
@@ -418,12 +420,23 @@ def test_signal_while_streaming_topic_input(ros_context, tmp_path, sig):
                     proc.kill()
                     proc.wait()
             text = err.read_text()
+            print(f'{sig!r} after {delay} s of streaming: exit {code} in {took:.2f} s')
             assert code == 0, text
             assert 'Traceback' not in text, text
             assert took < 2.0
     finally:
         executor.shutdown()
         probe.destroy_node()
+
+
+@pytest.mark.parametrize('override', ['preload:=-1.0', 'dt:=5.0e-5', 'excitation:=noise',
+                                      'preload:=.nan'])
+def test_invalid_parameters_at_start_exit_2(tmp_path, override):
+    proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.sim_node', '--ros-args', '-p',
+                           override], cwd=REPO, env=_env(), capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert 'invalid parameters' in proc.stderr and 'Traceback' not in proc.stderr, proc.stderr
 
 
 # ---------------------------------------------------------------------- load (slow)
