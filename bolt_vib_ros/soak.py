@@ -321,8 +321,8 @@ def report(r, soak):
           f"{1e3 / r['publish_rate']:g} ms apart): {bad} bad gaps", bad == 0)
     check(f"achieved real-time factor {r['rtf']:.4f} (1.00 +- {RTF_TOLERANCE:.0%})",
           abs(r['rtf'] - 1.0) <= RTF_TOLERANCE)
-    drift_label = (f"pacing drift {r['drift'] * 100:+.4f} % (lateness {r['lateness_start'] * 1e3:.1f}"
-                   f" -> {r['lateness_end'] * 1e3:.1f} ms)")
+    drift_label = (f"pacing drift {r['drift'] * 100:+.4f} % (lateness "
+                   f"{r['lateness_start'] * 1e3:.1f} -> {r['lateness_end'] * 1e3:.1f} ms)")
     growth_label = (f"node RSS {r['rss_first']:.1f} MB at start, {r['rss_start']:.1f} MB after "
                     f"warm-up, {r['rss_end']:.1f} MB at end (max {r['rss_max']:.1f}): growth "
                     f"{r['rss_growth']:+.2f} MB")

@@ -390,7 +390,6 @@ def test_signal_while_streaming_topic_input(ros_context, tmp_path, sig):
     feed = Feed(probe)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(probe)
-    last = {'k': 0}
 
     def pump():
         due = int((probe.get_clock().now().nanoseconds - feed.t0) * 1e-9 * Feed.RATE)
@@ -410,7 +409,6 @@ def test_signal_while_streaming_topic_input(ros_context, tmp_path, sig):
                 assert spin_until(executor, lambda: len(got) >= 200 or proc.poll() is not None,
                                   60.0), err.read_text()
                 spin_until(executor, lambda: False, delay)
-                last['k'] = feed.k
                 proc.send_signal(sig)
                 t0 = time.monotonic()
                 code = proc.wait(timeout=2.0)
