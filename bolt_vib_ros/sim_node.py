@@ -536,7 +536,7 @@ class BoltSimNode(Node):
             n_in = int(math.floor((horizon - sim.time) / sim.dt + 1e-6))
             if n_in < n_steps:
                 self._window['input_limited'] = True
-                n_steps = max(0, n_in)
+                n_steps = max(0, n_in - n_in % sim.step_quantum)
             self._input_state = 'live'
             if n_steps == 0:
                 return 0, None
@@ -582,7 +582,9 @@ class BoltSimNode(Node):
                 n_steps = max_steps
                 self._window['behind'] = True
         else:
-            n_steps = max(1, int(FAST_CHUNK_WALL / self._step_cost))
+            n_steps = max(sim.step_quantum, int(FAST_CHUNK_WALL / self._step_cost))
+        # Whole quanta of the hybrid step, so that the stream equals one long run.
+        n_steps -= n_steps % sim.step_quantum
         if n_steps <= 0:
             return
         base = None

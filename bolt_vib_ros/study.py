@@ -26,7 +26,7 @@ import numpy as np
 
 from bolt_vib_ros.core import integrator as ig
 from bolt_vib_ros.core.parameters import BoltParameters, ParameterError
-from bolt_vib_ros.core.simulate import DEFAULT_DT, simulate
+from bolt_vib_ros.core.simulate import DEFAULT_DT, DEFAULT_METHOD, METHODS, simulate
 
 #: Table 1 of the paper (750 m/s^2, 500 Hz): pre-load N -> (steady clamp force N,
 #: +- N, change %, cycles to steady). Used only to print the comparison; the
@@ -68,7 +68,7 @@ def _init_worker(queue):
 
 def _run_one(task):
     """Run one (pre-load, level, frequency, dt) case in a worker process."""
-    key, preload, level, frequency, dt, cycles, early_stop = task
+    key, preload, level, frequency, dt, cycles, early_stop, method = task
 
     def progress(done, total):
         if _progress_queue is not None:
@@ -76,7 +76,7 @@ def _run_one(task):
 
     params = BoltParameters(preload=preload, accel_amplitude=level, frequency=frequency)
     result = simulate(params, cycles=cycles, dt=dt, progress=progress,
-                      stop_when_settled=early_stop)
+                      stop_when_settled=early_stop, method=method)
     if _progress_queue is not None:
         _progress_queue.put((key, cycles, cycles))
     steady = result.steady
@@ -112,6 +112,8 @@ def build_parser():
     parser.add_argument('--dt', type=float, default=None,
                         help=f'integration step in s (default {DEFAULT_DT:g}; preset levels: '
                              '5e-7)')
+    parser.add_argument('--method', choices=METHODS, default=DEFAULT_METHOD,
+                        help=f'integration method (default {DEFAULT_METHOD}; docs/speed.md)')
     parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
                         help='parallel worker processes (default: all cores)')
     parser.add_argument('--out', default='results', help='output folder (default results)')
@@ -191,7 +193,7 @@ class _Progress:
 
 
 def run_study(preloads, levels, frequency, dt, cycles, jobs, check_dt=True, early_stop=True,
-              quiet=False):
+              quiet=False, method=DEFAULT_METHOD):
     """Run every (pre-load, level) case at dt (and dt/2).
 
     :returns: list of per-run dicts (see :func:`_run_one`).
@@ -202,7 +204,7 @@ def run_study(preloads, levels, frequency, dt, cycles, jobs, check_dt=True, earl
         for level in levels:
             for d in dts:
                 tasks.append(((preload, level, d), preload, level, frequency, d, cycles,
-                              early_stop))
+                              early_stop, method))
     # Longest runs (small steps, extreme pre-loads) first, for load balance.
     tasks.sort(key=lambda t: (t[4], -abs(t[1] - 30.0)))
     progress = _Progress(cycles * len(tasks), quiet)
@@ -387,11 +389,11 @@ def main(argv=None):
     check_dt = not args.no_check_dt
     n_runs = len(preloads) * len(levels) * (2 if check_dt else 1)
     print(f'study: {len(preloads)} pre-load(s) x {len(levels)} level(s) at '
-          f'{args.frequency:g} Hz, dt = {args.dt:g} s'
+          f'{args.frequency:g} Hz, method {args.method}, dt = {args.dt:g} s'
           f"{' and dt/2' if check_dt else ''}, up to {cycles} cycles, {n_runs} runs on "
           f'{args.jobs} worker(s)', flush=True)
     results, wall = run_study(preloads, levels, args.frequency, args.dt, cycles, args.jobs,
-                              check_dt, not args.no_early_stop, args.quiet)
+                              check_dt, not args.no_early_stop, args.quiet, args.method)
     rows = summarize(results, args.dt, check_dt, args.converged_tol)
     write_csv(rows, os.path.join(args.out, 'results.csv'))
     write_series(results, args.out)

@@ -47,18 +47,23 @@ def test_hybrid_with_unit_coarse_is_the_fixed_step():
     np.testing.assert_array_equal(a.state, b.state)
 
 
-def test_hybrid_falls_back_to_fixed_with_a_table_base():
+def test_hybrid_with_a_table_base_follows_the_fixed_step():
     params = BoltParameters(preload=40.0)
-    n = 4000
+    n = 200000
     t = np.arange(n + 1) * 1e-6
     base = (params.w0 * np.sin(params.omega * t),
             params.w0 * params.omega * np.cos(params.omega * t),
             -params.accel_amplitude * np.sin(params.omega * t))
     a = Simulator(params, method='fixed')
     b = Simulator(params, method='hybrid')
-    a.advance(n, base=base)
-    b.advance(n, base=base)
-    np.testing.assert_array_equal(a.state, b.state)
+    ca = a.advance(n, decimation=1000, base=base)
+    cb = b.advance(n, decimation=1000, base=base)
+    assert b.step_quantum == 8 and a.step_quantum == 1
+    fa = ca.cycles[:, ig.Y_MEAN_CLAMP]
+    fb = cb.cycles[:, ig.Y_MEAN_CLAMP]
+    assert fa.size == fb.size == 100
+    # 0.2 s of the 40 N row: both loosen by about 0.17 N along the same path.
+    assert fa[-1] < 39.9 and abs(fa[-1] - fb[-1]) < 0.02
 
 
 def test_bad_coarse_is_rejected():

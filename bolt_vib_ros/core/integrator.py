@@ -157,23 +157,29 @@ _E = tableau.E
 
 
 @njit(cache=True)
-def _base(mode, p, sn, cs, rot_c, rot_s, i, n, table_w, table_wd, table_wdd):
-    """Base displacement, velocity and acceleration at stage node i of step n.
+def _base(mode, p, sn, cs, rot_c, rot_s, i, n, span, table_w, table_wd, table_wdd):
+    """Base displacement, velocity and acceleration at stage node i of a step.
 
     For the sine, ``sn, cs`` are sin and cos of omega t at the step start and
     ``rot_c[i], rot_s[i]`` cos and sin of omega c_i h, so that no trigonometric
-    function is evaluated per stage. For the table, the values at the step
-    boundaries n and n + 1 are interpolated linearly at c_i.
+    function is evaluated per stage. For the table, the step starts at table
+    entry n and spans ``span`` entries; the stage at n + c_i span is
+    interpolated linearly between its two neighbouring entries.
     """
     if mode == BASE_SINE:
         s = sn * rot_c[i] + cs * rot_s[i]
         c = cs * rot_c[i] - sn * rot_s[i]
         return p[P_W0] * s, p[P_W0] * p[P_OMEGA] * c, -p[P_ACCEL] * s
-    frac = _C[i]
+    pos = _C[i] * span
+    j = int(pos)
+    if j >= span:
+        j = span - 1
+    frac = pos - j
     a = 1.0 - frac
-    return (a * table_w[n] + frac * table_w[n + 1],
-            a * table_wd[n] + frac * table_wd[n + 1],
-            a * table_wdd[n] + frac * table_wdd[n + 1])
+    k = n + j
+    return (a * table_w[k] + frac * table_w[k + 1],
+            a * table_wd[k] + frac * table_wd[k + 1],
+            a * table_wdd[k] + frac * table_wdd[k + 1])
 
 
 # Tableau entries as scalars, so that the unrolled step below folds them into
@@ -212,12 +218,12 @@ def _combine(s, h, a0, k0, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5):
 
 
 @njit(cache=True)
-def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, table_w, table_wd, table_wdd,
-             regime, stop_on_switch):
+def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, span, table_w, table_wd,
+             table_wdd, regime, stop_on_switch):
     """One Dormand-Prince step of size h from state tuple ``s`` at step n.
 
     :param k1: derivative at the step start (FSAL from the previous step).
-    :param sn, cs, rot_c, rot_s: sine base motion, see :func:`_base`.
+    :param sn, cs, rot_c, rot_s, n, span: base motion, see :func:`_base`.
     :param regime: switch regime of the model at the step start (``bolt_forces``).
     :param stop_on_switch: give up (returning ``same = False`` and the start
         state) as soon as a stage is in another regime.
@@ -227,38 +233,44 @@ def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, table_w, table_wd, tabl
         are in ``regime``: the step did not cross a switch).
     """
     z = k1
-    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 1, n, table_w, table_wd, table_wdd)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 1, n, span, table_w, table_wd,
+                       table_wdd)
     k2, r = _derivative(p, _combine(s, h, _A10, k1, 0.0, z, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
                         w, wd, wdd)
     same = r[12] == regime
     if stop_on_switch and not same:
         return s, k1, r, 0.0, w, False
-    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 2, n, table_w, table_wd, table_wdd)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 2, n, span, table_w, table_wd,
+                       table_wdd)
     k3, r = _derivative(p, _combine(s, h, _A20, k1, _A21, k2, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
                         w, wd, wdd)
     same = same and r[12] == regime
     if stop_on_switch and not same:
         return s, k1, r, 0.0, w, False
-    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 3, n, table_w, table_wd, table_wdd)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 3, n, span, table_w, table_wd,
+                       table_wdd)
     k4, r = _derivative(p, _combine(s, h, _A30, k1, _A31, k2, _A32, k3, 0.0, z, 0.0, z,
                                     0.0, z), w, wd, wdd)
     same = same and r[12] == regime
     if stop_on_switch and not same:
         return s, k1, r, 0.0, w, False
-    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 4, n, table_w, table_wd, table_wdd)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 4, n, span, table_w, table_wd,
+                       table_wdd)
     k5, r = _derivative(p, _combine(s, h, _A40, k1, _A41, k2, _A42, k3, _A43, k4, 0.0, z,
                                     0.0, z), w, wd, wdd)
     same = same and r[12] == regime
     if stop_on_switch and not same:
         return s, k1, r, 0.0, w, False
-    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 5, n, table_w, table_wd, table_wdd)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 5, n, span, table_w, table_wd,
+                       table_wdd)
     k6, r = _derivative(p, _combine(s, h, _A50, k1, _A51, k2, _A52, k3, _A53, k4, _A54, k5,
                                     0.0, z), w, wd, wdd)
     same = same and r[12] == regime
     if stop_on_switch and not same:
         return s, k1, r, 0.0, w, False
     new = _combine(s, h, _B0, k1, _B1, k2, _B2, k3, _B3, k4, _B4, k5, _B5, k6)
-    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 6, n, table_w, table_wd, table_wdd)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 6, n, span, table_w, table_wd,
+                       table_wdd)
     k7, aux = _derivative(p, new, w, wd, wdd)
     same = same and aux[12] == regime
     err = 0.0
@@ -441,8 +453,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     :param cycle_acc: (N_CYCLE_ACC,), open-cycle accumulators, updated.
     :param samples: (capacity >= n_steps // decimation + 1, N_SAMPLE) output.
     :param cycles: (capacity >= n_steps * dt / period + 2, N_CYCLE) output.
-    :param coarse: 1 for the plain fixed step. With ``coarse > 1`` (a power of
-        two; sine base only) the kernel first tries one step of ``coarse dt`` on
+    :param coarse: 1 for the plain fixed step. With ``coarse > 1`` (rounded down
+        to a power of two) the kernel first tries one step of ``coarse dt`` on
         its own grid and keeps it if no stage crossed a switch of the model
         (``regime`` unchanged); otherwise it discards it and takes the
         ``coarse`` plain steps of ``dt`` (docs/speed.md).
@@ -455,7 +467,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     omega = p[P_OMEGA]
     # Steps dt and (hybrid) dt * 2^top; rotations by omega c_i h for each level.
     top = 0
-    if coarse > 1 and base_mode == BASE_SINE:
+    if coarse > 1:
         while (1 << (top + 1)) <= coarse:
             top += 1
     rot_c = np.empty((top + 1, 7))
@@ -470,8 +482,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
             state[X_STEP_INDEX] = 0.0
         sn = math.sin(omega * t0)
         cs = math.cos(omega * t0)
-        w, wd, wdd = _base(base_mode, p, sn, cs, rot_c[0], rot_s[0], 0, 0, table_w, table_wd,
-                           table_wdd)
+        w, wd, wdd = _base(base_mode, p, sn, cs, rot_c[0], rot_s[0], 0, 0, 1, table_w,
+                           table_wd, table_wdd)
         k1, aux0 = _derivative(p, s, w, wd, wdd)
         regime = aux0[12]
     else:
@@ -498,8 +510,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                 and origin + (index + size_coarse) * dt
                 <= state[X_CYCLE_T0] + period + 0.5 * dt):
             new, k7, aux, err, w, same = _dp_step(p, s, k1, dt * size_coarse, base_mode, sn,
-                                                  cs, rot_c[top], rot_s[top], n, table_w,
-                                                  table_wd, table_wdd, regime, True)
+                                                  cs, rot_c[top], rot_s[top], n, size_coarse,
+                                                  table_w, table_wd, table_wdd, regime, True)
             if same and _physical(new, w, cb):
                 s = new
                 k1 = k7
@@ -520,7 +532,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
         diverged = False
         for _ in range(trials):
             new, k7, aux, err, w, same = _dp_step(p, s, k1, dt, base_mode, sn, cs, rot_c[0],
-                                                  rot_s[0], n, table_w, table_wd, table_wdd,
+                                                  rot_s[0], n, 1, table_w, table_wd, table_wdd,
                                                   regime, False)
             if not _physical(new, w, cb):
                 diverged = True

@@ -31,7 +31,7 @@ DEFAULT_DT = 1.0e-6
 #: ``'hybrid'`` is the fixed step that takes ``coarse`` steps at once while no
 #: switch of the model is crossed (:func:`.integrator.advance`, docs/speed.md).
 METHODS = ('fixed', 'adaptive', 'hybrid')
-DEFAULT_METHOD = 'fixed'
+DEFAULT_METHOD = 'hybrid'
 #: Default tolerances of the adaptive method (docs/speed.md).
 DEFAULT_RTOL = 1.0e-3
 DEFAULT_ATOL = 1.0e-7
@@ -92,6 +92,21 @@ class Simulator:
         self._empty = np.zeros(1)
         self.diverged = False
         self.reset(t0)
+
+    @property
+    def step_quantum(self):
+        """Steps per call that keep chunked runs identical to one call.
+
+        The hybrid method never lets a coarse step cross the end of an
+        :meth:`advance` call: calls of a multiple of this many steps (and runs
+        started on the grid) give bitwise the same result as one long call.
+        """
+        if self.method != 'hybrid':
+            return 1
+        q = 1
+        while q * 2 <= self.coarse:
+            q *= 2
+        return q
 
     @property
     def time(self):
