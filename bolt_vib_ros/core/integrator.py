@@ -7,8 +7,11 @@ per step. The method is the fifth-order Dormand-Prince formula of
 costs six evaluations of :func:`bolt_vib_ros.core.model.bolt_forces`; the
 friction and contact switches are re-evaluated at every stage.
 
-The step is isolated in :func:`_dp_step`, which also returns the embedded
-error estimate, so that a step-size controller or event location can reuse it.
+The step is isolated in :func:`_dp_step`; :func:`_dp_step_smooth` is the same
+step checked against the model's switch regime, which the hybrid method
+(``coarse > 1``, the default) uses for its steps of ``coarse dt`` where the
+model is smooth. The adaptive kernel (:mod:`.adaptive`) uses the embedded
+error estimate of the same tableau.
 
 Arrays (all float64 unless stated):
 
@@ -219,18 +222,58 @@ def _combine(s, h, a0, k0, a1, k1, a2, k2, a3, k3, a4, k4, a5, k5):
 
 @njit(cache=True)
 def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, span, table_w, table_wd,
-             table_wdd, regime, stop_on_switch):
-    """One Dormand-Prince step of size h from state tuple ``s`` at step n.
+             table_wdd):
+    """One Dormand-Prince step of size h from state tuple ``s``.
+
+    :param k1: derivative at the step start (FSAL from the previous step).
+    :param sn, cs, rot_c, rot_s, n, span: base motion, see :func:`_base`.
+    :returns: (new state, its derivative (the next ``k1``), auxiliary forces at
+        the new state, base displacement w at the new state).
+
+    :func:`_dp_step_smooth` is the same step that also checks the regime at
+    every stage; the two are kept apart because this one is the hot path of
+    the plain steps, where the checks would cost a third of the time.
+    """
+    z = k1
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 1, n, span, table_w, table_wd,
+                       table_wdd)
+    k2 = _derivative(p, _combine(s, h, _A10, k1, 0.0, z, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
+                     w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 2, n, span, table_w, table_wd,
+                       table_wdd)
+    k3 = _derivative(p, _combine(s, h, _A20, k1, _A21, k2, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
+                     w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 3, n, span, table_w, table_wd,
+                       table_wdd)
+    k4 = _derivative(p, _combine(s, h, _A30, k1, _A31, k2, _A32, k3, 0.0, z, 0.0, z, 0.0, z),
+                     w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 4, n, span, table_w, table_wd,
+                       table_wdd)
+    k5 = _derivative(p, _combine(s, h, _A40, k1, _A41, k2, _A42, k3, _A43, k4, 0.0, z,
+                                 0.0, z), w, wd, wdd)[0]
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 5, n, span, table_w, table_wd,
+                       table_wdd)
+    k6 = _derivative(p, _combine(s, h, _A50, k1, _A51, k2, _A52, k3, _A53, k4, _A54, k5,
+                                 0.0, z), w, wd, wdd)[0]
+    new = _combine(s, h, _B0, k1, _B1, k2, _B2, k3, _B3, k4, _B4, k5, _B5, k6)
+    w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 6, n, span, table_w, table_wd,
+                       table_wdd)
+    k7, aux = _derivative(p, new, w, wd, wdd)
+    return new, k7, aux, w
+
+
+@njit(cache=True)
+def _dp_step_smooth(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, span, table_w, table_wd,
+                    table_wdd, regime):
+    """One Dormand-Prince step that stops as soon as a stage leaves ``regime``.
 
     :param k1: derivative at the step start (FSAL from the previous step).
     :param sn, cs, rot_c, rot_s, n, span: base motion, see :func:`_base`.
     :param regime: switch regime of the model at the step start (``bolt_forces``).
-    :param stop_on_switch: give up (returning ``same = False`` and the start
-        state) as soon as a stage is in another regime.
-    :returns: (new state, its derivative (the next ``k1``), auxiliary forces at
-        the new state, local error estimate max_i |h sum_j e_j k_ji|, base
-        displacement w at the new state, whether every stage and the new state
-        are in ``regime``: the step did not cross a switch).
+    :returns: (new state, its derivative, auxiliary forces at the new state,
+        base displacement w at the new state, whether every stage and the new
+        state are in ``regime``, i.e. the step crossed no switch; if not, the
+        other values are meaningless).
     """
     z = k1
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 1, n, span, table_w, table_wd,
@@ -238,48 +281,42 @@ def _dp_step(p, s, k1, h, mode, sn, cs, rot_c, rot_s, n, span, table_w, table_wd
     k2, r = _derivative(p, _combine(s, h, _A10, k1, 0.0, z, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
                         w, wd, wdd)
     same = r[12] == regime
-    if stop_on_switch and not same:
-        return s, k1, r, 0.0, w, False
+    if not same:
+        return s, k1, r, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 2, n, span, table_w, table_wd,
                        table_wdd)
     k3, r = _derivative(p, _combine(s, h, _A20, k1, _A21, k2, 0.0, z, 0.0, z, 0.0, z, 0.0, z),
                         w, wd, wdd)
     same = same and r[12] == regime
-    if stop_on_switch and not same:
-        return s, k1, r, 0.0, w, False
+    if not same:
+        return s, k1, r, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 3, n, span, table_w, table_wd,
                        table_wdd)
     k4, r = _derivative(p, _combine(s, h, _A30, k1, _A31, k2, _A32, k3, 0.0, z, 0.0, z,
                                     0.0, z), w, wd, wdd)
     same = same and r[12] == regime
-    if stop_on_switch and not same:
-        return s, k1, r, 0.0, w, False
+    if not same:
+        return s, k1, r, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 4, n, span, table_w, table_wd,
                        table_wdd)
     k5, r = _derivative(p, _combine(s, h, _A40, k1, _A41, k2, _A42, k3, _A43, k4, 0.0, z,
                                     0.0, z), w, wd, wdd)
     same = same and r[12] == regime
-    if stop_on_switch and not same:
-        return s, k1, r, 0.0, w, False
+    if not same:
+        return s, k1, r, w, False
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 5, n, span, table_w, table_wd,
                        table_wdd)
     k6, r = _derivative(p, _combine(s, h, _A50, k1, _A51, k2, _A52, k3, _A53, k4, _A54, k5,
                                     0.0, z), w, wd, wdd)
     same = same and r[12] == regime
-    if stop_on_switch and not same:
-        return s, k1, r, 0.0, w, False
+    if not same:
+        return s, k1, r, w, False
     new = _combine(s, h, _B0, k1, _B1, k2, _B2, k3, _B3, k4, _B4, k5, _B5, k6)
     w, wd, wdd = _base(mode, p, sn, cs, rot_c, rot_s, 6, n, span, table_w, table_wd,
                        table_wdd)
     k7, aux = _derivative(p, new, w, wd, wdd)
     same = same and aux[12] == regime
-    err = 0.0
-    for c in range(6):
-        e = abs(h * (_E0 * k1[c] + _E1 * k2[c] + _E2 * k3[c] + _E3 * k4[c] + _E4 * k5[c]
-                     + _E5 * k6[c] + _E6 * k7[c]))
-        if e > err:
-            err = e
-    return new, k7, aux, err, w, same
+    return new, k7, aux, w, same
 
 
 @njit(cache=True)
@@ -306,7 +343,7 @@ def _physical(new, w, cb):
             and abs(new[0]) <= MAX_TWIST_DISPLACEMENT)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux, s, w, t,
             dt, period, decimation, weight):
     """Book one step that ends at time t and stands for ``weight`` grid steps.
@@ -509,9 +546,10 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                 and (decimation == 0 or counters[K_DECIM] + size_coarse <= decimation)
                 and origin + (index + size_coarse) * dt
                 <= state[X_CYCLE_T0] + period + 0.5 * dt):
-            new, k7, aux, err, w, same = _dp_step(p, s, k1, dt * size_coarse, base_mode, sn,
-                                                  cs, rot_c[top], rot_s[top], n, size_coarse,
-                                                  table_w, table_wd, table_wdd, regime, True)
+            new, k7, aux, w, same = _dp_step_smooth(p, s, k1, dt * size_coarse, base_mode,
+                                                    sn, cs, rot_c[top], rot_s[top], n,
+                                                    size_coarse, table_w, table_wd,
+                                                    table_wdd, regime)
             if same and _physical(new, w, cb):
                 s = new
                 k1 = k7
@@ -531,9 +569,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
             trials = size_coarse      # a switch inside: take the plain steps instead
         diverged = False
         for _ in range(trials):
-            new, k7, aux, err, w, same = _dp_step(p, s, k1, dt, base_mode, sn, cs, rot_c[0],
-                                                  rot_s[0], n, 1, table_w, table_wd, table_wdd,
-                                                  regime, False)
+            new, k7, aux, w = _dp_step(p, s, k1, dt, base_mode, sn, cs, rot_c[0], rot_s[0], n,
+                                       1, table_w, table_wd, table_wdd)
             if not _physical(new, w, cb):
                 diverged = True
                 break
