@@ -60,6 +60,10 @@ MAX_LAG_WALL = 0.5
 RTF_TOLERANCE = 0.05
 #: Depth of the best-effort ``base_accel`` subscription (0.25 s at 4 kHz).
 INPUT_DEPTH = 1000
+#: Simulated seconds of base_accel the node may hold ahead of its simulation;
+#: beyond it (the node cannot keep up with its input) the segment restarts at
+#: the newest samples, counted in ``input_backlog_resets`` and ``input_discarded``.
+MAX_INPUT_BACKLOG = 1.0
 
 MODE_NAMES = {MODE_OPEN: 'open', MODE_STICK: 'stick', MODE_SLIP: 'slip'}
 PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -214,6 +218,7 @@ class BoltSimNode(Node):
         self._input_limited = False
         self._input_state = 'n/a'
         self._input_drops = {reason: 0 for reason in DROP_REASONS.values()}
+        self._input_backlog_resets = 0
         self._input_discarded = 0
         self._input_ignored = 0
         self._last_rx_wall = time.perf_counter()
@@ -490,6 +495,18 @@ class BoltSimNode(Node):
             return
         stamp_ns, value = parse_input(msg, self._input_msg_type, self._values['input_axis'])
         code = inp.push((stamp_ns - self.start_stamp_ns) * 1e-9, value, self._sim.time)
+        if code == ACCEPTED:
+            horizon = inp.horizon()
+            first = inp.segment_start()
+            since = self._sim.time if first is None else max(self._sim.time, first)
+            if horizon is not None and horizon - since > MAX_INPUT_BACKLOG:
+                self._input_backlog_resets += 1
+                self._end_segment()
+                self.get_logger().warn(
+                    f'base_accel runs more than {MAX_INPUT_BACKLOG:g} s ahead of the '
+                    'simulation (the node cannot keep up): buffered samples dropped, '
+                    'restarting at the newest input', throttle_duration_sec=5.0)
+                return
         if code != ACCEPTED:
             reason = DROP_REASONS[code]
             self._input_drops[reason] += 1
@@ -815,6 +832,7 @@ class BoltSimNode(Node):
             for reason, count in self._input_drops.items():
                 kv('input_dropped_' + reason.replace('-', '_'), count)
             kv('input_discarded', self._input_discarded + self._input_ignored)
+            kv('input_backlog_resets', self._input_backlog_resets)
         self._reset_window()
         return DiagnosticStatus(level=level, name=self.get_name(), message=message,
                                 hardware_id=f"bolt_vib_ros/{self._values['frame_id']}",

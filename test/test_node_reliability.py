@@ -446,3 +446,31 @@ def test_soak_quick():
                           cwd=REPO, env=_env(), capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'lost 0' in proc.stdout
+
+
+def test_input_backlog_is_bounded(ros_context):
+    """Input faster than the simulation (rtf 0.2 against 1x input) never buffers unboundedly."""
+    from bolt_vib_ros.sim_node import MAX_INPUT_BACKLOG
+    h = _topic_harness(ros_context, real_time_factor=0.2)
+    try:
+        node = h.node
+        feed = Feed(h.probe)
+        assert h.spin_until(lambda: h.probe.count_subscribers('/base_accel') == 1, 5.0)
+        most = 0.0
+        start = time.monotonic()
+        sent = 0
+        while time.monotonic() - start < 3.0:
+            # Keep the feed at about 1x real time: 40 samples every 10 ms.
+            due = int((time.monotonic() - start) * Feed.RATE)
+            if due > sent:
+                feed.good(due - sent)
+                sent = due
+            h.executor.spin_once(timeout_sec=0.005)
+            most = max(most, node._input.buffered / Feed.RATE)
+        assert node._input_backlog_resets >= 1
+        assert most <= MAX_INPUT_BACKLOG + 0.1
+        status = h.wait_status(lambda s: 'input_backlog_resets' in values(s), 3.0)
+        assert status is not None and int(values(status)['input_backlog_resets']) >= 1
+        assert all(math.isfinite(v) for v in node._sim.state)
+    finally:
+        h.close()
