@@ -70,3 +70,14 @@ def test_bad_coarse_is_rejected():
     from bolt_vib_ros.core import ParameterError
     with pytest.raises(ParameterError, match='coarse'):
         Simulator(BoltParameters(), method='hybrid', coarse=0)
+
+
+def test_coarse_step_stays_within_the_stability_bound():
+    params = BoltParameters()
+    assert Simulator(params, dt=1e-6, method='hybrid').step_quantum == 8
+    assert Simulator(params, dt=4e-6, method='hybrid').step_quantum == 4
+    assert Simulator(params, dt=1e-5, method='hybrid').step_quantum == 1
+    assert Simulator(params, dt=1e-6, method='hybrid', coarse=12).step_quantum == 8
+    sim = Simulator(params.replace(accel_amplitude=0.0), dt=4e-6, method='hybrid', coarse=64)
+    sim.advance(100000)
+    assert not sim.diverged and abs(sim.clamp_force() - params.preload) < 1e-6

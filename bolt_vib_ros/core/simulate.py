@@ -97,14 +97,18 @@ class Simulator:
     def step_quantum(self):
         """Steps per call that keep chunked runs identical to one call.
 
+        This is also the hybrid method's coarse factor: ``coarse`` rounded down
+        to a power of two and to the stability bound ``max_stable_dt() / dt``.
         The hybrid method never lets a coarse step cross the end of an
         :meth:`advance` call: calls of a multiple of this many steps (and runs
         started on the grid) give bitwise the same result as one long call.
         """
         if self.method != 'hybrid':
             return 1
+        # A power of two, and the coarse step within the stability bound.
+        limit = min(self.coarse, int(self.params.max_stable_dt() / self.dt))
         q = 1
-        while q * 2 <= self.coarse:
+        while q * 2 <= limit:
             q *= 2
         return q
 
@@ -219,7 +223,7 @@ class Simulator:
             steps, ns, nc, status = ig.advance(
                 self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
                 self.counters, self.cycle_acc, samples, cycles,
-                self.coarse if self.method == 'hybrid' else 1)
+                self.step_quantum)
         self.diverged = status == ig.STATUS_DIVERGED
         return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
 
