@@ -1,7 +1,10 @@
 """Step-size study: steady clamp force of Table 1 rows against the integration step.
 
-Usage: python scripts/step_study.py [--preloads 17,20,40,45] [--dts 4e-6,2e-6,1e-6,5e-7]
-       [--cycles 6000] [--jobs 2]
+Usage: python scripts/step_study.py [--preloads 17,20,25,40,45] [--dts 4e-6,2e-6,1e-6,5e-7]
+       [--cycles 6000] [--jobs 2] [--method fixed]
+
+The default method is the plain fixed-step RK5 (the step the paper describes);
+``--method hybrid`` studies the default of the library with dt as its grid.
 
 Prints a markdown table (one row per pre-load, one column per dt) of the steady
 clamp force in N (``*`` marks a run that had not settled), and the largest
@@ -21,6 +24,7 @@ def main():
     parser.add_argument('--level', type=float, default=750.0)
     parser.add_argument('--cycles', type=int, default=6000)
     parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--method', default='fixed', choices=('fixed', 'hybrid', 'adaptive'))
     args = parser.parse_args()
     preloads = [float(v) for v in args.preloads.split(',')]
     dts = [float(v) for v in args.dts.split(',')]
@@ -28,7 +32,8 @@ def main():
     table = {}
     for dt in dts:
         results, _ = run_study(preloads, [args.level], 500.0, dt, args.cycles, args.jobs,
-                               check_dt=False, early_stop=True, quiet=True)
+                               check_dt=False, early_stop=True, quiet=True,
+                               method=args.method)
         for res in results:
             table[(res['preload'], dt)] = res
     print(f'| P (N) | paper (N) | ' + ' | '.join(f'dt = {dt:g} s' for dt in dts) + ' |')
