@@ -441,11 +441,17 @@ def test_invalid_parameters_at_start_exit_2(tmp_path, override):
 
 @pytest.mark.slow
 def test_soak_quick():
-    """10 s of 10 kHz input and 1 kHz output, measured from another process."""
+    """10 s of 10 kHz input and 1 kHz output, measured from another process.
+
+    Only what does not depend on the machine's load is asserted (no sample lost
+    or duplicated, clean exit); the real-time factor is a benchmark figure of
+    ``make soak``, not a test.
+    """
     proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.soak', '--quick'],
                           cwd=REPO, env=_env(), capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert 'lost 0' in proc.stdout
+    out = proc.stdout + proc.stderr
+    assert 'PASS  no lost/duplicated samples' in out, out
+    assert 'PASS  node exit on SIGINT' in out, out
 
 
 def test_input_backlog_is_bounded(ros_context):
