@@ -37,6 +37,7 @@ $(VENV)/.installed: requirements.txt
 venv: $(STAMP)
 
 run: $(STAMP)
+	@echo "sim_node on ROS_DOMAIN_ID=$(ROS_DOMAIN_ID), discovery $(ROS_AUTOMATIC_DISCOVERY_RANGE) (make run ROS_DOMAIN_ID=N to choose)"
 	$(PY) -m bolt_vib_ros.sim_node --ros-args --params-file $(PARAMS) $(ARGS)
 
 test: $(STAMP)
