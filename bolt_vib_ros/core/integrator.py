@@ -333,6 +333,19 @@ def reset_accumulators(cycle_acc):
 
 
 @njit(cache=True)
+def _next_phase(sn, cs, rot_c, rot_s, index, size, phase):
+    """sin and cos of omega t after a step of ``size`` grid steps ending at ``index``.
+
+    Rotated by the step's angle (``rot_c, rot_s`` = cos, sin of omega h), and
+    recomputed from ``phase`` = omega t whenever the step crosses a multiple of
+    ``RESYNC_STEPS``, so that rounding never accumulates.
+    """
+    if index // RESYNC_STEPS != (index - size) // RESYNC_STEPS:
+        return math.sin(phase), math.cos(phase)
+    return sn * rot_c + cs * rot_s, cs * rot_c - sn * rot_s
+
+
+@njit(cache=True)
 def _physical(new, w, cb):
     """Whether a new state is finite and the bolt and component are near the base."""
     for c in range(6):
@@ -556,12 +569,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                 n += size_coarse
                 index += size_coarse
                 t = origin + index * dt
-                if index // RESYNC_STEPS != (index - size_coarse) // RESYNC_STEPS:
-                    sn = math.sin(omega * t)
-                    cs = math.cos(omega * t)
-                else:
-                    sn, cs = (sn * rot_c[top, 6] + cs * rot_s[top, 6],
-                              cs * rot_c[top, 6] - sn * rot_s[top, 6])
+                sn, cs = _next_phase(sn, cs, rot_c[top, 6], rot_s[top, 6], index, size_coarse,
+                                     omega * t)
                 n_samples, n_cycles = _record(state, counters, cycle_acc, samples, cycles,
                                               n_samples, n_cycles, aux, s, w, t, dt, period,
                                               decimation, size_coarse)
@@ -580,11 +589,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
             n += 1
             index += 1
             t = origin + index * dt
-            if index % RESYNC_STEPS == 0:
-                sn = math.sin(omega * t)
-                cs = math.cos(omega * t)
-            else:
-                sn, cs = sn * rot_c[0, 6] + cs * rot_s[0, 6], cs * rot_c[0, 6] - sn * rot_s[0, 6]
+            sn, cs = _next_phase(sn, cs, rot_c[0, 6], rot_s[0, 6], index, 1, omega * t)
             n_samples, n_cycles = _record(state, counters, cycle_acc, samples, cycles,
                                           n_samples, n_cycles, aux, s, w, t, dt, period,
                                           decimation, 1)

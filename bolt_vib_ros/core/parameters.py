@@ -140,7 +140,8 @@ PARAMETER_TABLE = (
     _spec('lower_flank_friction', True, '', 'whether the lower thread flank (reached across '
           'd_o, not written in the paper) carries Karnopp friction like the upper flank'),
     # Integration.
-    _spec('dt', 1.0e-6, 's', 'integration time step (fixed-step fifth-order Runge-Kutta); '
+    _spec('dt', 1.0e-6, 's', 'integration time step (fifth-order Runge-Kutta grid; smooth '
+          'stretches take 8 steps at once, docs/model.md); '
           'must also satisfy the stability bound of docs/model.md', 1.0e-9, 1.0e-4,
           group='run'),
     # Node settings.
