@@ -10,6 +10,7 @@ from bolt_vib_ros.core import _cache
 
 _cache.configure()
 
+from bolt_vib_ros.core.layouts import COUNTER, CYCLE, Field, Layout, SAMPLE  # noqa: E402
 from bolt_vib_ros.core.parameters import (  # noqa: E402
     BoltParameters, PARAMETER_TABLE, PARAMETERS, ParameterError, ParameterSpec)
 from bolt_vib_ros.core.simulate import (  # noqa: E402
@@ -17,7 +18,7 @@ from bolt_vib_ros.core.simulate import (  # noqa: E402
 from bolt_vib_ros.core.steady import SteadyState, detect_steady_state  # noqa: E402
 
 __all__ = [
-    'BoltParameters', 'Chunk', 'DEFAULT_DT', 'PARAMETERS', 'PARAMETER_TABLE', 'ParameterError',
+    'BoltParameters', 'COUNTER', 'CYCLE', 'Chunk', 'Field', 'Layout', 'SAMPLE', 'DEFAULT_DT', 'PARAMETERS', 'PARAMETER_TABLE', 'ParameterError',
     'ParameterSpec', 'SimulationResult', 'Simulator', 'SteadyState', 'detect_steady_state',
     'simulate',
 ]

@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from bolt_vib_ros.core import tableau
+from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
 from bolt_vib_ros.core.model import (
     MODE_SLIP, MODE_STICK, P_ACCEL, P_COS_B, P_OMEGA, P_W0, bolt_forces)
 
@@ -49,50 +50,43 @@ X_STEP_INDEX = 18  #: steps since the origin
 X_REGIME = 19      #: switch regime of the model at the current state (bolt_forces)
 N_STATE = 20
 
-# Sample columns.
-S_T = 0
-S_CLAMP = 1
-S_X = 2
-S_XD = 3
-S_Y = 4
-S_Z = 5
-S_W = 6
-S_THREAD_N = 7
-S_HEAD_N = 8
-S_BASE_N = 9
-S_THREAD_F = 10
-S_HEAD_F = 11
-S_THREAD_MODE = 12
-S_HEAD_MODE = 13
-N_SAMPLE = 14
-SAMPLE_COLUMNS = ('t', 'clamp_force', 'x', 'x_dot', 'y', 'z', 'w', 'thread_normal_force',
-                  'head_normal_force', 'base_normal_force', 'thread_friction_force',
-                  'head_friction_force', 'thread_mode', 'head_mode')
+# Sample columns, per-cycle columns and counters: derived from core/layouts.py.
+S_T = SAMPLE.t
+S_CLAMP = SAMPLE.clamp_force
+S_X = SAMPLE.x
+S_XD = SAMPLE.x_dot
+S_Y = SAMPLE.y
+S_Z = SAMPLE.z
+S_W = SAMPLE.w
+S_THREAD_N = SAMPLE.thread_normal_force
+S_HEAD_N = SAMPLE.head_normal_force
+S_BASE_N = SAMPLE.base_normal_force
+S_THREAD_F = SAMPLE.thread_friction_force
+S_HEAD_F = SAMPLE.head_friction_force
+S_THREAD_MODE = SAMPLE.thread_mode
+S_HEAD_MODE = SAMPLE.head_mode
+N_SAMPLE = len(SAMPLE)
+SAMPLE_COLUMNS = SAMPLE.names
 
-# Per-cycle columns.
-Y_INDEX = 0
-Y_T_END = 1
-Y_MEAN_CLAMP = 2
-Y_MIN_CLAMP = 3
-Y_MAX_CLAMP = 4
-Y_END_CLAMP = 5
-Y_MEAN_X = 6
-Y_MIN_THREAD_N = 7
-Y_MIN_HEAD_N = 8
-Y_MIN_BASE_N = 9
-Y_CONTACT_THREAD = 10
-Y_CONTACT_HEAD = 11
-Y_CONTACT_BASE = 12
-Y_STICK_THREAD = 13
-Y_SLIP_THREAD = 14
-Y_STICK_HEAD = 15
-Y_SLIP_HEAD = 16
-N_CYCLE = 17
-CYCLE_COLUMNS = ('cycle', 't_end', 'mean_clamp_force', 'min_clamp_force', 'max_clamp_force',
-                 'end_clamp_force', 'mean_x', 'min_thread_normal_force',
-                 'min_head_normal_force', 'min_base_normal_force', 'contact_thread',
-                 'contact_head', 'contact_base', 'stick_thread', 'slip_thread', 'stick_head',
-                 'slip_head')
+Y_INDEX = CYCLE.cycle
+Y_T_END = CYCLE.t_end
+Y_MEAN_CLAMP = CYCLE.mean_clamp_force
+Y_MIN_CLAMP = CYCLE.min_clamp_force
+Y_MAX_CLAMP = CYCLE.max_clamp_force
+Y_END_CLAMP = CYCLE.end_clamp_force
+Y_MEAN_X = CYCLE.mean_x
+Y_MIN_THREAD_N = CYCLE.min_thread_normal_force
+Y_MIN_HEAD_N = CYCLE.min_head_normal_force
+Y_MIN_BASE_N = CYCLE.min_base_normal_force
+Y_CONTACT_THREAD = CYCLE.contact_thread
+Y_CONTACT_HEAD = CYCLE.contact_head
+Y_CONTACT_BASE = CYCLE.contact_base
+Y_STICK_THREAD = CYCLE.stick_thread
+Y_SLIP_THREAD = CYCLE.slip_thread
+Y_STICK_HEAD = CYCLE.stick_head
+Y_SLIP_HEAD = CYCLE.slip_head
+N_CYCLE = len(CYCLE)
+CYCLE_COLUMNS = CYCLE.names
 
 # Open-cycle accumulators.
 A_N = 0
@@ -114,25 +108,25 @@ A_INDEX = 15
 N_CYCLE_ACC = 16
 
 # Running counters (int64).
-K_DECIM = 0          #: steps since the last sample
-K_STEPS = 1
-K_CONTACT_THREAD = 2
-K_CONTACT_HEAD = 3
-K_CONTACT_BASE = 4
-K_STICK_THREAD = 5
-K_SLIP_THREAD = 6
-K_STICK_HEAD = 7
-K_SLIP_HEAD = 8
-K_LOWER_FLANK = 9
-K_SEPARATIONS_THREAD = 10
-K_SEPARATIONS_HEAD = 11
-K_SEPARATIONS_BASE = 12
-K_TRANSITIONS_THREAD = 13   #: stick <-> slip changes
-K_TRANSITIONS_HEAD = 14
-K_PREV_THREAD = 15          #: mode at the previous step
-K_PREV_HEAD = 16
-K_PREV_BASE = 17            #: 1 while the component touches the base
-N_COUNTERS = 18
+K_DECIM = COUNTER.decim
+K_STEPS = COUNTER.steps
+K_CONTACT_THREAD = COUNTER.contact_thread
+K_CONTACT_HEAD = COUNTER.contact_head
+K_CONTACT_BASE = COUNTER.contact_base
+K_STICK_THREAD = COUNTER.stick_thread
+K_SLIP_THREAD = COUNTER.slip_thread
+K_STICK_HEAD = COUNTER.stick_head
+K_SLIP_HEAD = COUNTER.slip_head
+K_LOWER_FLANK = COUNTER.lower_flank
+K_SEPARATIONS_THREAD = COUNTER.separations_thread
+K_SEPARATIONS_HEAD = COUNTER.separations_head
+K_SEPARATIONS_BASE = COUNTER.separations_base
+K_TRANSITIONS_THREAD = COUNTER.transitions_thread
+K_TRANSITIONS_HEAD = COUNTER.transitions_head
+K_PREV_THREAD = COUNTER.prev_thread
+K_PREV_HEAD = COUNTER.prev_head
+K_PREV_BASE = COUNTER.prev_base
+N_COUNTERS = len(COUNTER)
 
 # Base motion sources.
 BASE_SINE = 0    #: w = w_0 sin(omega t) generated inside the kernel
