@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bolt_vib_ros.core import BoltParameters, Simulator, simulate
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
 
 
 @pytest.mark.parametrize('preload', [40.0])
@@ -21,15 +21,15 @@ def test_adaptive_keeps_static_state_without_excitation():
     sim = Simulator(params, method='adaptive')
     chunk = sim.advance(20000, decimation=100)
     assert not chunk.diverged
-    np.testing.assert_allclose(chunk.samples[:, ig.S_CLAMP], params.preload, atol=1e-6)
-    np.testing.assert_allclose(chunk.cycles[:, ig.Y_MEAN_CLAMP], params.preload, atol=1e-6)
+    np.testing.assert_allclose(chunk.samples[:, SAMPLE.clamp_force], params.preload, atol=1e-6)
+    np.testing.assert_allclose(chunk.cycles[:, CYCLE.mean_clamp_force], params.preload, atol=1e-6)
 
 
 def test_adaptive_samples_uniform_in_time_and_counters_time_weighted():
     params = BoltParameters(preload=40.0)
     sim = Simulator(params, 1e-6, method='adaptive')
     chunks = [sim.advance(n, decimation=50) for n in (12345, 7655, 20000)]
-    t = np.concatenate([c.samples[:, ig.S_T] for c in chunks])
+    t = np.concatenate([c.samples[:, SAMPLE.t] for c in chunks])
     assert t.size == 40000 // 50
     np.testing.assert_allclose(np.diff(t), 50e-6, rtol=0, atol=1e-12)
     np.testing.assert_allclose(t[0], 50e-6, atol=1e-12)
@@ -37,6 +37,6 @@ def test_adaptive_samples_uniform_in_time_and_counters_time_weighted():
     assert sum(c.cycles.shape[0] for c in chunks) == 20
     assert abs(sim.time - 0.04) < 1e-12
     # Time-weighted step counters: grid steps of simulated time, not kernel steps.
-    assert abs(sim.counters[ig.K_STEPS] - 40000) <= 1
-    assert sim.counters[ig.K_CONTACT_HEAD] <= sim.counters[ig.K_STEPS]
-    assert sim.astate[1] < 40000   # fewer accepted steps than the fixed grid
+    assert abs(sim.counters[COUNTER.steps] - 40000) <= 1
+    assert sim.counters[COUNTER.contact_head] <= sim.counters[COUNTER.steps]
+    assert sim.counters[COUNTER.accepted] < 40000   # fewer accepted steps than the grid

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bolt_vib_ros.core import BoltParameters, Simulator, simulate
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
 
 
 def test_hybrid_matches_fixed_reference_on_a_table1_row():
@@ -19,9 +19,9 @@ def test_hybrid_takes_coarse_steps_where_smooth_and_keeps_statics():
     params = BoltParameters(preload=30.0, accel_amplitude=0.0)
     sim = Simulator(params, method='hybrid', coarse=8)
     chunk = sim.advance(400000, decimation=1000)
-    np.testing.assert_allclose(chunk.samples[:, ig.S_CLAMP], 30.0, atol=1e-6)
-    assert sim.counters[ig.K_STEPS] == 400000
-    assert np.all(chunk.cycles[:, ig.Y_STICK_THREAD] == 1.0)
+    np.testing.assert_allclose(chunk.samples[:, SAMPLE.clamp_force], 30.0, atol=1e-6)
+    assert sim.counters[COUNTER.steps] == 400000
+    assert np.all(chunk.cycles[:, CYCLE.stick_thread] == 1.0)
 
 
 def test_hybrid_grid_samples_cycles_and_chunks():
@@ -32,10 +32,10 @@ def test_hybrid_grid_samples_cycles_and_chunks():
     parts = [two.advance(n, decimation=100) for n in (16000, 24000, 40000)]
     np.testing.assert_array_equal(whole.samples, np.concatenate([p.samples for p in parts]))
     np.testing.assert_array_equal(one.state, two.state)
-    np.testing.assert_allclose(np.diff(whole.samples[:, ig.S_T]), 1e-4, rtol=1e-9)
+    np.testing.assert_allclose(np.diff(whole.samples[:, SAMPLE.t]), 1e-4, rtol=1e-9)
     assert whole.cycles.shape[0] == 40
-    np.testing.assert_allclose(whole.cycles[:, ig.Y_T_END], np.arange(1, 41) * 2e-3)
-    assert one.counters[ig.K_STEPS] == 80000
+    np.testing.assert_allclose(whole.cycles[:, CYCLE.t_end], np.arange(1, 41) * 2e-3)
+    assert one.counters[COUNTER.steps] == 80000
 
 
 def test_hybrid_with_unit_coarse_is_the_fixed_step():
@@ -59,8 +59,8 @@ def test_hybrid_with_a_table_base_follows_the_fixed_step():
     ca = a.advance(n, decimation=1000, base=base)
     cb = b.advance(n, decimation=1000, base=base)
     assert b.step_quantum == 8 and a.step_quantum == 1
-    fa = ca.cycles[:, ig.Y_MEAN_CLAMP]
-    fb = cb.cycles[:, ig.Y_MEAN_CLAMP]
+    fa = ca.cycles[:, CYCLE.mean_clamp_force]
+    fb = cb.cycles[:, CYCLE.mean_clamp_force]
     assert fa.size == fb.size == 100
     # 0.2 s of the 40 N row: both loosen by about 0.17 N along the same path.
     assert fa[-1] < 39.9 and abs(fa[-1] - fb[-1]) < 0.02

@@ -9,7 +9,7 @@ import pytest
 
 from bolt_vib_ros.core import (
     BoltParameters, ParameterError, Simulator, detect_steady_state, simulate)
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
 from bolt_vib_ros.study import TABLE1_PAPER
 
@@ -17,13 +17,13 @@ from bolt_vib_ros.study import TABLE1_PAPER
 @pytest.mark.parametrize('preload', [5.0, 20.0, 100.0])
 def test_no_vibration_keeps_preload(preload):
     result = simulate(BoltParameters(preload=preload, accel_amplitude=0.0), cycles=1000)
-    clamp = result.cycles[:, ig.Y_MEAN_CLAMP]
+    clamp = result.cycles[:, CYCLE.mean_clamp_force]
     assert clamp.size == 1000
-    assert np.max(np.abs(result.cycles[:, ig.Y_MIN_CLAMP] - preload)) < 1e-6
-    assert np.max(np.abs(result.cycles[:, ig.Y_MAX_CLAMP] - preload)) < 1e-6
+    assert np.max(np.abs(result.cycles[:, CYCLE.min_clamp_force] - preload)) < 1e-6
+    assert np.max(np.abs(result.cycles[:, CYCLE.max_clamp_force] - preload)) < 1e-6
     # Every contact closed and sticking all the time.
-    for col in (ig.Y_CONTACT_THREAD, ig.Y_CONTACT_HEAD, ig.Y_CONTACT_BASE, ig.Y_STICK_THREAD,
-                ig.Y_STICK_HEAD):
+    for col in (CYCLE.contact_thread, CYCLE.contact_head, CYCLE.contact_base, CYCLE.stick_thread,
+                CYCLE.stick_head):
         assert np.all(result.cycles[:, col] == 1.0)
 
 
@@ -68,21 +68,21 @@ def test_table_base_equals_sine_base_to_interpolation_error():
             -params.accel_amplitude * np.sin(params.omega * t))
     sine = Simulator(params, dt).advance(n, decimation=100)
     table = Simulator(params, dt).advance(n, decimation=100, base=base)
-    np.testing.assert_allclose(table.samples[:, ig.S_CLAMP], sine.samples[:, ig.S_CLAMP],
+    np.testing.assert_allclose(table.samples[:, SAMPLE.clamp_force], sine.samples[:, SAMPLE.clamp_force],
                                atol=1e-3)
 
 
 def test_samples_and_cycles_are_consistent():
     params = BoltParameters(preload=45.0)
     chunk = Simulator(params).advance(20000, decimation=10)
-    assert chunk.samples.shape == (2000, ig.N_SAMPLE)
-    np.testing.assert_allclose(np.diff(chunk.samples[:, ig.S_T]), 1e-5, rtol=1e-9)
+    assert chunk.samples.shape == (2000, len(SAMPLE))
+    np.testing.assert_allclose(np.diff(chunk.samples[:, SAMPLE.t]), 1e-5, rtol=1e-9)
     assert chunk.cycles.shape[0] == 10
-    np.testing.assert_allclose(chunk.cycles[:, ig.Y_T_END], np.arange(1, 11) * 2e-3)
-    first = chunk.samples[:200, ig.S_CLAMP]
-    assert chunk.cycles[0, ig.Y_MIN_CLAMP] <= first.min() + 1e-12
-    assert chunk.cycles[0, ig.Y_MAX_CLAMP] >= first.max() - 1e-12
-    theta = chunk.samples[:, ig.S_X]
+    np.testing.assert_allclose(chunk.cycles[:, CYCLE.t_end], np.arange(1, 11) * 2e-3)
+    first = chunk.samples[:200, SAMPLE.clamp_force]
+    assert chunk.cycles[0, CYCLE.min_clamp_force] <= first.min() + 1e-12
+    assert chunk.cycles[0, CYCLE.max_clamp_force] >= first.max() - 1e-12
+    theta = chunk.samples[:, SAMPLE.x]
     assert np.all(np.isfinite(theta))
 
 

@@ -1,4 +1,4 @@
-"""Array layouts of the core, each declared once: samples, per-cycle rows and running counters.
+"""Array layouts of the core, each declared once: samples, cycles, counters, state, parameters.
 
 A :class:`Layout` is an ordered tuple of :class:`Field` (name, unit, description). Everything
 else is derived from it: the column index (``SAMPLE.clamp_force`` is an ``int``), CSV headers
@@ -136,4 +136,93 @@ COUNTER = Layout('counter', [
     ('prev_thread', '1', 'thread mode at the previous step (bookkeeping)'),
     ('prev_head', '1', 'head mode at the previous step (bookkeeping)'),
     ('prev_base', '1', '1 while the component touched the base at the previous step'),
+    ('accepted', '1', 'integration steps kept, of any size (coarse, plain or adaptive)'),
+    ('coarse_accepted', '1', 'hybrid: coarse steps kept (no switch inside)'),
+    ('coarse_rejected', '1', 'hybrid: coarse steps discarded because a stage changed regime'),
+    ('coarse_rejected_between', '1', 'hybrid: coarse steps discarded because a switching '
+     'function crossed zero and back between the stages (stages all in one regime)'),
+    ('error_rejected', '1', 'adaptive: steps rejected by the error test'),
+    ('switches_located', '1', 'adaptive: steps shortened to land before a located switch'),
+])
+
+#: The integrator's state vector (``Simulator.state``): the model state, then what a chunked
+#: run carries from one call to the next so that it is bitwise identical to one call.
+STATE = Layout('state', [
+    ('x', 'm', 'circumferential bolt displacement at the pitch radius'),
+    ('y', 'm', 'bolt displacement normal to the thread incline'),
+    ('z', 'm', 'axial displacement of the clamped component'),
+    ('x_dot', 'm/s', 'velocity of x'),
+    ('y_dot', 'm/s', 'velocity of y'),
+    ('z_dot', 'm/s', 'velocity of z'),
+    ('t', 's', 'simulated time'),
+    ('cycle_t0', 's', 'start time of the open statistics cycle'),
+    ('sin', '1', 'sin(omega t), carried from step to step'),
+    ('cos', '1', 'cos(omega t)'),
+    ('k1_x', 'm/s', 'derivative of x at the current state (first-same-as-last stage)'),
+    ('k1_y', 'm/s', 'derivative of y'),
+    ('k1_z', 'm/s', 'derivative of z'),
+    ('k1_x_dot', 'm/s^2', 'derivative of x_dot'),
+    ('k1_y_dot', 'm/s^2', 'derivative of y_dot'),
+    ('k1_z_dot', 'm/s^2', 'derivative of z_dot'),
+    ('k1_valid', '1', '1 while sin, cos, k1_* and regime belong to the current state; set 0 '
+     'after changing the state or the parameters from outside'),
+    ('t_origin', 's', 'time of grid step 0 (t = t_origin + step_index dt, no drift)'),
+    ('step_index', 'steps', 'grid steps since t_origin'),
+    ('regime', '1', 'switch regime of the model at the current state (model.regime bits)'),
+    ('h_next', 's', 'adaptive: step size to try next (0: choose)'),
+])
+
+#: Accumulators of the open statistics cycle (weights in grid steps).
+ACCUMULATOR = Layout('cycle accumulator', [
+    ('n', 'steps', 'grid steps booked in the open cycle'),
+    ('sum_clamp', 'N steps', 'weighted sum of the clamp force'),
+    ('min_clamp', 'N', 'smallest clamp force'),
+    ('max_clamp', 'N', 'largest clamp force'),
+    ('sum_x', 'm steps', 'weighted sum of x'),
+    ('min_thread_n', 'N', 'smallest |thread normal force|'),
+    ('min_head_n', 'N', 'smallest head normal force'),
+    ('min_base_n', 'N', 'smallest component-base normal force'),
+    ('contact_thread', 'steps', 'steps with thread contact'),
+    ('contact_head', 'steps', 'steps with head contact'),
+    ('contact_base', 'steps', 'steps with component-base contact'),
+    ('stick_thread', 'steps', 'steps the thread sticks'),
+    ('slip_thread', 'steps', 'steps the thread slips'),
+    ('stick_head', 'steps', 'steps the head sticks'),
+    ('slip_head', 'steps', 'steps the head slips'),
+    ('cycle_index', '1', 'index of the open cycle'),
+])
+
+#: The packed parameter array read by the jitted model (``BoltParameters.to_array``):
+#: the model parameters of core/parameters.py and the values derived from them once.
+PARAMETER = Layout('packed parameter', [
+    ('m_b', 'kg', 'bolt mass'),
+    ('m_c', 'kg', 'clamped component mass'),
+    ('k_h', 'N/m', 'head contact stiffness'),
+    ('k_i', 'N/m', 'component-base contact stiffness'),
+    ('k_t', 'N/m', 'thread contact stiffness'),
+    ('c_h', 'N s/m^2', 'head contact damping'),
+    ('c_i', 'N s/m^2', 'component-base contact damping'),
+    ('c_t', 'N s/m^2', 'thread contact damping'),
+    ('mu_h', '1', 'head sliding friction coefficient (eq 14)'),
+    ('mu_t_slip', '1', 'thread sliding coefficient of eq 17 (mu_t or mu_ts, '
+     'thread_slip_coefficient)'),
+    ('mu_hs', '1', 'head static friction coefficient'),
+    ('mu_ts', '1', 'thread static friction coefficient'),
+    ('sin_beta', '1', 'sin of the lead angle'),
+    ('cos_beta', '1', 'cos of the lead angle'),
+    ('d_o', 'm', 'thread clearance without pre-load'),
+    ('g', 'm/s^2', 'gravity'),
+    ('v_min', 'm/s', 'Karnopp dead-zone half width'),
+    ('twist_gain', '1', 'sin(beta) / (1 + k_i/k_h + k_i/k_t), eq 9'),
+    ('frozen', '1', "1.0 for deflection_model 'frozen', 0.0 for 'paper'"),
+    ('omega', 'rad/s', 'excitation angular frequency'),
+    ('w0', 'm', 'base displacement amplitude A / omega^2'),
+    ('accel', 'm/s^2', 'base acceleration amplitude A'),
+    ('inv_k_h', 'm/N', '1 / k_h'),
+    ('inv_k_t', 'm/N', '1 / k_t'),
+    ('inv_sin_beta', '1', '1 / sin(beta)'),
+    ('inv_m_b', '1/kg', '1 / m_b'),
+    ('inv_m_c', '1/kg', '1 / m_c'),
+    ('delta_i0', 'm', 'P / k_i, the component-base deflection at rest (eq 9)'),
+    ('lower_friction', '1', '1.0: the lower flank carries friction like the upper one'),
 ])

@@ -16,43 +16,121 @@ open is listed, with these function and constant names, in ``docs/model.md``.
 
 from numba import njit
 
-# Indices of the packed parameter array (see BoltParameters.to_array).
-P_M_B = 0
-P_M_C = 1
-P_K_H = 2
-P_K_I = 3
-P_K_T = 4
-P_C_H = 5
-P_C_I = 6
-P_C_T = 7
-P_MU_H = 8
-P_MU_T_SLIP = 9
-P_MU_HS = 10
-P_MU_TS = 11
-P_SIN_B = 12
-P_COS_B = 13
-P_D_O = 14
-P_G = 15
-P_V_MIN = 16
-P_PRELOAD = 17
-P_TWIST_GAIN = 18
-P_FROZEN = 19
-P_OMEGA = 20
-P_W0 = 21
-P_ACCEL = 22
-P_INV_K_H = 23      #: 1 / k_h
-P_INV_K_T = 24      #: 1 / k_t
-P_INV_SIN_B = 25    #: 1 / sin(beta)
-P_INV_M_B = 26      #: 1 / m_b
-P_INV_M_C = 27      #: 1 / m_c
-P_DELTA_I0 = 28     #: P / k_i
-P_LOWER_FRICTION = 29  #: 1.0: the lower flank carries friction like the upper one; 0.0: none
-N_PARAMS = 30
+from bolt_vib_ros.core.layouts import PARAMETER
+
+# Indices of the packed parameter array, from its one declaration (layouts.PARAMETER).
+P_M_B = PARAMETER.m_b
+P_M_C = PARAMETER.m_c
+P_K_H = PARAMETER.k_h
+P_K_I = PARAMETER.k_i
+P_K_T = PARAMETER.k_t
+P_C_H = PARAMETER.c_h
+P_C_I = PARAMETER.c_i
+P_C_T = PARAMETER.c_t
+P_MU_H = PARAMETER.mu_h
+P_MU_T_SLIP = PARAMETER.mu_t_slip
+P_MU_HS = PARAMETER.mu_hs
+P_MU_TS = PARAMETER.mu_ts
+P_SIN_B = PARAMETER.sin_beta
+P_COS_B = PARAMETER.cos_beta
+P_D_O = PARAMETER.d_o
+P_G = PARAMETER.g
+P_V_MIN = PARAMETER.v_min
+P_TWIST_GAIN = PARAMETER.twist_gain
+P_FROZEN = PARAMETER.frozen
+P_OMEGA = PARAMETER.omega
+P_W0 = PARAMETER.w0
+P_ACCEL = PARAMETER.accel
+P_INV_K_H = PARAMETER.inv_k_h
+P_INV_K_T = PARAMETER.inv_k_t
+P_INV_SIN_B = PARAMETER.inv_sin_beta
+P_INV_M_B = PARAMETER.inv_m_b
+P_INV_M_C = PARAMETER.inv_m_c
+P_DELTA_I0 = PARAMETER.delta_i0
+P_LOWER_FRICTION = PARAMETER.lower_friction
+N_PARAMS = len(PARAMETER)
 
 # Friction modes of an interface.
 MODE_OPEN = 0     #: no contact (normal force zero)
 MODE_STICK = 1    #: inside the Karnopp dead zone and below breakaway
 MODE_SLIP = 2     #: sliding, or in the dead zone at the breakaway limit
+
+# The switch regime: one bit per switch of the model (bit set = the first alternative). The
+# right-hand side is a smooth function of the state as long as the regime does not change.
+R_THREAD_DEAD = 1     #: thread slip velocity inside [-v_min, v_min] (eqs 10, 15)
+R_HEAD_DEAD = 2       #: head slip velocity inside [-v_min, v_min] (eqs 11, 18)
+R_THREAD_LIMIT = 4    #: thread friction at its limit (breakaway or sliding)
+R_HEAD_LIMIT = 8      #: head friction at its limit
+R_THREAD_ABOVE = 16   #: thread slip velocity above +v_min (slip direction of eq 17)
+R_HEAD_ABOVE = 32     #: head slip velocity above +v_min (slip direction of eq 14)
+R_UPPER = 64          #: upper thread flank pushes (eq 6 force > 0)
+R_LOWER = 128         #: lower thread flank pushes
+R_HEAD = 256          #: head contact pushes (eq 4)
+R_BASE = 512          #: component-base contact pushes (eq 5)
+#: The bits of the Karnopp band edges (dead zone and the side outside it).
+R_BAND = R_THREAD_DEAD | R_HEAD_DEAD | R_THREAD_ABOVE | R_HEAD_ABOVE
+#: Number of switching functions returned by :func:`switching`.
+N_SWITCHING = 8
+
+
+@njit(cache=True, inline='always')
+def kinematics(p, x, y, z, xd, yd, zd, w, wd):
+    """Deflections, penetrations and slip velocities at one state (eqs 4-9).
+
+    :returns: ``(delta_i, thread_pen, thread_rate, head_pen, head_rate, base_pen,
+        base_rate, thread_vel, head_vel)``: the component-base deflection of eq 9 (m); the
+        upper-flank, head and base penetrations (m) and their printed rates (m/s, eqs 4-6);
+        the thread and head sliding velocities (m/s, eqs 10-11).
+    """
+    sb = p[P_SIN_B]
+    cb = p[P_COS_B]
+    if p[P_FROZEN] == 0.0:
+        delta_i = p[P_DELTA_I0] - (x - w * sb) * p[P_TWIST_GAIN]
+    else:
+        delta_i = p[P_DELTA_I0]
+    delta_h = (p[P_K_I] * delta_i - p[P_M_C] * p[P_G]) * p[P_INV_K_H]
+    delta_t = (p[P_K_H] * delta_h - p[P_M_B] * p[P_G]) * p[P_INV_K_T] * cb
+    return (delta_i, y + delta_t - w * cb, yd - wd * cb,
+            z + delta_h - y * cb - x * sb, zd - yd * cb - xd * sb,
+            w + delta_i - z, wd - zd, xd - wd * sb, xd * cb - yd * sb)
+
+
+@njit(cache=True)
+def switching(p, x, y, z, xd, yd, zd, w, wd):
+    """The model's switching functions at one state, and their time derivatives' main part.
+
+    Each function changes sign exactly where the right-hand side switches form: the four
+    Karnopp band edges ``v_t -+ v_min``, ``v_h -+ v_min`` and the four contact penetrations
+    (upper flank, lower flank ``-thread_pen - d_o``, head, base). The friction limits and
+    the ``k + c rate < 0`` clip have no closed-form switching function; the stage regime
+    (:func:`bolt_forces`, ``regime``) covers them.
+
+    :returns: ``(g, rate)``, two ``N_SWITCHING``-tuples: values (m/s for the band edges,
+        m for the penetrations) and the rate of each function that follows from the
+        velocities alone (m/s for the penetrations; 0 for the band edges, whose rate is an
+        acceleration, see :func:`switching_rates`).
+    """
+    ki = kinematics(p, x, y, z, xd, yd, zd, w, wd)
+    v = p[P_V_MIN]
+    g = (ki[7] - v, ki[7] + v, ki[8] - v, ki[8] + v,
+         ki[1], -ki[1] - p[P_D_O], ki[3], ki[5])
+    rate = (0.0, 0.0, 0.0, 0.0, ki[2], -ki[2], ki[4], ki[6])
+    return g, rate
+
+
+@njit(cache=True, inline='always')
+def switching_rates(p, rate, xdd, ydd, wdd):
+    """Complete the rates of :func:`switching` with the accelerations of the band edges.
+
+    :param rate: the ``rate`` tuple of :func:`switching`.
+    :param xdd, ydd: bolt accelerations (m/s^2); ``wdd`` base acceleration.
+    :returns: the ``N_SWITCHING`` time derivatives.
+    """
+    sb = p[P_SIN_B]
+    cb = p[P_COS_B]
+    at = xdd - wdd * sb
+    ah = xdd * cb - ydd * sb
+    return (at, at, ah, ah, rate[4], rate[5], rate[6], rate[7])
 
 
 @njit(cache=True)
@@ -110,19 +188,14 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     sb = p[P_SIN_B]
     cb = p[P_COS_B]
 
-    # Static deflections, eqs 9, 7, 8 (re-evaluated with the current x and w).
-    if p[P_FROZEN] == 0.0:
-        delta_i = p[P_DELTA_I0] - (x - w * sb) * p[P_TWIST_GAIN]
-    else:
-        delta_i = p[P_DELTA_I0]
-    delta_h = (k_i * delta_i - m_c * g) * p[P_INV_K_H]
-    delta_t = (k_h * delta_h - m_b * g) * p[P_INV_K_T] * cb
+    # Static deflections (eqs 9, 7, 8, re-evaluated with the current x and w), penetrations
+    # and slip velocities: the arguments of every switch of the model.
+    (delta_i, thread_pen, thread_rate, head_pen, head_rate, base_pen, base_rate, thread_vel,
+     head_vel) = kinematics(p, x, y, z, xd, yd, zd, w, wd)
 
     # Normal forces, eqs 4-6, and the lower flank across the clearance d_o.
-    head_normal = _contact(z + delta_h - y * cb - x * sb, zd - yd * cb - xd * sb, k_h, p[P_C_H])
-    base_normal = _contact(w + delta_i - z, wd - zd, k_i, p[P_C_I])
-    thread_pen = y + delta_t - w * cb
-    thread_rate = yd - wd * cb
+    head_normal = _contact(head_pen, head_rate, k_h, p[P_C_H])
+    base_normal = _contact(base_pen, base_rate, k_i, p[P_C_I])
     upper = _contact(thread_pen, thread_rate, k_t, p[P_C_T])
     lower = _contact(-thread_pen - p[P_D_O], -thread_rate, k_t, p[P_C_T])
     thread_normal = upper - lower            # N_t, acting along -y on the bolt
@@ -130,8 +203,6 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
 
     # Karnopp friction, eqs 10-19.
     v_min = p[P_V_MIN]
-    thread_vel = xd - wd * sb                # thread sliding velocity
-    head_vel = xd * cb - yd * sb             # head sliding velocity
     thread_dead = -v_min <= thread_vel <= v_min
     head_dead = -v_min <= head_vel <= v_min
     thread_limit = p[P_MU_TS] * thread_abs
@@ -186,18 +257,19 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     else:
         head_mode = MODE_SLIP
     lower_flank = 1.0 if lower > 0.0 else 0.0
-    # Which branch of every switch the state is on (bit set = first alternative):
-    # dead zones, breakaway limits, slip directions, and each contact force positive.
-    regime = ((1 if thread_dead else 0)
-              | (2 if head_dead else 0)
-              | (4 if thread_friction == thread_limit or thread_friction == -thread_limit
+    # Which branch of every switch the state is on (R_* bits). The slip direction is a
+    # switch only outside the dead zone (inside it the force does not depend on the sign).
+    regime = ((R_THREAD_DEAD if thread_dead else 0)
+              | (R_HEAD_DEAD if head_dead else 0)
+              | (R_THREAD_LIMIT if thread_friction == thread_limit
+                 or thread_friction == -thread_limit else 0)
+              | (R_HEAD_LIMIT if head_friction == head_limit or head_friction == -head_limit
                  else 0)
-              | (8 if head_friction == head_limit or head_friction == -head_limit else 0)
-              | (16 if thread_vel > 0.0 else 0)
-              | (32 if head_vel > 0.0 else 0)
-              | (64 if upper > 0.0 else 0)
-              | (128 if lower > 0.0 else 0)
-              | (256 if head_normal > 0.0 else 0)
-              | (512 if base_normal > 0.0 else 0))
+              | (R_THREAD_ABOVE if thread_vel > v_min else 0)
+              | (R_HEAD_ABOVE if head_vel > v_min else 0)
+              | (R_UPPER if upper > 0.0 else 0)
+              | (R_LOWER if lower > 0.0 else 0)
+              | (R_HEAD if head_normal > 0.0 else 0)
+              | (R_BASE if base_normal > 0.0 else 0))
     return (xdd, ydd, zdd, clamp_force, thread_normal, head_normal, base_normal,
             thread_friction, head_friction, thread_mode, head_mode, lower_flank, regime)

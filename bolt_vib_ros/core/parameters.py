@@ -295,46 +295,39 @@ class BoltParameters:
                 f'dt = {dt:g} s is more than 1/20 of the excitation period {self.period:g} s')
         return float(dt)
 
+    def packed(self):
+        """The values of the packed parameter array by name (layout ``layouts.PARAMETER``).
+
+        :returns: dict ``{field name: float}``, the model parameters and the constants
+            derived from them once per parameter set.
+        """
+        sb = math.sin(self.beta)
+        return dict(
+            m_b=self.m_b, m_c=self.m_c, k_h=self.k_h, k_i=self.k_i, k_t=self.k_t,
+            c_h=self.c_h, c_i=self.c_i, c_t=self.c_t, mu_h=self.mu_h,
+            mu_t_slip=self.mu_t if self.thread_slip_coefficient == 'mu_t' else self.mu_ts,
+            mu_hs=self.mu_hs, mu_ts=self.mu_ts, sin_beta=sb, cos_beta=math.cos(self.beta),
+            d_o=self.d_o, g=self.g, v_min=self.v_min,
+            twist_gain=sb / (1.0 + self.k_i / self.k_h + self.k_i / self.k_t),
+            frozen=1.0 if self.deflection_model == 'frozen' else 0.0,
+            omega=self.omega, w0=self.w0, accel=self.accel_amplitude,
+            inv_k_h=1.0 / self.k_h, inv_k_t=1.0 / self.k_t, inv_sin_beta=1.0 / sb,
+            inv_m_b=1.0 / self.m_b, inv_m_c=1.0 / self.m_c,
+            delta_i0=self.preload / self.k_i,
+            lower_friction=1.0 if self.lower_flank_friction else 0.0)
+
     def to_array(self):
         """Pack the parameters, and derived constants, for the jitted kernel.
 
-        :returns: float64 array indexed by the ``P_*`` constants of
-            :mod:`bolt_vib_ros.core.model`.
+        :returns: float64 array in the order of ``layouts.PARAMETER`` (a field missing from
+            :meth:`packed`, or a value nothing reads, raises ``KeyError``).
         """
-        from bolt_vib_ros.core import model
-        p = np.zeros(model.N_PARAMS)
-        p[model.P_M_B] = self.m_b
-        p[model.P_M_C] = self.m_c
-        p[model.P_K_H] = self.k_h
-        p[model.P_K_I] = self.k_i
-        p[model.P_K_T] = self.k_t
-        p[model.P_C_H] = self.c_h
-        p[model.P_C_I] = self.c_i
-        p[model.P_C_T] = self.c_t
-        p[model.P_MU_H] = self.mu_h
-        p[model.P_MU_T_SLIP] = self.mu_t if self.thread_slip_coefficient == 'mu_t' else self.mu_ts
-        p[model.P_MU_HS] = self.mu_hs
-        p[model.P_MU_TS] = self.mu_ts
-        p[model.P_SIN_B] = math.sin(self.beta)
-        p[model.P_COS_B] = math.cos(self.beta)
-        p[model.P_D_O] = self.d_o
-        p[model.P_G] = self.g
-        p[model.P_V_MIN] = self.v_min
-        p[model.P_PRELOAD] = self.preload
-        p[model.P_TWIST_GAIN] = math.sin(self.beta) / (
-            1.0 + self.k_i / self.k_h + self.k_i / self.k_t)
-        p[model.P_FROZEN] = 1.0 if self.deflection_model == 'frozen' else 0.0
-        p[model.P_OMEGA] = self.omega
-        p[model.P_W0] = self.w0
-        p[model.P_ACCEL] = self.accel_amplitude
-        p[model.P_INV_K_H] = 1.0 / self.k_h
-        p[model.P_INV_K_T] = 1.0 / self.k_t
-        p[model.P_INV_SIN_B] = 1.0 / math.sin(self.beta)
-        p[model.P_INV_M_B] = 1.0 / self.m_b
-        p[model.P_INV_M_C] = 1.0 / self.m_c
-        p[model.P_DELTA_I0] = self.preload / self.k_i
-        p[model.P_LOWER_FRICTION] = 1.0 if self.lower_flank_friction else 0.0
-        return p
+        from bolt_vib_ros.core.layouts import PARAMETER
+        values = self.packed()
+        extra = set(values) - set(PARAMETER.names)
+        if extra:
+            raise KeyError(f'packed parameters not in layouts.PARAMETER: {sorted(extra)}')
+        return np.array([values[name] for name in PARAMETER.names], dtype=np.float64)
 
 
 def defaults():

@@ -17,20 +17,25 @@ import time
 
 import numpy as np
 
-from bolt_vib_ros.core import adaptive as ad
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core import methods
+from bolt_vib_ros.core.layouts import ACCUMULATOR, COUNTER, CYCLE, SAMPLE, STATE
+from bolt_vib_ros.core.model import bolt_forces
 from bolt_vib_ros.core.parameters import BoltParameters, ParameterError
+from bolt_vib_ros.core.recorder import reset_accumulators
+from bolt_vib_ros.core.stepper import BASE_SINE, BASE_TABLE
 from bolt_vib_ros.core.steady import detect_steady_state
 
 #: Default integration step in s, chosen by the step-size study (docs/model.md).
 DEFAULT_DT = 1.0e-6
 
-#: Integration methods: ``'fixed'`` (fixed-step RK5, :mod:`.integrator`, the
-#: reference) and ``'adaptive'`` (Dormand-Prince 5(4) with switch location,
-#: :mod:`.adaptive`; ``dt`` is then only the sample/statistics grid).
-#: ``'hybrid'`` is the fixed step that takes ``coarse`` steps at once while no
-#: switch of the model is crossed (:func:`.integrator.advance`, docs/speed.md).
+#: Integration methods (:mod:`.methods`): ``'hybrid'`` (the default: the fixed step that
+#: takes ``coarse`` steps at once while no switch of the model is crossed, docs/speed.md),
+#: ``'fixed'`` (fixed-step RK5, the reference of the tests) and ``'adaptive'``
+#: (Dormand-Prince 5(4) with error control; switch location only with ``h_event > 0``,
+#: off by default; ``dt`` is then only the sample/statistics grid).
 METHODS = ('fixed', 'adaptive', 'hybrid')
+_METHOD_CODES = {'fixed': methods.FIXED, 'adaptive': methods.ADAPTIVE,
+                 'hybrid': methods.HYBRID}
 DEFAULT_METHOD = 'hybrid'
 #: Default tolerances of the adaptive method (docs/speed.md).
 DEFAULT_RTOL = 1.0e-3
@@ -44,8 +49,8 @@ DEFAULT_COARSE = 8
 class Chunk:
     """Output of one :meth:`Simulator.advance` call.
 
-    :ivar samples: (n, N_SAMPLE) rows, columns ``integrator.SAMPLE_COLUMNS``.
-    :ivar cycles: (m, N_CYCLE) completed cycles, columns ``integrator.CYCLE_COLUMNS``.
+    :ivar samples: (n, len(SAMPLE)) rows, columns ``layouts.SAMPLE``.
+    :ivar cycles: (m, len(CYCLE)) completed cycles, columns ``layouts.CYCLE``.
     :ivar steps: steps actually taken.
     :ivar diverged: True if the integration stopped on a non-finite or unphysical state.
     """
@@ -62,10 +67,15 @@ class Simulator:
     :param params: :class:`BoltParameters`.
     :param dt: integration step in s (validated against the stability bound).
     :param t0: simulated start time in s.
-    :param method: ``'fixed'`` or ``'adaptive'`` (see ``METHODS``).
-    :param coarse: steps merged by the hybrid method
-    :param rtol, atol, h_event: tolerances of the adaptive method
-        (:func:`bolt_vib_ros.core.adaptive.advance`).
+    :param method: ``'hybrid'`` (default), ``'fixed'`` or ``'adaptive'`` (see ``METHODS``).
+    :param coarse: grid steps merged by the hybrid method where the model is smooth
+        (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
+    :param rtol, atol, h_event: tolerances of the adaptive method, and the longest step it
+        lets cross a Karnopp band edge (0: no switch location, the default)
+        (:func:`bolt_vib_ros.core.methods.advance`).
+
+    ``state`` (layout ``STATE``), ``counters`` (float64, ``COUNTER``) and ``cycle_acc``
+    (``ACCUMULATOR``) are the kernel's in-place arrays.
     """
 
     def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None, rtol=DEFAULT_RTOL,
@@ -80,15 +90,14 @@ class Simulator:
         if int(coarse) < 1:
             raise ParameterError(f'coarse must be a positive integer, not {coarse!r}')
         self.coarse = int(coarse)
-        self.astate = np.zeros(ad.N_ASTATE)
         self.params = params if params is not None else BoltParameters()
         if not isinstance(self.params, BoltParameters):
             raise ParameterError('params must be a BoltParameters instance')
         self.dt = self.params.check_dt(dt)
         self._p = self.params.to_array()
-        self.state = np.zeros(ig.N_STATE)
-        self.counters = np.zeros(ig.N_COUNTERS, dtype=np.int64)
-        self.cycle_acc = np.zeros(ig.N_CYCLE_ACC)
+        self.state = np.zeros(len(STATE))
+        self.counters = np.zeros(len(COUNTER))
+        self.cycle_acc = np.zeros(len(ACCUMULATOR))
         self._empty = np.zeros(1)
         self.diverged = False
         self.reset(t0)
@@ -115,7 +124,7 @@ class Simulator:
     @property
     def time(self):
         """Simulated time in s."""
-        return float(self.state[ig.X_T])
+        return float(self.state[STATE.t])
 
     @property
     def twist_displacement(self):
@@ -126,7 +135,7 @@ class Simulator:
         """Clamp force F_c in N at the current state (base still at its current phase)."""
         w, wd, wdd = self.base_motion(self.time)
         s = self.state
-        return ig.bolt_forces(self._p, s[0], s[1], s[2], s[3], s[4], s[5], w, wd, wdd)[3]
+        return bolt_forces(self._p, s[0], s[1], s[2], s[3], s[4], s[5], w, wd, wdd)[3]
 
     def base_motion(self, t):
         """Sine base motion (w, w', w'') at time t in s (m, m/s, m/s^2)."""
@@ -142,19 +151,18 @@ class Simulator:
         """
         t = self.time if t0 is None else float(t0)
         self.state[:] = 0.0
-        self.state[ig.X_T] = t
-        self.state[ig.X_CYCLE_T0] = t
+        self.state[STATE.t] = t
+        self.state[STATE.cycle_t0] = t
         w = 0.0
         if t != 0.0:
             w = self.base_motion(t)[0]
         self.retighten(w)
         self.counters[:] = 0
-        self.counters[ig.K_PREV_THREAD] = 1
-        self.counters[ig.K_PREV_HEAD] = 1
-        self.counters[ig.K_PREV_BASE] = 1
+        self.counters[COUNTER.prev_thread] = 1
+        self.counters[COUNTER.prev_head] = 1
+        self.counters[COUNTER.prev_base] = 1
         self.cycle_acc[:] = 0.0
-        ig.reset_accumulators(self.cycle_acc)
-        self.astate[:] = 0.0
+        reset_accumulators(self.cycle_acc)
         self.diverged = False
 
     def retighten(self, w=0.0):
@@ -172,7 +180,7 @@ class Simulator:
         if p.initial_motion == 'base':
             v = self.base_motion(self.time)[1]
         self.state[0:6] = (w * sb, w * cb, w, v * sb, v * cb, v)
-        self.state[ig.X_K1_VALID] = 0.0
+        self.state[STATE.k1_valid] = 0.0
         self.diverged = False
 
     def set_params(self, params, dt=None):
@@ -183,7 +191,7 @@ class Simulator:
         self.params = params
         self.dt = new_dt
         self._p = params.to_array()
-        self.state[ig.X_K1_VALID] = 0.0
+        self.state[STATE.k1_valid] = 0.0
 
     def advance(self, n_steps, decimation=0, base=None):
         """Integrate ``n_steps`` steps in one jitted call.
@@ -199,32 +207,27 @@ class Simulator:
         if n_steps < 0:
             raise ValueError('n_steps must be >= 0')
         if self.diverged:
-            return Chunk(np.zeros((0, ig.N_SAMPLE)), np.zeros((0, ig.N_CYCLE)), 0, True)
+            return Chunk(np.zeros((0, len(SAMPLE))), np.zeros((0, len(CYCLE))), 0, True)
         decimation = int(decimation)
         n_sample_cap = n_steps // decimation + 1 if decimation > 0 else 1
         period = self.params.period
         n_cycle_cap = int(n_steps * self.dt / period) + 2
-        samples = np.empty((n_sample_cap, ig.N_SAMPLE))
-        cycles = np.empty((n_cycle_cap, ig.N_CYCLE))
+        samples = np.empty((n_sample_cap, len(SAMPLE)))
+        cycles = np.empty((n_cycle_cap, len(CYCLE)))
         if base is None:
-            mode = ig.BASE_SINE
+            mode = BASE_SINE
             bw = bwd = bwdd = self._empty
         else:
-            mode = ig.BASE_TABLE
+            mode = BASE_TABLE
             bw, bwd, bwdd = (np.ascontiguousarray(a, dtype=np.float64) for a in base)
             if not (bw.size == bwd.size == bwdd.size == n_steps + 1):
                 raise ValueError('base arrays must have n_steps + 1 entries')
-        if self.method == 'adaptive':
-            steps, ns, nc, status = ad.advance(
-                self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
-                self.counters, self.cycle_acc, samples, cycles, self.rtol, self.atol,
-                self.params.max_stable_dt(), self.h_event, self.astate)
-        else:
-            steps, ns, nc, status = ig.advance(
-                self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
-                self.counters, self.cycle_acc, samples, cycles,
-                self.step_quantum)
-        self.diverged = status == ig.STATUS_DIVERGED
+        steps, ns, nc, status = methods.advance(
+            self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
+            self.counters, self.cycle_acc, samples, cycles, _METHOD_CODES[self.method],
+            self.step_quantum, self.rtol, self.atol, self.params.max_stable_dt(),
+            self.h_event)
+        self.diverged = status == methods.STATUS_DIVERGED
         return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
 
 
@@ -234,8 +237,8 @@ class SimulationResult:
 
     :ivar params: the parameters simulated.
     :ivar dt: step in s.
-    :ivar cycles: (n_cycles, N_CYCLE) per-cycle statistics.
-    :ivar samples: (n, N_SAMPLE) decimated samples (may be empty).
+    :ivar cycles: (n_cycles, len(CYCLE)) per-cycle statistics.
+    :ivar samples: (n, len(SAMPLE)) decimated samples (may be empty).
     :ivar steady: :class:`~bolt_vib_ros.core.steady.SteadyState` or ``None``.
     :ivar diverged: True if the integration diverged.
     :ivar wall_time: wall time in s.
@@ -252,7 +255,7 @@ class SimulationResult:
     @property
     def cycle_clamp_force(self):
         """Per-cycle mean clamp force in N, shape (n_cycles,)."""
-        return self.cycles[:, ig.Y_MEAN_CLAMP]
+        return self.cycles[:, CYCLE.mean_clamp_force]
 
 
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
@@ -302,16 +305,16 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
         if chunk.diverged:
             break
         if stop_when_settled and done >= min_cycles:
-            series = np.concatenate(cycle_rows)[:, ig.Y_MEAN_CLAMP]
+            series = np.concatenate(cycle_rows)[:, CYCLE.mean_clamp_force]
             st = detect_steady_state(series, params.preload, params.period, settle_window)
             held = series.size - st.cycles_to_steady
             if st.settled and held >= max(0.25 * st.cycles_to_steady, 1000):
                 break
-    all_cycles = np.concatenate(cycle_rows) if cycle_rows else np.zeros((0, ig.N_CYCLE))
+    all_cycles = np.concatenate(cycle_rows) if cycle_rows else np.zeros((0, len(CYCLE)))
     all_samples = (np.concatenate(sample_rows) if sample_rows
-                   else np.zeros((0, ig.N_SAMPLE)))
+                   else np.zeros((0, len(SAMPLE))))
     if all_cycles.shape[0] and not sim.diverged:
-        steady = detect_steady_state(all_cycles[:, ig.Y_MEAN_CLAMP], params.preload,
+        steady = detect_steady_state(all_cycles[:, CYCLE.mean_clamp_force], params.preload,
                                      params.period, settle_window)
     return SimulationResult(params, sim.dt, all_cycles, all_samples, steady, sim.diverged,
                             time.perf_counter() - started)

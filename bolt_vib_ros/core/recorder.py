@@ -1,0 +1,171 @@
+"""The per-step bookkeeping of every integration method: counters, cycle statistics, samples.
+
+:func:`record` books one accepted step that ends at time ``t`` and stands for ``weight`` grid
+steps of ``dt`` (1 for a plain step, the coarse factor for a hybrid coarse step, ``h / dt``
+for an adaptive step): running counters (``layouts.COUNTER``, float64, so fractional weights
+add up exactly in grid steps), the open cycle's accumulators (``layouts.ACCUMULATOR``, means
+weighted by time with the value at the step end), one ``layouts.CYCLE`` row when ``t``
+reaches the cycle end, and one ``layouts.SAMPLE`` row when ``decimation`` grid steps have
+passed since the last one. The methods make every step end exactly on sample and cycle
+times, so rows fall on the grid ``t_origin + k dt``.
+"""
+
+import numpy as np
+from numba import njit
+
+from bolt_vib_ros.core.layouts import ACCUMULATOR as A, COUNTER as K, CYCLE as Y, SAMPLE as S
+from bolt_vib_ros.core.layouts import STATE as X
+from bolt_vib_ros.core.model import MODE_SLIP, MODE_STICK
+
+# The kernels cannot read Layout attributes: module constants, from the layouts.
+_K_DECIM, _K_STEPS = K.decim, K.steps
+_K_CONTACT = (K.contact_thread, K.contact_head, K.contact_base)
+_K_SEP = (K.separations_thread, K.separations_head, K.separations_base)
+_K_PREV = (K.prev_thread, K.prev_head, K.prev_base)
+_K_STICK_T, _K_SLIP_T, _K_STICK_H, _K_SLIP_H = (K.stick_thread, K.slip_thread, K.stick_head,
+                                                K.slip_head)
+_K_LOWER = K.lower_flank
+_K_TRANS_T, _K_TRANS_H = K.transitions_thread, K.transitions_head
+_A_N, _A_SUM_CLAMP, _A_MIN_CLAMP, _A_MAX_CLAMP, _A_SUM_X = (A.n, A.sum_clamp, A.min_clamp,
+                                                             A.max_clamp, A.sum_x)
+_A_MIN_N = (A.min_thread_n, A.min_head_n, A.min_base_n)
+_A_CONTACT = (A.contact_thread, A.contact_head, A.contact_base)
+_A_STICK_T, _A_SLIP_T, _A_STICK_H, _A_SLIP_H = (A.stick_thread, A.slip_thread, A.stick_head,
+                                                A.slip_head)
+_A_INDEX = A.cycle_index
+_X_CYCLE_T0 = X.cycle_t0
+N_ACCUMULATORS = len(A)
+#: Decimation counts below a whole sample by at most this (float weights of adaptive steps).
+_DECIM_SLACK = 1e-6
+
+
+@njit(cache=True)
+def reset_accumulators(cycle_acc):
+    """Open a new statistics cycle (keeps its index)."""
+    index = cycle_acc[_A_INDEX]
+    cycle_acc[:] = 0.0
+    cycle_acc[_A_INDEX] = index
+    cycle_acc[_A_MIN_CLAMP] = np.inf
+    cycle_acc[_A_MAX_CLAMP] = -np.inf
+    for c in range(3):
+        cycle_acc[_A_MIN_N[c]] = np.inf
+
+
+@njit(cache=True, inline='always')
+def _mode_change(mode, prev):
+    return ((mode == MODE_STICK and prev == MODE_SLIP)
+            or (mode == MODE_SLIP and prev == MODE_STICK))
+
+
+@njit(cache=True, inline='always')
+def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux, s, w, t,
+           dt, period, decimation, weight):
+    """Book one step ending at ``t`` (s) that stands for ``weight`` grid steps.
+
+    :param aux: the ``bolt_forces`` tuple at the step end; ``s`` its state, ``w`` the base.
+    :returns: ``(n_samples, n_cycles)`` after the step.
+    """
+    clamp = aux[3]
+    thread_mode = aux[9]
+    head_mode = aux[10]
+    normal = (abs(aux[4]), aux[5], aux[6])
+    touching = (thread_mode != 0, head_mode != 0, aux[6] > 0.0)
+    u = weight
+
+    counters[_K_STEPS] += u
+    cycle_acc[_A_N] += u
+    for c in range(3):
+        if touching[c]:
+            counters[_K_CONTACT[c]] += u
+            cycle_acc[_A_CONTACT[c]] += u
+        elif counters[_K_PREV[c]] != 0.0:
+            counters[_K_SEP[c]] += 1.0
+        if normal[c] < cycle_acc[_A_MIN_N[c]]:
+            cycle_acc[_A_MIN_N[c]] = normal[c]
+    if thread_mode == MODE_STICK:
+        counters[_K_STICK_T] += u
+        cycle_acc[_A_STICK_T] += u
+    elif thread_mode == MODE_SLIP:
+        counters[_K_SLIP_T] += u
+        cycle_acc[_A_SLIP_T] += u
+    if head_mode == MODE_STICK:
+        counters[_K_STICK_H] += u
+        cycle_acc[_A_STICK_H] += u
+    elif head_mode == MODE_SLIP:
+        counters[_K_SLIP_H] += u
+        cycle_acc[_A_SLIP_H] += u
+    if aux[11] > 0.0:
+        counters[_K_LOWER] += u
+    if _mode_change(thread_mode, counters[_K_PREV[0]]):
+        counters[_K_TRANS_T] += 1.0
+    if _mode_change(head_mode, counters[_K_PREV[1]]):
+        counters[_K_TRANS_H] += 1.0
+    counters[_K_PREV[0]] = thread_mode
+    counters[_K_PREV[1]] = head_mode
+    counters[_K_PREV[2]] = 1.0 if touching[2] else 0.0
+
+    cycle_acc[_A_SUM_CLAMP] += u * clamp
+    cycle_acc[_A_SUM_X] += u * s[0]
+    if clamp < cycle_acc[_A_MIN_CLAMP]:
+        cycle_acc[_A_MIN_CLAMP] = clamp
+    if clamp > cycle_acc[_A_MAX_CLAMP]:
+        cycle_acc[_A_MAX_CLAMP] = clamp
+
+    if t >= state[_X_CYCLE_T0] + period - 0.5 * dt:
+        nn = cycle_acc[_A_N]
+        row = cycles[n_cycles]
+        row[Y_INDEX] = cycle_acc[_A_INDEX]
+        row[Y_T_END] = t
+        row[Y_MEAN_CLAMP] = cycle_acc[_A_SUM_CLAMP] / nn
+        row[Y_MIN_CLAMP] = cycle_acc[_A_MIN_CLAMP]
+        row[Y_MAX_CLAMP] = cycle_acc[_A_MAX_CLAMP]
+        row[Y_END_CLAMP] = clamp
+        row[Y_MEAN_X] = cycle_acc[_A_SUM_X] / nn
+        for c in range(3):
+            row[Y_MIN_N[c]] = cycle_acc[_A_MIN_N[c]]
+            row[Y_CONTACT[c]] = cycle_acc[_A_CONTACT[c]] / nn
+        row[Y_STICK_T] = cycle_acc[_A_STICK_T] / nn
+        row[Y_SLIP_T] = cycle_acc[_A_SLIP_T] / nn
+        row[Y_STICK_H] = cycle_acc[_A_STICK_H] / nn
+        row[Y_SLIP_H] = cycle_acc[_A_SLIP_H] / nn
+        n_cycles += 1
+        cycle_acc[_A_INDEX] += 1.0
+        reset_accumulators(cycle_acc)
+        state[_X_CYCLE_T0] += period
+
+    if decimation > 0:
+        counters[_K_DECIM] += u
+        if counters[_K_DECIM] >= decimation - _DECIM_SLACK:
+            counters[_K_DECIM] = 0.0
+            row = samples[n_samples]
+            row[S_T] = t
+            row[S_CLAMP] = clamp
+            row[S_X] = s[0]
+            row[S_XD] = s[3]
+            row[S_Y] = s[1]
+            row[S_Z] = s[2]
+            row[S_W] = w
+            row[S_THREAD_N] = aux[4]
+            row[S_HEAD_N] = aux[5]
+            row[S_BASE_N] = aux[6]
+            row[S_THREAD_F] = aux[7]
+            row[S_HEAD_F] = aux[8]
+            row[S_THREAD_MODE] = thread_mode
+            row[S_HEAD_MODE] = head_mode
+            n_samples += 1
+    return n_samples, n_cycles
+
+
+Y_INDEX, Y_T_END, Y_MEAN_CLAMP, Y_MIN_CLAMP, Y_MAX_CLAMP, Y_END_CLAMP, Y_MEAN_X = (
+    Y.cycle, Y.t_end, Y.mean_clamp_force, Y.min_clamp_force, Y.max_clamp_force,
+    Y.end_clamp_force, Y.mean_x)
+Y_MIN_N = (Y.min_thread_normal_force, Y.min_head_normal_force, Y.min_base_normal_force)
+Y_CONTACT = (Y.contact_thread, Y.contact_head, Y.contact_base)
+Y_STICK_T, Y_SLIP_T, Y_STICK_H, Y_SLIP_H = (Y.stick_thread, Y.slip_thread, Y.stick_head,
+                                            Y.slip_head)
+S_T, S_CLAMP, S_X, S_XD, S_Y, S_Z, S_W = (S.t, S.clamp_force, S.x, S.x_dot, S.y, S.z, S.w)
+S_THREAD_N, S_HEAD_N, S_BASE_N = (S.thread_normal_force, S.head_normal_force,
+                                  S.base_normal_force)
+S_THREAD_F, S_HEAD_F, S_THREAD_MODE, S_HEAD_MODE = (S.thread_friction_force,
+                                                    S.head_friction_force, S.thread_mode,
+                                                    S.head_mode)

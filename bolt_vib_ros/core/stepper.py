@@ -1,0 +1,90 @@
+"""One explicit Runge-Kutta step of the bolt model, driven by the tableau as data.
+
+The step is written once for any explicit first-same-as-last tableau (the coefficient arrays
+of :mod:`bolt_vib_ros.core.tableau`, as SciPy's ``_ivp/rk.py`` does it): stage ``i`` is
+evaluated at ``s + h sum_j A[i, j] K[j]`` and time ``t + C[i] h``; the last row of ``A`` is
+the weights ``B``, so the last stage state is the new state and its derivative is the next
+step's first stage. Every stage reports the model's switch regime (``bolt_forces``,
+``regime``), and a step can be asked to stop at the first stage whose regime differs from
+the start's (the hook that the hybrid and adaptive methods of :mod:`.methods` build on).
+
+Arrays: ``s`` (6,) state ``x, y, z, x', y', z'`` (m, m/s); ``K`` (N_STAGES, 6) stage
+derivatives, ``K[0]`` the derivative at ``s`` on entry; ``ys`` (6,) scratch, the new state on
+return; ``rot_c, rot_s`` (N_STAGES,) cos and sin of ``omega C[i] h``.
+"""
+
+from numba import njit
+
+from bolt_vib_ros.core import tableau
+from bolt_vib_ros.core.model import P_ACCEL, P_OMEGA, P_W0, bolt_forces
+
+#: Base motion sources.
+BASE_SINE = 0    #: w = w_0 sin(omega t) generated inside the kernel
+BASE_TABLE = 1   #: w, w', w'' given at every grid step boundary, linear in between
+
+_A = tableau.A
+_C = tableau.C
+N_STAGES = tableau.N_STAGES
+
+#: Return value of :func:`rk_step` when every stage stayed in the start regime.
+ALL_STAGES = N_STAGES
+
+
+@njit(cache=True, inline='always')
+def base_at(mode, p, sn, cs, rc, rs, pos, tw, twd, twdd):
+    """Base (w, w', w'') in (m, m/s, m/s^2) at one stage.
+
+    :param sn, cs: sin and cos of omega t at the step start (sine base).
+    :param rc, rs: cos and sin of omega c h for this stage (sine base): no trigonometric
+        function is evaluated per stage.
+    :param pos: the stage time in grid steps from the first table entry (table base),
+        interpolated linearly between its neighbouring entries.
+    """
+    if mode == BASE_SINE:
+        s = sn * rc + cs * rs
+        c = cs * rc - sn * rs
+        return p[P_W0] * s, p[P_W0] * p[P_OMEGA] * c, -p[P_ACCEL] * s
+    j = int(pos)
+    if j > tw.shape[0] - 2:
+        j = tw.shape[0] - 2
+    f = pos - j
+    a = 1.0 - f
+    return (a * tw[j] + f * tw[j + 1], a * twd[j] + f * twd[j + 1],
+            a * twdd[j] + f * twdd[j + 1])
+
+
+@njit(cache=True)
+def rk_step(p, s, K, ys, h, mode, sn, cs, rot_c, rot_s, pos0, span, tw, twd, twdd, regime,
+            mask):
+    """One Runge-Kutta step of size ``h`` (s) from ``s``.
+
+    :param K: stage derivatives, ``K[0]`` given; on return ``K[N_STAGES - 1]`` is the
+        derivative at the new state.
+    :param ys: (6,) scratch; on return the new state.
+    :param pos0, span: step start and length in grid steps (table base).
+    :param regime, mask: the step stops at the first stage whose ``regime & mask`` differs
+        from ``regime & mask`` (``mask = 0``: never).
+    :returns: ``(stage, aux, w, wd, wdd)``: ``ALL_STAGES`` if every stage kept the regime
+        (then ``aux`` is the :func:`bolt_forces` tuple at the new state and ``w, wd, wdd``
+        the base there), else the index of the first stage that changed (its ``aux``, base
+        and state ``ys``).
+    """
+    want = regime & mask
+    for i in range(1, N_STAGES):
+        for c in range(6):
+            acc = 0.0
+            for j in range(i):
+                acc += _A[i, j] * K[j, c]
+            ys[c] = s[c] + h * acc
+        w, wd, wdd = base_at(mode, p, sn, cs, rot_c[i], rot_s[i], pos0 + _C[i] * span, tw,
+                             twd, twdd)
+        aux = bolt_forces(p, ys[0], ys[1], ys[2], ys[3], ys[4], ys[5], w, wd, wdd)
+        K[i, 0] = ys[3]
+        K[i, 1] = ys[4]
+        K[i, 2] = ys[5]
+        K[i, 3] = aux[0]
+        K[i, 4] = aux[1]
+        K[i, 5] = aux[2]
+        if mask != 0 and (aux[12] & mask) != want:
+            return i, aux, w, wd, wdd
+    return ALL_STAGES, aux, w, wd, wdd
