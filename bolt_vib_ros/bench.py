@@ -23,11 +23,12 @@ import time
 
 import numpy as np
 
-from bolt_vib_ros.core import adaptive as ad
-from bolt_vib_ros.core.parameters import BoltParameters
+from bolt_vib_ros.core.layouts import COUNTER, STATE
+from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
 from bolt_vib_ros.core.simulate import (
-    DEFAULT_ATOL, DEFAULT_DT, DEFAULT_METHOD, DEFAULT_RTOL, Simulator, simulate)
+    DEFAULT_ATOL, DEFAULT_COARSE, DEFAULT_DT, DEFAULT_METHOD, DEFAULT_RTOL, Simulator,
+    simulate)
 
 #: Table 1 rows that settle within 5,000 cycles (750 m/s^2).
 QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
@@ -44,63 +45,170 @@ def _median(values):
     return float(statistics.median(values))
 
 
-def kernel_figure(method, dt, cycles, repeats, preload=40.0, rtol=DEFAULT_RTOL,
-                  atol=DEFAULT_ATOL, warm_cycles=50):
-    """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures."""
+#: The load case of every kernel row and of the node rows (the node's defaults): the same
+#: pre-load, level and output decimation, so that kernel and node figures compare.
+BENCH_PRELOAD = PARAMETERS['preload'].default
+BENCH_DECIMATION_HZ = PARAMETERS['publish_rate'].default
+
+_COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_between',
+           'error_rejected', 'switches_located')
+
+
+def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, rtol=DEFAULT_RTOL,
+                  atol=DEFAULT_ATOL, warm_cycles=50, coarse=DEFAULT_COARSE,
+                  rate_hz=BENCH_DECIMATION_HZ):
+    """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures.
+
+    Speeds are in grid steps of ``dt`` of simulated time per wall second, for every method;
+    the steps the method actually took (accepted, rejected, located) are per 2 ms cycle in
+    their own fields, from the kernel's counters (``layouts.COUNTER``).
+    """
     params = BoltParameters(preload=preload)
-    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol)
+    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, coarse=coarse)
     steps_per_cycle = int(round(params.period / dt))
+    decimation = max(1, int(round(1.0 / (rate_hz * dt))))
     sim.advance(10)   # compile / load the cache
-    walls, steps = [], []
+    walls, counts = [], []
     for _ in range(repeats):
         sim.reset(0.0)
-        sim.advance(warm_cycles * steps_per_cycle)
-        before = sim.astate[ad.AS_ACCEPTED:ad.AS_EVENT_REJECTED + 1].sum()
+        sim.advance(warm_cycles * steps_per_cycle, decimation)
+        before = np.array([sim.counters[COUNTER.index(k)] for k in _COUNTS])
         n = cycles * steps_per_cycle
         started = time.perf_counter()
-        sim.advance(n)
+        sim.advance(n, decimation)
         walls.append(time.perf_counter() - started)
-        if method == 'adaptive':
-            steps.append(sim.astate[ad.AS_ACCEPTED:ad.AS_EVENT_REJECTED + 1].sum() - before)
-        else:
-            steps.append(n)
+        counts.append(np.array([sim.counters[COUNTER.index(k)] for k in _COUNTS]) - before)
     wall = _median(walls)
-    n_steps = _median(steps)
+    n = cycles * steps_per_cycle
+    per_cycle = dict(zip(_COUNTS, np.median(counts, axis=0) / cycles))
+    tries = per_cycle['coarse_accepted'] + per_cycle['coarse_rejected'] + per_cycle[
+        'coarse_rejected_between']
     sim_time = cycles * params.period
-    return dict(us_per_step=1e6 * wall / n_steps, steps_per_s=n_steps / wall,
-                rtf=sim_time / wall, sim_time_s=sim_time, steps=n_steps)
+    return dict(us_per_step=1e6 * wall / n, steps_per_s=n / wall, rtf=sim_time / wall,
+                sim_time_s=sim_time, grid_steps=n, method=method, dt=dt, coarse=coarse,
+                preload=preload, decimation=decimation,
+                per_cycle=per_cycle,
+                coarse_smooth_fraction=(per_cycle['coarse_accepted'] / tries) if tries else None)
 
 
-def _warm_state(cycles=20):
-    """State (t, s) of the 40 N row after ``cycles`` cycles of the fixed kernel."""
-    sim = Simulator(BoltParameters(preload=40.0), DEFAULT_DT)
+_BASELINE_CODE = """
+import json, statistics, sys, time
+sys.path.insert(0, sys.argv[1])
+from bolt_vib_ros.core import BoltParameters, Simulator
+method, dt, cycles, repeats, preload, decimation = (sys.argv[2], float(sys.argv[3]),
+    int(sys.argv[4]), int(sys.argv[5]), float(sys.argv[6]), int(sys.argv[7]))
+params = BoltParameters(preload=preload)
+sim = Simulator(params, dt, method=method)
+spc = int(round(params.period / dt))
+sim.advance(10)
+walls = []
+for _ in range(repeats):
+    sim.reset(0.0)
+    sim.advance(50 * spc, decimation)
+    t = time.perf_counter()
+    sim.advance(cycles * spc, decimation)
+    walls.append(time.perf_counter() - t)
+print(json.dumps(dict(wall=statistics.median(walls), sim_time_s=cycles * params.period,
+                      grid_steps=cycles * spc)))
+"""
+
+
+def baseline_figure(path, method, dt, cycles, repeats, preload=BENCH_PRELOAD,
+                    rate_hz=BENCH_DECIMATION_HZ):
+    """The same kernel row for another checkout of the package (``path``: its top folder,
+    e.g. a ``git worktree`` of an older commit), in a subprocess with its own numba cache,
+    through the public API only; for before/after figures measured in one bench run."""
+    decimation = max(1, int(round(1.0 / (rate_hz * dt))))
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        args = [sys.executable, '-c', _BASELINE_CODE, path, method, repr(dt), str(cycles),
+                '1', repr(preload), str(decimation)]
+        subprocess.run(args, env=env, capture_output=True, text=True, check=True)  # compile
+        args[-3] = str(repeats)
+        r = subprocess.run(args, env=env, capture_output=True, text=True, check=True)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    wall = out['wall']
+    return dict(us_per_step=1e6 * wall / out['grid_steps'],
+                steps_per_s=out['grid_steps'] / wall, rtf=out['sim_time_s'] / wall,
+                sim_time_s=out['sim_time_s'], grid_steps=out['grid_steps'], method=method,
+                dt=dt, preload=preload, decimation=decimation, per_cycle={},
+                coarse_smooth_fraction=None, baseline=path)
+
+
+def _warm_state(cycles=20, preload=BENCH_PRELOAD):
+    """State (t, s) of the bench's load case after ``cycles`` cycles of the fixed kernel."""
+    sim = Simulator(BoltParameters(preload=preload), DEFAULT_DT, method='fixed')
     sim.advance(int(round(cycles * sim.params.period / sim.dt)))
     return sim.time, np.array(sim.state[:6])
 
 
-def scipy_figure(solver, window, repeats, rtol=1e-6, atol=1e-10):
-    """SciPy ``solve_ivp`` on the jitted right-hand side over ``window`` s, from the
-    state after 20 cycles (contacts and friction switching active)."""
+def _end_clamp(params, t, y):
+    """Clamp force in N at state ``y`` and time ``t`` (eq 9)."""
+    sim = Simulator(params, DEFAULT_DT, method='fixed')
+    sim.state[:6] = y
+    sim.state[STATE.t] = t
+    return sim.clamp_force()
+
+
+def _run_span(params, method, dt, t0, y0, span):
+    sim = Simulator(params, dt, method=method)
+    sim.state[:6] = y0
+    sim.state[STATE.t] = t0
+    sim.state[STATE.cycle_t0] = t0
+    sim.state[STATE.k1_valid] = 0.0
+    n = int(round(span / dt))
+    started = time.perf_counter()
+    sim.advance(n)
+    return time.perf_counter() - started, np.array(sim.state[:6])
+
+
+def span_figures(cycles, repeats, solvers=(('RK45', 1e-3, 1e-7), ('RK45', 1e-5, 1e-9),
+                                           ('DOP853', 1e-5, 1e-9))):
+    """The default method, the fixed step and SciPy over the same span from the same state.
+
+    From the state after 20 cycles, each integrates ``cycles`` cycles; the error is the end
+    clamp force against the fixed step at dt = 2.5e-7 s, so SciPy's speed is read at the
+    accuracy the project's methods reach, over the same simulated span.
+    """
     from scipy.integrate import solve_ivp
-    params = BoltParameters(preload=40.0)
-    f = bolt_rhs(params, jitted=True)
+    params = BoltParameters(preload=BENCH_PRELOAD)
     t0, y0 = _warm_state()
+    span = cycles * params.period
+    _, ref = _run_span(params, 'fixed', 2.5e-7, t0, y0, span)
+    ref_clamp = _end_clamp(params, t0 + span, ref)
+    rows = {}
+    for name, method, dt in (('default', DEFAULT_METHOD, DEFAULT_DT),
+                             ('fixed_dt_1e-6', 'fixed', 1e-6)):
+        _run_span(params, method, dt, t0, y0, 2 * dt * 64)   # compile
+        walls, end = [], None
+        for _ in range(repeats):
+            wall, end = _run_span(params, method, dt, t0, y0, span)
+            walls.append(wall)
+        wall = _median(walls)
+        rows[name] = dict(rtf=span / wall, sim_time_s=span, grid_steps=span / DEFAULT_DT,
+                          steps_per_s=span / DEFAULT_DT / wall,
+                          clamp_error_N=abs(_end_clamp(params, t0 + span, end) - ref_clamp))
+    f = bolt_rhs(params, jitted=True)
     f(t0, y0)
-    walls, steps = [], []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        sol = solve_ivp(f, (t0, t0 + window), y0, method=solver, rtol=rtol, atol=atol)
-        walls.append(time.perf_counter() - started)
-        steps.append(sol.t.size - 1)
-    wall = _median(walls)
-    n = _median(steps)
-    return dict(us_per_step=1e6 * wall / n, steps_per_s=n / wall, rtf=window / wall,
-                sim_time_s=window, steps=n, rtol=rtol, atol=atol)
+    for solver, rtol, atol in solvers:
+        walls = []
+        for _ in range(repeats):
+            started = time.perf_counter()
+            sol = solve_ivp(f, (t0, t0 + span), y0, method=solver, rtol=rtol, atol=atol)
+            walls.append(time.perf_counter() - started)
+        wall = _median(walls)
+        end = sol.y[:, -1]
+        rows[f'scipy_{solver}_rtol{rtol:g}'] = dict(
+            rtf=span / wall, sim_time_s=span, grid_steps=span / DEFAULT_DT,
+            steps_per_s=span / DEFAULT_DT / wall, solver_steps=int(sol.t.size - 1),
+            clamp_error_N=abs(_end_clamp(params, t0 + span, end) - ref_clamp),
+            rtol=rtol, atol=atol)
+    return rows
 
 
 def python_figure(n_steps, repeats, dt=DEFAULT_DT):
     """Pure-Python fixed-step RK5 (core/reference.py) for ``n_steps`` steps."""
-    f = bolt_rhs(BoltParameters(preload=40.0))
+    f = bolt_rhs(BoltParameters(preload=BENCH_PRELOAD))
     t0, y0 = _warm_state()
     walls = []
     for _ in range(repeats):
@@ -242,6 +350,37 @@ def accuracy_table(methods, cycles=5000):
     return rows
 
 
+def _node_rows(repeats):
+    """Node figures: ``bolt_vib_ros.bench_node.node_figures(repeats, preload=..., rate_hz=...)``
+    when that module exists (the node's own measurement), else :func:`node_figures`."""
+    try:
+        from bolt_vib_ros import bench_node
+    except ImportError:
+        return node_figures(repeats)
+    return bench_node.node_figures(repeats, preload=BENCH_PRELOAD, rate_hz=BENCH_DECIMATION_HZ)
+
+
+def _print_kernels(kernels):
+    print(f'{"integrator":<22s} {"us/grid step":>12s} {"grid steps/s":>12s} {"rtf":>8s} '
+          f'{"x default":>9s} {"window s":>8s} {"steps/cycle":>11s} {"coarse ok":>9s} '
+          f'{"coarse rej":>10s} {"rej betw.":>9s} {"err rej":>8s} {"located":>8s} '
+          f'{"smooth":>6s}')
+    for name, k in kernels.items():
+        pc = k.get('per_cycle') or {}
+
+        def col(key, width):
+            v = pc.get(key)
+            return f'{v:{width}.1f}' if v is not None else f'{"-":>{width}s}'
+
+        smooth = k.get('coarse_smooth_fraction')
+        print(f'{name:<22s} {k["us_per_step"]:12.4f} {k["steps_per_s"]:12.3g} {k["rtf"]:8.3g} '
+              f'{k["x_kernel"]:9.3g} {k["sim_time_s"]:8.3g} {col("accepted", 11)} '
+              f'{col("coarse_accepted", 9)} {col("coarse_rejected", 10)} '
+              f'{col("coarse_rejected_between", 9)} {col("error_rejected", 8)} '
+              f'{col("switches_located", 8)} '
+              + (f'{smooth:6.1%}' if smooth is not None else f'{"-":>6s}'))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--smoke', action='store_true', help='short run, no node, no JIT rows')
@@ -253,20 +392,23 @@ def main(argv=None):
     ap.add_argument('--rtol', type=float, default=DEFAULT_RTOL)
     ap.add_argument('--atol', type=float, default=DEFAULT_ATOL)
     ap.add_argument('--no-node', action='store_true')
+    ap.add_argument('--baseline', metavar='PATH', default=None,
+                    help='also time the fixed and hybrid kernels of another checkout '
+                         '(e.g. git worktree add /tmp/before <commit>) in the same run')
     args = ap.parse_args(argv)
     repeats = args.repeats or (1 if args.smoke else 3)
     cycles = args.cycles or (20 if args.smoke else 200)
     load = os.getloadavg()
     result = dict(loadavg=load, cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
-                  default_dt=DEFAULT_DT, repeats=repeats, targets=TARGETS)
+                  default_dt=DEFAULT_DT, repeats=repeats, targets=TARGETS,
+                  preload=BENCH_PRELOAD, output_rate_hz=BENCH_DECIMATION_HZ)
 
     if args.accuracy:
-        methods = [('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
+        methods = [('hybrid_4', dict(method='hybrid', coarse=4)),
+                   ('hybrid_16', dict(method='hybrid', coarse=16)),
+                   ('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
                    ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
-        if DEFAULT_METHOD != 'hybrid':
-            methods.insert(0, ('hybrid', dict(method='hybrid')))
-        if DEFAULT_METHOD != 'fixed':
-            methods.insert(0, ('default', dict()))
+        methods.insert(0, ('default', dict()))
         rows = accuracy_table(methods)
         result['accuracy'] = rows
         if args.json:
@@ -274,7 +416,8 @@ def main(argv=None):
             return 0
         names = [n for n, _ in methods]
         print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; reference: fixed '
-              f'dt = 1e-6 s; adaptive rtol {args.rtol:g}, atol {args.atol:g}')
+              f'dt = 1e-6 s; default {DEFAULT_METHOD} coarse {DEFAULT_COARSE}; adaptive rtol '
+              f'{args.rtol:g}, atol {args.atol:g}')
         print('preload_N  reference_N  ' + '  '.join(f'{n:>12s}  {"diff":>7s}' for n in names)
               + '  settled')
         for r in rows:
@@ -284,30 +427,36 @@ def main(argv=None):
                                    ['reference_settled'] + [n + '_settled' for n in names]))
         worst = {n: max(abs(r[n + '_diff']) for r in rows) for n in names}
         print('worst |diff| N: ' + ', '.join(f'{n} {v:.3f}' for n, v in worst.items())
-              + ' (criterion 0.1 N)')
+              + ' (criterion 0.05 N)')
         return 0
 
     kernels = {}
-    default_dt = DEFAULT_DT
-    kernels['default'] = kernel_figure(DEFAULT_METHOD, default_dt, cycles, repeats)
-    kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
+    kernels['default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
     kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
-    if DEFAULT_METHOD != 'hybrid':
-        kernels['hybrid'] = kernel_figure('hybrid', 1e-6, cycles, repeats)
+    kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
+    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
+    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
     kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
                                         atol=args.atol)
-    window = 2e-4 if args.smoke else 1e-3  # 0.1 / 0.5 cycle
-    kernels['scipy_RK45'] = scipy_figure('RK45', window, repeats)
-    kernels['scipy_DOP853'] = scipy_figure('DOP853', window, repeats)
+    if args.baseline:
+        for method in ('fixed', 'hybrid'):
+            kernels[f'baseline_{method}'] = baseline_figure(args.baseline, method, 1e-6,
+                                                            cycles, repeats)
+        kernels['again_default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
+        kernels['again_fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['python_rk5'] = python_figure(200 if args.smoke else 1000, repeats)
     base = kernels['default']['rtf']
     for k in kernels.values():
         k['x_kernel'] = k['rtf'] / base
     result['kernels'] = kernels
+    span_cycles = 1 if args.smoke else 5
+    result['span'] = span_figures(span_cycles, repeats)
+    for k in result['span'].values():
+        k['x_kernel'] = k['rtf'] / result['span']['default']['rtf']
     if args.smoke or args.no_node:
         result['node'] = dict(available=False, reason='skipped (--smoke/--no-node)')
     else:
-        result['node'] = node_figures(repeats)
+        result['node'] = _node_rows(repeats)
         if result['node'].get('available') and 'achieved_rtf' in result['node'].get('fast', {}):
             result['node']['fast_vs_kernel'] = result['node']['fast']['achieved_rtf'] / base
     if not args.smoke:
@@ -317,16 +466,22 @@ def main(argv=None):
     if args.json:
         print(json.dumps(result, indent=1))
         return 0
-    print(f'bolt_vib_ros bench: default method {DEFAULT_METHOD}, dt {DEFAULT_DT:g} s, '
-          f'{repeats} repeats (median), load average {load[0]:.2f} {load[1]:.2f} '
-          f'{load[2]:.2f} -> {result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus')
-    print(f'{"integrator":<16s} {"us/step":>9s} {"steps/s":>11s} {"rtf":>9s} {"x kernel":>9s}'
-          f' {"window s":>9s}')
-    for name, k in kernels.items():
-        print(f'{name:<16s} {k["us_per_step"]:9.3f} {k["steps_per_s"]:11.3g} {k["rtf"]:9.3g} '
-              f'{k["x_kernel"]:9.3g} {k["sim_time_s"]:9.3g}')
+    print(f'bolt_vib_ros bench: default method {DEFAULT_METHOD} (coarse {DEFAULT_COARSE}), '
+          f'dt {DEFAULT_DT:g} s, {BENCH_PRELOAD:g} N, 750 m/s^2, a sample every '
+          f'{1.0 / BENCH_DECIMATION_HZ:g} s, {cycles} cycles after 50, {repeats} repeats '
+          f'(median), load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} -> '
+          f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus')
+    print('speeds in grid steps of 1e-6 s of simulated time (fixed_dt_4e-6: of 4e-6 s); '
+          'steps/cycle = steps the method took per 2 ms cycle')
+    _print_kernels(kernels)
     print(f'target: kernel >= {TARGETS["kernel_rtf"]:g}x real time at Table-1 accuracy: '
           f'default {base:.2f}x')
+    print(f'same span ({span_cycles} cycles from the state after 20), end clamp force error '
+          'against fixed dt = 2.5e-7 s:')
+    for name, k in result['span'].items():
+        extra = f', {k["solver_steps"]} solver steps' if 'solver_steps' in k else ''
+        print(f'  {name:<24s} rtf {k["rtf"]:9.3g} ({k["x_kernel"]:.3g} x default), clamp '
+              f'error {k["clamp_error_N"]:.2e} N{extra}')
     node = result['node']
     if not node.get('available'):
         print(node['reason'])
