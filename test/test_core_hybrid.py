@@ -7,21 +7,70 @@ from bolt_vib_ros.core import BoltParameters, Simulator, simulate
 from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
 
 
-def test_hybrid_matches_fixed_reference_on_a_table1_row():
-    params = BoltParameters(preload=40.0)
-    fixed = simulate(params, cycles=2000, method='fixed')
-    hybrid = simulate(params, cycles=2000, method='hybrid')
-    assert hybrid.steady.settled
-    assert abs(hybrid.steady.clamp_force - fixed.steady.clamp_force) < 0.1
+# Rows where the effect is large and the outcome fragile (issue 10, item 8): tightening at
+# 17 N (+6.6 N) and 20 N (+5.1 N); loosening at 55-100 N (-7.9 to -30.4 N) and the 250 m/s^2
+# level in the slow set. The criterion is the project's goal for the default method:
+# within 0.05 N of the fixed step.
+@pytest.mark.parametrize('preload, cycles', [(17.0, 4000), (20.0, 3000)])
+def test_hybrid_matches_fixed_reference_on_tightening_rows(preload, cycles):
+    params = BoltParameters(preload=preload)
+    fixed = simulate(params, cycles=cycles, method='fixed', stop_when_settled=True)
+    hybrid = simulate(params, cycles=cycles, method='hybrid', stop_when_settled=True)
+    assert fixed.steady.settled and hybrid.steady.settled
+    # The row really tightens by several N (so 0.05 N is about 1 % of the effect).
+    assert fixed.steady.clamp_force - preload > 4.0
+    assert abs(hybrid.steady.clamp_force - fixed.steady.clamp_force) < 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('preload, level, cycles', [
+    (55.0, 750.0, 10000), (75.0, 750.0, 20000), (100.0, 750.0, 32000), (20.0, 250.0, 6000)])
+def test_hybrid_matches_fixed_reference_on_long_rows(preload, level, cycles):
+    params = BoltParameters(preload=preload, accel_amplitude=level)
+    fixed = simulate(params, cycles=cycles, method='fixed', stop_when_settled=True)
+    hybrid = simulate(params, cycles=cycles, method='hybrid', stop_when_settled=True)
+    assert abs(fixed.steady.clamp_force - preload) > 2.0
+    assert abs(hybrid.steady.clamp_force - fixed.steady.clamp_force) < 0.05
 
 
 def test_hybrid_takes_coarse_steps_where_smooth_and_keeps_statics():
+    # Without vibration nothing switches: every step of the hybrid method must be coarse.
     params = BoltParameters(preload=30.0, accel_amplitude=0.0)
     sim = Simulator(params, method='hybrid', coarse=8)
     chunk = sim.advance(400000, decimation=1000)
     np.testing.assert_allclose(chunk.samples[:, SAMPLE.clamp_force], 30.0, atol=1e-6)
     assert sim.counters[COUNTER.steps] == 400000
+    assert sim.counters[COUNTER.coarse_accepted] == 400000 / 8
+    assert sim.counters[COUNTER.accepted] == 400000 / 8
+    assert sim.counters[COUNTER.coarse_rejected] == 0
     assert np.all(chunk.cycles[:, CYCLE.stick_thread] == 1.0)
+
+
+def test_hybrid_takes_coarse_steps_between_switches_under_vibration():
+    # 750 m/s^2, 20 N: the trajectory switches about 100 times per 2 ms cycle
+    # (docs/speed.md), so at most about 100 of a cycle's 250 blocks of 8 steps contain a
+    # switch; more than half must be taken coarse, and every block is tried exactly once.
+    sim = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8)
+    sim.advance(100000)
+    k = sim.counters
+    tries = k[COUNTER.coarse_accepted] + k[COUNTER.coarse_rejected] + k[
+        COUNTER.coarse_rejected_between]
+    assert tries == 100000 / 8
+    assert k[COUNTER.coarse_accepted] > 0.5 * tries
+    plain = k[COUNTER.accepted] - k[COUNTER.coarse_accepted]
+    assert plain == 8 * (tries - k[COUNTER.coarse_accepted])
+
+
+def test_switch_that_opens_and_closes_inside_a_step_is_seen():
+    # A switching function positive at both ends of a step with slopes -4 and +4 (unit
+    # step): its cubic Hermite interpolant 0.9 - 4u + 4u^2 dips to -0.1 at u = 0.5, so a
+    # contact opened and closed inside; with 1.1 instead of 0.9 it stays positive.
+    from bolt_vib_ros.core.methods import _hermite_crosses
+    assert _hermite_crosses(0.9, -4.0, 0.9, 4.0, 1.0)
+    assert _hermite_crosses(-0.9, 4.0, -0.9, -4.0, 1.0)
+    assert not _hermite_crosses(1.1, -4.0, 1.1, 4.0, 1.0)
+    assert not _hermite_crosses(1.0, 1.0, 2.0, 1.0, 1.0)
+    assert not _hermite_crosses(1.0, -1.0, -1.0, -1.0, 1.0)   # a plain crossing: the stages'
 
 
 def test_hybrid_grid_samples_cycles_and_chunks():

@@ -9,8 +9,9 @@ import pytest
 
 from bolt_vib_ros.core import (
     BoltParameters, ParameterError, Simulator, detect_steady_state, simulate)
-from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
-from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
+from bolt_vib_ros.core import tableau
+from bolt_vib_ros.core.layouts import CYCLE, SAMPLE, STATE
+from bolt_vib_ros.core.reference import bolt_rhs, rk_solve, rk_step
 from bolt_vib_ros.study import TABLE1_PAPER
 
 
@@ -27,12 +28,19 @@ def test_no_vibration_keeps_preload(preload):
         assert np.all(result.cycles[:, col] == 1.0)
 
 
-def test_static_equilibrium_forces_balance():
-    params = BoltParameters(preload=30.0)
-    delta_i, delta_h, delta_t = params.static_deflections()
-    assert params.k_i * delta_i == pytest.approx(30.0)
-    sim = Simulator(params.replace(accel_amplitude=0.0))
-    assert sim.clamp_force() == pytest.approx(30.0, abs=1e-12)
+def test_static_equilibrium_accelerations_are_zero():
+    # At rest in the pre-loaded state (x = y = z = 0, no base motion) the paper's statics
+    # (eqs 7-9) must balance eqs 1-3: every acceleration zero (1e-13 m/s^2 is rounding of
+    # forces of ~30 N on 10 g), and the clamp force is the pre-load.
+    from bolt_vib_ros.core.model import bolt_forces
+    for preload in (5.0, 30.0, 100.0):
+        params = BoltParameters(preload=preload, accel_amplitude=0.0)
+        r = bolt_forces(params.to_array(), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        assert max(abs(r[0]), abs(r[1]), abs(r[2])) < 1e-11
+        assert r[3] == pytest.approx(preload, abs=1e-12)
+        # Component-base force = P, head force = P - m_c g (eqs 3, 5).
+        assert r[6] == pytest.approx(preload, rel=1e-12)
+        assert r[5] == pytest.approx(preload - params.m_c * params.g, rel=1e-12)
 
 
 def test_kernel_matches_reference_integrator():
@@ -86,11 +94,16 @@ def test_samples_and_cycles_are_consistent():
     assert np.all(np.isfinite(theta))
 
 
-def test_step_size_convergence_one_table1_row():
-    params = BoltParameters(preload=40.0)
-    coarse = simulate(params, cycles=2000, dt=1e-6)
-    fine = simulate(params, cycles=2000, dt=5e-7)
+# dt against dt/2 on rows with a large, fragile effect (issue 10, item 8): 17 N tightens by
+# 6.6 N; 55 N loosens by 7.9 N (slow set). 0.1 N is the step study's convergence criterion.
+@pytest.mark.parametrize('preload, cycles', [
+    (17.0, 4000), pytest.param(55.0, 10000, marks=pytest.mark.slow)])
+def test_step_size_convergence_on_informative_rows(preload, cycles):
+    params = BoltParameters(preload=preload)
+    coarse = simulate(params, cycles=cycles, dt=1e-6, stop_when_settled=True)
+    fine = simulate(params, cycles=cycles, dt=5e-7, stop_when_settled=True)
     assert coarse.steady.settled and fine.steady.settled
+    assert abs(coarse.steady.clamp_force - preload) > 5.0
     assert abs(coarse.steady.clamp_force - fine.steady.clamp_force) < 0.1
 
 
@@ -154,10 +167,69 @@ def test_stability_bound_is_real():
     params = BoltParameters()
     bound = params.max_stable_dt()
     assert 5e-6 < bound < 1e-4
-    # At the bound the integration survives; at ten times it blows up.
-    stable = Simulator(params.replace(accel_amplitude=0.0), dt=bound)
+    # At the bound the integration survives a disturbance of the component ...
+    rest = params.replace(accel_amplitude=0.0)
+    stable = Simulator(rest, dt=bound, method='fixed')
+    stable.state[STATE.z] += 1e-9
     assert not stable.advance(20000).diverged
     assert abs(stable.clamp_force() - params.preload) < 1e-6
+    # ... and at ten times it blows up (check_dt rejects that dt, so it is set directly).
+    unstable = Simulator(rest, dt=bound, method='fixed')
+    unstable.dt = 10.0 * bound
+    unstable.state[STATE.z] += 1e-9
+    assert unstable.advance(2000).diverged
+
+
+def _stability_polynomial(z):
+    """R(z) = 1 + z b^T (I - z A)^-1 1 of the tableau's fifth-order method."""
+    a, b = tableau.A[:6, :6], tableau.B[:6]
+    return 1.0 + z * b @ np.linalg.solve(np.eye(6) - z * a, np.ones(6))
+
+
+def test_stability_bound_against_the_linearised_contact_system():
+    # Independent estimate: the eigenvalues of the contact system linearised at the
+    # pre-loaded state (central differences of the right-hand side; friction off, so the
+    # bolt's stiff mode between thread and head is not frozen by stick), and the largest
+    # h with |R(h lambda)| <= 1 for all of them. The bound must lie below it, with about
+    # the safety factor 1/2 that docs/model.md states.
+    from bolt_vib_ros.core.model import bolt_forces
+    params = BoltParameters(accel_amplitude=0.0, mu_h=0.0, mu_t=0.0, mu_hs=0.0, mu_ts=0.0)
+    p = params.to_array()
+
+    def f(s):
+        r = bolt_forces(p, *s, 0.0, 0.0, 0.0)
+        return np.array([s[3], s[4], s[5], r[0], r[1], r[2]])
+
+    jac = np.empty((6, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = 1e-10 if j < 3 else 1e-7
+        jac[:, j] = (f(e) - f(-e)) / (2.0 * e[j])
+    lam = [v for v in np.linalg.eigvals(jac) if abs(v) > 1.0]
+    assert max(abs(v) for v in lam) > 5e4    # the bolt mode sqrt((k_t + k_h) / m_b)
+
+    def stable(h):
+        return all(abs(_stability_polynomial(h * v)) <= 1.0 + 1e-12 for v in lam)
+
+    lo, hi = 1e-7, 1e-3
+    for _ in range(50):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    h_star = lo
+    bound = params.max_stable_dt()
+    assert 0.4 * h_star < bound < h_star
+    # Integrating the linearised system with the tableau: bounded just below h*, growing
+    # just above it.
+    y0 = np.real(np.linalg.eig(jac)[1][:, np.argmax(np.abs(np.linalg.eigvals(jac)))])
+
+    def grow(h, n=400):
+        y = y0.copy()
+        for _ in range(n):
+            y = rk_step(lambda t, v: jac @ v, 0.0, y, h)
+        return np.linalg.norm(y) / np.linalg.norm(y0)
+
+    assert grow(0.95 * h_star) < 2.0
+    assert grow(1.05 * h_star) > 10.0
 
 
 def test_steady_state_detection_on_synthetic_series():
