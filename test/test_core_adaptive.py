@@ -5,6 +5,7 @@ import pytest
 
 from bolt_vib_ros.core import BoltParameters, Simulator, simulate
 from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
+from core_cases import fixed_reference
 
 
 # Informative rows (issue 10, item 8): 20 N at 250 m/s^2 loosens by 3.1 N; 17 N at 750 m/s^2
@@ -13,11 +14,11 @@ from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
 # so that a fix shows up.
 @pytest.mark.parametrize('preload, level, cycles', [
     (20.0, 250.0, 6000),
-    pytest.param(17.0, 750.0, 4000, marks=pytest.mark.xfail(
-        strict=True, reason='adaptive misses the 17 N tightening, docs/speed.md'))])
+    pytest.param(17.0, 750.0, 4000, marks=[pytest.mark.slow, pytest.mark.xfail(
+        strict=True, reason='adaptive misses the 17 N tightening, docs/speed.md')])])
 def test_adaptive_matches_fixed_reference_on_informative_rows(preload, level, cycles):
     params = BoltParameters(preload=preload, accel_amplitude=level)
-    ref = simulate(params, cycles=cycles, dt=1e-6, method='fixed', stop_when_settled=True)
+    ref = fixed_reference(preload, level, cycles)
     ada = simulate(params, cycles=cycles, dt=1e-6, method='adaptive', stop_when_settled=True)
     assert abs(ref.steady.clamp_force - preload) > 3.0
     assert abs(ada.steady.clamp_force - ref.steady.clamp_force) < 0.1

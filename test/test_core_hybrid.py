@@ -5,6 +5,7 @@ import pytest
 
 from bolt_vib_ros.core import BoltParameters, Simulator, simulate
 from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
+from core_cases import fixed_reference
 
 
 # Rows where the effect is large and the outcome fragile (issue 10, item 8): tightening at
@@ -14,7 +15,7 @@ from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
 @pytest.mark.parametrize('preload, cycles', [(17.0, 4000), (20.0, 3000)])
 def test_hybrid_matches_fixed_reference_on_tightening_rows(preload, cycles):
     params = BoltParameters(preload=preload)
-    fixed = simulate(params, cycles=cycles, method='fixed', stop_when_settled=True)
+    fixed = fixed_reference(preload, 750.0, cycles)
     hybrid = simulate(params, cycles=cycles, method='hybrid', stop_when_settled=True)
     assert fixed.steady.settled and hybrid.steady.settled
     # The row really tightens by several N (so 0.05 N is about 1 % of the effect).
@@ -27,7 +28,7 @@ def test_hybrid_matches_fixed_reference_on_tightening_rows(preload, cycles):
     (55.0, 750.0, 10000), (75.0, 750.0, 20000), (100.0, 750.0, 32000), (20.0, 250.0, 6000)])
 def test_hybrid_matches_fixed_reference_on_long_rows(preload, level, cycles):
     params = BoltParameters(preload=preload, accel_amplitude=level)
-    fixed = simulate(params, cycles=cycles, method='fixed', stop_when_settled=True)
+    fixed = fixed_reference(preload, level, cycles)
     hybrid = simulate(params, cycles=cycles, method='hybrid', stop_when_settled=True)
     assert abs(fixed.steady.clamp_force - preload) > 2.0
     assert abs(hybrid.steady.clamp_force - fixed.steady.clamp_force) < 0.05
