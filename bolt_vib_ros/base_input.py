@@ -56,6 +56,8 @@ import math
 import numpy as np
 from numba import njit
 
+from bolt_vib_ros.core import _cache  # noqa: F401  (caches these kernels with the core's)
+
 #: Result codes of :meth:`BaseInput.push`.
 ACCEPTED = 0
 DROPPED_NONFINITE = 1

@@ -8,7 +8,7 @@ used from plain Python::
 
 from bolt_vib_ros.core import _cache
 
-_cache.configure()
+_cache.install()
 
 from bolt_vib_ros.core.layouts import COUNTER, CYCLE, Field, Layout, SAMPLE  # noqa: E402
 from bolt_vib_ros.core.parameters import (  # noqa: E402

@@ -1,47 +1,137 @@
-"""Where numba caches the compiled kernels, keyed by the core's source.
+"""Where numba caches the project's compiled kernels, keyed by their source.
 
-numba's ``cache=True`` invalidates a cached function only when the file that
-defines it changes, not when a function it calls (in another file) does: a
-kernel in ``integrator.py`` would keep the old ``model.bolt_forces`` inlined.
-To rule that out, the cache directory is named after a hash of every source
-file of this subpackage, so any edit compiles afresh and a released install
-loads its own cache. The base directory is ``$NUMBA_CACHE_DIR`` if set, else
-``$XDG_CACHE_HOME/bolt_vib_ros`` (``~/.cache/bolt_vib_ros``).
+numba's ``cache=True`` invalidates a cached function only when the file that defines it
+changes, not when a function it calls (in another file) does: a kernel in ``methods.py``
+would keep an old ``model.bolt_forces`` inlined. So the project's kernels are cached in a
+directory named after a hash of every source file that defines or feeds a kernel (the
+``.py`` files of ``bolt_vib_ros.core`` and ``bolt_vib_ros/base_input.py``): any edit
+compiles afresh and a released install loads its own cache.
+
+The location applies to the project's kernels only: :func:`install` puts a cache locator in
+front of numba's own that answers for functions defined in files of the ``bolt_vib_ros``
+package and declines every other function, so a user's kernels keep numba's default
+location and ``numba.config.CACHE_DIR`` is never changed. The base directory is
+``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bolt_vib_ros``
+(``~/.cache/bolt_vib_ros``). Directories ``core-<hash>`` of other builds are pruned when
+not used for :data:`STALE_DAYS` days, or for a day when beyond the :data:`KEEP` most
+recently used (a build in use by another process is never a day old).
 """
 
 import hashlib
 import os
+import shutil
+import time
+
+from numba.core import caching
+
+#: A cache directory of another build unused for this many days is removed.
+STALE_DAYS = 14.0
+#: At most this many build caches are kept (the most recently used).
+KEEP = 8
+
+_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_CORE_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+def _kernel_sources():
+    names = sorted(n for n in os.listdir(_CORE_DIR) if n.endswith('.py'))
+    return [os.path.join(_CORE_DIR, n) for n in names] + [
+        os.path.join(_PACKAGE_DIR, 'base_input.py')]
 
 
 def source_hash():
-    """Return a short hash of the ``.py`` files of ``bolt_vib_ros.core``."""
-    here = os.path.dirname(os.path.abspath(__file__))
+    """Return a short hash of the source files of the project's kernels."""
     digest = hashlib.sha1()
-    for name in sorted(os.listdir(here)):
-        if name.endswith('.py'):
-            digest.update(name.encode())
-            with open(os.path.join(here, name), 'rb') as fh:
+    for path in _kernel_sources():
+        if os.path.exists(path):
+            digest.update(os.path.basename(path).encode())
+            with open(path, 'rb') as fh:
                 digest.update(fh.read())
     return digest.hexdigest()[:12]
 
 
-def cache_dir():
-    """Return the numba cache directory of this build of the core."""
+def cache_base():
+    """The folder that holds the ``core-<hash>`` cache directories."""
     base = os.environ.get('NUMBA_CACHE_DIR')
-    if not base:
-        xdg = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'),
-                                                               '.cache')
-        base = os.path.join(xdg, 'bolt_vib_ros')
-    return os.path.join(base, 'core-' + source_hash())
+    if base:
+        return base
+    xdg = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+    return os.path.join(xdg, 'bolt_vib_ros')
 
 
-def configure():
-    """Point numba's cache at :func:`cache_dir` (call before any ``@njit(cache=True)``)."""
-    from numba import config
+def cache_dir():
+    """Return the numba cache directory of this build of the project's kernels."""
+    return os.path.join(cache_base(), 'core-' + source_hash())
+
+
+def is_project_file(path):
+    """Whether ``path`` is a source file of the ``bolt_vib_ros`` package."""
+    try:
+        return os.path.commonpath([os.path.abspath(path), _PACKAGE_DIR]) == _PACKAGE_DIR
+    except ValueError:     # different drives
+        return False
+
+
+class ProjectCacheLocator(caching.UserProvidedCacheLocator):
+    """numba cache locator for the project's kernels only (see the module docstring)."""
+
+    _dir = None
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = os.path.join(self._dir, self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if cls._dir is None or not is_project_file(py_file) or not os.path.exists(py_file):
+            return None
+        locator = cls(py_func, py_file)
+        try:
+            locator.ensure_cache_path()
+        except OSError:
+            return None       # not writable: numba's next locator decides
+        return locator
+
+
+def prune(base, keep_name, now=None):
+    """Remove the ``core-*`` directories under ``base`` other than ``keep_name`` that are
+    stale (unused for ``STALE_DAYS``, or for a day and beyond the ``KEEP`` most recent).
+
+    :returns: list of the removed paths.
+    """
+    now = time.time() if now is None else now
+    try:
+        entries = [e for e in os.scandir(base) if e.is_dir() and e.name.startswith('core-')
+                   and e.name != keep_name]
+    except OSError:
+        return []
+    entries.sort(key=lambda e: e.stat().st_mtime, reverse=True)
+    removed = []
+    for rank, entry in enumerate(entries, start=1):
+        age_days = (now - entry.stat().st_mtime) / 86400.0
+        if age_days > STALE_DAYS or (rank >= KEEP and age_days > 1.0):
+            shutil.rmtree(entry.path, ignore_errors=True)
+            if not os.path.exists(entry.path):
+                removed.append(entry.path)
+    return removed
+
+
+def install():
+    """Direct the project's kernels to :func:`cache_dir` (before any of them compiles).
+
+    :returns: the cache directory, or ``None`` if it cannot be created (numba then uses its
+        default locations for the project's kernels too).
+    """
     path = cache_dir()
     try:
         os.makedirs(path, exist_ok=True)
+        os.utime(path)       # "used now", for pruning
     except OSError:
         return None
-    config.CACHE_DIR = path
+    ProjectCacheLocator._dir = path
+    classes = caching.CacheImpl._locator_classes
+    if ProjectCacheLocator not in classes:
+        classes.insert(0, ProjectCacheLocator)
+    prune(cache_base(), os.path.basename(path))
     return path
