@@ -179,7 +179,7 @@ ACCUMULATOR = Layout('cycle accumulator', [
     ('min_clamp', 'N', 'smallest clamp force'),
     ('max_clamp', 'N', 'largest clamp force'),
     ('sum_x', 'm steps', 'weighted sum of x'),
-    ('min_thread_n', 'N', 'smallest |thread normal force|'),
+    ('min_thread_n', 'N', 'smallest magnitude of the thread normal force'),
     ('min_head_n', 'N', 'smallest head normal force'),
     ('min_base_n', 'N', 'smallest component-base normal force'),
     ('contact_thread', 'steps', 'steps with thread contact'),
@@ -226,3 +226,16 @@ PARAMETER = Layout('packed parameter', [
     ('delta_i0', 'm', 'P / k_i, the component-base deflection at rest (eq 9)'),
     ('lower_friction', '1', '1.0: the lower flank carries friction like the upper one'),
 ])
+
+#: Every layout, by the key used in the docs' markers (``<!-- layout: state -->``).
+LAYOUTS = {'state': STATE, 'sample': SAMPLE, 'cycle': CYCLE, 'counter': COUNTER,
+           'accumulator': ACCUMULATOR, 'parameter': PARAMETER}
+
+
+def docs_tables():
+    """The docs' layout section: each table after its marker (docs/model.md embeds this)."""
+    parts = []
+    for key, layout in LAYOUTS.items():
+        parts.append(f'<!-- layout: {key} -->\n{layout.markdown()}\n<!-- end layout -->')
+    return '\n\n'.join(parts)
+

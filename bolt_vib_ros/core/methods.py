@@ -158,8 +158,8 @@ def crossing_fraction(p, s, w0, wd0, y, w1, wd1):
 
 @njit(cache=True)
 def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table_wd,
-            table_wdd, counters, cycle_acc, samples, cycles, method, coarse, rtol, atol,
-            h_max, h_event):
+            table_wdd, counters, cycle_acc, samples, cycles, method, coarse, refine, rtol,
+            atol, h_max, h_event):
     """Integrate ``n_steps`` grid steps of ``dt`` (s) in place.
 
     :param p: packed parameters (``BoltParameters.to_array()``, layout ``PARAMETER``).
@@ -169,6 +169,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
         ``n_steps + 1`` grid boundaries, m, m/s, m/s^2).
     :param method: ``FIXED``, ``HYBRID`` or ``ADAPTIVE``.
     :param coarse: hybrid: grid steps per coarse step (a power of two; 1: the fixed step).
+    :param refine: hybrid: after a failed coarse try, try the two halves (recursively down
+        to one grid step) instead of taking plain steps over the whole try.
     :param rtol, atol, h_max, h_event: adaptive: tolerances (atol in m for positions,
         ``atol * VELOCITY_SCALE`` m/s for velocities), largest step (s), and the longest step
         allowed to cross a Karnopp band edge (0: no location).
@@ -186,13 +188,16 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     omega = p[P_OMEGA]
     cb = p[P_COS_B]
     size = coarse if method == HYBRID else 1
-    rot_c = np.empty((2, N_STAGES))
-    rot_s = np.empty((2, N_STAGES))
-    for i in range(N_STAGES):
-        rot_c[0, i] = math.cos(omega * _C[i] * dt)
-        rot_s[0, i] = math.sin(omega * _C[i] * dt)
-        rot_c[1, i] = math.cos(omega * _C[i] * dt * size)
-        rot_s[1, i] = math.sin(omega * _C[i] * dt * size)
+    # Rotations by omega C[i] h for the steps of 2^level grid steps.
+    top = 0
+    while (1 << (top + 1)) <= size:
+        top += 1
+    rot_c = np.empty((top + 1, N_STAGES))
+    rot_s = np.empty((top + 1, N_STAGES))
+    for level in range(top + 1):
+        for i in range(N_STAGES):
+            rot_c[level, i] = math.cos(omega * _C[i] * dt * (1 << level))
+            rot_s[level, i] = math.sin(omega * _C[i] * dt * (1 << level))
     if state[_X_K1_VALID] == 0.0 or base_mode != BASE_SINE:
         if state[_X_K1_VALID] == 0.0:
             state[_X_T_ORIGIN] = t
@@ -222,8 +227,11 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     n_samples = 0
     n_cycles = 0
     status = STATUS_OK
-    # Hybrid: no coarse try before this grid index (after a failed one).
-    plain_until = index
+    # Hybrid: after a failed try of 2^L steps at index i, tries up to 2^(L-1) (refine) or
+    # plain steps (no refine) until i + 2^L; a stack of such caps.
+    cap_level = np.zeros(top + 2, dtype=np.int64)
+    cap_until = np.zeros(top + 2, dtype=np.int64)
+    depth = 0
     # Adaptive.
     h = state[_X_H_NEXT]
     if h <= 0.0 or h > h_max:
@@ -239,30 +247,54 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
             # Fixed and hybrid: steps on the grid, coarse where it fits the grid, the
             # chunk, the next sample and the cycle end.
             n = index - index0
-            if (size > 1 and index >= plain_until and index % size == 0 and index + size <= end
-                    and (decimation == 0 or counters[_K_DECIM] + size <= decimation)
-                    and origin + (index + size) * dt
-                    <= state[_X_CYCLE_T0] + period + 0.5 * dt):
-                stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt * size, base_mode, sn, cs,
-                                                 rot_c[1], rot_s[1], float(n), float(size),
-                                                 table_w, table_wd, table_wdd, regime,
-                                                 ALL_BITS)
+            while depth > 0 and index >= cap_until[depth - 1]:
+                depth -= 1
+            level = top if depth == 0 else cap_level[depth - 1]
+            # The largest try of 2^level steps aligned to its size that fits the chunk, the
+            # next sample and the cycle end (without refine: the full size or none).
+            while level > 0:
+                k = 1 << level
+                if (index % k == 0 and index + k <= end
+                        and (decimation == 0 or counters[_K_DECIM] + k <= decimation)
+                        and origin + (index + k) * dt <= state[_X_CYCLE_T0] + period + 0.5 * dt):
+                    break
+                level = level - 1 if refine else 0
+            if level > 0:
+                k = 1 << level
+                stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt * k, base_mode, sn, cs,
+                                                 rot_c[level], rot_s[level], float(n),
+                                                 float(k), table_w, table_wd, table_wdd,
+                                                 regime, ALL_BITS)
                 ok = stage == ALL_STAGES and _physical(y, w, cb)
                 if ok:
                     w0, wd0, wdd0 = base_at(base_mode, p, sn, cs, 1.0, 0.0, float(n), table_w,
                                             table_wd, table_wdd)
                     if crossed_between(p, s, K[0], w0, wd0, wdd0, y, K[last], w, wd, wdd,
-                                       dt * size):
+                                       dt * k):
                         counters[_K_COARSE_BETWEEN] += 1.0
                         ok = False
                 elif stage != ALL_STAGES:
                     counters[_K_COARSE_BAD] += 1.0
-                if ok:
-                    counters[_K_COARSE_OK] += 1.0
-                    step = size
-                else:
-                    plain_until = index + size
+                if not ok:
+                    cap_level[depth] = level - 1 if refine else 0
+                    cap_until[depth] = index + k
+                    depth += 1
+                    if refine == 2 and stage < ALL_STAGES and level > 1:
+                        # The stages before `stage` kept the regime: the switch lies after
+                        # C[stage - 1] of the try; the first half fails too unless that is
+                        # past its middle, so go straight to the largest aligned try that
+                        # ends before it.
+                        smooth = _C[stage - 1] * k
+                        sub = level - 1
+                        while sub > 0 and (1 << sub) > smooth:
+                            sub -= 1
+                        if sub < level - 1:
+                            cap_level[depth] = sub
+                            cap_until[depth] = index + (k >> 1)
+                            depth += 1
                     continue
+                counters[_K_COARSE_OK] += 1.0
+                step = k
             else:
                 stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt, base_mode, sn, cs, rot_c[0],
                                                  rot_s[0], float(n), 1.0, table_w, table_wd,
@@ -271,19 +303,19 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                     status = STATUS_DIVERGED
                     break
                 step = 1
+                level = 0
             for c in range(6):
                 s[c] = y[c]
                 K[0, c] = K[last, c]
             regime = aux[12]
             index += step
             t = origin + index * dt
-            lvl = 1 if step > 1 else 0
             if index // RESYNC_STEPS != (index - step) // RESYNC_STEPS:
                 sn = math.sin(omega * t)
                 cs = math.cos(omega * t)
             else:
-                sn, cs = (sn * rot_c[lvl, last] + cs * rot_s[lvl, last],
-                          cs * rot_c[lvl, last] - sn * rot_s[lvl, last])
+                sn, cs = (sn * rot_c[level, last] + cs * rot_s[level, last],
+                          cs * rot_c[level, last] - sn * rot_s[level, last])
             counters[_K_ACCEPTED] += 1.0
             n_samples, n_cycles = record(state, counters, cycle_acc, samples, cycles,
                                          n_samples, n_cycles, aux, s, w, t, dt, period,

@@ -43,6 +43,8 @@ DEFAULT_ATOL = 1.0e-7
 DEFAULT_H_EVENT = 0.0
 #: Steps of dt merged into one by the hybrid method where the model is smooth.
 DEFAULT_COARSE = 8
+#: Whether the hybrid method tries the halves of a failed coarse step (docs/speed.md).
+DEFAULT_REFINE = False
 
 
 @dataclass
@@ -70,6 +72,7 @@ class Simulator:
     :param method: ``'hybrid'`` (default), ``'fixed'`` or ``'adaptive'`` (see ``METHODS``).
     :param coarse: grid steps merged by the hybrid method where the model is smooth
         (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
+    :param refine: hybrid: try the halves of a failed coarse step, recursively (docs/speed.md).
     :param rtol, atol, h_event: tolerances of the adaptive method, and the longest step it
         lets cross a Karnopp band edge (0: no switch location, the default)
         (:func:`bolt_vib_ros.core.methods.advance`).
@@ -79,7 +82,8 @@ class Simulator:
     """
 
     def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None, rtol=DEFAULT_RTOL,
-                 atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT, coarse=DEFAULT_COARSE):
+                 atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT, coarse=DEFAULT_COARSE,
+                 refine=DEFAULT_REFINE):
         method = DEFAULT_METHOD if method is None else method
         if method not in METHODS:
             raise ParameterError(f'method must be one of {METHODS}, not {method!r}')
@@ -90,6 +94,7 @@ class Simulator:
         if int(coarse) < 1:
             raise ParameterError(f'coarse must be a positive integer, not {coarse!r}')
         self.coarse = int(coarse)
+        self.refine = int(refine)
         self.params = params if params is not None else BoltParameters()
         if not isinstance(self.params, BoltParameters):
             raise ParameterError('params must be a BoltParameters instance')
@@ -225,7 +230,7 @@ class Simulator:
         steps, ns, nc, status = methods.advance(
             self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
             self.counters, self.cycle_acc, samples, cycles, _METHOD_CODES[self.method],
-            self.step_quantum, self.rtol, self.atol, self.params.max_stable_dt(),
+            self.step_quantum, self.refine, self.rtol, self.atol, self.params.max_stable_dt(),
             self.h_event)
         self.diverged = status == methods.STATUS_DIVERGED
         return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
@@ -261,7 +266,7 @@ class SimulationResult:
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
              progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None,
              method=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT,
-             coarse=DEFAULT_COARSE):
+             coarse=DEFAULT_COARSE, refine=DEFAULT_REFINE):
     """Integrate from the pre-loaded state for a number of excitation cycles.
 
     :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
@@ -274,13 +279,14 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     :param stop_when_settled: stop early once the steady state is detected
         (after ``min_cycles``, once it has held for a quarter of the cycles it
         took to reach it and at least 1,000 cycles).
-    :param method, rtol, atol, h_event, coarse: integration method, see :class:`Simulator`
+    :param method, rtol, atol, h_event, coarse, refine: integration method, see
+        :class:`Simulator`
         (with ``'adaptive'``, ``dt`` is the sample and statistics grid).
     :returns: :class:`SimulationResult`.
     """
     params = params if params is not None else BoltParameters()
     sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, h_event=h_event,
-                    coarse=coarse)
+                    coarse=coarse, refine=refine)
     steps_per_cycle = params.period / sim.dt
     decimation = 0
     if sample_rate > 0:
