@@ -51,15 +51,20 @@ def test_hybrid_takes_coarse_steps_between_switches_under_vibration():
     # 750 m/s^2, 20 N: the trajectory switches about 100 times per 2 ms cycle
     # (docs/speed.md), so at most about 100 of a cycle's 250 blocks of 8 steps contain a
     # switch; more than half must be taken coarse, and every block is tried exactly once.
-    sim = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8)
-    sim.advance(100000)
-    k = sim.counters
-    tries = k[COUNTER.coarse_accepted] + k[COUNTER.coarse_rejected] + k[
-        COUNTER.coarse_rejected_between]
-    assert tries == 100000 / 8
-    assert k[COUNTER.coarse_accepted] > 0.5 * tries
-    plain = k[COUNTER.accepted] - k[COUNTER.coarse_accepted]
-    assert plain == 8 * (tries - k[COUNTER.coarse_accepted])
+    plain = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=0)
+    plain.advance(100000)
+    k = plain.counters
+    fails = k[COUNTER.coarse_rejected] + k[COUNTER.coarse_rejected_between]
+    assert k[COUNTER.coarse_accepted] + fails == 100000 / 8
+    assert k[COUNTER.coarse_accepted] > 0.5 * 100000 / 8
+    assert k[COUNTER.accepted] - k[COUNTER.coarse_accepted] == 8 * fails
+    # Refining the failed blocks keeps at least those coarse steps and needs fewer steps.
+    refined = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=2)
+    refined.advance(100000)
+    r = refined.counters
+    assert r[COUNTER.steps] == 100000
+    assert r[COUNTER.coarse_accepted] >= k[COUNTER.coarse_accepted]
+    assert r[COUNTER.accepted] < 0.95 * k[COUNTER.accepted]
 
 
 def test_switch_that_opens_and_closes_inside_a_step_is_seen():

@@ -9,8 +9,10 @@ the step they try and whether they keep it:
 * ``HYBRID`` (the default): on every multiple of ``coarse`` grid steps, one step of
   ``coarse dt`` is tried and kept only if every stage stayed in the start's switch regime
   and no switching function (:func:`.model.switching`) crossed zero and back between the
-  start and the end (a cubic Hermite test on its values and rates); otherwise the ``coarse``
-  plain steps are taken. Switches are always crossed with ``dt``; docs/speed.md.
+  start and the end (a cubic Hermite test on its values and rates); otherwise its halves
+  are tried the same way (``refine``), down to plain steps of ``dt``. Every try is aligned
+  to its own size, so chunks of whole coarse steps give bitwise the same run. Switches are
+  always crossed with ``dt``; docs/speed.md.
 * ``ADAPTIVE``: Dormand-Prince 5(4) with the embedded error estimate of the same tableau,
   ``h *= clip(0.9 err^-1/5, 0.2, 5)``, ``h <= h_max``; steps are shortened to land exactly
   on sample times, cycle ends and the chunk end. With ``h_event > 0`` a step whose stages
@@ -169,8 +171,9 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
         ``n_steps + 1`` grid boundaries, m, m/s, m/s^2).
     :param method: ``FIXED``, ``HYBRID`` or ``ADAPTIVE``.
     :param coarse: hybrid: grid steps per coarse step (a power of two; 1: the fixed step).
-    :param refine: hybrid: after a failed coarse try, try the two halves (recursively down
-        to one grid step) instead of taking plain steps over the whole try.
+    :param refine: hybrid, after a failed coarse try: 0 plain steps over the whole try; 1 try
+        its two halves (recursively down to one grid step); 2 the same, but go straight to
+        the largest aligned try that ends before the stage that changed regime.
     :param rtol, atol, h_max, h_event: adaptive: tolerances (atol in m for positions,
         ``atol * VELOCITY_SCALE`` m/s for velocities), largest step (s), and the longest step
         allowed to cross a Karnopp band edge (0: no location).

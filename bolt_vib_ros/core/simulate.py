@@ -43,8 +43,10 @@ DEFAULT_ATOL = 1.0e-7
 DEFAULT_H_EVENT = 0.0
 #: Steps of dt merged into one by the hybrid method where the model is smooth.
 DEFAULT_COARSE = 8
-#: Whether the hybrid method tries the halves of a failed coarse step (docs/speed.md).
-DEFAULT_REFINE = False
+#: What the hybrid method does after a failed coarse try (docs/speed.md): 0 plain steps over
+#: it, 1 try its halves (recursively), 2 the same but skip the halves that the stage that
+#: changed regime already rules out.
+DEFAULT_REFINE = 0
 
 
 @dataclass
@@ -72,7 +74,9 @@ class Simulator:
     :param method: ``'hybrid'`` (default), ``'fixed'`` or ``'adaptive'`` (see ``METHODS``).
     :param coarse: grid steps merged by the hybrid method where the model is smooth
         (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
-    :param refine: hybrid: try the halves of a failed coarse step, recursively (docs/speed.md).
+    :param refine: hybrid: after a failed coarse try, 0 plain steps over it, 1 its halves
+        (recursively), 2 the halves not ruled out by the failing stage (default 0:
+        docs/speed.md measures 1 and 2 faster but off by up to 1.7 N on fragile rows).
     :param rtol, atol, h_event: tolerances of the adaptive method, and the longest step it
         lets cross a Karnopp band edge (0: no switch location, the default)
         (:func:`bolt_vib_ros.core.methods.advance`).
