@@ -38,9 +38,17 @@ def test_static_equilibrium_accelerations_are_zero():
         r = bolt_forces(params.to_array(), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         assert max(abs(r[0]), abs(r[1]), abs(r[2])) < 1e-11
         assert r[3] == pytest.approx(preload, abs=1e-12)
-        # Component-base force = P, head force = P - m_c g (eqs 3, 5).
+        # Hand statics of eqs 1-3 with F_h = 0: base N_i = P, head N_h = P - m_c g, thread
+        # N_t = (N_h - m_b g) cos(beta), thread friction F_t = -(N_h - m_b g) sin(beta). (The
+        # accelerations alone cannot tell: Karnopp's stick forces, eqs 12-13, zero them.)
+        n_h = preload - params.m_c * params.g
         assert r[6] == pytest.approx(preload, rel=1e-12)
-        assert r[5] == pytest.approx(preload - params.m_c * params.g, rel=1e-12)
+        assert r[5] == pytest.approx(n_h, rel=1e-12)
+        assert r[4] == pytest.approx((n_h - params.m_b * params.g) * math.cos(params.beta),
+                                     rel=1e-12)
+        assert r[7] == pytest.approx(-(n_h - params.m_b * params.g) * math.sin(params.beta),
+                                     rel=1e-9)
+        assert abs(r[8]) < 1e-9
 
 
 def test_kernel_matches_reference_integrator():
