@@ -6,10 +6,17 @@ Usage::
     python -m bolt_vib_ros.bench --smoke     # kernel and comparison rows only (< 60 s)
     python -m bolt_vib_ros.bench --json      # one JSON object with the same figures
     python -m bolt_vib_ros.bench --accuracy  # Table 1 quick rows: methods vs fixed dt = 1e-6
+    python -m bolt_vib_ros.bench --baseline /tmp/before   # + another checkout's kernels
 
-Every figure is the median of ``--repeats`` runs. "rtf" is the real-time
-factor, simulated seconds per wall second; "x kernel" is the rtf relative to
-the project's kernel at its default method and accuracy. See docs/speed.md.
+Every figure is the median of ``--repeats`` runs. Every kernel row runs the node's load
+case (its default pre-load, 750 m/s^2, a sample per 1 ms of simulated time); speeds are in
+grid steps of simulated time (1e-6 s) per wall second whatever the method, and the steps a
+method took (accepted, rejected, located) are per 2 ms cycle in their own columns, from
+the kernel's counters. "rtf" is the real-time factor, simulated seconds per wall second;
+"x default" is the rtf relative to the default method. SciPy is compared over the same
+span from the same state, with the end clamp-force error of each against a fine fixed step.
+The node rows come from ``bolt_vib_ros.bench_node`` when that module exists. See
+docs/speed.md.
 """
 
 import argparse
@@ -27,8 +34,8 @@ from bolt_vib_ros.core.layouts import COUNTER, STATE
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
 from bolt_vib_ros.core.simulate import (
-    DEFAULT_ATOL, DEFAULT_COARSE, DEFAULT_DT, DEFAULT_METHOD, DEFAULT_RTOL, Simulator,
-    simulate)
+    DEFAULT_ATOL, DEFAULT_COARSE, DEFAULT_DT, DEFAULT_METHOD, DEFAULT_REFINE, DEFAULT_RTOL,
+    Simulator, simulate)
 
 #: Table 1 rows that settle within 5,000 cycles (750 m/s^2).
 QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
@@ -56,7 +63,7 @@ _COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_be
 
 def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, rtol=DEFAULT_RTOL,
                   atol=DEFAULT_ATOL, warm_cycles=50, coarse=DEFAULT_COARSE,
-                  rate_hz=BENCH_DECIMATION_HZ):
+                  rate_hz=BENCH_DECIMATION_HZ, refine=DEFAULT_REFINE):
     """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures.
 
     Speeds are in grid steps of ``dt`` of simulated time per wall second, for every method;
@@ -64,7 +71,8 @@ def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, rtol=DEFAU
     their own fields, from the kernel's counters (``layouts.COUNTER``).
     """
     params = BoltParameters(preload=preload)
-    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, coarse=coarse)
+    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, coarse=coarse,
+                    refine=refine)
     steps_per_cycle = int(round(params.period / dt))
     decimation = max(1, int(round(1.0 / (rate_hz * dt))))
     sim.advance(10)   # compile / load the cache
@@ -406,6 +414,8 @@ def main(argv=None):
     if args.accuracy:
         methods = [('hybrid_4', dict(method='hybrid', coarse=4)),
                    ('hybrid_16', dict(method='hybrid', coarse=16)),
+                   ('hybrid_8_refine2', dict(method='hybrid', refine=2)),
+                   ('hybrid_16_refine1', dict(method='hybrid', coarse=16, refine=1)),
                    ('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
                    ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
         methods.insert(0, ('default', dict()))
@@ -436,6 +446,9 @@ def main(argv=None):
     kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
     kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
     kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
+    kernels['hybrid_8_refine2'] = kernel_figure('hybrid', 1e-6, cycles, repeats, refine=2)
+    kernels['hybrid_16_refine1'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+                                                 refine=1)
     kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
                                         atol=args.atol)
     if args.baseline:

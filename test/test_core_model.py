@@ -84,8 +84,8 @@ def test_table_base_equals_sine_base_to_interpolation_error():
             -params.accel_amplitude * np.sin(params.omega * t))
     sine = Simulator(params, dt).advance(n, decimation=100)
     table = Simulator(params, dt).advance(n, decimation=100, base=base)
-    np.testing.assert_allclose(table.samples[:, SAMPLE.clamp_force], sine.samples[:, SAMPLE.clamp_force],
-                               atol=1e-3)
+    np.testing.assert_allclose(table.samples[:, SAMPLE.clamp_force],
+                               sine.samples[:, SAMPLE.clamp_force], atol=1e-3)
 
 
 def test_samples_and_cycles_are_consistent():

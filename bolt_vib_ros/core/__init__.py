@@ -10,7 +10,8 @@ from bolt_vib_ros.core import _cache
 
 _cache.install()
 
-from bolt_vib_ros.core.layouts import COUNTER, CYCLE, Field, Layout, SAMPLE  # noqa: E402
+from bolt_vib_ros.core.layouts import (  # noqa: E402
+    COUNTER, CYCLE, Field, Layout, PARAMETER, SAMPLE, STATE)
 from bolt_vib_ros.core.parameters import (  # noqa: E402
     BoltParameters, PARAMETER_TABLE, PARAMETERS, ParameterError, ParameterSpec)
 from bolt_vib_ros.core.simulate import (  # noqa: E402
@@ -18,7 +19,7 @@ from bolt_vib_ros.core.simulate import (  # noqa: E402
 from bolt_vib_ros.core.steady import SteadyState, detect_steady_state  # noqa: E402
 
 __all__ = [
-    'BoltParameters', 'COUNTER', 'CYCLE', 'Chunk', 'Field', 'Layout', 'SAMPLE', 'DEFAULT_DT', 'PARAMETERS', 'PARAMETER_TABLE', 'ParameterError',
-    'ParameterSpec', 'SimulationResult', 'Simulator', 'SteadyState', 'detect_steady_state',
-    'simulate',
+    'BoltParameters', 'COUNTER', 'CYCLE', 'Chunk', 'DEFAULT_DT', 'Field', 'Layout', 'PARAMETER',
+    'PARAMETERS', 'PARAMETER_TABLE', 'ParameterError', 'ParameterSpec', 'SAMPLE', 'STATE',
+    'SimulationResult', 'Simulator', 'SteadyState', 'detect_steady_state', 'simulate',
 ]
