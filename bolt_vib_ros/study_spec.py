@@ -1,0 +1,286 @@
+"""What a study runs: parameter values, grids and Monte Carlo draws, turned into cases.
+
+Pure Python (no Dask, no plotting). A *case* is one complete set of model
+parameter values (every field of :class:`~bolt_vib_ros.core.BoltParameters`)
+plus the run settings (``dt`` in s, maximum cycles, method, early stop, dt/2
+check); each case is integrated at ``dt`` and, with the check on, again at
+``dt / 2``. The grammar of the command-line options:
+
+``--set NAME=VALUE``
+    one value for any parameter of the core's table (``core/parameters.py``);
+    numbers in the table's SI unit, booleans ``true``/``false``, text one of the
+    table's choices.
+``--sweep NAME=v1,v2,...`` | ``NAME=start:stop:num`` | ``NAME=start:stop:num:log``
+    a list, ``num`` linearly spaced values, or ``num`` logarithmically
+    (geometrically) spaced values; several sweeps form the cartesian product.
+``--vary NAME=normal(mean,sd)`` | ``uniform(lo,hi)`` | ``lognormal(median,s)``
+    Monte Carlo distributions (``lognormal``: ``median * exp(s Z)`` with ``Z``
+    standard normal), drawn ``--samples`` times with ``--seed``; the same
+    draws are used at every grid point.
+"""
+
+import difflib
+import hashlib
+import json
+import math
+import re
+
+import numpy as np
+
+from bolt_vib_ros.core import BoltParameters, PARAMETERS, ParameterError
+
+#: Parameters a case is made of: the model's and the integration step ``dt``.
+MODEL_NAMES = tuple(s.name for s in PARAMETERS.values() if s.group == 'model')
+STUDY_NAMES = MODEL_NAMES + ('dt',)
+
+
+class SpecError(ValueError):
+    """A study option that cannot be used; the message names the option and the parameter."""
+
+
+def _spec_of(name, option):
+    spec = PARAMETERS.get(name)
+    if spec is None:
+        close = difflib.get_close_matches(name, STUDY_NAMES, n=3)
+        hint = f' (did you mean {", ".join(close)}?)' if close else ''
+        raise SpecError(f'{option}: unknown parameter {name!r}{hint}; the study parameters '
+                        f'are {", ".join(STUDY_NAMES)}')
+    if spec.name not in STUDY_NAMES:
+        raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
+                        f'the study parameters are {", ".join(STUDY_NAMES)}')
+    return spec
+
+
+def parse_value(name, text, option='--set'):
+    """Parse ``text`` as a value of parameter ``name`` and check it against the table.
+
+    :returns: float, bool or str (the parameter's type).
+    :raises SpecError: naming the option, the parameter and its allowed range.
+    """
+    spec = _spec_of(name, option)
+    kind = type(spec.default)
+    text = text.strip()
+    if kind is bool:
+        low = text.lower()
+        if low in ('true', 'yes', 'on', '1'):
+            value = True
+        elif low in ('false', 'no', 'off', '0'):
+            value = False
+        else:
+            raise SpecError(f'{option}: {name} must be true or false, got {text!r}')
+    elif kind is str:
+        value = text
+    else:
+        try:
+            value = float(text)
+        except ValueError:
+            raise SpecError(f'{option}: {name} must be a number in '
+                            f'{spec.unit or "1 (dimensionless)"}, got {text!r}') from None
+    reason = spec.check(value)
+    if reason is not None:
+        raise SpecError(f'{option}: {reason}')
+    return value
+
+
+def _split_assignment(text, option):
+    name, sep, rest = text.partition('=')
+    name = name.strip()
+    if not sep or not name or not rest.strip():
+        raise SpecError(f'{option} expects NAME=VALUE, got {text!r}')
+    return name, rest.strip()
+
+
+def parse_set(items):
+    """``['preload=12', 'v_min=1e-5']`` -> ``{'preload': 12.0, 'v_min': 1e-05}``."""
+    values = {}
+    for item in items or ():
+        name, text = _split_assignment(item, '--set')
+        if name in values:
+            raise SpecError(f'--set: {name} given twice')
+        values[name] = parse_value(name, text)
+    return values
+
+
+class Sweep:
+    """One swept parameter: its name, its values and whether they are log-spaced."""
+
+    def __init__(self, name, values, log=False):
+        self.name = name
+        self.values = list(values)
+        self.log = log
+
+    def __repr__(self):
+        return f'Sweep({self.name!r}, {self.values!r}, log={self.log})'
+
+
+def parse_sweep(text):
+    """Parse one ``--sweep`` argument (see the module docstring) into a :class:`Sweep`."""
+    name, rest = _split_assignment(text, '--sweep')
+    spec = _spec_of(name, '--sweep')
+    if ':' in rest:
+        if type(spec.default) is not float:
+            raise SpecError(f'--sweep: {name} is not a number; list its values with commas')
+        parts = rest.split(':')
+        log = len(parts) == 4 and parts[3].strip().lower() == 'log'
+        if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
+            raise SpecError(f'--sweep: {name}={rest!r}: use start:stop:num or '
+                            'start:stop:num:log')
+        try:
+            start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
+        except ValueError:
+            raise SpecError(f'--sweep: {name}={rest!r}: start and stop must be numbers and '
+                            'num an integer') from None
+        if num < 1:
+            raise SpecError(f'--sweep: {name}: num must be at least 1, got {num}')
+        if log:
+            if start <= 0 or stop <= 0:
+                raise SpecError(f'--sweep: {name}: a log sweep needs start and stop > 0')
+            values = np.geomspace(start, stop, num)
+        else:
+            values = np.linspace(start, stop, num)
+        values = [float(v) for v in values]
+        for v in values:
+            reason = spec.check(v)
+            if reason is not None:
+                raise SpecError(f'--sweep: {reason}')
+        return Sweep(name, values, log)
+    values = [parse_value(name, v, '--sweep') for v in rest.split(',') if v.strip()]
+    if not values:
+        raise SpecError(f'--sweep: {name} has no values')
+    if len(set(values)) != len(values):
+        raise SpecError(f'--sweep: {name} lists a value twice')
+    return Sweep(name, values)
+
+
+_DIST = re.compile(r'^\s*(normal|uniform|lognormal)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$')
+
+
+class Distribution:
+    """A Monte Carlo distribution of one parameter.
+
+    :ivar name: parameter name.
+    :ivar kind: ``'normal'`` (a, b = mean, sd), ``'uniform'`` (a, b = lo, hi) or
+        ``'lognormal'`` (a, b = median, s: ``median * exp(s Z)``).
+    """
+
+    def __init__(self, name, kind, a, b):
+        self.name = name
+        self.kind = kind
+        self.a = a
+        self.b = b
+
+    def draw(self, rng, n):
+        """``n`` draws (float64 array) from ``rng`` (a numpy Generator)."""
+        if self.kind == 'normal':
+            return rng.normal(self.a, self.b, n)
+        if self.kind == 'uniform':
+            return rng.uniform(self.a, self.b, n)
+        return self.a * np.exp(self.b * rng.standard_normal(n))
+
+    def text(self):
+        return f'{self.kind}({self.a:g}, {self.b:g})'
+
+
+def parse_vary(text):
+    """Parse one ``--vary NAME=normal(mean,sd)`` (or uniform / lognormal) argument."""
+    name, rest = _split_assignment(text, '--vary')
+    spec = _spec_of(name, '--vary')
+    if type(spec.default) is not float:
+        raise SpecError(f'--vary: {name} is not a number; use --sweep for its values')
+    match = _DIST.match(rest)
+    if match is None:
+        raise SpecError(f'--vary: {name}={rest!r}: use normal(mean,sd), uniform(lo,hi) or '
+                        'lognormal(median,s)')
+    kind = match.group(1)
+    try:
+        a, b = float(match.group(2)), float(match.group(3))
+    except ValueError:
+        raise SpecError(f'--vary: {name}={rest!r}: the two arguments must be numbers') from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise SpecError(f'--vary: {name}: arguments must be finite')
+    if kind == 'normal' and b <= 0:
+        raise SpecError(f'--vary: {name}: normal needs sd > 0, got {b:g}')
+    if kind == 'uniform' and not a < b:
+        raise SpecError(f'--vary: {name}: uniform needs lo < hi, got {a:g}, {b:g}')
+    if kind == 'lognormal' and (a <= 0 or b <= 0):
+        raise SpecError(f'--vary: {name}: lognormal needs median > 0 and s > 0')
+    for v in ((a, b) if kind == 'uniform' else (a,)):
+        reason = spec.check(v)
+        if reason is not None:
+            raise SpecError(f'--vary: {reason}')
+    return Distribution(name, kind, a, b)
+
+
+def case_id(case):
+    """Stable 12-hex-digit id of a case's inputs (same inputs -> same id, for --resume)."""
+    keys = ('params', 'dt', 'cycles', 'method', 'early_stop', 'check_dt')
+    blob = json.dumps({k: case[k] for k in keys}, sort_keys=True)
+    return hashlib.sha1(blob.encode()).hexdigest()[:12]
+
+
+def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=5000,
+                method='hybrid', early_stop=True, check_dt=True):
+    """Expand the base values, the sweeps and the Monte Carlo draws into cases.
+
+    :param base: ``{name: value}`` for any of :data:`STUDY_NAMES` (the rest: the
+        table's defaults).
+    :param sweeps: :class:`Sweep` list (cartesian product, first sweep outermost).
+    :param distributions: :class:`Distribution` list; with ``samples`` > 0 every
+        grid point gets the same ``samples`` draws.
+    :returns: list of case dicts with keys ``index``, ``id``, ``params`` (every
+        model parameter), ``dt``, ``cycles``, ``method``, ``early_stop``, ``check_dt``,
+        ``swept`` and ``varied`` (``{name: value}``), ``sample`` (-1 without Monte
+        Carlo) and ``invalid`` (``None`` or the reason the values are not usable).
+    :raises SpecError: if a grid point (no random draw involved) is not a valid
+        parameter set, naming the values.
+    """
+    names = [s.name for s in sweeps] + [d.name for d in distributions]
+    for name in names:
+        if name in base:
+            raise SpecError(f'{name} is both fixed (--set or a preset) and swept or varied')
+    if len(set(names)) != len(names):
+        raise SpecError('a parameter is swept or varied twice')
+    if distributions and samples < 1:
+        raise SpecError('--vary needs --samples N (N >= 1)')
+    if samples and not distributions:
+        raise SpecError('--samples needs at least one --vary')
+    draws = {}
+    if distributions:
+        rng = np.random.default_rng(seed)
+        for d in distributions:
+            draws[d.name] = [float(v) for v in d.draw(rng, samples)]
+    grid = [{}]
+    for sw in sweeps:
+        grid = [dict(point, **{sw.name: v}) for point in grid for v in sw.values]
+    defaults = {name: PARAMETERS[name].default for name in STUDY_NAMES}
+    cases = []
+    for point in grid:
+        for k in range(samples if distributions else 1):
+            varied = {name: draws[name][k] for name in draws}
+            values = dict(defaults, **base, **point, **varied)
+            dt = float(values.pop('dt'))
+            case = dict(params=values, dt=dt, cycles=int(cycles), method=method,
+                        early_stop=bool(early_stop), check_dt=bool(check_dt),
+                        swept=dict(point), varied=varied, sample=k if distributions else -1,
+                        invalid=None)
+            case['invalid'] = validate_case(case)
+            if case['invalid'] is not None and not varied:
+                where = ', '.join(f'{n} = {v:g}' if isinstance(v, float) else f'{n} = {v}'
+                                  for n, v in point.items())
+                raise SpecError(case['invalid'] + (f' (at {where})' if where else ''))
+            case['id'] = case_id(case)
+            case['index'] = len(cases)
+            cases.append(case)
+    return cases
+
+
+def validate_case(case):
+    """Return ``None`` if the case can run, else the reason (naming the parameter)."""
+    try:
+        params = BoltParameters(**case['params'])
+        params.check_dt(case['dt'])
+        if case['check_dt']:
+            params.check_dt(case['dt'] / 2.0)
+    except (ParameterError, TypeError) as exc:
+        return str(exc)
+    return None
