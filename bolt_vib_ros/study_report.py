@@ -64,19 +64,20 @@ def _fmt_value(v):
 def results_table(rows, names):
     """Markdown table of the rows, with the swept/varied parameter columns ``names``."""
     head = ['case'] + list(names) + ['status', 'F_ss (N)', '+- (N)', 'change %',
-                                     'cycles to steady', 'cycles run', 'dt/2 - dt (N)',
-                                     'converged']
+                                     'cycles to steady', 'cycles run', 'F_end (N)',
+                                     'dt/2 - dt (N)', 'converged']
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---:|' * (len(head) - 1) + ':---:|']
     for r in rows:
         cells = [str(r['case'])] + [_fmt_value(r[n]) for n in names] + [r['status']]
         if r['status'] == 'ok':
             cells += [f"{r['steady_clamp_force_N']:.3f}", f"{r['plusminus_N']:.3f}",
                       f"{r['change_pct']:+.1f}", str(r['cycles_to_steady']), str(r['cycles']),
+                      f"{r['final_clamp_force_N']:.3f}",
                       ('' if math.isnan(r['half_dt_diff_N'])
                        else f"{r['half_dt_diff_N']:+.3f}"),
                       'yes' if r['converged'] else 'no']
         else:
-            cells += ['', '', '', '', str(r['cycles']), '', 'no']
+            cells += ['', '', '', '', str(r['cycles']), '', '', 'no']
         lines.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
 

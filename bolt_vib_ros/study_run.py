@@ -156,7 +156,9 @@ def read_run(path):
             raise ValueError(f'{path}: not a study run file')
         res = json.loads(first[2:])
         fh.readline()
-        series = np.loadtxt(fh, delimiter=',', ndmin=2)
+        body = fh.read()
+    series = (np.loadtxt(io.StringIO(body), delimiter=',', ndmin=2) if body.strip()
+              else np.zeros((0, len(CYCLE_COLUMNS))))
     res['series'] = series.reshape(-1, len(CYCLE_COLUMNS))
     return res
 
@@ -353,9 +355,11 @@ def start_client(scheduler=None, workers=None, in_process=False):
     if scheduler:
         return Client(scheduler, timeout='30s'), None
     n = workers or os.cpu_count() or 1
+    # Loopback only; the dashboard on a free port (several studies may run at once).
+    where = {} if in_process else {'host': '127.0.0.1'}
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=not in_process,
-                           dashboard_address='127.0.0.1:0', host='127.0.0.1',
-                           silence_logs=logging.ERROR)
+                           dashboard_address='127.0.0.1:0', silence_logs=logging.ERROR,
+                           **where)
     return Client(cluster), cluster
 
 
