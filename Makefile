@@ -20,12 +20,13 @@ endif
 PARAMS ?= config/params.yaml
 ARGS ?=
 
-.PHONY: help venv run test test-slow study study-levels bench soak colcon clean
+.PHONY: help venv run test test-slow bench soak colcon clean
 
 help:
 	@echo 'make run    - set up .venv (first time) and run sim_node with $(PARAMS) until Ctrl-C'
 	@echo 'make test   - set up .venv (first time) and run the test suite'
 	@echo 'make study  - reproduce Table 1 (python -m bolt_vib_ros.study --preset table1)'
+	@echo 'make ci-studies - Table 1 and the levels preset, checked against the paper (CI step)'
 	@echo 'make bench  - print the speed benchmark'
 
 $(VENV)/.installed: requirements.txt
@@ -46,12 +47,6 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow $(ARGS)
 
-study: $(STAMP)
-	$(PY) -m bolt_vib_ros.study --preset table1 --out results/table1 $(ARGS)
-
-study-levels: $(STAMP)
-	$(PY) -m bolt_vib_ros.study --preset levels --out results/levels $(ARGS)
-
 bench: $(STAMP)
 	$(PY) -m bolt_vib_ros.bench $(ARGS)
 
@@ -65,3 +60,23 @@ colcon: $(STAMP)
 
 clean:
 	rm -rf build install log .pytest_cache .numba_cache results
+
+# --- studies (python -m bolt_vib_ros.study; README "Your own study") ---------------------------
+# Each target starts its folder afresh (a study refuses to overwrite one; --resume continues it).
+.PHONY: study study-levels ci-studies
+
+study: $(STAMP)
+	rm -rf results/table1
+	$(PY) -m bolt_vib_ros.study --preset table1 --out results/table1 $(ARGS)
+
+study-levels: $(STAMP)
+	rm -rf results/levels
+	$(PY) -m bolt_vib_ros.study --preset levels --out results/levels $(ARGS)
+
+# CI: the whole Table 1 and the levels preset, checked (--check): Table 1 needs 10 of 12 rows
+# within 0.2 N of the paper with the sign right, misses only at 12 and 15 N (known); levels
+# needs every level to run and the paper's "first loosening, then tightening" as A rises.
+ci-studies: $(STAMP)
+	rm -rf results/ci
+	$(PY) -m bolt_vib_ros.study --preset table1 --out results/ci/table1 --check --progress lines $(ARGS)
+	$(PY) -m bolt_vib_ros.study --preset levels --out results/ci/levels --check --progress lines $(ARGS)

@@ -279,7 +279,8 @@ def main(argv=None):
     n_workers = len(res['workers'])
     meta.update(wall_s=wall, simulated_s=res['simulated'], runs=res['runs'],
                 throughput_sim_s_per_wall_s=throughput, startup_s=res['startup'],
-                throughput_after_startup=throughput_busy, skipped_cases=res['skipped'],
+                throughput_after_startup=throughput_busy, client_write_s=res['write_s'],
+                skipped_cases=res['skipped'],
                 reused_runs=res['reused_runs'], workers=list(res['workers'].values()),
                 dashboard=res['dashboard'], interrupted=res['interrupted'])
     with open(meta_path, 'w') as fh:

@@ -430,7 +430,8 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
             writer.write(rows[cid])
             del pending_runs[cid]
     skipped = len(finished)
-    result = dict(rows=[], wall=0.0, startup=0.0, simulated=0.0, runs=0, skipped=skipped,
+    result = dict(rows=[], wall=0.0, startup=0.0, write_s=0.0, simulated=0.0, runs=0,
+                  skipped=skipped,
                   reused_runs=reused, workers={}, interrupted=False, dashboard=None)
     started = time.perf_counter()
     if tasks:
@@ -501,7 +502,9 @@ def _submit_and_collect(tasks, pending_runs, rows, writer, out_dir, tol, param_n
                                    series=np.zeros((0, len(CYCLE_COLUMNS))), wall=0.0,
                                    host='', pid=-1)
                     fut.release()
+                    t_write = time.perf_counter()
                     write_run(out_dir, res)
+                    result['write_s'] += time.perf_counter() - t_write
                     result['runs'] += 1
                     result['simulated'] += res['cycles'] / task['params']['frequency']
                     with lock:

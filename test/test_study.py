@@ -50,7 +50,8 @@ def test_20N_row_tightens_to_the_paper_value(tmp_path, capsys):
 @pytest.mark.parametrize('argv, message', [
     (['--preloads', '20,abc'], 'preload must be a number'),
     (['--preloads', '-5'], 'preload = -5 is outside the allowed range'),
-    (['--dt', '1e-3'], 'stability bound'),
+    (['--dt', '1e-3'], 'dt = 0.001 is outside the allowed range [1e-09, 0.0001] s'),
+    (['--dt', '5e-5'], 'exceeds the stability bound'),
     (['--set', 'k_t=-1'], 'k_t = -1 is outside the allowed range (0, 1e+11] N/m'),
     (['--set', 'kt=1e7'], "unknown parameter 'kt' (did you mean k_t"),
     (['--set', 'excitation=topic'], 'excitation is a setting of the ROS node'),
