@@ -301,7 +301,7 @@ def main(argv=None):
         print()
         print(table)
     if dists:
-        _montecarlo(rows, out, swept, varied, args.no_plot)
+        _montecarlo(rows, out, swept, dists, args.no_plot)
     status = {s: sum(r['status'] == s for r in rows) for s in study_run.STATUSES}
     print(f"\nstatus: {', '.join(f'{v} {k}' for k, v in status.items() if v)}; "
           f"{sum(r['converged'] for r in rows)} of {len(rows)} converged")
@@ -335,7 +335,9 @@ def _figures(rows, out, swept, sweeps, varied, units):
                                      f'Steady clamp force against {sw.name}')
 
 
-def _montecarlo(rows, out, swept, varied, no_plot):
+def _montecarlo(rows, out, swept, dists, no_plot):
+    varied = [d.name for d in dists]
+    inputs = ', '.join(f'{d.name} {d.text()}' for d in dists)
     groups = {}
     for r in rows:
         groups.setdefault(tuple(r[s] for s in swept), []).append(r)
@@ -349,8 +351,8 @@ def _montecarlo(rows, out, swept, varied, no_plot):
             suffix = ('_' + '_'.join(f'{s}{report._fmt_value(v)}' for s, v in zip(swept, key))
                       if swept else '')
             report.plot_histogram(group, os.path.join(out, f'histogram{suffix}.png'),
-                                  'Steady clamp force over the samples'
-                                  + (f' ({where})' if where else ''))
+                                  f'Steady clamp force, {len(group)} samples'
+                                  + (f' at {where}' if where else '') + f'\n{inputs}')
     text = '\n\n'.join(texts)
     with open(os.path.join(out, 'montecarlo.md'), 'w') as fh:
         fh.write(text + '\n')

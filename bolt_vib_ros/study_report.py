@@ -34,7 +34,9 @@ TABLE1_KNOWN_MISSES = (12.0, 15.0)
 TABLE1_MIN_HITS = 10
 
 _FLOAT_COLUMNS = ('steady_clamp_force_N', 'plusminus_N', 'change_pct', 'time_to_steady_s',
-                  'final_clamp_force_N', 'half_dt_clamp_force_N', 'half_dt_diff_N', 'wall_s')
+                  'final_clamp_force_N', 'half_dt_clamp_force_N', 'half_dt_diff_N', 'wall_s',
+                  'contact_thread_final', 'contact_head_final', 'slip_thread_final',
+                  'slip_head_final')
 _INT_COLUMNS = ('case', 'sample', 'cycles_to_steady', 'cycles')
 _BOOL_COLUMNS = ('settled', 'half_dt_settled', 'converged')
 
@@ -83,10 +85,15 @@ def results_table(rows, names):
 
 
 def _table1_rows(rows):
+    """Rows that are Table 1 cases: a listed pre-load, every other model parameter at the
+    paper's value (750 m/s^2, 500 Hz, section 3), any dt, no Monte Carlo draw."""
+    from bolt_vib_ros.core import PARAMETERS
+    paper = {s.name: s.default for s in PARAMETERS.values()
+             if s.group == 'model' and s.name != 'preload'}
     out = []
     for r in rows:
-        if (r.get('accel_amplitude') == 750.0 and r.get('frequency') == 500.0
-                and r.get('preload') in TABLE1_PAPER and r['sample'] < 0):
+        if (r.get('preload') in TABLE1_PAPER and r['sample'] < 0
+                and all(r.get(n) == v for n, v in paper.items())):
             out.append(r)
     return out
 
@@ -322,7 +329,8 @@ def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
         f = np.array([r['steady_clamp_force_N'] for r in group])
         pm = np.array([r['plusminus_N'] for r in group])
         conv = np.array([r['converged'] for r in group])
-        lab = ', '.join(f'{o} = {_fmt_value(v)}' for o, v in zip(other, key)) or None
+        lab = ', '.join(f'{o} = {_fmt_value(v)} {units.get(o, "")}'.rstrip()
+                        for o, v in zip(other, key)) or None
         ax.errorbar(x, f, yerr=pm, color=colour, linewidth=1.2, capsize=2, label=lab)
         ax.plot(x[conv], f[conv], 'o', color=colour)
         ax.plot(x[~conv], f[~conv], 'o', mfc='white', color=colour)

@@ -46,7 +46,25 @@ FINAL_STATUSES = ('ok', 'diverged', 'invalid')
 RESULT_COLUMNS = ('case', 'id', 'status', 'error', 'sample', 'steady_clamp_force_N',
                   'plusminus_N', 'change_pct', 'cycles_to_steady', 'time_to_steady_s',
                   'settled', 'cycles', 'final_clamp_force_N', 'half_dt_clamp_force_N',
-                  'half_dt_diff_N', 'half_dt_settled', 'converged', 'wall_s')
+                  'half_dt_diff_N', 'half_dt_settled', 'converged', 'contact_thread_final',
+                  'contact_head_final', 'slip_thread_final', 'slip_head_final', 'wall_s')
+
+#: Per-cycle fractions averaged over the final window into the row (``<name>_final``).
+FINAL_FRACTIONS = ('contact_thread', 'contact_head', 'slip_thread', 'slip_head')
+
+
+def final_window_means(series):
+    """Means of :data:`FINAL_FRACTIONS` over the final window of a run's per-cycle values.
+
+    The window is the steady-state detector's default, the last max(500, n / 10) cycles
+    (all of them if fewer).
+    """
+    n = series.shape[0]
+    if n == 0:
+        return {name: float('nan') for name in FINAL_FRACTIONS}
+    window = min(max(500, n // 10), n)
+    tail = series[n - window:]
+    return {name: float(tail[:, CYCLE_COLUMNS.index(name)].mean()) for name in FINAL_FRACTIONS}
 
 
 def _current_worker():
@@ -85,7 +103,7 @@ def run_one(task):
     started = time.perf_counter()
     out = dict(key=task['key'], case=task['case'], role=task['role'], dt=task['dt'],
                status='ok', error='', steady=None, cycles=0, final_clamp_force=float('nan'),
-               series=np.zeros((0, len(CYCLE_COLUMNS))), wall=0.0,
+               series=np.zeros((0, len(CYCLE_COLUMNS))), wall=0.0, final={},
                host=socket.gethostname(), pid=os.getpid())
     worker = _current_worker()
     last = [0.0]
@@ -104,6 +122,7 @@ def run_one(task):
         cols = [CYCLE.index(name) for name in CYCLE_COLUMNS]
         out['series'] = np.ascontiguousarray(result.cycles[:, cols])
         out['cycles'] = int(result.cycles.shape[0])
+        out['final'] = final_window_means(out['series'])
         if out['cycles']:
             out['final_clamp_force'] = float(result.cycle_clamp_force[-1])
         if result.diverged:
@@ -137,8 +156,9 @@ def _atomic_write(path, text):
 
 def write_run(out_dir, res):
     """Write one run's per-cycle values; the first line is its metadata as JSON."""
-    meta = {k: res[k] for k in ('case', 'role', 'dt', 'status', 'error', 'steady', 'cycles',
-                                'final_clamp_force', 'wall', 'host', 'pid')}
+    meta = {k: res.get(k) for k in ('case', 'role', 'dt', 'status', 'error', 'steady',
+                                    'cycles', 'final_clamp_force', 'final', 'wall', 'host',
+                                    'pid')}
     buf = io.StringIO()
     buf.write('# ' + json.dumps(meta) + '\n')
     buf.write(','.join(CYCLE_COLUMNS) + '\n')
@@ -228,7 +248,8 @@ def case_row(case, runs, tol, param_names):
                steady_clamp_force_N=nan, plusminus_N=nan, change_pct=nan, cycles_to_steady=-1,
                time_to_steady_s=nan, settled=False, cycles=0, final_clamp_force_N=nan,
                half_dt_clamp_force_N=nan, half_dt_diff_N=nan, half_dt_settled=False,
-               converged=False, wall_s=0.0)
+               converged=False, wall_s=0.0,
+               **{name + '_final': nan for name in FINAL_FRACTIONS})
     for name in param_names:
         row[name] = case['dt'] if name == 'dt' else case['params'][name]
     if case['invalid'] is not None:
@@ -238,6 +259,8 @@ def case_row(case, runs, tol, param_names):
     row['wall_s'] = sum(r['wall'] for r in runs.values())
     row['cycles'] = main['cycles']
     row['final_clamp_force_N'] = main['final_clamp_force']
+    for name, value in (main.get('final') or {}).items():
+        row[name + '_final'] = value
     errors = [f"{role}: {r['error']}" for role, r in runs.items() if r['status'] == 'error']
     if errors:
         row.update(status='error', error='; '.join(errors))
@@ -500,7 +523,7 @@ def _submit_and_collect(tasks, pending_runs, rows, writer, out_dir, tol, param_n
                                    error=f'{type(exc).__name__}: {exc}', steady=None,
                                    cycles=0, final_clamp_force=float('nan'),
                                    series=np.zeros((0, len(CYCLE_COLUMNS))), wall=0.0,
-                                   host='', pid=-1)
+                                   final={}, host='', pid=-1)
                     fut.release()
                     t_write = time.perf_counter()
                     write_run(out_dir, res)

@@ -40,6 +40,9 @@ def test_20N_row_tightens_to_the_paper_value(tmp_path, capsys):
     assert float(row['k_t']) == 2.80e7 and float(row['mu_ts']) == 0.22
     assert float(row['dt']) == 1e-6
     assert row['lower_flank_friction'] == 'true'
+    for name in ('contact_thread_final', 'contact_head_final', 'slip_thread_final',
+                 'slip_head_final'):
+        assert 0.0 <= float(row[name]) <= 1.0
     text = (out / 'comparison.md').read_text()
     assert '| 20 | 25.009' in text
     assert (out / 'clamp_force.png').stat().st_size > 5000

@@ -126,12 +126,15 @@ def test_monte_carlo_summary_percentiles_and_rank_correlation():
     assert text.index('| noise |') > text.index('| drop |')
 
 
-def _table1(overrides):
+def _table1(overrides, **params):
+    from bolt_vib_ros.core import PARAMETERS
+    paper = {s.name: s.default for s in PARAMETERS.values() if s.group == 'model'}
+    paper.update(params)
     rows = []
     for i, (p, (f, pm, pct, cyc)) in enumerate(sorted(report.TABLE1_PAPER.items())):
         f = overrides.get(p, f)
-        rows.append(dict(case=i, id=str(i), status='ok', error='', sample=-1, preload=p,
-                         accel_amplitude=750.0, frequency=500.0, steady_clamp_force_N=f,
+        rows.append(dict(paper, case=i, id=str(i), status='ok', error='', sample=-1, preload=p,
+                         steady_clamp_force_N=f,
                          plusminus_N=pm, change_pct=100 * (f - p) / p, cycles_to_steady=cyc,
                          half_dt_diff_N=0.0, converged=True))
     return rows
@@ -148,6 +151,11 @@ def test_table1_check():
     # Right value, wrong sign of the change (a 30 N row that loosens by 0.1 N passes the
     # 0.2 N band but Table 1 has 0.0 %, sign 0: allowed); 35 N tightening is a miss.
     passed, _ = report.check_table1(_table1({12.0: 14.04, 15.0: 15.54, 35.0: 35.05}))
+    assert not passed
+    # Rows with another parameter changed are not Table 1 rows.
+    passed, lines = report.check_table1(_table1({}, lower_flank_friction=False))
+    assert not passed and lines[0].startswith('missing rows: 12 N, 15 N')
+    passed, lines = report.check_table1(_table1({}, accel_amplitude=500.0))
     assert not passed
     rows = _table1({})
     del rows[3]
@@ -204,3 +212,20 @@ def test_colours_distinct_for_twelve_curves():
     # Not grey: every colour has a spread between its channels.
     assert all(np.ptp(c) > 0.1 for c in rgb)
     assert math.isclose(len(report._colours(9)), 9)
+
+
+def test_docs_column_table_matches_the_csv():
+    """docs/study.md lists the results.csv columns in the order the study writes them."""
+    import os
+    import re
+    from bolt_vib_ros.study_run import CYCLE_COLUMNS, RESULT_COLUMNS
+    from bolt_vib_ros.core import CYCLE
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(here, 'docs', 'study.md')) as fh:
+        text = fh.read()
+    section = text[text.index('## What it writes'):text.index('## Nothing lost')]
+    documented = re.findall(r'^\| `(\w+)` \|', section, flags=re.M)
+    assert tuple(documented) == RESULT_COLUMNS
+    listed = re.search(r'then the columns `(.*?)`', section, flags=re.S).group(1)
+    assert tuple(c.strip() for c in listed.split(',')) == CYCLE_COLUMNS
+    assert set(CYCLE_COLUMNS) <= set(CYCLE.names)
