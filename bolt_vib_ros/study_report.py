@@ -291,12 +291,14 @@ def plot_cycles(rows, series, names, units, path, title):
         panels = [(tight, 'tightening or steady'), (loos, 'loosening')]
     else:
         panels = [(runs, '')]
+    # One colour per case, the same in every panel.
+    colour_of = dict(zip((r['id'] for r in runs), _colours(len(runs))))
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 3.6 * len(panels)), squeeze=False)
     for ax, (group, what) in zip(axes[:, 0], panels):
-        colours = _colours(len(group))
-        for colour, r in zip(colours, group):
+        for r in group:
             t, f = series[r['id']]
-            ax.plot(t, f, color=colour, linewidth=1.2, label=_label(r, names, units))
+            ax.plot(t, f, color=colour_of[r['id']], linewidth=1.2,
+                    label=_label(r, names, units))
         ax.set_title(title + (f': {what}' if what else ''), fontsize=10)
         ax.set_xlabel('simulated time t (s)')
         ax.set_ylabel('clamp force F_c, cycle mean (N)')

@@ -98,7 +98,8 @@ def run_one(task):
     :returns: dict with ``status`` (``ok``/``diverged``/``error``), ``error``,
         ``steady`` (dict of :class:`~bolt_vib_ros.core.SteadyState` or ``None``),
         ``cycles`` (run), ``final_clamp_force``, ``series`` ((n, len(CYCLE_COLUMNS))
-        array), ``wall`` (s), ``host``, ``pid``.
+        array, ``None`` once formatted), ``body`` (its CSV text, :func:`format_series`),
+        ``final`` (:func:`final_window_means`), ``wall`` (s), ``host``, ``pid``.
     """
     started = time.perf_counter()
     out = dict(key=task['key'], case=task['case'], role=task['role'], dt=task['dt'],
@@ -123,6 +124,10 @@ def run_one(task):
         out['series'] = np.ascontiguousarray(result.cycles[:, cols])
         out['cycles'] = int(result.cycles.shape[0])
         out['final'] = final_window_means(out['series'])
+        # Formatted here, on the worker, so that the client only writes text; the array
+        # itself is not sent back.
+        out['body'] = format_series(out['series'])
+        out['series'] = None
         if out['cycles']:
             out['final_clamp_force'] = float(result.cycle_clamp_force[-1])
         if result.diverged:
@@ -147,6 +152,15 @@ def run_file(out_dir, case_id, dt):
     return os.path.join(out_dir, 'cycles', f'{case_id}_dt{dt:g}.csv')
 
 
+def format_series(series):
+    """CSV text (no header) of a run's per-cycle values, 9 significant digits."""
+    if not series.size:
+        return ''
+    buf = io.StringIO()
+    np.savetxt(buf, series, fmt='%.9g', delimiter=',')
+    return buf.getvalue()
+
+
 def _atomic_write(path, text):
     tmp = path + '.tmp'
     with open(tmp, 'w') as fh:
@@ -162,8 +176,10 @@ def write_run(out_dir, res):
     buf = io.StringIO()
     buf.write('# ' + json.dumps(meta) + '\n')
     buf.write(','.join(CYCLE_COLUMNS) + '\n')
-    if res['series'].size:
-        np.savetxt(buf, res['series'], fmt='%.9g', delimiter=',')
+    body = res.get('body')
+    if body is None:
+        body = format_series(res['series'])
+    buf.write(body)
     os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     _atomic_write(run_file(out_dir, res['case'], res['dt']), buf.getvalue())
 
