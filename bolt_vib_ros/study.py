@@ -277,12 +277,16 @@ def main(argv=None):
     busy = wall - res['startup']
     throughput_busy = res['simulated'] / busy if busy > 0 else float('nan')
     n_workers = len(res['workers'])
-    meta.update(wall_s=wall, simulated_s=res['simulated'], runs=res['runs'],
+    session = dict(wall_s=wall, simulated_s=res['simulated'], runs=res['runs'],
                 throughput_sim_s_per_wall_s=throughput, startup_s=res['startup'],
                 throughput_after_startup=throughput_busy, client_write_s=res['write_s'],
                 skipped_cases=res['skipped'],
                 reused_runs=res['reused_runs'], workers=list(res['workers'].values()),
                 dashboard=res['dashboard'], interrupted=res['interrupted'])
+    # The first session's figures stay at the top level; every session is listed.
+    meta.setdefault('sessions', []).append(session)
+    if res['runs'] or 'wall_s' not in meta:
+        meta.update(session)
     with open(meta_path, 'w') as fh:
         json.dump(meta, fh, indent=1)
     if res['interrupted']:
@@ -305,11 +309,15 @@ def main(argv=None):
     status = {s: sum(r['status'] == s for r in rows) for s in study_run.STATUSES}
     print(f"\nstatus: {', '.join(f'{v} {k}' for k, v in status.items() if v)}; "
           f"{sum(r['converged'] for r in rows)} of {len(rows)} converged")
-    print(f"wall time {wall:.1f} s for {res['simulated']:.1f} s simulated over {res['runs']} "
-          f'runs on {n_workers} worker(s): {throughput:.2f} simulated s per wall s '
-          f"({throughput_busy:.2f} after the {res['startup']:.1f} s cluster start)"
-          + (f"; {res['skipped']} case(s) kept from before" if res['skipped'] else '')
-          + f"; results in {os.path.join(out, 'results.csv')}")
+    where = os.path.join(out, 'results.csv')
+    if res['runs']:
+        print(f"wall time {wall:.1f} s for {res['simulated']:.1f} s simulated over "
+              f"{res['runs']} runs on {n_workers} worker(s): {throughput:.2f} simulated s per "
+              f"wall s ({throughput_busy:.2f} after the {res['startup']:.1f} s cluster start)"
+              + (f"; {res['skipped']} case(s) kept from before" if res['skipped'] else '')
+              + f'; results in {where}')
+    else:
+        print(f'nothing to run: all {len(rows)} cases were finished before; results in {where}')
     if args.check:
         return _check(args.preset, rows)
     return 0
