@@ -269,7 +269,10 @@ def main(argv=None):
                                 in_process=args.in_process, progress_mode=progress,
                                 progress_interval=args.progress_interval)
     except (OSError, ValueError) as exc:
-        _fail(str(exc))
+        _fail(f'{type(exc).__name__}: {exc}')
+    except KeyboardInterrupt:
+        print(f'\nstudy: interrupted while starting; continue with --resume {out}', flush=True)
+        return 130
     types = {n: type(PARAMETERS[n].default) for n in param_names}
     rows = [report.typed(r, types) for r in res['rows']]
     wall = res['wall']

@@ -5,6 +5,7 @@ calculations, never from an earlier run of this code.
 """
 
 import csv
+import json
 
 import pytest
 
@@ -47,7 +48,12 @@ def test_20N_row_tightens_to_the_paper_value(tmp_path, capsys):
     assert '| 20 | 25.009' in text
     assert (out / 'clamp_force.png').stat().st_size > 5000
     printed = capsys.readouterr().out
-    assert 'simulated s per wall s' in printed
+    assert 'simulated s per wall s' in printed and 'dashboard http://127.0.0.1:' in printed
+    meta = json.loads((out / 'study.json').read_text())
+    assert set(meta['base']) == set(STUDY_NAMES) - {'preload'}
+    assert meta['base']['mu_t'] == 0.2 and meta['units']['k_t'] == 'N/m'
+    assert meta['sweeps'] == {'preload': [20.0]}
+    assert meta['workers'][0]['first_run_s'] > 0
 
 
 @pytest.mark.parametrize('argv, message', [

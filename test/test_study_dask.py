@@ -5,6 +5,7 @@ Everything listens on 127.0.0.1 only.
 """
 
 import csv
+import json
 import os
 import signal
 import socket
@@ -85,6 +86,14 @@ def test_scheduler_and_worker_on_loopback_give_the_local_results(tmp_path):
     assert _without_wall(remote_rows) == _without_wall(_rows(local / 'results.csv'))
     assert _series(remote) == _series(local)
     assert len(_series(local)) == 4    # dt and dt/2 of each case
+    # One worker process ran every case (the numba kernels were loaded once, not per case).
+    pids = set()
+    for name in os.listdir(remote / 'cycles'):
+        with open(remote / 'cycles' / name) as fh:
+            pids.add(json.loads(fh.readline()[2:])['pid'])
+    assert len(pids) == 1
+    meta = json.loads((remote / 'study.json').read_text())
+    assert len(meta['workers']) == 1 and meta['workers'][0]['pid'] in pids
 
 
 def test_failing_case_is_recorded_and_resume_reruns_only_it(tmp_path, monkeypatch):
