@@ -229,3 +229,18 @@ def test_docs_column_table_matches_the_csv():
     listed = re.search(r'then the columns `(.*?)`', section, flags=re.S).group(1)
     assert tuple(c.strip() for c in listed.split(',')) == CYCLE_COLUMNS
     assert set(CYCLE_COLUMNS) <= set(CYCLE.names)
+
+
+def test_final_window_means_use_the_detectors_window():
+    from bolt_vib_ros.study_run import CYCLE_COLUMNS, final_window_means
+    col = CYCLE_COLUMNS.index('contact_head')
+    s = np.zeros((1500, len(CYCLE_COLUMNS)))
+    s[-500:, col] = 1.0          # window max(500, 1500 // 10) = 500 cycles
+    s[-499:, CYCLE_COLUMNS.index('slip_thread')] = 1.0
+    m = final_window_means(s)
+    assert m['contact_head'] == 1.0 and m['slip_thread'] == pytest.approx(499 / 500)
+    s = np.zeros((6000, len(CYCLE_COLUMNS)))
+    s[-600:, col] = 0.5          # window 6000 // 10 = 600 cycles
+    s[-601, col] = 1.0
+    assert final_window_means(s)['contact_head'] == 0.5
+    assert math.isnan(final_window_means(np.zeros((0, len(CYCLE_COLUMNS))))['contact_head'])
