@@ -173,3 +173,18 @@ def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
     by_id = {r['id']: r for r in final}
     for r in kept:
         assert by_id[r['id']] == r
+
+
+def test_diverging_case_is_recorded_and_the_others_finish(tmp_path):
+    # 20,000 m/s^2 at 50 Hz (w_0 = 0.2 m) diverges in the first cycle (docs/node.md).
+    out = tmp_path / 'out'
+    assert study.main(['--levels', '750,20000', '--frequency', '50', '--cycles', '20',
+                       '--no-check-dt', '--workers', '1', '--in-process', '--quiet',
+                       '--out', str(out)]) == 0
+    rows = _rows(out / 'results.csv')
+    assert [r['status'] for r in rows] == ['ok', 'diverged']
+    assert rows[1]['error'].startswith('diverged after') and rows[1]['steady_clamp_force_N'] == ''
+    assert float(rows[0]['steady_clamp_force_N']) > 0 and int(rows[0]['cycles']) == 20
+    # A diverged case is final: --resume does not run it again.
+    assert study.main(['--resume', str(out), '--in-process', '--quiet']) == 0
+    assert _rows(out / 'results.csv') == rows
