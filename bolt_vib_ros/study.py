@@ -35,8 +35,8 @@ import argparse
 import datetime
 import json
 import os
+import subprocess
 import sys
-import time
 
 from bolt_vib_ros.core import PARAMETERS
 from bolt_vib_ros.core.simulate import DEFAULT_DT, DEFAULT_METHOD, METHODS
@@ -206,15 +206,19 @@ def _units():
 
 
 def _git_commit():
+    """Commit of the checkout the package runs from (``+dirty`` with local edits), or None."""
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    head = os.path.join(here, '.git')
+    if not os.path.exists(os.path.join(here, '.git')):
+        return None
     try:
-        import subprocess
-        out = subprocess.run(['git', '-C', here, 'rev-parse', 'HEAD'], capture_output=True,
-                             text=True, timeout=5)
-        return out.stdout.strip() or None
-    except (OSError, ValueError, subprocess.SubprocessError):
-        return None if not os.path.exists(head) else 'unknown'
+        head = subprocess.run(['git', '-C', here, 'rev-parse', 'HEAD'], capture_output=True,
+                              text=True, timeout=5).stdout.strip()
+        dirty = subprocess.run(['git', '-C', here, 'status', '--porcelain', '--',
+                                'bolt_vib_ros'], capture_output=True, text=True,
+                               timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return (head + ('+dirty' if dirty else '')) or None
 
 
 def main(argv=None):

@@ -14,7 +14,6 @@ import sys
 import time
 
 import numpy as np
-import pytest
 
 import bolt_vib_ros.core as core
 from bolt_vib_ros import study
