@@ -44,8 +44,14 @@ jitted call per chunk (never one Python call per step):
    integration noise is therefore impossible.
 
 3. **Segments and hold.** Samples form a *segment* while they keep arriving.
-   A segment starts with the filter at rest at the current base displacement
-   (``q = 0, q' = w_held, q'' = 0``). When the input is silent for longer
+   A segment starts with the base at rest at the held displacement: ``w = w_held``,
+   ``w' = 0`` and ``w''`` equal to the input's acceleration, with no step. The filter
+   state that gives it is ``q = -3 w_held / omega_c, q' = w_held, q'' = 0`` (the
+   ``omega_c^3 q`` term cancels the ``3 omega_c^2 q'`` term in ``w''``; with ``q = 0``
+   the base would start with ``w'' = -3 omega_c^2 w_held``, -0.225 m/s^2 for
+   76 um at 5 Hz). As the high-pass passes no constant, the held displacement then
+   returns to 0 smoothly (jerk ``-omega_c^3 w_held`` at the start, gone within about
+   ``10 / omega_c``). When the input is silent for longer
    than the timeout the segment ends and the base is *held*: ``w`` stays at
    its last value and ``w' = w'' = 0``. The first sample after that starts a
    new segment.
@@ -63,9 +69,12 @@ DROPPED_OUT_OF_ORDER = 2
 DROPPED_DUPLICATE = 3
 DROPPED_OUT_OF_RANGE = 4
 DROPPED_STAMP_JUMP = 5
+#: Not returned by :meth:`BaseInput.push`: a message that could not be read at all
+#: (counted by the node's input follower under the same scheme).
+DROPPED_MALFORMED = 6
 DROP_REASONS = {DROPPED_NONFINITE: 'non-finite', DROPPED_OUT_OF_ORDER: 'out-of-order',
                 DROPPED_DUPLICATE: 'duplicate', DROPPED_OUT_OF_RANGE: 'out-of-range',
-                DROPPED_STAMP_JUMP: 'stamp-jump'}
+                DROPPED_STAMP_JUMP: 'stamp-jump', DROPPED_MALFORMED: 'malformed'}
 
 #: Largest |acceleration| in m/s^2 a sample may have (5 times the upper end, 20000 m/s^2,
 #: of ``accel_amplitude`` in the parameter table); larger ones are dropped as out-of-range.
@@ -211,6 +220,15 @@ def fill_base(ts, acc, n, k, fstate, wc, t0, dt, n_steps, i_start, w_hold,
     fstate[1] = f1
     fstate[2] = f2
     return k
+
+
+def rest_state(w_hold, wc):
+    """Filter state (q, q', q'') of a base at rest at ``w_hold`` m (corner ``wc`` rad/s).
+
+    ``w = q' = w_hold``, ``w' = q'' = 0`` and ``w'' = a - 3 wc q'' - 3 wc^2 q' - wc^3 q``
+    equal to the input ``a``: ``q = -3 w_hold / wc``.
+    """
+    return (-3.0 * w_hold / wc, w_hold, 0.0)
 
 
 class BaseInput:
@@ -380,7 +398,7 @@ class BaseInput:
             t_first = float(self._ts[0])
             i_start = max(0, int(math.ceil((t_first - t0) / dt - 1e-9)))
             if i_start <= n_steps:
-                self.fstate[:] = (0.0, self.w_hold, 0.0)
+                self.fstate[:] = rest_state(self.w_hold, self.wc)
                 self.started = True
             self._k = 0
         if self.started or i_start <= n_steps:

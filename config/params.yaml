@@ -1,6 +1,8 @@
 # Default parameters of sim_node (ROS 2 params-file form): the paper's section 3 values,
-# 750 m/s^2 at 500 Hz, pre-load 20 N. Units are SI (see docs/parameters.md).
-bolt_sim:
+# 750 m/s^2 at 500 Hz, pre-load 20 N. Units are SI (see docs/node.md, "Parameters").
+# Keyed '/**' so that the file reaches the node under any name and namespace
+# (-r __ns:=/bolt1, launch namespace:=..., node_name:=...). Copy and edit it for your own.
+/**:
   ros__parameters:
     preload: 20.0
     accel_amplitude: 750.0

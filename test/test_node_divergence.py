@@ -26,9 +26,9 @@ def test_divergence_error_and_recovery(ros_context):
         assert node.diverged
         h.spin_for(0.1)
         n = len(h.clamp)
-        t = node._sim.time
+        t = node.sim.time
         h.spin_for(0.3)
-        assert len(h.clamp) == n and node._sim.time == t      # nothing published
+        assert len(h.clamp) == n and node.sim.time == t      # nothing published
         assert all(abs(m.wrench.force.z) < 1e4 for m in h.clamp)
 
         # ~/reset with the same parameters restarts, and diverges again: still ERROR.
@@ -46,7 +46,7 @@ def test_divergence_error_and_recovery(ros_context):
 
         # A non-physical state (the bolt 0.1 m off its thread) diverges at once; ~/reset
         # recovers with the current parameters.
-        node._sim.state[1] += 0.1
+        node.sim.state[1] += 0.1
         assert h.wait_status(_is_error, 5.0) is not None
         n = len(h.clamp)
         res = h.call(reset, Trigger.Request())

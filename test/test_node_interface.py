@@ -5,7 +5,7 @@ import numpy as np
 from node_harness import Harness, stamp_ns, values
 
 from bolt_vib_ros.core import BoltParameters, Simulator
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.layouts import COUNTER, SAMPLE
 
 
 def test_topics_types_and_increasing_stamps(ros_context):
@@ -72,11 +72,11 @@ def test_clamp_force_equals_core(ros_context):
     sim = Simulator(BoltParameters(preload=30.0, accel_amplitude=900.0), 1.0e-6)
     ref = sim.advance(int(idx.max()) * 1000, 1000).samples
     # Row i of the reference is the sample at (i + 1) ms.
-    np.testing.assert_allclose(ref[idx - 1, ig.S_T], idx * 1e-3, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(force, ref[idx - 1, ig.S_CLAMP], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ref[idx - 1, SAMPLE.t], idx * 1e-3, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(force, ref[idx - 1, SAMPLE.clamp_force], rtol=0, atol=1e-9)
     assert np.ptp(force) > 0.01      # a real dynamic signal, not a constant
     ti = np.array(sorted(twist))
-    np.testing.assert_allclose([twist[i] for i in ti], ref[ti - 1, ig.S_X] / 3.17e-3,
+    np.testing.assert_allclose([twist[i] for i in ti], ref[ti - 1, SAMPLE.x] / 3.17e-3,
                                rtol=0, atol=1e-9)
 
 
@@ -135,7 +135,7 @@ def test_reset_and_pause_services(ros_context):
         # 1500 m/s^2 at 20 N twists the bolt by -0.02 rad within 0.3 s.
         assert h.spin_until(lambda: h.twist and abs(h.twist[-1].position[0]) > 0.015, 10.0)
         res = h.call(reset, Trigger.Request())
-        t_reset = h.node.start_stamp_ns + round(h.node._sim.time * 1e9)
+        t_reset = h.node.start_stamp_ns + round(h.node.sim.time * 1e9)
         assert res.success and 'pre-loaded' in res.message
 
         def after():
@@ -144,15 +144,15 @@ def test_reset_and_pause_services(ros_context):
         first = after()[0]
         # Back at the pre-load: the twist is only the rigid w sin(beta) / r_p (< 2e-3 rad).
         assert abs(first.position[0]) < 5e-3
-        assert int(h.node._sim.counters[ig.K_STEPS]) < 200_000
+        assert int(h.node.sim.counters[COUNTER.steps]) < 200_000
 
         res = h.call(pause, SetBool.Request(data=True))
         assert res.success and h.node.paused
         h.spin_for(0.1)
         n_paused = len(h.twist)
-        t_paused = h.node._sim.time
+        t_paused = h.node.sim.time
         h.spin_for(0.4)
-        assert len(h.twist) == n_paused and h.node._sim.time == t_paused
+        assert len(h.twist) == n_paused and h.node.sim.time == t_paused
         res = h.call(pause, SetBool.Request(data=False))
         assert res.success and not h.node.paused
         assert h.spin_until(lambda: len(h.twist) > n_paused + 5, 5.0)

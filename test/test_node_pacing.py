@@ -7,7 +7,7 @@ from node_harness import Harness, values
 
 def _rate(h, seconds):
     """Simulated seconds per wall second over ``seconds`` of spinning."""
-    sim = h.node._sim
+    sim = h.node.sim
     t0, w0 = sim.time, time.monotonic()
     h.spin_for(seconds)
     return (sim.time - t0) / (time.monotonic() - w0)

@@ -7,7 +7,7 @@ import numpy as np
 from node_harness import Harness, stamp_ns
 
 from bolt_vib_ros.core import PARAMETER_TABLE
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.layouts import COUNTER, SAMPLE
 
 
 def test_descriptors_show_unit_range_and_description(ros_context):
@@ -56,8 +56,8 @@ def test_live_changes_take_effect(ros_context):
         # A = 0: the vibration rings down within a few ms, the base force settles.
         result = h.set_params(accel_amplitude=0.0)
         assert result.successful, result.reason
-        assert h.node._sim.params.accel_amplitude == 0.0
-        t_change = start + round(h.node._sim.time * 1e9)
+        assert h.node.sim.params.accel_amplitude == 0.0
+        t_change = start + round(h.node.sim.time * 1e9)
         assert h.spin_until(lambda: len(since(t_change + 50_000_000, 'c')) >= 30, 5.0)
         late = since(t_change + 50_000_000, 'c')[:30]
         assert np.ptp(late) < 0.02 * swing
@@ -66,15 +66,15 @@ def test_live_changes_take_effect(ros_context):
         result = h.set_params(preload=40)
         assert result.successful, result.reason
         assert h.node.get_parameter('preload').value == 40.0
-        t_change = start + round(h.node._sim.time * 1e9)
+        t_change = start + round(h.node.sim.time * 1e9)
         assert h.spin_until(lambda: len(since(t_change)) >= 20, 5.0)
         assert all(abs(f - 40.0) < 0.01 for f in since(t_change)[:20])
 
         # A new step and publish rate apply at once.
         result = h.set_params(dt=2.0e-6, publish_rate=250.0)
         assert result.successful, result.reason
-        assert h.node._sim.dt == 2.0e-6 and h.node._decimation == 2000
-        t_change = start + round(h.node._sim.time * 1e9)
+        assert h.node.sim.dt == 2.0e-6 and h.node.decimation == 2000
+        t_change = start + round(h.node.sim.time * 1e9)
         assert h.spin_until(lambda: len(since(t_change)) >= 6, 5.0)
         stamps = [stamp_ns(m.header.stamp) for m in h.clamp if stamp_ns(m.header.stamp)
                   > t_change]
@@ -87,7 +87,7 @@ def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
     h = Harness(ros_context, {'publish_rate': 200.0, 'publish_clock': False})
     try:
         assert h.spin_until(lambda: len(h.clamp) > 20, 8.0)
-        sim = h.node._sim
+        sim = h.node.sim
         params_before = sim.params
         dt_before = sim.dt
         cases = [
@@ -105,19 +105,19 @@ def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
             ({'accel_amplitude': 1000.0, 'dt': 5.0e-5}, 'stability'),   # atomic: none applied
         ]
         for change, word in cases:
-            steps_before = int(sim.counters[ig.K_STEPS])
+            steps_before = int(sim.counters[COUNTER.steps])
             t_before = sim.time
             result = h.set_params(**change)
             assert not result.successful, change
             assert word.lower() in result.reason.lower(), (change, result.reason)
-            assert sim is h.node._sim and sim.params is params_before and sim.dt == dt_before
+            assert sim is h.node.sim and sim.params is params_before and sim.dt == dt_before
             for name in change:
-                assert h.node.get_parameter(name).value == h.node._values[name]
+                assert h.node.get_parameter(name).value == h.node.values[name]
             assert h.node.get_parameter('accel_amplitude').value == 750.0
             assert h.node.get_parameter('preload').value == 20.0
             # Not reset: time and counters only move forward.
             h.spin_for(0.03)
-            assert sim.time >= t_before and int(sim.counters[ig.K_STEPS]) >= steps_before
+            assert sim.time >= t_before and int(sim.counters[COUNTER.steps]) >= steps_before
         assert not h.node.diverged
     finally:
         h.close()

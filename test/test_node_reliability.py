@@ -21,7 +21,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from node_harness import PROBE_QOS, Harness, stamp_ns, values
 
 from bolt_vib_ros.base_input import MAX_ACCEL, RESYNC_SAMPLES
-from bolt_vib_ros.sim_node import NODE_SPECS, PARAMETERS, validate
+from bolt_vib_ros.core.parameters import PARAMETERS
+from bolt_vib_ros.sim_node import NODE_SPECS
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ERROR = b'\x02'
@@ -62,6 +63,12 @@ class Feed:
         return self.stamp(self.k - 1)
 
 
+def _truncated(msg_type):
+    """The first 10 bytes of a serialized message: a valid CDR header, then nothing."""
+    from rclpy.serialization import serialize_message
+    return serialize_message(msg_type())[:10]
+
+
 def _topic_harness(ros_context, **extra):
     params = {'excitation': 'topic', 'input_timeout': 2.0, 'real_time_factor': 0.0,
               'publish_rate': 200.0, 'diagnostics_rate': 5.0, 'publish_clock': False}
@@ -76,10 +83,10 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
         feed = Feed(h.probe)
         assert h.spin_until(lambda: h.probe.count_subscribers('/base_accel') == 1, 5.0)
         feed.good(400)
-        assert h.spin_until(lambda: node._input.accepted == 400, 5.0), node._input.accepted
+        assert h.spin_until(lambda: node.input.base.accepted == 400, 5.0), node.input.base.accepted
 
         def drops():
-            return dict(node._input_drops)
+            return dict(node.input.drops)
 
         # Non-finite, absurdly large, duplicate, out of order, far from the segment.
         last = feed.last
@@ -92,21 +99,22 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
         feed.send(last - 1_000_000, 1.0)                       # 1 ms back: out of order
         feed.send(last + 3600 * 1_000_000_000, 1.0)            # an hour ahead
         feed.send(last - 3600 * 1_000_000_000, 1.0)            # an hour back
+        feed.pub.publish(_truncated(feed.type))                 # not a message at all
         want = {'non-finite': 3, 'out-of-range': 2, 'duplicate': 1, 'out-of-order': 1,
-                'stamp-jump': 2}
+                'stamp-jump': 2, 'malformed': 1}
         assert h.spin_until(lambda: drops() == want, 5.0), drops()
-        assert node._input.accepted == 400
+        assert node.input.base.accepted == 400
 
         # The outliers did not stall the input: the stream goes on in the same segment.
-        t_before = node._sim.time
+        t_before = node.sim.time
         feed.good(400)
-        assert h.spin_until(lambda: node._input.accepted == 800, 5.0), node._input.accepted
-        assert h.spin_until(lambda: node._sim.time > t_before + 0.09, 5.0)
-        assert node._input.segments == 1 and node._input_state == 'live'
+        assert h.spin_until(lambda: node.input.base.accepted == 800, 5.0), node.input.base.accepted
+        assert h.spin_until(lambda: node.sim.time > t_before + 0.09, 5.0)
+        assert node.input.base.segments == 1 and node.input.state == 'live'
 
         # A burst of 900 samples (0.225 s of input) at once: all taken.
         feed.good(900)
-        assert h.spin_until(lambda: node._input.accepted == 1700, 5.0), node._input.accepted
+        assert h.spin_until(lambda: node.input.base.accepted == 1700, 5.0), node.input.base.accepted
 
         # The publisher's clock jumps back 100 s (a restart): RESYNC_SAMPLES samples are
         # dropped, then a new segment follows the new clock.
@@ -114,20 +122,21 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
         feed.good(RESYNC_SAMPLES)
         assert h.spin_until(lambda: drops()['stamp-jump'] == 2 + RESYNC_SAMPLES, 5.0), drops()
         feed.good(200)
-        assert h.spin_until(lambda: node._input.segments == 2
-                            and node._input.accepted == 1900, 5.0), node._input.accepted
-        t_before = node._sim.time
+        assert h.spin_until(lambda: node.input.base.segments == 2
+                            and node.input.base.accepted == 1900, 5.0), node.input.base.accepted
+        t_before = node.sim.time
         feed.good(400)
-        assert h.spin_until(lambda: node._sim.time > t_before + 0.09, 5.0)
-        assert node._input_state == 'live'
+        assert h.spin_until(lambda: node.sim.time > t_before + 0.09, 5.0)
+        assert node.input.state == 'live'
 
         status = h.wait_status(lambda s: int(values(s)['input_accepted']) == 2300, 5.0)
         v = values(status)
         assert (v['input_dropped_non_finite'], v['input_dropped_out_of_range'],
                 v['input_dropped_duplicate'], v['input_dropped_out_of_order'],
-                v['input_dropped_stamp_jump']) == ('3', '2', '1', '1', str(2 + RESYNC_SAMPLES))
+                v['input_dropped_stamp_jump'], v['input_dropped_malformed'],
+                v['internal_errors']) == ('3', '2', '1', '1', str(2 + RESYNC_SAMPLES), '1', '0')
         assert not node.diverged and status.level != ERROR
-        assert np.isfinite(node._sim.state).all()
+        assert np.isfinite(node.sim.state).all()
         forces = [m.wrench.force.z for m in h.clamp]
         assert forces and np.isfinite(forces).all()
         stamps = [stamp_ns(m.header.stamp) for m in h.clamp]
@@ -139,6 +148,38 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
     assert err.count('base_accel sample (stamp') == 1, err
     assert 'dropped non-finite base_accel sample' in err
     assert 'base_accel stamps jumped' in err
+
+
+def test_a_bug_in_the_input_path_surfaces(ros_context, capfd):
+    """A bug while taking base_accel is logged once with its traceback and counted
+    (``internal_errors``, level ERROR); the node keeps running and following the input."""
+    h = _topic_harness(ros_context)
+    try:
+        node = h.node
+        feed = Feed(h.probe)
+        feed.good(200)
+        assert h.spin_until(lambda: node.input.base.accepted == 200, 5.0)
+        original = node.input.base.push
+        calls = []
+
+        def broken(*args):
+            calls.append(args)
+            if len(calls) <= 3:
+                raise ZeroDivisionError('planted bug')
+            return original(*args)
+        node.input.base.push = broken
+        feed.good(200)
+        assert h.spin_until(lambda: node.input.base.accepted == 397, 5.0), \
+            node.input.base.accepted
+        status = h.wait_status(lambda s: values(s)['internal_errors'] == '3', 5.0)
+        assert status is not None and status.level == ERROR, status
+        assert 'internal errors' in status.message
+        assert sum(node.input.drops.values()) == 0
+    finally:
+        h.close()
+    err = capfd.readouterr().err
+    assert err.count('internal error in base_accel intake') == 1, err
+    assert 'Traceback' in err and 'ZeroDivisionError: planted bug' in err, err
 
 
 def test_divergence_by_input_recovers(ros_context):
@@ -162,7 +203,7 @@ def test_divergence_by_input_recovers(ros_context):
         h.spin_for(0.3)
         assert len(h.clamp) == n
         assert int(values(h.last_status())['input_discarded']) > 0
-        assert np.isfinite(node._sim.state).all()
+        assert np.isfinite(node.sim.state).all()
         assert all(abs(m.wrench.force.z) < 1e4 for m in h.clamp)
 
         # ~/reset with sane input again: running, finite, not ERROR.
@@ -195,26 +236,98 @@ def _value_strategy(spec):
     return st.one_of(*(right * 2 + wrong))
 
 
-def _expected(node, change):
-    """Whether the node should accept ``change`` (types as rclpy sees them)."""
-    candidate = dict(node._values)
+#: The allowed ranges, written out here from docs/node.md (not read from the code):
+#: name -> (low, high, low excluded).
+FLOAT_RANGES = {
+    'preload': (0.1, 1000.0, False), 'accel_amplitude': (0.0, 20000.0, False),
+    'frequency': (1.0, 10000.0, False), 'v_min': (1e-12, 0.1, False),
+    'm_b': (0.0, 100.0, True), 'm_c': (0.0, 100.0, True),
+    'k_h': (0.0, 1e11, True), 'k_i': (0.0, 1e11, True), 'k_t': (0.0, 1e11, True),
+    'c_h': (0.0, 1e11, False), 'c_i': (0.0, 1e11, False), 'c_t': (0.0, 1e11, False),
+    'mu_h': (0.0, 2.0, False), 'mu_t': (0.0, 2.0, False), 'mu_hs': (0.0, 2.0, False),
+    'mu_ts': (0.0, 2.0, False), 'r_p': (0.0, 1.0, True), 'beta': (0.0, 0.5, True),
+    'd_o': (0.0, 0.01, False), 'g': (0.0, 100.0, False), 'dt': (1e-9, 1e-4, False),
+    'real_time_factor': (0.0, 1000.0, False), 'publish_rate': (1.0, 1e5, False),
+    'diagnostics_rate': (0.1, 100.0, False), 'clock_rate': (1.0, 1e4, False),
+    'input_timeout': (0.001, 3600.0, False), 'input_highpass': (0.01, 1000.0, False),
+    'status_period': (0.0, 3600.0, False),
+}
+CHOICES = {'deflection_model': ('paper', 'frozen'), 'thread_slip_coefficient': ('mu_t', 'mu_ts'),
+           'initial_motion': ('rest', 'base'), 'excitation': ('sine', 'topic'),
+           'input_axis': ('x', 'y', 'z'), 'input_type': ('accel_stamped', 'imu')}
+BOOLS = {'lower_flank_friction', 'publish_clock'}
+TEXT = {'frame_id'}
+READ_ONLY = {'input_type'}
+
+
+def _stable_dt_bound(v):
+    """The step bound of docs/model.md, computed here from the pre-loaded deflections
+    (eqs 7-9: delta_i = P / k_i, k_h delta_h = P - m_c g, k_t delta_t = (k_h delta_h - m_b g)
+    cos beta): 1.6 / (omega + c delta / m), the larger of bolt and component."""
+    d_i = v['preload'] / v['k_i']
+    d_h = (v['preload'] - v['m_c'] * v['g']) / v['k_h']
+    d_t = (v['k_h'] * d_h - v['m_b'] * v['g']) / v['k_t'] * math.cos(v['beta'])
+    bolt = math.sqrt((v['k_t'] + v['k_h']) / v['m_b']) + (
+        v['c_t'] * abs(d_t) + v['c_h'] * abs(d_h)) / v['m_b']
+    comp = math.sqrt((v['k_h'] + v['k_i']) / v['m_c']) + (
+        v['c_h'] * abs(d_h) + v['c_i'] * abs(d_i)) / v['m_c']
+    return 1.6 / max(bolt, comp)
+
+
+def _expected(current, change):
+    """Whether the node should accept ``change``, from the ranges and limits above."""
+    v = dict(current)
     for name, value in change.items():
-        spec = PARAMETERS[name]
-        if not spec.runtime:
+        if name in READ_ONLY:
             return False
-        kind = type(spec.default)
-        if kind is float and type(value) is int:
-            value = float(value)
-        if type(value) is not kind:
-            return False                    # rclpy: the type of a parameter is fixed
-        if spec.check(value) is not None:
-            return False
-        candidate[name] = value
-    try:
-        validate(candidate)
-    except Exception:
+        if name in FLOAT_RANGES:
+            if isinstance(value, str) and value.isdigit():
+                value = float(value)            # plain-number text is a number
+            if type(value) is int:
+                value = float(value)
+            if type(value) is not float or not math.isfinite(value):
+                return False
+            low, high, low_open = FLOAT_RANGES[name]
+            if value > high or value < low or (low_open and value == low):
+                return False
+        elif name in CHOICES:
+            if value not in CHOICES[name] or type(value) is not str:
+                return False
+        elif name in BOOLS:
+            if type(value) is not bool:
+                return False
+        elif name in TEXT:
+            if type(value) is not str:
+                return False
+        v[name] = value
+    # Physical limits: a compressed joint under its own weight, a stable step, and at
+    # least 20 steps per excitation period.
+    if v['preload'] <= (v['m_b'] + v['m_c']) * v['g']:
         return False
-    return True
+    if v['dt'] > 1.0 / (20.0 * v['frequency']):
+        return False
+    return v['dt'] <= _stable_dt_bound(v)
+
+
+def test_expected_oracle_hand_picked_cases():
+    """The oracle of the fuzzing test on cases with known answers."""
+    d = {n: PARAMETERS[n].default for n in FLOAT_RANGES}
+    d.update({n: c[0] for n, c in CHOICES.items()})
+    d.update({'lower_flank_friction': True, 'publish_clock': True, 'frame_id': 'bolt',
+              'initial_motion': 'rest', 'input_axis': 'z'})
+    assert _expected(d, {'preload': 40.0})
+    assert _expected(d, {'preload': 40})                      # integer for a float
+    assert not _expected(d, {'preload': 0.5})                 # below (m_b + m_c) g = 0.575 N
+    assert _expected(d, {'preload': 0.6})
+    assert not _expected(d, {'dt': 5e-5})                     # stability bound 1.97e-5 s
+    assert _expected(d, {'dt': 1.9e-5})
+    assert not _expected(d, {'dt': 1.9e-5, 'frequency': 3000.0})  # period / 20 = 1.67e-5 s
+    assert not _expected(d, {'m_b': 0.0}) and not _expected(d, {'beta': 0.0})
+    assert _expected(d, {'c_t': 0.0}) and not _expected(d, {'c_t': -1.0})
+    assert not _expected(d, {'preload': math.nan}) and not _expected(d, {'preload': True})
+    assert not _expected(d, {'input_type': 'imu'})            # read-only
+    assert not _expected(d, {'excitation': 'noise'}) and _expected(d, {'excitation': 'topic'})
+    assert _expected(d, {'real_time_factor': '0'}) and not _expected(d, {'real_time_factor': 'a'})
 
 
 def test_parameter_fuzzing_through_set_parameters(ros_context):
@@ -233,33 +346,35 @@ def test_parameter_fuzzing_through_set_parameters(ros_context):
         chosen = data.draw(st.lists(st.sampled_from(names), min_size=1, max_size=3,
                                     unique=True))
         change = {n: data.draw(_value_strategy(PARAMETERS[n]), label=n) for n in chosen}
-        expect = _expected(node, change)
-        before = dict(node._values)
-        sim_params, sim_dt = node._sim.params, node._sim.dt
+        expect = _expected(node.values, change)
+        before = dict(node.values)
+        sim_params, sim_dt = node.sim.params, node.sim.dt
         result = h.set_params(**change)
         assert result.successful == expect, (change, result.reason)
         if not result.successful:
             outcomes['rejected'] += 1
             assert result.reason
-            assert node._values == before
-            assert node._sim.params is sim_params and node._sim.dt == sim_dt
+            assert node.values == before
+            assert node.sim.params is sim_params and node.sim.dt == sim_dt
             for n in change:
                 assert node.get_parameter(n).value == before[n]
         else:
             outcomes['accepted'] += 1
-            assert node._sim.dt <= node._sim.params.max_stable_dt()
+            assert node.sim.dt <= node.sim.params.max_stable_dt()
             for n, v in change.items():
-                assert node._values[n] == v
+                meant = float(v) if n in FLOAT_RANGES and not isinstance(v, float) else v
+                assert node.values[n] == meant and type(node.values[n]) is type(meant)
         h.spin_for(0.03)
-        assert np.isfinite(node._sim.state).all()
+        assert np.isfinite(node.sim.state).all()
         if result.successful:
             restore = {n: before[n] for n in change}
             back = h.set_params(**restore)
             assert back.successful, (restore, back.reason)
             if node.diverged:
-                node._reset_state('test')
+                assert h.call(h.probe.create_client(Trigger, '/bolt_sim/reset'),
+                              Trigger.Request()).success
     try:
-        assert h.spin_until(lambda: h.node._sim.time > 0.01, 8.0)
+        assert h.spin_until(lambda: h.node.sim.time > 0.01, 8.0)
         check()
         print(f'parameter fuzzing: {outcomes}')
         assert outcomes['accepted'] >= 5 and outcomes['rejected'] >= 5, outcomes
@@ -360,7 +475,7 @@ def test_reset_and_parameters_during_ticks_multithreaded(ros_context):
     print(f'hammering for 3 s: {calls}, {len(got)} clamp_force samples')
     assert not errors, errors
     assert calls['service_reset'] > 20 and calls['direct_set'] > 100, calls
-    assert np.isfinite(node._sim.state).all() and not node.diverged
+    assert np.isfinite(node.sim.state).all() and not node.diverged
     stamps = [stamp_ns(m.header.stamp) for m in got]
     forces = np.array([m.wrench.force.z for m in got])
     assert len(stamps) > 500
@@ -472,11 +587,11 @@ def test_input_backlog_is_bounded(ros_context):
                 feed.good(due - sent)
                 sent = due
             h.executor.spin_once(timeout_sec=0.005)
-            most = max(most, node._input.buffered / Feed.RATE)
-        assert node._input_backlog_resets >= 1
+            most = max(most, node.input.base.buffered / Feed.RATE)
+        assert node.input.backlog_resets >= 1
         assert most <= MAX_INPUT_BACKLOG + 0.1
         status = h.wait_status(lambda s: 'input_backlog_resets' in values(s), 3.0)
         assert status is not None and int(values(status)['input_backlog_resets']) >= 1
-        assert all(math.isfinite(v) for v in node._sim.state)
+        assert all(math.isfinite(v) for v in node.sim.state)
     finally:
         h.close()

@@ -20,7 +20,7 @@ import numpy as np
 from node_harness import Harness, stamp_ns, values
 
 from bolt_vib_ros.core import BoltParameters, Simulator
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.layouts import COUNTER, SAMPLE
 
 RATE = 4000.0
 A = 750.0
@@ -70,7 +70,7 @@ class SinePublisher:
 
 def _reference_mean(preload):
     sim = Simulator(BoltParameters(preload=preload, accel_amplitude=A, frequency=F), 1e-6)
-    f = sim.advance(1_000_000, 1000).samples[:, ig.S_CLAMP]
+    f = sim.advance(1_000_000, 1000).samples[:, SAMPLE.clamp_force]
     return f[500:].mean()
 
 
@@ -84,11 +84,11 @@ def _run_topic(ros_context, kind, axis):
         node = h.node
 
         def reached():
-            first = node._input.segment_t0      # the first sample that arrived
-            return first is not None and node._sim.time > first + 1.0
-        assert h.spin_until(reached, 15.0), (node._sim.time, node._input.accepted)
-        assert node._input.segments == 1
-        t_first = node.start_stamp_ns + round(node._input.segment_t0 * 1e9)
+            first = node.input.base.segment_t0      # the first sample that arrived
+            return first is not None and node.sim.time > first + 1.0
+        assert h.spin_until(reached, 15.0), (node.sim.time, node.input.base.accepted)
+        assert node.input.base.segments == 1
+        t_first = node.start_stamp_ns + round(node.input.base.segment_t0 * 1e9)
         v = values(h.last_status())
         # The probe reads one message per executor cycle: let it catch up.
         src.enabled = False
@@ -128,36 +128,36 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         ahead = []
 
         def live_long_enough():
-            inp = node._input
+            inp = node.input.base
             if inp.accepted:
                 latest = (src.stamp(src.k - 1) - node.start_stamp_ns) * 1e-9 + inp.offset
-                ahead.append(node._sim.time - latest)
+                ahead.append(node.sim.time - latest)
             return inp.accepted > 600
         # As fast as possible, yet never ahead of the newest input sample.
         assert h.spin_until(live_long_enough, 10.0)
         assert max(ahead) <= 1e-9, max(ahead)
-        assert node._input_state == 'live'
+        assert node.input.state == 'live'
 
         # Bad samples: NaN, a duplicate and an out-of-order stamp are dropped and counted.
         last = src.stamp(src.k - 1)
         src.pub.publish(src.message(last + 10, math.nan))
         src.pub.publish(src.message(last, 1.0))
         src.pub.publish(src.message(last - 1_000_000, 1.0))
-        assert h.spin_until(lambda: sum(node._input_drops.values()) >= 3, 3.0), \
-            node._input_drops
-        assert node._input_drops == {'non-finite': 1, 'out-of-order': 1, 'duplicate': 1,
-                                     'out-of-range': 0, 'stamp-jump': 0}
+        assert h.spin_until(lambda: sum(node.input.drops.values()) >= 3, 3.0), \
+            node.input.drops
+        assert node.input.drops == {'non-finite': 1, 'out-of-order': 1, 'duplicate': 1,
+                                     'out-of-range': 0, 'stamp-jump': 0, 'malformed': 0}
 
         # Silence: after input_timeout the base is held still and diagnostics warn.
         src.enabled = False
         status = h.wait_status(lambda s: values(s).get('input_state') == 'stale', 5.0)
         assert status is not None and status.level == b'\x01'
         assert 'stale' in status.message
-        w_hold = node._input.w
-        t_stale = node._sim.time
+        w_hold = node.input.base.w
+        t_stale = node.sim.time
         h.spin_for(0.2)
-        assert node._sim.time > t_stale                # time goes on with the base held
-        assert node._input.w == w_hold and node._input.wd == 0.0
+        assert node.sim.time > t_stale                # time goes on with the base held
+        assert node.input.base.w == w_hold and node.input.base.wd == 0.0
         v = values(h.last_status())
         assert int(v['input_dropped_duplicate']) == 1
 
@@ -165,8 +165,8 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         src.t0 = h.probe.get_clock().now().nanoseconds
         src.k = 0
         src.enabled = True
-        assert h.spin_until(lambda: node._input.live and node._input_state == 'live'
-                            and node._input.segments == 2, 5.0)
+        assert h.spin_until(lambda: node.input.base.live and node.input.state == 'live'
+                            and node.input.base.segments == 2, 5.0)
         status = h.wait_status(lambda s: values(s).get('input_state') == 'live'
                                and 'stale' not in s.message, 5.0)
         assert status is not None
@@ -180,7 +180,7 @@ def test_switching_excitation_at_runtime(ros_context):
     try:
         node = h.node
         assert h.spin_until(lambda: len(h.clamp) > 10, 8.0)
-        assert node._input_sub is None
+        assert node.input is None and h.probe.count_subscribers('/base_accel') == 0
         result = h.set_params(excitation='topic')
         assert result.successful, result.reason
         assert h.spin_until(lambda: h.probe.count_subscribers('/base_accel') == 1, 5.0)
@@ -191,7 +191,7 @@ def test_switching_excitation_at_runtime(ros_context):
         assert h.spin_until(lambda: len(h.clamp) > n + 10, 5.0)
         result = h.set_params(excitation='sine')
         assert result.successful, result.reason
-        assert node._input is None and node._input_sub is None
+        assert node.input is None
         assert h.spin_until(lambda: h.probe.count_subscribers('/base_accel') == 0, 5.0)
         n = len(h.clamp)
         assert h.spin_until(lambda: len(h.clamp) > n + 20, 5.0)

@@ -1,0 +1,197 @@
+"""The ``/diagnostics`` status of sim_node: a window of counters and a declarative key list.
+
+No ROS: :func:`report` turns a :class:`Snapshot` into ``(level, message, [(key, text)])``;
+the node wraps it in a ``diagnostic_msgs/DiagnosticStatus``. Levels are the
+DiagnosticStatus values (OK 0, WARN 1, ERROR 2). The keys and their meaning are the
+table of docs/node.md (tested against :data:`KEYS` and :data:`INPUT_KEYS` by name).
+"""
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from bolt_vib_ros.core.layouts import COUNTER, SAMPLE
+
+OK, WARN, ERROR = 0, 1, 2
+#: Fraction below the target real-time factor that raises WARN.
+RTF_TOLERANCE = 0.05
+MODE_NAMES = {0: 'open', 1: 'stick', 2: 'slip'}
+
+
+class Window:
+    """What happened since the last report (wall time, steps, samples, flags)."""
+
+    def __init__(self, now, sim_time, counters):
+        self.wall = now
+        self.sim = sim_time
+        self.counters = counters.copy()
+        self.steps = 0
+        self.kernel_wall = 0.0
+        self.samples = 0
+        self.chunk_wall_max = 0.0
+        self.paused = False         # paused at some time in the window
+        self.behind = False         # a tick could not run all that was due
+        self.diverged = False
+        self.input_limited = False  # waited for base_accel at some time in the window
+
+
+@dataclass
+class Snapshot:
+    """Everything a report reads, as plain values (built by the node under its lock)."""
+
+    now: float                      # wall s
+    window: Window
+    sim_time: float                 # s
+    counters: np.ndarray            # COUNTER layout, totals since reset
+    row: object                     # last published sample (SAMPLE layout) or None
+    r_p: float                      # m
+    cycles: int
+    last_cycle_mean: float          # N
+    target_rtf: float
+    pacing_resyncs: int
+    samples_published: int
+    dt: float
+    preload: float
+    accel_amplitude: float
+    frequency: float
+    excitation: str
+    paused: bool
+    diverged: bool
+    internal_errors: int = 0
+    input: object = None            # InputFollower, or None without excitation topic
+    input_window: dict = field(default_factory=dict)
+    input_timeout: float = 0.0
+
+    def __post_init__(self):
+        k, k0 = self.counters, self.window.counters
+        self.delta = k - k0 if k[COUNTER.steps] >= k0[COUNTER.steps] else k.copy()
+        self.steps = int(self.delta[COUNTER.steps])
+        self.wall = max(self.now - self.window.wall, 1e-9)
+        self.achieved = (self.sim_time - self.window.sim) / self.wall
+
+    def frac(self, name):
+        i = COUNTER.index(name)
+        return f'{self.delta[i] / self.steps:.6f}' if self.steps else 'n/a'
+
+    def count(self, name):
+        return int(self.delta[COUNTER.index(name)])
+
+    def total(self, *names):
+        return int(sum(self.counters[COUNTER.index(n)] for n in names))
+
+    def sample(self, fmt):
+        return fmt(self.row) if self.row is not None else 'n/a'
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key-value: name, and how a snapshot gives its text."""
+
+    name: str
+    text: Callable
+    doc: str = ''
+
+
+def _mode(col):
+    return lambda s: s.sample(lambda r: MODE_NAMES.get(int(r[col]), '?'))
+
+
+_SEP = ('separations_thread', 'separations_head', 'separations_base')
+_TRANS = ('transitions_thread', 'transitions_head')
+
+#: Key-values of every report, in order.
+KEYS = (
+    Key('simulated_time', lambda s: f'{s.sim_time:.6f}'),
+    Key('cycles', lambda s: s.cycles),
+    Key('clamp_force', lambda s: s.sample(lambda r: f'{r[SAMPLE.clamp_force]:.6f}')),
+    Key('twist', lambda s: s.sample(lambda r: f'{r[SAMPLE.x] / s.r_p:.6e}')),
+    Key('cycle_mean_clamp_force', lambda s: f'{s.last_cycle_mean:.6f}'),
+    Key('thread_mode', _mode(SAMPLE.thread_mode)),
+    Key('head_mode', _mode(SAMPLE.head_mode)),
+    Key('base_contact', lambda s: s.sample(
+        lambda r: 'closed' if r[SAMPLE.base_normal_force] > 0 else 'open')),
+    *(Key(f'contact_fraction_{i}', lambda s, i=i: s.frac(f'contact_{i}'))
+      for i in ('thread', 'head', 'base')),
+    Key('stick_fraction_thread', lambda s: s.frac('stick_thread')),
+    Key('slip_fraction_thread', lambda s: s.frac('slip_thread')),
+    Key('stick_fraction_head', lambda s: s.frac('stick_head')),
+    Key('slip_fraction_head', lambda s: s.frac('slip_head')),
+    Key('lower_flank_fraction', lambda s: s.frac('lower_flank')),
+    *(Key(n, lambda s, n=n: s.count(n)) for n in _SEP + _TRANS),
+    Key('separations_total', lambda s: s.total(*_SEP)),
+    Key('transitions_total', lambda s: s.total(*_TRANS)),
+    Key('real_time_factor', lambda s: f'{s.achieved:.4f}'),
+    Key('real_time_factor_target', lambda s: f'{s.target_rtf:g}'),
+    Key('steps_per_second', lambda s: f'{s.window.steps / s.wall:.1f}'),
+    Key('kernel_load', lambda s: f'{s.window.kernel_wall / s.wall:.4f}'),
+    Key('chunk_wall_max', lambda s: f'{s.window.chunk_wall_max:.4f}'),
+    Key('pacing_resyncs', lambda s: s.pacing_resyncs),
+    Key('publish_rate', lambda s: f'{s.window.samples / s.wall:.1f}'),
+    Key('samples_published', lambda s: s.samples_published),
+    Key('dt', lambda s: f'{s.dt:g}'),
+    Key('preload', lambda s: f'{s.preload:g}'),
+    Key('accel_amplitude', lambda s: f'{s.accel_amplitude:g}'),
+    Key('frequency', lambda s: f'{s.frequency:g}'),
+    Key('excitation', lambda s: s.excitation),
+    Key('paused', lambda s: s.paused),
+    Key('diverged', lambda s: s.diverged),
+    Key('internal_errors', lambda s: s.internal_errors),
+)
+
+
+def _drop_key(reason):
+    return Key('input_dropped_' + reason.replace('-', '_'), lambda s: s.input.drops[reason])
+
+
+def input_keys(reasons):
+    """Key-values added with ``excitation: topic`` (``reasons``: the drop reasons)."""
+    return (
+        Key('input_state', lambda s: s.input.state),
+        Key('input_rate', lambda s: f'{s.input_window.get("samples", 0) / s.wall:.1f}'),
+        Key('input_accepted', lambda s: s.input.base.accepted),
+        Key('input_buffered', lambda s: s.input.base.buffered),
+        Key('input_age', lambda s: f'{s.now - s.input.last_rx:.3f}'),
+        Key('input_offset', lambda s: f'{s.input.base.offset:.6f}'),
+        Key('input_segments', lambda s: s.input.base.segments),
+        *(_drop_key(r) for r in reasons),
+        Key('input_discarded', lambda s: s.input.discarded + s.input.ignored),
+        Key('input_backlog_resets', lambda s: s.input.backlog_resets),
+    )
+
+
+def assess(s):
+    """Level and one-line message of a snapshot."""
+    win = s.window
+    level = OK
+    problems = []
+    if s.diverged or win.diverged:
+        level = ERROR
+        problems.append('integration diverged: publishing stopped, call ~/reset')
+    separations = sum(s.count(n) for n in _SEP)
+    open_steps = s.steps and min(s.delta[COUNTER.index(f'contact_{i}')]
+                                 for i in ('thread', 'head', 'base')) < s.steps
+    if separations or open_steps:
+        problems.append(f"joint separates (contact: thread {s.frac('contact_thread')}, head "
+                        f"{s.frac('contact_head')}, base {s.frac('contact_base')})")
+    if s.input is not None and (s.input.state == 'stale' or s.input_window.get('stale')):
+        problems.append(f'base_accel stale (> {s.input_timeout:g} s silent): base held still')
+    if (s.target_rtf > 0 and not (win.paused or win.input_limited or s.paused)
+            and s.achieved < (1.0 - RTF_TOLERANCE) * s.target_rtf):
+        problems.append(f'behind real time: real_time_factor {s.achieved:.3f} of '
+                        f'{s.target_rtf:g}')
+    if s.internal_errors:
+        level = ERROR
+        problems.append(f'{s.internal_errors} internal errors (see the log)')
+    if s.paused:
+        problems.append('paused')
+    if level != ERROR and len(problems) > (1 if s.paused else 0):
+        level = WARN
+    return level, '; '.join(problems) if problems else 'OK'
+
+
+def report(s, input_key_list=()):
+    """``(level, message, [(key, text)])`` of a snapshot."""
+    level, message = assess(s)
+    keys = KEYS + (tuple(input_key_list) if s.input is not None else ())
+    return level, message, [(k.name, str(k.text(s))) for k in keys]
