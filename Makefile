@@ -2,7 +2,12 @@
 # DDS discovery stays on this machine's loopback in every target.
 SHELL := /bin/bash
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
-export ROS_DOMAIN_ID ?= $(shell echo $$(( $$$$ % 100 + 100 )))
+# One ROS_DOMAIN_ID per make run, from the safe range 0-101 on Linux (1-101: not the
+# default 0), computed once (`:=`) so that what `make run` prints is what the node gets.
+ifeq ($(origin ROS_DOMAIN_ID),undefined)
+ROS_DOMAIN_ID := $(shell echo $$(( $$$$ % 101 + 1 )))
+endif
+export ROS_DOMAIN_ID
 export PYTHONPATH := $(CURDIR)$(if $(PYTHONPATH),:$(PYTHONPATH))
 
 

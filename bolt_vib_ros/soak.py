@@ -51,7 +51,7 @@ _TICKS = os.sysconf('SC_CLK_TCK')
 def _loopback_env():
     """Discovery on loopback only, one domain for all processes of the run."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 100))
+    os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))   # safe range 0-101
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     path = os.environ.get('PYTHONPATH', '')
     if repo not in path.split(os.pathsep):

@@ -2,31 +2,44 @@
 
 Arguments:
 
-* ``params_file``: parameters file (default: the package's ``config/params.yaml``);
-* ``namespace``: namespace of the node (default: none), e.g. ``bolt_1`` to run several;
-* ``node_name``: node name (default ``bolt_sim``; the params file is keyed by it);
+* ``params_file``: parameters file (default: the package's ``config/params.yaml``, keyed
+  ``/**`` so that it reaches any node name and namespace);
+* ``namespace``: namespace of the node (default: none), e.g. ``bolt_1``;
+* ``node_name``: node name (default ``bolt_sim``);
 * ``log_level``: ``debug``, ``info``, ``warn``, ``error`` (default ``info``);
-* the main parameters, which override the file: ``preload`` (N, 20.0),
-  ``accel_amplitude`` (m/s^2, 750.0), ``frequency`` (Hz, 500.0), ``excitation``
-  (``sine`` or ``topic``), ``real_time_factor`` (1.0; 0 = as fast as possible).
+* the main parameters ``preload`` (N), ``accel_amplitude`` (m/s^2), ``frequency`` (Hz),
+  ``excitation`` (``sine`` or ``topic``), ``real_time_factor`` (0 = as fast as possible):
+  one given on the command line wins over the file; one not given leaves the file's
+  value (and the package default where the file says nothing).
 
 Example: ``ros2 launch bolt_vib_ros sim.launch.py preload:=45.0 real_time_factor:=0.0``.
+Several bolts with one ``/clock``: ``multi.launch.py``.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
-#: Main parameters exposed as launch arguments: name, default, description.
-MAIN_PARAMETERS = (
-    ('preload', '20.0', 'initial pre-load P in N'),
-    ('accel_amplitude', '750.0', 'base acceleration amplitude in m/s^2'),
-    ('frequency', '500.0', 'excitation frequency in Hz'),
-    ('excitation', 'sine', "'sine' or 'topic' (base_accel)"),
-    ('real_time_factor', '1.0', 'simulated s per wall s; 0 = as fast as possible'),
-)
+from bolt_vib_ros.node.launch_args import MAIN_PARAMETERS, UNSET, node_parameters
+
+
+def _nodes(context):
+    """The sim_node action, with the parameters the arguments ask for."""
+    arguments = {name: LaunchConfiguration(name).perform(context)
+                 for name, _ in MAIN_PARAMETERS}
+    params_file = LaunchConfiguration('params_file').perform(context)
+    return [Node(
+        package='bolt_vib_ros',
+        executable='sim_node',
+        name=LaunchConfiguration('node_name'),
+        namespace=LaunchConfiguration('namespace'),
+        parameters=node_parameters(params_file, arguments),
+        arguments=['--ros-args', '--log-level', LaunchConfiguration('log_level')],
+        output='screen',
+        emulate_tty=True,
+    )]
 
 
 def generate_launch_description():
@@ -41,17 +54,8 @@ def generate_launch_description():
                               description='name of the node'),
         DeclareLaunchArgument('log_level', default_value='info',
                               description='logging level'),
-        *[DeclareLaunchArgument(name, default_value=default, description=text)
-          for name, default, text in MAIN_PARAMETERS],
-        Node(
-            package='bolt_vib_ros',
-            executable='sim_node',
-            name=LaunchConfiguration('node_name'),
-            namespace=LaunchConfiguration('namespace'),
-            parameters=[LaunchConfiguration('params_file'),
-                        {name: LaunchConfiguration(name) for name, _, _ in MAIN_PARAMETERS}],
-            arguments=['--ros-args', '--log-level', LaunchConfiguration('log_level')],
-            output='screen',
-            emulate_tty=True,
-        ),
+        *[DeclareLaunchArgument(name, default_value=UNSET,
+                                description=f'{text} (default: the params file)')
+          for name, text in MAIN_PARAMETERS],
+        OpaqueFunction(function=_nodes),
     ])

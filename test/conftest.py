@@ -7,7 +7,7 @@ import pytest
 
 # DDS discovery never leaves this machine's loopback; each test process gets its own domain.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 100))
+os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))   # safe range 0-101
 
 
 def spin_until(executor, predicate, timeout, step=0.01):
