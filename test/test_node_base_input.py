@@ -133,3 +133,31 @@ def test_segment_starting_later_holds_until_its_first_sample():
     w, wd, wdd = bi.fill(0.0, DT, 12_000)
     assert np.all(wdd[:10_000] == 0.0) and wdd[10_000] == pytest.approx(100.0)
     assert np.all(w[:10_001] == 0.0) and w[-1] > 0.0
+
+
+def test_a_new_segment_starts_at_rest_at_the_held_displacement():
+    """After a hold at w_hold = 76 um, a segment of zero acceleration starts with the base at
+    rest there: w = w_hold, w' = 0 and w'' = 0 (the input) at the first boundary, no step.
+    The only motion is the high-pass returning the held displacement to 0: it starts with
+    the jerk -omega_c^3 w_hold (2.35 m/s^3 at 5 Hz), so |w''| stays below 2.35 t m/s^2 ...
+    and w is back at 0 within 10 / omega_c plus a margin (1 s)."""
+    w_hold = 76e-6
+    wc = 2 * math.pi * 5.0
+    bi = BaseInput(5.0)
+    bi.w_hold = w_hold
+    for k in range(1200):
+        assert bi.push(k * 1e-3, 0.0, 0.0) == ACCEPTED
+    w, wd, wdd = bi.fill(0.0, DT, 10_000)           # the first 10 ms
+    assert w[0] == w_hold and wd[0] == 0.0 and abs(wdd[0]) < 1e-12, (w[0], wd[0], wdd[0])
+    t = np.arange(w.size) * DT
+    jerk = wc ** 3 * w_hold
+    assert np.all(np.abs(wdd) <= 1.01 * jerk * t + 1e-12), np.max(np.abs(wdd) - jerk * t)
+    assert np.max(np.abs(w - w_hold)) < jerk * 0.01 ** 3 / 6 * 1.01 + 1e-15
+    steps = 1_000_000
+    t0 = 0.01
+    while steps > 0:
+        n = min(100_000, steps)
+        w, wd, wdd = bi.fill(t0, DT, n)
+        t0 += n * DT
+        steps -= n
+    assert abs(w[-1]) < 1e-3 * w_hold and abs(wd[-1]) < 1e-6
