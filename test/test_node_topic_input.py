@@ -94,8 +94,13 @@ def _run_topic(ros_context, kind, axis):
         src.enabled = False
         assert h.spin_until(lambda: h.clamp and stamp_ns(h.clamp[-1].header.stamp)
                             >= t_first + 1.0e9, 15.0)
-        force = np.array([m.wrench.force.z for m in h.clamp
-                          if 0.5e9 < stamp_ns(m.header.stamp) - t_first <= 1.0e9])
+        window = [m for m in h.clamp if 0.5e9 < stamp_ns(m.header.stamp) - t_first <= 1.0e9]
+        force = np.array([m.wrench.force.z for m in window])
+        # The loss the design allows is none: the node's samples lie on its 1 ms grid and the
+        # probe's reliable reader holds 2000 per topic, more than the 1 s the test runs, so
+        # every sample of the window (0.5, 1.0] s arrives, once, in order.
+        gaps = np.diff([stamp_ns(m.header.stamp) for m in window])
+        assert force.size == 500 and np.all(gaps == 1_000_000), (force.size, set(gaps))
         assert v['input_state'] == 'live'
         assert int(v['input_dropped_non_finite']) == 0
         assert int(v['input_dropped_out_of_order']) == 0
@@ -106,7 +111,6 @@ def _run_topic(ros_context, kind, axis):
 
 def test_accel_stamped_sine_matches_internal_excitation(ros_context):
     force, _ = _run_topic(ros_context, 'accel', 'z')
-    assert force.size > 250     # of 500 (reliable depth 10: a busy probe misses some)
     ref = _reference_mean(40.0)
     assert ref < 39.8                             # the case does loosen
     assert abs(force.mean() - ref) < 0.06, (force.mean(), ref)
@@ -114,7 +118,6 @@ def test_accel_stamped_sine_matches_internal_excitation(ros_context):
 
 def test_imu_sine_on_x_matches_internal_excitation(ros_context):
     force, _ = _run_topic(ros_context, 'imu', 'x')
-    assert force.size > 250
     assert abs(force.mean() - _reference_mean(40.0)) < 0.06, force.mean()
 
 
