@@ -22,9 +22,11 @@ import threading
 import time
 import traceback
 
+import numpy as np
 import rclpy
 from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException,
                               InvalidParameterValueException)
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -43,6 +45,7 @@ from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  #
                                               InputFollower, parse_input)
 from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
+from bolt_vib_ros.node.releaser import Releaser
 from bolt_vib_ros.node.parameter_bridge import NODE_SPECS, validate  # noqa: F401
 
 #: Default node name.
@@ -54,6 +57,10 @@ PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
                        reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
+#: No QoS event handlers on the publishers: each is one more entity in every executor wait
+#: (rclpy builds the wait set in Python), and the node's reliable, volatile publishers are
+#: compatible with every subscriber but a transient-local one.
+_NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 _LEVELS = {diagnostics.OK: DiagnosticStatus.OK, diagnostics.WARN: DiagnosticStatus.WARN,
            diagnostics.ERROR: DiagnosticStatus.ERROR}
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
@@ -86,9 +93,13 @@ class BoltSimNode(Node):
 
     :param tick_period: wall period in s of the simulation timer (see
         :data:`bolt_vib_ros.node.pacer.TICK_PERIOD`).
+    :param spread: publish each sample at its own wall time (:mod:`bolt_vib_ros.node.releaser`);
+        ``False`` publishes a tick's samples at once (the old way, kept for
+        ``bolt_vib_ros.bench_node``).
     """
 
-    def __init__(self, node_name=NODE_NAME, *, tick_period=TICK_PERIOD, **kwargs):
+    def __init__(self, node_name=NODE_NAME, *, tick_period=TICK_PERIOD, spread=True,
+                 **kwargs):
         #: Guards the simulator and run state: every callback that reads or changes them and
         #: the whole of set_parameters (validation, store, apply) hold it. Re-entrant:
         #: set_parameters() calls the on-set and post-set callbacks.
@@ -125,9 +136,16 @@ class BoltSimNode(Node):
         self._window = None
         self._reset_window()
 
-        self.outputs = Outputs(self.create_publisher, PUBLISH_QOS)
-        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
-        self._pub_clock = self.create_publisher(Clock, '/clock', PUBLISH_QOS)
+        self.outputs = Outputs(functools.partial(self.create_publisher,
+                                                 event_callbacks=_NO_EVENTS), PUBLISH_QOS)
+        self._tick_period = tick_period
+        #: Publishes samples and /clock at their wall times (None: at once, in the tick).
+        self.releaser = Releaser(self._publish_items, on_error=functools.partial(
+            self._internal_error, 'publishing')) if spread else None
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS,
+                                               event_callbacks=_NO_EVENTS)
+        self._pub_clock = self.create_publisher(Clock, '/clock', PUBLISH_QOS,
+                                                event_callbacks=_NO_EVENTS)
         self.clock_grid = ClockGrid(self.values['clock_rate'])
         self.decimation = 1
         self._update_decimation()
@@ -393,16 +411,41 @@ class BoltSimNode(Node):
             return
         if chunk.samples.shape[0]:
             self.last_sample = chunk.samples[-1].copy()
-            self.outputs.publish(chunk.samples, self.start_stamp_ns, self.values['frame_id'],
-                                 1.0 / sim.params.r_p)
+            ctx = (self.values['frame_id'], 1.0 / sim.params.r_p)
+            self._release(chunk.samples[:, SAMPLE.t], chunk.samples.tolist(), ctx, started)
             win.samples += chunk.samples.shape[0]
         if self.values['publish_clock']:
-            for msg in clock_messages(self.clock_grid, t_before, sim.time,
-                                      self.start_stamp_ns):
-                self._pub_clock.publish(msg)
+            msgs = clock_messages(self.clock_grid, t_before, sim.time, self.start_stamp_ns)
+            self._release(np.full(len(msgs), sim.time), msgs, None, started)
         spent = time.perf_counter() - started
         win.chunk_wall_max = max(win.chunk_wall_max, spent)
         self.pacer.account(spent, chunk.steps)
+
+    def _release(self, times, items, tag, now):
+        """Hand messages to the releaser, each due at the wall time of its simulated time
+        (s) plus one tick; at once as fast as possible, or without releaser."""
+        rtf = self.values['real_time_factor']
+        if self.releaser is None:
+            self._publish_items(tag, items)
+        elif rtf > 0.0:
+            dues = self.pacer.wall_of(np.asarray(times), rtf) + self._tick_period
+            self.releaser.put(dues, items, tag)
+        else:
+            self.releaser.put(np.full(len(items), now), items, tag)
+
+    def _publish_items(self, tag, items):
+        """Publish sample rows (``tag`` = (frame_id, 1 / r_p)) or Clock messages (None)."""
+        if tag is None:
+            for msg in items:
+                self._pub_clock.publish(msg)
+        else:
+            self.outputs.publish(items, self.start_stamp_ns, *tag)
+
+    def destroy_node(self):
+        """Stop the release thread, then destroy the node."""
+        if self.releaser is not None:
+            self.releaser.stop()
+        return super().destroy_node()
 
     def _on_divergence(self, t_before):
         self.diverged = True
@@ -431,6 +474,8 @@ class BoltSimNode(Node):
     @_locked
     def _on_pause(self, request, response):
         self.paused = bool(request.data)
+        if self.paused and self.releaser is not None:
+            self.releaser.flush()           # what was integrated before the pause goes out
         if not self.paused:
             self.pacer.reanchor(time.perf_counter(), self.sim.time)
         elif self.input is not None and self.input.base.live:

@@ -2,61 +2,94 @@
 
 import math
 
+import numpy as np
+
 import pytest
 
 from bolt_vib_ros.node import launch_args
 from bolt_vib_ros.node.outputs import ClockGrid
-from bolt_vib_ros.node.pacer import BURST_TICK_PERIOD, TICK_PERIOD, Pacer
+from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
+from bolt_vib_ros.node.releaser import GRANULARITY, MAX_BATCH, Releaser
 from bolt_vib_ros.node.parameter_bridge import check_change, coerce, NODE_SPECS
 from bolt_vib_ros.core.parameters import PARAMETERS
 
 DT = 1.0e-6
-DECIMATION = 1000          # 1 kHz samples at dt 1 us
 QUANTUM = 8
 
 
-def _burst_sizes(tick_period, rtf, ticks=2000, late=()):
-    """Samples per tick of a pacer fed by a fake wall clock ticking every tick_period s
-    (ticks in ``late`` come 20 ms late), the step cost of a fast kernel."""
-    pacer = Pacer(tick_period, now=0.0)
+def _run_pacer(rtf, ticks=1000, late=()):
+    """Steps per tick of a pacer fed by a fake wall clock ticking every TICK_PERIOD s (ticks
+    in ``late`` come 20 ms late), with the step cost of a fast kernel."""
+    pacer = Pacer(TICK_PERIOD, now=0.0)
     pacer.step_cost = 0.1e-6
-    sim_time, now, sizes, phase = 0.0, 0.0, [], 0
+    sim_time, now, steps = 0.0, 0.0, []
     for i in range(ticks):
-        now += tick_period + (0.02 if i in late else 0.0)
+        now += TICK_PERIOD + (0.02 if i in late else 0.0)
         due = pacer.due(now, sim_time, DT, rtf, QUANTUM)
         sim_time += due.steps * DT
-        # samples = decimation boundaries crossed by this chunk
-        total = phase + due.steps
-        sizes.append(total // DECIMATION)
-        phase = total % DECIMATION
-    return sizes, sim_time, now
+        steps.append(due.steps)
+    return steps, sim_time, now
 
 
-def test_ticks_on_time_publish_at_most_two_samples_per_topic():
-    """At 1 kHz and real_time_factor 1 a tick carries at most 2 samples per topic (the
-    burst a keep-last-5 subscriber can hold), and the simulation keeps up with the clock."""
-    sizes, sim_time, now = _burst_sizes(TICK_PERIOD, 1.0)
-    assert max(sizes) <= 2, max(sizes)
-    assert abs(sim_time - now) < 3 * TICK_PERIOD
-    # The old period: bursts of 10.
-    old, _, _ = _burst_sizes(BURST_TICK_PERIOD, 1.0, ticks=400)
-    assert max(old) >= 10
-
-
-def test_a_late_tick_is_caught_up_over_the_following_ticks():
-    sizes, sim_time, now = _burst_sizes(TICK_PERIOD, 1.0, late={500, 1200})
-    # The 20 ms late tick runs the 22 ms since the previous one plus at most one period...
-    assert max(sizes) <= 25, max(sizes)
-    # ... and the lag is gone by the end.
-    assert abs(sim_time - now) < 3 * TICK_PERIOD
-
-
-def test_rtf_above_one_bursts_scale_with_the_factor():
-    """What docs/node.md states for real_time_factor r: about 2 r samples per tick."""
+def test_pacer_keeps_up_and_catches_up_late_ticks_gradually():
+    steps, sim_time, now = _run_pacer(1.0, late={300, 700})
+    assert abs(sim_time - now) < 2 * TICK_PERIOD
+    # The 20 ms late tick runs the 30 ms since the previous one plus at most one period.
+    assert max(steps) <= (0.03 + TICK_PERIOD) / DT, max(steps)
     for rtf in (2.0, 5.0):
-        sizes, sim_time, now = _burst_sizes(TICK_PERIOD, rtf)
-        assert max(sizes) <= math.ceil(2 * rtf) + 1, (rtf, max(sizes))
-        assert abs(sim_time - rtf * now) < 3 * TICK_PERIOD * rtf
+        steps, sim_time, now = _run_pacer(rtf)
+        assert abs(sim_time - rtf * now) < 2 * TICK_PERIOD * rtf
+
+
+def _node_like_release(rtf=1.0, seconds=2.0, stall=None, spread=True):
+    """Chunks of 10 ms (10 samples at 1 kHz, rtf 1) queued as the node queues them, and the
+    release thread's wake-ups simulated every GRANULARITY s (a stall: no wake-up for
+    ``stall`` = (from, length) s). Returns the sizes of the published batches."""
+    batches = []
+    rel = Releaser(lambda tag, items: batches.append(len(items)), start=False)
+    pacer = Pacer(TICK_PERIOD, now=0.0)
+    sim_time, now, next_tick = 0.0, 0.0, TICK_PERIOD
+    rate = 1000.0
+    while now < seconds:
+        now = round(now + GRANULARITY / 4, 9)
+        if now >= next_tick:                       # a tick: integrate up to now
+            t_end = rtf * now
+            times = np.arange(math.floor(sim_time * rate) + 1,
+                              math.floor(t_end * rate + 1e-9) + 1) / rate
+            if spread:
+                rel.put(pacer.wall_of(times, rtf) + TICK_PERIOD, list(times))
+            elif times.size:
+                batches.append(times.size)         # the old way: all at once
+            sim_time = t_end
+            next_tick += TICK_PERIOD
+        stalled = stall is not None and stall[0] <= now < stall[0] + stall[1]
+        if not stalled and round(now / GRANULARITY, 6) % 1 == 0:
+            rel.release_due(now)
+    return batches
+
+
+def test_samples_leave_one_wake_up_at_a_time():
+    """At 1 kHz and real_time_factor 1 a wake-up publishes 2 samples per topic, at most 3 (the
+    old way: the tick's 10 at once), fewer than a keep-last-5 subscriber holds."""
+    spread = _node_like_release()
+    assert max(spread) <= 3 and sum(spread) >= 1980, (max(spread), sum(spread))
+    assert 1.8 < sum(spread) / len(spread) <= 2.01
+    old = _node_like_release(spread=False)
+    assert max(old) == 10
+
+
+def test_a_stall_drains_in_bounded_batches():
+    batches = _node_like_release(stall=(1.0, 0.1))            # 100 ms not scheduled
+    assert max(batches) <= MAX_BATCH
+    batches = _node_like_release(stall=(1.0, 0.5))            # longer than MAX_LATE
+    assert max(batches) > MAX_BATCH                           # the backlog is not kept
+    assert sum(batches) >= 1980
+
+
+def test_rtf_above_one_publishes_about_r_samples_per_millisecond():
+    for rtf in (2.0, 4.0):
+        batches = _node_like_release(rtf)
+        assert max(batches) <= math.ceil(rtf * 1000 * GRANULARITY) + 1, (rtf, max(batches))
 
 
 def test_lag_beyond_half_a_second_resyncs():
@@ -132,3 +165,17 @@ def test_multi_bolt_launch_has_one_clock_owner():
     assert [p[-1]['publish_clock'] for _, p in nodes] == [False, False]
     with pytest.raises(ValueError):
         launch_args.multi_bolt_nodes(0, 'f.yaml', {})
+
+
+def test_encoded_messages_read_back_as_the_samples():
+    """The bytes the node publishes, read back by rclpy's own deserializer."""
+    from rclpy.serialization import deserialize_message
+    from bolt_vib_ros.node.outputs import CHANNELS, Encoder
+    for frame in ('bolt', '', 'a/longer_frame_id'):
+        for c in CHANNELS:
+            enc = Encoder(c, frame)
+            for values in ([1.5, -2.25, 3.0e-7][:len(c.columns)],
+                           [-0.0, 1e300, 5.0][:len(c.columns)]):
+                got = deserialize_message(enc.encode(12, 345678901, values), c.msg_type)
+                want = enc.message(12, 345678901, values)
+                assert got == want, (c.topic, frame, got, want)

@@ -4,9 +4,9 @@ Adding an output topic is adding an entry to :data:`CHANNELS` (its message type,
 sample row fills it) and a row to the topics table of docs/node.md.
 """
 
-import array
 from dataclasses import dataclass
 import math
+import struct
 from typing import Callable
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -18,28 +18,33 @@ from bolt_vib_ros.core.layouts import SAMPLE
 _NS = 1_000_000_000
 
 
-def _new_twist():
+#: Marker values the templates are built with, found again in the serialized bytes.
+_SEC, _NANOSEC = 0x7A5A5A5A, 987654321
+_MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678901,
+          4.0e-300 * 1.2345678901)
+
+
+def _twist(frame_id, a, b):
     msg = JointState()
+    msg.header.frame_id = frame_id
     msg.name = ['bolt_twist']
-    msg.position = array.array('d', [0.0])
-    msg.velocity = array.array('d', [0.0])
+    msg.position = [a]
+    msg.velocity = [b]
     return msg
 
 
-def _fill_clamp(msg, row, inv_r):
-    msg.wrench.force.z = row[SAMPLE.clamp_force]
+def _clamp(frame_id, a):
+    msg = WrenchStamped()
+    msg.header.frame_id = frame_id
+    msg.wrench.force.z = a
+    return msg
 
 
-def _fill_twist(msg, row, inv_r):
-    msg.position[0] = row[SAMPLE.x] * inv_r         # in place: no per-sample list
-    msg.velocity[0] = row[SAMPLE.x_dot] * inv_r
-
-
-def _fill_contact(msg, row, inv_r):
-    v = msg.vector
-    v.x = row[SAMPLE.thread_normal_force]
-    v.y = row[SAMPLE.head_normal_force]
-    v.z = row[SAMPLE.base_normal_force]
+def _contact(frame_id, a, b, c):
+    msg = Vector3Stamped()
+    msg.header.frame_id = frame_id
+    msg.vector.x, msg.vector.y, msg.vector.z = a, b, c
+    return msg
 
 
 @dataclass(frozen=True)
@@ -48,28 +53,31 @@ class Channel:
 
     :ivar topic: relative topic name.
     :ivar msg_type: message class.
-    :ivar new: makes the message that is reused for every sample.
-    :ivar fill: ``fill(msg, row, inv_r)`` writes one sample row into it (``inv_r`` = 1 / r_p
-        in 1/m).
+    :ivar build: ``build(frame_id, *values)`` makes the message of one sample (the values
+        are the sample columns in :attr:`columns` order, scaled as :attr:`scaled` says).
+    :ivar columns: SAMPLE columns, in ``build`` order.
+    :ivar scaled: per column, whether it is multiplied by 1 / r_p (displacement -> angle).
     :ivar doc: what it carries (units), for ``--help``.
     """
 
     topic: str
     msg_type: type
-    new: Callable
-    fill: Callable
+    build: Callable
+    columns: tuple
+    scaled: tuple
     doc: str
 
 
 #: The sample topics, in publishing order.
 CHANNELS = (
-    Channel('clamp_force', WrenchStamped, WrenchStamped, _fill_clamp,
+    Channel('clamp_force', WrenchStamped, _clamp, (SAMPLE.clamp_force,), (False,),
             'wrench.force.z = clamp force F_c in N'),
-    Channel('bolt_twist', JointState, _new_twist, _fill_twist,
+    Channel('bolt_twist', JointState, _twist, (SAMPLE.x, SAMPLE.x_dot), (True, True),
             "joint 'bolt_twist': position theta = x / r_p in rad, velocity in rad/s "
             '(positive = loosening)'),
-    Channel('contact_forces', Vector3Stamped, Vector3Stamped, _fill_contact,
-            'normal forces in N: x thread, y head, z component-base'),
+    Channel('contact_forces', Vector3Stamped, _contact,
+            (SAMPLE.thread_normal_force, SAMPLE.head_normal_force, SAMPLE.base_normal_force),
+            (False, False, False), 'normal forces in N: x thread, y head, z component-base'),
 )
 
 
@@ -77,6 +85,56 @@ def set_stamp(stamp, ns):
     """Write ``ns`` (int) into a builtin_interfaces/Time in place."""
     stamp.sec = ns // _NS
     stamp.nanosec = ns % _NS
+
+
+class Encoder:
+    """Serialized messages of one channel, written straight into a template's bytes.
+
+    The template is the channel's message with marker values, serialized by the
+    middleware itself (``rclpy.serialization.serialize_message``); the markers give the byte
+    offsets of the stamp and of each value, which are then overwritten per sample
+    (``struct.pack_into``). Publishing the bytes (``publish_raw``) skips the conversion of a
+    Python message, which costs most of a publish for these small messages.
+
+    :raises ValueError: if a marker is not found exactly once (then use :meth:`message`).
+    """
+
+    def __init__(self, channel, frame_id):
+        from rclpy.serialization import serialize_message
+        self.channel = channel
+        marks = _MARKS[:len(channel.columns)]
+        msg = channel.build(frame_id, *marks)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NANOSEC
+        data = serialize_message(msg)
+        self._buf = bytearray(data)
+        self._stamp = self._find(data, struct.pack('<iI', _SEC, _NANOSEC))
+        self._values = [self._find(data, struct.pack('<d', m)) for m in marks]
+        self.frame_id = frame_id
+
+    @staticmethod
+    def _find(data, pattern):
+        at = data.find(pattern)
+        if at < 0 or data.find(pattern, at + 1) >= 0:
+            raise ValueError('marker not found once in the serialized template')
+        return at
+
+    def encode(self, sec, nanosec, values):
+        """Bytes of the message stamped (sec, nanosec) with these values."""
+        buf = self._buf
+        _STAMP.pack_into(buf, self._stamp, sec, nanosec)
+        for off, v in zip(self._values, values):
+            _DOUBLE.pack_into(buf, off, v)
+        return bytes(buf)
+
+    def message(self, sec, nanosec, values):
+        """The same as a Python message (for checks)."""
+        msg = self.channel.build(self.frame_id, *values)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        return msg
+
+
+_STAMP = struct.Struct('<iI')
+_DOUBLE = struct.Struct('<d')
 
 
 class Outputs:
@@ -89,32 +147,32 @@ class Outputs:
     def __init__(self, create_publisher, qos, channels=CHANNELS):
         self.channels = channels
         self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
-        self._msgs = [c.new() for c in channels]
+        self._encoders = None
         self.published = 0          # samples since start
 
-    def publish(self, samples, start_ns, frame_id, inv_r):
-        """Publish every row of ``samples`` (SAMPLE layout) on every channel.
+    def encoders(self, frame_id):
+        """The channels' encoders for ``frame_id`` (rebuilt when it changes)."""
+        if self._encoders is None or self._encoders[0].frame_id != frame_id:
+            self._encoders = [Encoder(c, frame_id) for c in self.channels]
+        return self._encoders
+
+    def publish(self, rows, start_ns, frame_id, inv_r):
+        """Publish every row (a sequence of floats in the SAMPLE layout) on every channel.
 
         :param start_ns: node stamp (ns) of simulated time 0; each message is stamped
             ``start_ns + round(t * 1e9)``.
         """
-        if samples.shape[0] == 0:
+        if len(rows) == 0:
             return
-        work = [(c.fill, m, p.publish) for c, m, p in zip(self.channels, self._msgs,
-                                                          self._pubs)]
-        for _, m, _ in work:
-            m.header.frame_id = frame_id
+        work = [(e.encode, c.columns, tuple(inv_r if s else 1.0 for s in c.scaled), p.publish)
+                for e, c, p in zip(self.encoders(frame_id), self.channels, self._pubs)]
         t_col = SAMPLE.t
-        for row in samples.tolist():
+        for row in rows:
             ns = start_ns + int(round(row[t_col] * 1e9))
             sec, nanosec = ns // _NS, ns % _NS
-            for fill, m, publish in work:
-                stamp = m.header.stamp
-                stamp.sec = sec
-                stamp.nanosec = nanosec
-                fill(m, row, inv_r)
-                publish(m)
-        self.published += samples.shape[0]
+            for encode, cols, scale, publish in work:
+                publish(encode(sec, nanosec, [row[i] * f for i, f in zip(cols, scale)]))
+        self.published += len(rows)
 
 
 class ClockGrid:

@@ -5,13 +5,9 @@ No ROS: times are passed in (``time.perf_counter()`` in the node, a fake clock i
 
 from dataclasses import dataclass
 
-#: Period in s (wall) of the simulation timer. Each tick publishes what it integrated, so
-#: at ``publish_rate`` 1000 Hz and real_time_factor 1 a tick carries 2 samples per topic:
-#: a subscriber with sensor-data QoS (keep last 5) never sees a burst it cannot hold.
-TICK_PERIOD = 0.002
-#: The period of the node before the publishing was spread (one burst of 10 samples per
-#: topic every 10 ms); kept for the side-by-side measurement in ``bolt_vib_ros.bench_node``.
-BURST_TICK_PERIOD = 0.01
+#: Period in s (wall) of the simulation timer; the samples of a tick's chunk are published
+#: one by one over the next tick by :class:`bolt_vib_ros.node.releaser.Releaser`.
+TICK_PERIOD = 0.01
 #: A tick runs at most the wall time since the previous tick plus this many tick periods
 #: (times the target factor): a lag left by a capped or late tick is caught up over the
 #: next ticks instead of in one burst, and ticks on time never fall behind.
@@ -61,6 +57,10 @@ class Pacer:
         """Make ``sim_time`` correspond to the wall time ``now`` (pause, waiting, changes)."""
         self.anchor_wall = now
         self.anchor_sim = sim_time
+
+    def wall_of(self, sim_time, rtf):
+        """Wall time in s at which ``sim_time`` is due at the factor ``rtf`` (> 0)."""
+        return self.anchor_wall + (sim_time - self.anchor_sim) / rtf
 
     def due(self, now, sim_time, dt, rtf, quantum=1, waiting_for_input=False):
         """Steps due at wall time ``now``.
