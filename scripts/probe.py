@@ -2,13 +2,17 @@
 
 Usage (with the node running, e.g. ``make run`` in another shell, same ROS_DOMAIN_ID)::
 
-    python scripts/probe.py [--seconds 10] [--namespace /]
+    python scripts/probe.py [--seconds 10] [--namespace /] [--sensor-qos]
 
 Prints, per topic, the messages received, their rate in wall time (from the
 first message on) and in simulated (stamp) time, the largest stamp gap, and
 the last /diagnostics status. A Python subscriber takes about 3,000 messages
 a second at most: at the default 1 kHz on three topics it lags behind the node
 (the wall rate then reads below the simulated rate while no stamp is missing).
+With ``--sensor-qos`` it subscribes as ``ros2 topic echo`` / ``hz`` do
+(``qos_profile_sensor_data``: best effort, keep last 5), and the largest stamp gap shows
+the samples such a subscriber loses (``python -m bolt_vib_ros.bench_node`` measures that
+with one process per topic).
 """
 
 import argparse
@@ -19,7 +23,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 import rclpy  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
@@ -31,9 +35,10 @@ def _ns(stamp):
 
 
 class Probe(Node):
-    def __init__(self, namespace):
+    def __init__(self, namespace, sensor_qos=False):
         super().__init__('bolt_probe', namespace=namespace)
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        qos = (qos_profile_sensor_data if sensor_qos
+               else QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         self.stats = {}
         self.last_diag = None
         for topic, kind in (('clamp_force', WrenchStamped), ('bolt_twist', JointState),
@@ -80,9 +85,11 @@ def main():
     parser = argparse.ArgumentParser(description='watch a running sim_node')
     parser.add_argument('--seconds', type=float, default=10.0)
     parser.add_argument('--namespace', default='/')
+    parser.add_argument('--sensor-qos', action='store_true',
+                        help='best effort, keep last 5 (as ros2 topic echo / hz)')
     args = parser.parse_args()
     rclpy.init()
-    probe = Probe(args.namespace)
+    probe = Probe(args.namespace, args.sensor_qos)
     end = time.monotonic() + args.seconds
     while time.monotonic() < end:
         rclpy.spin_once(probe, timeout_sec=0.05)
