@@ -23,14 +23,10 @@ import time
 import traceback
 
 import numpy as np
-import rclpy
-from rclpy.exceptions import (InvalidHandle, InvalidParameterTypeException,
-                              InvalidParameterValueException)
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import SetParametersResult
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
@@ -38,7 +34,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.base_input import DROP_REASONS, BaseInput
 from bolt_vib_ros.core.layouts import CYCLE, SAMPLE
-from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES, PARAMETERS, ParameterError
+from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES, ParameterError
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.node import diagnostics, parameter_bridge as bridge, process
 from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  # noqa: F401
@@ -133,6 +129,7 @@ class BoltSimNode(Node):
         #: Errors raised by the node's own code in a callback (logged with a traceback once).
         self.internal_errors = 0
         self._input_limited = False
+        self._status_mark = None
         self._window = None
         self._reset_window()
 
@@ -161,7 +158,7 @@ class BoltSimNode(Node):
         self._tick_timer = self.create_timer(tick_period, self._tick)
         self._diag_timer = self._status_timer = None
         self._make_timers()
-        self.get_logger().info(self._start_line(dt))
+        self.get_logger().info(diagnostics.start_line(self.values, dt, self.decimation))
 
     def _warm(self, model, dt):
         """Compile or load the jitted kernels before any timer exists."""
@@ -171,20 +168,6 @@ class BoltSimNode(Node):
         for i in range(6):
             warm_input.push(i * 1e-4, 0.0, 0.0)
         warm.advance(10, 1, warm_input.fill(0.0, dt, 10))
-
-    def _start_line(self, dt):
-        v = self.values
-        rtf = v['real_time_factor']
-        return ('bolt_sim started: excitation ' + v['excitation']
-                + (f" ({v['accel_amplitude']:g} m/s^2 at {v['frequency']:g} Hz)"
-                   if v['excitation'] == 'sine' else
-                   f" (base_accel {v['input_type']} axis {v['input_axis']}, high-pass "
-                   f"{v['input_highpass']:g} Hz)")
-                + f", preload {v['preload']:g} N, dt {dt:g} s, real_time_factor "
-                + (f'{rtf:g}' if rtf > 0 else '0 (as fast as possible)')
-                + f', publishing at {1.0 / (self.decimation * dt):g} Hz of simulated time'
-                + f", diagnostics at {v['diagnostics_rate']:g} Hz, /clock "
-                + (f"at {v['clock_rate']:g} Hz" if v['publish_clock'] else 'off'))
 
     # ------------------------------------------------------------------ parameters
 
@@ -519,61 +502,18 @@ class BoltSimNode(Node):
 
     @_locked
     def _log_status(self):
-        sim, row = self.sim, self.last_sample
-        if row is None:
-            state = 'no samples yet'
-        else:
-            mode = diagnostics.MODE_NAMES
-            state = (f'F_c {row[SAMPLE.clamp_force]:.3f} N, twist '
-                     f'{row[SAMPLE.x] / sim.params.r_p:+.3e} rad, thread '
-                     f'{mode.get(int(row[SAMPLE.thread_mode]), "?")}, head '
-                     f'{mode.get(int(row[SAMPLE.head_mode]), "?")}, base '
-                     f'{"closed" if row[SAMPLE.base_normal_force] > 0 else "open"}')
-        wall = time.perf_counter()
-        last = getattr(self, '_status_mark', None)
-        self._status_mark = (wall, sim.time)
-        rtf = 'n/a' if last is None else f'{(sim.time - last[1]) / max(wall - last[0], 1e-9):.2f}'
-        flags = ''.join([' PAUSED' if self.paused else '', ' DIVERGED' if self.diverged else '',
-                         f' input {self.input.state}' if self.input is not None else ''])
-        self.get_logger().info(f't {sim.time:.3f} s: {state}; RTF {rtf} (target '
-                               f"{self.values['real_time_factor']:g}){flags}")
+        wall, sim = time.perf_counter(), self.sim
+        last, self._status_mark = self._status_mark, (wall, sim.time)
+        rtf = None if last is None else (sim.time - last[1]) / max(wall - last[0], 1e-9)
+        self.get_logger().info(diagnostics.status_line(
+            sim.time, self.last_sample, sim.params.r_p, rtf, self.values['real_time_factor'],
+            self.paused, self.diverged, self.input.state if self.input is not None else None))
 
 
 def main(args=None, node_factory=BoltSimNode):
-    """Entry point of ``sim_node``.
-
-    Ctrl-C and SIGTERM exit 0 without a traceback, also when repeated during shutdown;
-    invalid start-up parameters exit 2 with the reason; any other error exits non-zero
-    with its traceback. ``--help`` prints the parameters and topics.
-    """
-    argv = sys.argv if args is None else args
-    if process.wants_help(argv):
-        print(process.usage())
-        return 0
-    context = rclpy.Context()
-    rclpy.init(args=argv, context=context,
-               signal_handler_options=SignalHandlerOptions.NO)
-    executor = SingleThreadedExecutor(context=context)
-    stop = process.StopFlag(executor.wake)      # a signal wakes spin_once at once
-    stop.install()
-    node = None
-    code = 0
-    try:
-        node = node_factory(context=context)
-        executor.add_node(node)
-        while not stop.set:
-            executor.spin_once(timeout_sec=0.1)
-    except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
-        rclpy.logging.get_logger(NODE_NAME).fatal(f'invalid parameters: {exc}')
-        code = 2
-    finally:
-        stop.ignore_further()
-        if node is not None:
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
-    return code
+    """Entry point of ``sim_node`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
+    SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
+    return process.run(node_factory, sys.argv if args is None else args, NODE_NAME)
 
 
 if __name__ == '__main__':

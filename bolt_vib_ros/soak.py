@@ -228,7 +228,6 @@ def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
                  '--input-rate', str(input_rate), '--seconds', str(seconds + warmup + 5.0)],
                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         t_start = time.monotonic()
-        proc_cpu0 = time.process_time()
         pub_cpu0 = None
         rss_start = None
         cpu_start = None

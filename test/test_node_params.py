@@ -7,7 +7,7 @@ import numpy as np
 from node_harness import Harness, stamp_ns
 
 from bolt_vib_ros.core import PARAMETER_TABLE
-from bolt_vib_ros.core.layouts import COUNTER, SAMPLE
+from bolt_vib_ros.core.layouts import COUNTER
 
 
 def test_descriptors_show_unit_range_and_description(ros_context):

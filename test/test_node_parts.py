@@ -119,8 +119,8 @@ def test_clock_ticks_stay_on_the_grid_over_a_long_run():
 
 def test_clock_grid_at_a_fractional_rate_and_after_a_jump():
     grid = ClockGrid(3.0)
-    assert [grid.stamp_ns(k) for k in grid.ticks(0.0, 1.0)] == [333_333_333, 666_666_667,
-                                                                  1_000_000_000]
+    stamps = [grid.stamp_ns(k) for k in grid.ticks(0.0, 1.0)]
+    assert stamps == [333_333_333, 666_666_667, 1_000_000_000]
     assert list(grid.ticks(100.0, 100.5)) == [301]     # skips ahead, no burst of 300
 
 

@@ -17,6 +17,7 @@ import time
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
+from std_srvs.srv import Trigger
 
 from node_harness import PROBE_QOS, Harness, stamp_ns, values
 
@@ -114,7 +115,8 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
 
         # A burst of 900 samples (0.225 s of input) at once: all taken.
         feed.good(900)
-        assert h.spin_until(lambda: node.input.base.accepted == 1700, 5.0), node.input.base.accepted
+        assert h.spin_until(lambda: node.input.base.accepted == 1700, 5.0), \
+            node.input.base.accepted
 
         # The publisher's clock jumps back 100 s (a restart): RESYNC_SAMPLES samples are
         # dropped, then a new segment follows the new clock.

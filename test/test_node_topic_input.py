@@ -20,7 +20,7 @@ import numpy as np
 from node_harness import Harness, stamp_ns, values
 
 from bolt_vib_ros.core import BoltParameters, Simulator
-from bolt_vib_ros.core.layouts import COUNTER, SAMPLE
+from bolt_vib_ros.core.layouts import SAMPLE
 
 RATE = 4000.0
 A = 750.0
@@ -149,7 +149,7 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         assert h.spin_until(lambda: sum(node.input.drops.values()) >= 3, 3.0), \
             node.input.drops
         assert node.input.drops == {'non-finite': 1, 'out-of-order': 1, 'duplicate': 1,
-                                     'out-of-range': 0, 'stamp-jump': 0, 'malformed': 0}
+                                    'out-of-range': 0, 'stamp-jump': 0, 'malformed': 0}
 
         # Silence: after input_timeout the base is held still and diagnostics warn.
         src.enabled = False

@@ -195,3 +195,34 @@ def report(s, input_key_list=()):
     level, message = assess(s)
     keys = KEYS + (tuple(input_key_list) if s.input is not None else ())
     return level, message, [(k.name, str(k.text(s))) for k in keys]
+
+
+def start_line(v, dt, decimation):
+    """The log line at start-up (``v``: the parameter values)."""
+    rtf = v['real_time_factor']
+    return ('bolt_sim started: excitation ' + v['excitation']
+            + (f" ({v['accel_amplitude']:g} m/s^2 at {v['frequency']:g} Hz)"
+               if v['excitation'] == 'sine' else
+               f" (base_accel {v['input_type']} axis {v['input_axis']}, high-pass "
+               f"{v['input_highpass']:g} Hz)")
+            + f", preload {v['preload']:g} N, dt {dt:g} s, real_time_factor "
+            + (f'{rtf:g}' if rtf > 0 else '0 (as fast as possible)')
+            + f', publishing at {1.0 / (decimation * dt):g} Hz of simulated time'
+            + f", diagnostics at {v['diagnostics_rate']:g} Hz, /clock "
+            + (f"at {v['clock_rate']:g} Hz" if v['publish_clock'] else 'off'))
+
+
+def status_line(t, row, r_p, rtf, target, paused, diverged, input_state):
+    """The periodic status log line (``row``: last sample or None; ``rtf``: achieved since
+    the previous line, or None)."""
+    if row is None:
+        state = 'no samples yet'
+    else:
+        state = (f'F_c {row[SAMPLE.clamp_force]:.3f} N, twist {row[SAMPLE.x] / r_p:+.3e} rad, '
+                 f'thread {MODE_NAMES.get(int(row[SAMPLE.thread_mode]), "?")}, head '
+                 f'{MODE_NAMES.get(int(row[SAMPLE.head_mode]), "?")}, base '
+                 f'{"closed" if row[SAMPLE.base_normal_force] > 0 else "open"}')
+    flags = ''.join([' PAUSED' if paused else '', ' DIVERGED' if diverged else '',
+                     f' input {input_state}' if input_state is not None else ''])
+    rtf_text = 'n/a' if rtf is None else f'{rtf:.2f}'
+    return f't {t:.3f} s: {state}; RTF {rtf_text} (target {target:g}){flags}'

@@ -13,6 +13,13 @@ from the shutdown itself propagates with its message and a non-zero exit code.
 import signal
 import threading
 
+import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from bolt_vib_ros.core.parameters import ParameterError
+
 from bolt_vib_ros.node.outputs import CHANNELS
 from bolt_vib_ros.node.parameter_bridge import NODE_SPECS
 
@@ -93,3 +100,40 @@ class StopFlag:
     @property
     def set(self):
         return self.event.is_set()
+
+
+def run(node_factory, argv, name):
+    """Run a node until SIGINT / SIGTERM; the process's exit code.
+
+    ``--help`` prints :func:`usage` (0). Invalid start-up parameters: 2, with the reason.
+    Any other error propagates (traceback, non-zero), also one raised during shutdown.
+
+    :param node_factory: ``node_factory(context=...)`` makes the node.
+    :param name: logger name for the start-up error.
+    """
+    if wants_help(argv):
+        print(usage())
+        return 0
+    context = rclpy.Context()
+    rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    executor = SingleThreadedExecutor(context=context)
+    stop = StopFlag(executor.wake)              # a signal wakes spin_once at once
+    stop.install()
+    node = None
+    code = 0
+    try:
+        node = node_factory(context=context)
+        executor.add_node(node)
+        while not stop.set:
+            executor.spin_once(timeout_sec=0.1)
+    except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        rclpy.logging.get_logger(name).fatal(f'invalid parameters: {exc}')
+        code = 2
+    finally:
+        stop.ignore_further()
+        if node is not None:
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    return code
