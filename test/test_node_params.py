@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from node_harness import Harness, stamp_ns
 
@@ -121,3 +122,28 @@ def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
         assert not h.node.diverged
     finally:
         h.close()
+
+
+def test_initial_motion_applies_from_the_next_reset(ros_context, capfd):
+    """initial_motion is the initial condition: changing it while running leaves the
+    running state alone (docs/node.md); the next ~/reset starts the assembly moving with
+    the sine base (velocity w_0 omega cos(omega t) along the bolt axis: state[5])."""
+    from std_srvs.srv import SetBool, Trigger
+    h = Harness(ros_context, {'publish_rate': 100.0, 'publish_clock': False})
+    try:
+        node = h.node
+        assert h.spin_until(lambda: node.sim.time > 0.01, 8.0)
+        pause = h.probe.create_client(SetBool, '/bolt_sim/pause')
+        assert h.call(pause, SetBool.Request(data=True)).success    # hold the state still
+        before = node.sim.state.copy()
+        assert h.set_params(initial_motion='base').successful
+        assert np.array_equal(node.sim.state[:6], before[:6])     # x, y, z and velocities
+        reset = h.probe.create_client(Trigger, '/bolt_sim/reset')
+        assert h.call(reset, Trigger.Request()).success
+        t = node.sim.time
+        w0, omega = 750.0 / (2 * math.pi * 500.0) ** 2, 2 * math.pi * 500.0
+        assert abs(w0 * omega * math.cos(omega * t)) > 1e-4      # a phase with motion
+        assert node.sim.state[5] == pytest.approx(w0 * omega * math.cos(omega * t), abs=1e-12)
+    finally:
+        h.close()
+    assert 'initial_motion applies from the next ~/reset' in capfd.readouterr().err
