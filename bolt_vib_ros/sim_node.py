@@ -49,6 +49,13 @@ NODE_NAME = 'bolt_sim'
 PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
+#: The sample topics keep 100 (0.1 s at 1 kHz) for retransmission to reliable subscribers:
+#: with samples leaving one by one, a sample lost on the way (a reader process not
+#: scheduled) is resent only while still in the history; with 10 the soak run lost 93-171
+#: per topic in 10 s on a loaded machine, with 100 none.
+SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
 #: Sensor-data QoS (best effort, volatile) with a deeper queue than rclpy's preset 5.
 INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
                        reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -134,7 +141,7 @@ class BoltSimNode(Node):
         self._reset_window()
 
         self.outputs = Outputs(functools.partial(self.create_publisher,
-                                                 event_callbacks=_NO_EVENTS), PUBLISH_QOS)
+                                                 event_callbacks=_NO_EVENTS), SAMPLE_QOS)
         self._tick_period = tick_period
         #: Publishes samples and /clock at their wall times (None: at once, in the tick).
         self.releaser = Releaser(self._publish_items, on_error=functools.partial(

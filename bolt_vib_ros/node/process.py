@@ -46,7 +46,7 @@ def usage(prog='sim_node'):
         'The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
         'real time, publishing clamp force, bolt twist and contact forces (SI units).',
         '',
-        'published topics (relative to the namespace; reliable, keep last 10):',
+        'published topics (relative to the namespace; reliable, keep last 100):',
     ]
     lines += [f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: '
               f'{c.doc}' for c in CHANNELS]
