@@ -3,11 +3,12 @@
 import math
 
 import numpy as np
+import pytest
 
 from node_harness import Harness, stamp_ns
 
 from bolt_vib_ros.core import PARAMETER_TABLE
-from bolt_vib_ros.core import integrator as ig
+from bolt_vib_ros.core.layouts import COUNTER
 
 
 def test_descriptors_show_unit_range_and_description(ros_context):
@@ -56,8 +57,8 @@ def test_live_changes_take_effect(ros_context):
         # A = 0: the vibration rings down within a few ms, the base force settles.
         result = h.set_params(accel_amplitude=0.0)
         assert result.successful, result.reason
-        assert h.node._sim.params.accel_amplitude == 0.0
-        t_change = start + round(h.node._sim.time * 1e9)
+        assert h.node.sim.params.accel_amplitude == 0.0
+        t_change = start + round(h.node.sim.time * 1e9)
         assert h.spin_until(lambda: len(since(t_change + 50_000_000, 'c')) >= 30, 5.0)
         late = since(t_change + 50_000_000, 'c')[:30]
         assert np.ptp(late) < 0.02 * swing
@@ -66,15 +67,15 @@ def test_live_changes_take_effect(ros_context):
         result = h.set_params(preload=40)
         assert result.successful, result.reason
         assert h.node.get_parameter('preload').value == 40.0
-        t_change = start + round(h.node._sim.time * 1e9)
+        t_change = start + round(h.node.sim.time * 1e9)
         assert h.spin_until(lambda: len(since(t_change)) >= 20, 5.0)
         assert all(abs(f - 40.0) < 0.01 for f in since(t_change)[:20])
 
         # A new step and publish rate apply at once.
         result = h.set_params(dt=2.0e-6, publish_rate=250.0)
         assert result.successful, result.reason
-        assert h.node._sim.dt == 2.0e-6 and h.node._decimation == 2000
-        t_change = start + round(h.node._sim.time * 1e9)
+        assert h.node.sim.dt == 2.0e-6 and h.node.decimation == 2000
+        t_change = start + round(h.node.sim.time * 1e9)
         assert h.spin_until(lambda: len(since(t_change)) >= 6, 5.0)
         stamps = [stamp_ns(m.header.stamp) for m in h.clamp if stamp_ns(m.header.stamp)
                   > t_change]
@@ -87,7 +88,7 @@ def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
     h = Harness(ros_context, {'publish_rate': 200.0, 'publish_clock': False})
     try:
         assert h.spin_until(lambda: len(h.clamp) > 20, 8.0)
-        sim = h.node._sim
+        sim = h.node.sim
         params_before = sim.params
         dt_before = sim.dt
         cases = [
@@ -105,19 +106,44 @@ def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
             ({'accel_amplitude': 1000.0, 'dt': 5.0e-5}, 'stability'),   # atomic: none applied
         ]
         for change, word in cases:
-            steps_before = int(sim.counters[ig.K_STEPS])
+            steps_before = int(sim.counters[COUNTER.steps])
             t_before = sim.time
             result = h.set_params(**change)
             assert not result.successful, change
             assert word.lower() in result.reason.lower(), (change, result.reason)
-            assert sim is h.node._sim and sim.params is params_before and sim.dt == dt_before
+            assert sim is h.node.sim and sim.params is params_before and sim.dt == dt_before
             for name in change:
-                assert h.node.get_parameter(name).value == h.node._values[name]
+                assert h.node.get_parameter(name).value == h.node.values[name]
             assert h.node.get_parameter('accel_amplitude').value == 750.0
             assert h.node.get_parameter('preload').value == 20.0
             # Not reset: time and counters only move forward.
             h.spin_for(0.03)
-            assert sim.time >= t_before and int(sim.counters[ig.K_STEPS]) >= steps_before
+            assert sim.time >= t_before and int(sim.counters[COUNTER.steps]) >= steps_before
         assert not h.node.diverged
     finally:
         h.close()
+
+
+def test_initial_motion_applies_from_the_next_reset(ros_context, capfd):
+    """initial_motion is the initial condition: changing it while running leaves the
+    running state alone (docs/node.md); the next ~/reset starts the assembly moving with
+    the sine base (velocity w_0 omega cos(omega t) along the bolt axis: state[5])."""
+    from std_srvs.srv import SetBool, Trigger
+    h = Harness(ros_context, {'publish_rate': 100.0, 'publish_clock': False})
+    try:
+        node = h.node
+        assert h.spin_until(lambda: node.sim.time > 0.01, 8.0)
+        pause = h.probe.create_client(SetBool, '/bolt_sim/pause')
+        assert h.call(pause, SetBool.Request(data=True)).success    # hold the state still
+        before = node.sim.state.copy()
+        assert h.set_params(initial_motion='base').successful
+        assert np.array_equal(node.sim.state[:6], before[:6])     # x, y, z and velocities
+        reset = h.probe.create_client(Trigger, '/bolt_sim/reset')
+        assert h.call(reset, Trigger.Request()).success
+        t = node.sim.time
+        w0, omega = 750.0 / (2 * math.pi * 500.0) ** 2, 2 * math.pi * 500.0
+        assert abs(w0 * omega * math.cos(omega * t)) > 1e-4      # a phase with motion
+        assert node.sim.state[5] == pytest.approx(w0 * omega * math.cos(omega * t), abs=1e-12)
+    finally:
+        h.close()
+    assert 'initial_motion applies from the next ~/reset' in capfd.readouterr().err

@@ -1,7 +1,7 @@
 """Plain-Python reference integrator: the same tableau, one Python call per stage.
 
 This is the slow, obviously-correct counterpart of the jitted kernel of
-:mod:`bolt_vib_ros.core.integrator`: tests compare the two on the bolt model
+:mod:`bolt_vib_ros.core.methods`: tests compare the two on the bolt model
 and check the method's convergence order on problems with an exact answer,
 and the benchmark times it.
 """

@@ -1,0 +1,226 @@
+"""The output topics as a table: one :class:`Channel` per topic, and the ``/clock`` grid.
+
+Adding an output topic is adding an entry to :data:`CHANNELS` (its message type, how a
+sample row fills it) and a row to the topics table of docs/node.md.
+"""
+
+from dataclasses import dataclass
+import math
+import struct
+from typing import Callable
+
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from bolt_vib_ros.core.layouts import SAMPLE
+
+_NS = 1_000_000_000
+
+
+#: Marker values the templates are built with, found again in the serialized bytes.
+_SEC, _NANOSEC = 0x7A5A5A5A, 987654321
+_MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678901,
+          4.0e-300 * 1.2345678901)
+
+
+def _twist(frame_id, a, b):
+    msg = JointState()
+    msg.header.frame_id = frame_id
+    msg.name = ['bolt_twist']
+    msg.position = [a]
+    msg.velocity = [b]
+    return msg
+
+
+def _clamp(frame_id, a):
+    msg = WrenchStamped()
+    msg.header.frame_id = frame_id
+    msg.wrench.force.z = a
+    return msg
+
+
+def _contact(frame_id, a, b, c):
+    msg = Vector3Stamped()
+    msg.header.frame_id = frame_id
+    msg.vector.x, msg.vector.y, msg.vector.z = a, b, c
+    return msg
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One output topic: a message per decimated sample.
+
+    :ivar topic: relative topic name.
+    :ivar msg_type: message class.
+    :ivar build: ``build(frame_id, *values)`` makes the message of one sample (the values
+        are the sample columns in :attr:`columns` order, scaled as :attr:`scaled` says).
+    :ivar columns: SAMPLE columns, in ``build`` order.
+    :ivar scaled: per column, whether it is multiplied by 1 / r_p (displacement -> angle).
+    :ivar doc: what it carries (units), for ``--help``.
+    """
+
+    topic: str
+    msg_type: type
+    build: Callable
+    columns: tuple
+    scaled: tuple
+    doc: str
+
+
+#: The sample topics, in publishing order.
+CHANNELS = (
+    Channel('clamp_force', WrenchStamped, _clamp, (SAMPLE.clamp_force,), (False,),
+            'wrench.force.z = clamp force F_c in N'),
+    Channel('bolt_twist', JointState, _twist, (SAMPLE.x, SAMPLE.x_dot), (True, True),
+            "joint 'bolt_twist': position theta = x / r_p in rad, velocity in rad/s "
+            '(positive = loosening)'),
+    Channel('contact_forces', Vector3Stamped, _contact,
+            (SAMPLE.thread_normal_force, SAMPLE.head_normal_force, SAMPLE.base_normal_force),
+            (False, False, False), 'normal forces in N: x thread, y head, z component-base'),
+)
+
+
+def set_stamp(stamp, ns):
+    """Write ``ns`` (int) into a builtin_interfaces/Time in place."""
+    stamp.sec = ns // _NS
+    stamp.nanosec = ns % _NS
+
+
+class Encoder:
+    """Serialized messages of one channel, written straight into a template's bytes.
+
+    The template is the channel's message with marker values, serialized by the
+    middleware itself (``rclpy.serialization.serialize_message``); the markers give the byte
+    offsets of the stamp and of each value, which are then overwritten per sample
+    (``struct.pack_into``). Publishing the bytes (``publish_raw``) skips the conversion of a
+    Python message, which costs most of a publish for these small messages.
+
+    :raises ValueError: if a marker is not found exactly once (then use :meth:`message`).
+    """
+
+    def __init__(self, channel, frame_id):
+        from rclpy.serialization import serialize_message
+        self.channel = channel
+        marks = _MARKS[:len(channel.columns)]
+        msg = channel.build(frame_id, *marks)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NANOSEC
+        data = serialize_message(msg)
+        self._buf = bytearray(data)
+        self._stamp = self._find(data, struct.pack('<iI', _SEC, _NANOSEC))
+        self._values = [self._find(data, struct.pack('<d', m)) for m in marks]
+        self.frame_id = frame_id
+
+    @staticmethod
+    def _find(data, pattern):
+        at = data.find(pattern)
+        if at < 0 or data.find(pattern, at + 1) >= 0:
+            raise ValueError('marker not found once in the serialized template')
+        return at
+
+    def encode(self, sec, nanosec, values):
+        """Bytes of the message stamped (sec, nanosec) with these values."""
+        buf = self._buf
+        _STAMP.pack_into(buf, self._stamp, sec, nanosec)
+        for off, v in zip(self._values, values):
+            _DOUBLE.pack_into(buf, off, v)
+        return bytes(buf)
+
+    def message(self, sec, nanosec, values):
+        """The same as a Python message (for checks)."""
+        msg = self.channel.build(self.frame_id, *values)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        return msg
+
+
+_STAMP = struct.Struct('<iI')
+_DOUBLE = struct.Struct('<d')
+
+
+class Outputs:
+    """Publishers of :data:`CHANNELS` and the samples -> messages loop.
+
+    :param create_publisher: the node's ``create_publisher``.
+    :param qos: QoS profile of every channel.
+    """
+
+    def __init__(self, create_publisher, qos, channels=CHANNELS):
+        self.channels = channels
+        self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
+        self._encoders = None
+        self.published = 0          # samples since start
+
+    def encoders(self, frame_id):
+        """The channels' encoders for ``frame_id`` (rebuilt when it changes)."""
+        if self._encoders is None or self._encoders[0].frame_id != frame_id:
+            self._encoders = [Encoder(c, frame_id) for c in self.channels]
+        return self._encoders
+
+    def publish(self, rows, start_ns, frame_id, inv_r):
+        """Publish every row (a sequence of floats in the SAMPLE layout) on every channel.
+
+        :param start_ns: node stamp (ns) of simulated time 0; each message is stamped
+            ``start_ns + round(t * 1e9)``.
+        """
+        if len(rows) == 0:
+            return
+        work = [(e.encode, c.columns, tuple(inv_r if s else 1.0 for s in c.scaled), p.publish)
+                for e, c, p in zip(self.encoders(frame_id), self.channels, self._pubs)]
+        t_col = SAMPLE.t
+        for row in rows:
+            ns = start_ns + int(round(row[t_col] * 1e9))
+            sec, nanosec = ns // _NS, ns % _NS
+            for encode, cols, scale, publish in work:
+                publish(encode(sec, nanosec, [row[i] * f for i, f in zip(cols, scale)]))
+        self.published += len(rows)
+
+
+class ClockGrid:
+    """``/clock`` ticks at the multiples k / rate of simulated time, from an integer index.
+
+    Stamps are ``start_ns + round(k * 1e9 / rate)`` in integer arithmetic where the rate is
+    a whole number of Hz, so they never leave the grid however long the run (an
+    accumulated ``t += 1 / rate`` does).
+
+    :param rate: ticks per simulated second.
+    """
+
+    #: Most ticks published after one chunk (the newest; a subscriber only needs the last).
+    MAX_PER_CHUNK = 100
+
+    def __init__(self, rate, t=0.0):
+        self.set_rate(rate, t)
+
+    def set_rate(self, rate, t):
+        """New rate; the next tick is the first grid point after ``t`` s."""
+        self.rate = float(rate)
+        self._next = math.floor(t * self.rate + 1e-9) + 1
+
+    def stamp_ns(self, k, start_ns=0):
+        """Stamp in ns of tick ``k``."""
+        if self.rate.is_integer():
+            r = int(self.rate)
+            return start_ns + (k * _NS + r // 2) // r
+        return start_ns + int(round(k * 1e9 / self.rate))
+
+    def ticks(self, t_before, t_after):
+        """Indices of the ticks in (t_before - 1 / rate, t_after], the newest at most
+        :attr:`MAX_PER_CHUNK`; the grid skips ahead after a jump (pause, time changes)."""
+        if self._next < t_before * self.rate - 1.0:
+            self._next = math.floor(t_before * self.rate + 1e-9) + 1
+        last = math.floor(t_after * self.rate + 1e-9)
+        if last < self._next:
+            return range(0)
+        first = max(self._next, last - self.MAX_PER_CHUNK + 1)
+        self._next = last + 1
+        return range(first, last + 1)
+
+
+def clock_messages(grid, t_before, t_after, start_ns):
+    """``rosgraph_msgs/Clock`` messages of the ticks of one chunk."""
+    out = []
+    for k in grid.ticks(t_before, t_after):
+        msg = Clock()
+        set_stamp(msg.clock, grid.stamp_ns(k, start_ns))
+        out.append(msg)
+    return out
