@@ -1,0 +1,351 @@
+"""ROS 2 node ``bolt_monitor``: watches a clamp-force stream and raises the alarm.
+
+Interface reference: ``docs/monitor.md``. The node subscribes to a
+geometry_msgs/WrenchStamped topic (``clamp_force``, sensor-data QoS), feeds the
+chosen component of every sample to :class:`bolt_vib_ros.monitor_core.MonitorCore`
+(windows in stamp time, reference, change, least-squares trend, projected time to
+the alarm threshold, stream health) and publishes
+
+* ``/diagnostics``: one status ``bolt_monitor: <watched topic>``, hardware_id the
+  watched topic, level OK / WARN / ERROR / STALE, at ``diagnostics_rate`` and at
+  once on a level change (which is also logged, once);
+* ``~/summary`` (geometry_msgs/Vector3Stamped, one per window, stamped with the
+  window's last input stamp): x = mean clamp force (N), y = trend (N/s),
+  z = change against the reference (%).
+
+Service ``~/reset`` (std_srvs/Trigger) forgets the reference and the history.
+Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor``.
+"""
+
+import functools
+import struct
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rcl_interfaces.msg import SetParametersResult
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from std_srvs.srv import Trigger
+
+from bolt_vib_ros.core.parameters import ParameterError
+from bolt_vib_ros.monitor_core import (
+    COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, MONITOR_PARAMETERS, OK,
+    MonitorCore, MonitorSettings)
+from bolt_vib_ros.sim_node import descriptor_for
+
+#: Default node name.
+NODE_NAME = 'bolt_monitor'
+#: Depth of the best-effort input subscription (1 s at 1 kHz).
+INPUT_DEPTH = 1000
+#: Sensor-data QoS (best effort, volatile) with a deeper queue than rclpy's preset 5.
+INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
+                       reliability=ReliabilityPolicy.BEST_EFFORT,
+                       durability=DurabilityPolicy.VOLATILE)
+PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+_HEADER = struct.Struct('<iII')       # stamp.sec, stamp.nanosec, len(frame_id) + 1
+_WRENCH = struct.Struct('<6d')        # force.x, .y, .z, torque.x, .y, .z
+
+
+def parse_wrench(data):
+    """Stamp (ns), frame_id and the 6 wrench components of one serialized WrenchStamped.
+
+    Read straight from little-endian CDR (XCDR1: doubles 8-byte aligned, XCDR2: 4-byte),
+    as sim_node does for base_accel; anything else goes through ``deserialize_message``.
+    """
+    enc = data[:4]
+    align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
+    if align:
+        try:
+            sec, nanosec, n = _HEADER.unpack_from(data, 4)
+            off = 12 + n
+            frame = bytes(data[16:15 + n]).decode('utf-8', 'replace') if n else ''
+            off = (off + align - 1) // align * align
+            return sec * 1_000_000_000 + nanosec, frame, _WRENCH.unpack_from(data, 4 + off)
+        except struct.error:
+            pass
+    msg = deserialize_message(data, WrenchStamped)
+    f, tq = msg.wrench.force, msg.wrench.torque
+    stamp = msg.header.stamp
+    return (stamp.sec * 1_000_000_000 + stamp.nanosec, msg.header.frame_id,
+            (f.x, f.y, f.z, tq.x, tq.y, tq.z))
+
+
+def _stamp(ns):
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def _locked(method):
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+    return wrapper
+
+
+# ---------------------------------------------------------------------- parameters
+# The one place that knows how the table becomes ROS parameters (declare, validate in the
+# on-set callback, apply in the post-set callback); the node only sees MonitorSettings.
+
+def _coerce(spec, value):
+    """Integers are accepted for floating-point parameters."""
+    if type(spec.default) is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _coerce_overrides(node):
+    """Integer overrides of float parameters (``-p window:=1``) become doubles.
+
+    rclpy has no public API for the overrides, hence the private dict (as in sim_node).
+    """
+    overrides = getattr(node, '_parameter_overrides', None) or {}
+    for name, param in list(overrides.items()):
+        spec = MONITOR_PARAMETERS.get(name)
+        if spec is not None and param.type_ == Parameter.Type.INTEGER \
+                and type(spec.default) is float:
+            overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(param.value))
+
+
+def declare_parameters(node):
+    """Declare every row of the table on ``node``; return the validated settings."""
+    _coerce_overrides(node)
+    for spec in MONITOR_PARAMETER_TABLE:
+        node.declare_parameter(spec.name, spec.default, descriptor_for(spec))
+    return MonitorSettings.from_values(
+        {s.name: node.get_parameter(s.name).value for s in MONITOR_PARAMETER_TABLE})
+
+
+def _pre_set(parameters):
+    out = []
+    for p in parameters:
+        spec = MONITOR_PARAMETERS.get(p.name)
+        if spec is not None and p.type_ == Parameter.Type.INTEGER \
+                and type(spec.default) is float:
+            p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+        out.append(p)
+    return out
+
+
+def candidate_settings(settings, parameters):
+    """Settings after ``parameters`` (a list of rclpy Parameter), validated.
+
+    :raises ParameterError: with the reason.
+    """
+    values = {name: getattr(settings, name) for name in MONITOR_PARAMETERS}
+    for p in parameters:
+        spec = MONITOR_PARAMETERS.get(p.name)
+        if spec is not None:
+            values[p.name] = _coerce(spec, p.value)
+    return MonitorSettings.from_values(values)
+
+
+# ---------------------------------------------------------------------- node
+
+class BoltMonitorNode(Node):
+    """The loosening monitor (see the module docstring and ``docs/monitor.md``)."""
+
+    def __init__(self, node_name=NODE_NAME, **kwargs):
+        self._lock = threading.RLock()
+        super().__init__(node_name, **kwargs)
+        settings = declare_parameters(self)
+        self.core = MonitorCore(settings)
+        self._frame_id = ''
+        self._published_level = None
+        self._sub = None
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
+        self._pub_summary = self.create_publisher(Vector3Stamped, '~/summary', PUBLISH_QOS)
+        self._subscribe()
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.add_pre_set_parameters_callback(_pre_set)
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+        self._timer = None
+        self._make_timer()
+        s = settings
+        self.get_logger().info(
+            f'bolt_monitor started: watching {self.watched_topic} ({s.component}), windows '
+            f'{s.window:g} s, trend over {s.trend_windows} windows, reference '
+            + (f'{s.reference:g} N' if s.reference > 0 else 'first settled window')
+            + f'; WARN at -{s.warn_loss_pct:g} % or +{s.tighten_warn_pct:g} % or alarm within '
+            f'{s.horizon:g} s, ERROR at -{s.error_loss_pct:g} %, STALE after '
+            f'{s.stale_timeout:g} s')
+
+    @property
+    def watched_topic(self):
+        """The fully resolved name of the watched topic."""
+        return self._sub.topic_name
+
+    @property
+    def status_name(self):
+        return f'{NODE_NAME}: {self.watched_topic}'
+
+    # ------------------------------------------------------------------ parameters
+
+    def set_parameters(self, parameter_list):
+        with self._lock:
+            return super().set_parameters(parameter_list)
+
+    def set_parameters_atomically(self, parameter_list):
+        with self._lock:
+            return super().set_parameters_atomically(parameter_list)
+
+    @_locked
+    def _on_set(self, parameters):
+        """Validate a change; nothing is applied here."""
+        try:
+            candidate_settings(self.core.settings, parameters)
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    @_locked
+    def _post_set(self, parameters):
+        """Apply an accepted change (rclpy calls this after storing the values)."""
+        old = self.core.settings
+        new = candidate_settings(old, parameters)
+        changed = sorted(n for n in MONITOR_PARAMETERS if getattr(new, n) != getattr(old, n))
+        if not changed:
+            return
+        restarted = self.core.configure(new)
+        if new.topic != old.topic:
+            self.destroy_subscription(self._sub)
+            self._subscribe()
+        if new.diagnostics_rate != old.diagnostics_rate:
+            self._make_timer()
+        self.get_logger().info(
+            'parameters changed: ' + ', '.join(f'{n} {getattr(old, n)!r} -> '
+                                               f'{getattr(new, n)!r}' for n in changed)
+            + ('; history and reference restarted' if restarted else ''))
+
+    # ------------------------------------------------------------------ input
+
+    def _subscribe(self):
+        self._sub = self.create_subscription(WrenchStamped, self.core.settings.topic,
+                                             self._on_input, INPUT_QOS, raw=True)
+
+    @_locked
+    def _on_input(self, data):
+        """Take this message and every other one queued (one per wait cycle is too slow)."""
+        self._take(data)
+        sub = self._sub
+        with sub.handle:
+            for _ in range(INPUT_DEPTH):
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                self._take(taken[0])
+
+    def _take(self, data):
+        stamp_ns, frame, wrench = parse_wrench(data)
+        k = COMPONENTS.index(self.core.settings.component)
+        value = wrench[k]
+        wrong = value == 0.0 and any(wrench[i] != 0.0 for i in range(6) if i != k)
+        verdict = self.core.push(stamp_ns, value, time.monotonic(), wrong_field=wrong)
+        self._frame_id = frame
+        if verdict is not None:
+            self._publish_summary(verdict)
+            if verdict.level != self._published_level:
+                self._publish_diagnostics()
+
+    # ------------------------------------------------------------------ outputs
+
+    def _publish_summary(self, verdict):
+        msg = Vector3Stamped()
+        msg.header.stamp = _stamp(verdict.stamp_ns)
+        msg.header.frame_id = self._frame_id
+        msg.vector.x = verdict.window.mean
+        msg.vector.y = verdict.trend.slope
+        msg.vector.z = verdict.change_pct
+        self._pub_summary.publish(msg)
+
+    def diagnostics_status(self):
+        """DiagnosticStatus of the current verdict (STALE if the input stopped)."""
+        v = self.core.status(time.monotonic())
+        s = self.core.settings
+        values = [KeyValue(key='topic', value=self.watched_topic),
+                  KeyValue(key='component', value=s.component)]
+        values += [KeyValue(key=k, value=text) for k, text in v.values]
+        return v, DiagnosticStatus(level=bytes([v.level]), name=self.status_name,
+                                   message=v.message, hardware_id=self.watched_topic,
+                                   values=values)
+
+    @_locked
+    def _publish_diagnostics(self):
+        verdict, status = self.diagnostics_status()
+        msg = DiagnosticArray()
+        msg.header.stamp = (_stamp(verdict.stamp_ns) if verdict.stamp_ns
+                            else self.get_clock().now().to_msg())
+        msg.header.frame_id = self._frame_id
+        msg.status = [status]
+        self._pub_diag.publish(msg)
+        if verdict.level != self._published_level:
+            self._published_level = verdict.level
+            stamp = f' (stamp {verdict.stamp_ns * 1e-9:.3f} s)' if verdict.stamp_ns else ''
+            line = f'{self.watched_topic}: {LEVEL_NAMES[verdict.level]}{stamp}: {verdict.message}'
+            # One call site per severity (rclpy refuses a second severity at one site).
+            log = self.get_logger()
+            if verdict.level == OK:
+                log.info(line)
+            elif verdict.level == ERROR:
+                log.error(line)
+            else:
+                log.warning(line)
+
+    def _make_timer(self):
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._timer = self.create_timer(1.0 / self.core.settings.diagnostics_rate,
+                                        self._publish_diagnostics)
+
+    # ------------------------------------------------------------------ services
+
+    @_locked
+    def _on_reset(self, request, response):
+        self.core.reset()
+        response.success = True
+        response.message = (f'{self.watched_topic}: reference and history forgotten; reference '
+                            'from ' + ('the parameter' if self.core.reference is not None
+                                       else 'the next settled window'))
+        self.get_logger().info(response.message)
+        return response
+
+
+def main(args=None):
+    """Entry point of ``monitor`` (Ctrl-C and SIGTERM exit 0; invalid parameters exit 2)."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = BoltMonitorNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        rclpy.logging.get_logger(NODE_NAME).fatal(f'invalid parameters: {exc}')
+        code = 2
+    except Exception:
+        # A signal shuts the context down beside the Python thread; a callback publishing at
+        # that moment fails with an invalid-context error. That is the shutdown, not a fault.
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
