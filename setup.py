@@ -28,6 +28,7 @@ setup(
             'sim_node = bolt_vib_ros.sim_node:main',
             'study = bolt_vib_ros.study:main',
             'bench = bolt_vib_ros.bench:main',
+            'monitor = bolt_vib_ros.monitor:main',
         ],
     },
 )
