@@ -18,6 +18,7 @@ Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor``
 """
 
 import functools
+import signal
 import struct
 import sys
 import threading
@@ -341,6 +342,10 @@ def main(args=None):
         if rclpy.ok():
             raise
     finally:
+        # A repeated Ctrl-C during the teardown would kill the process with SIGINT (rclpy
+        # has given the default disposition back by then): the teardown ignores it.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
