@@ -65,3 +65,13 @@ colcon: $(STAMP)
 
 clean:
 	rm -rf build install log .pytest_cache .numba_cache results
+
+# ---- loosening monitor (issue 11) ----
+.PHONY: run-monitored bench-monitor
+
+run-monitored: $(STAMP)
+	@echo "bolts and monitors on ROS_DOMAIN_ID=$(ROS_DOMAIN_ID), discovery $(ROS_AUTOMATIC_DISCOVERY_RANGE) (ARGS='--bolts bolt_1,bolt_2 --preloads 45,20' for more)"
+	$(PY) -m bolt_vib_ros.monitor_run $(ARGS)
+
+bench-monitor: $(STAMP)
+	$(PY) -m bolt_vib_ros.monitor_bench $(ARGS)
