@@ -92,6 +92,16 @@ def flag(timeout):
         warn = first(DiagnosticStatus.WARN)
         loss = first(DiagnosticStatus.WARN, 'loosening:')
         error = first(DiagnosticStatus.ERROR)
+        # The probe takes one message per executor cycle and lags behind: let it catch up.
+        sim.set_parameters([Parameter('real_time_factor', value=1.0)])
+        stamp_end = t0 + error[0] + 0.2
+
+        def caught_up():
+            if not raw:
+                return False
+            h = deserialize_message(raw[-1], WrenchStamped).header.stamp
+            return h.sec + h.nanosec * 1e-9 > stamp_end
+        _spin_until(executor, caught_up, 60.0)
         samples = [deserialize_message(d, WrenchStamped) for d in raw]
         crossing = math.nan
         # The recorded stream: first 0.1 s bin whose mean clamp force is below 14 N.

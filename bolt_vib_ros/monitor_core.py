@@ -494,3 +494,12 @@ class MonitorCore:
                        (('input_age_s', _fmt(age, '.3f')),) + v.values + self.counter_values(),
                        v.stamp_ns, v.window, v.reference, v.change, v.change_pct, v.trend,
                        v.time_to_alarm)
+
+
+def parameter_markdown():
+    """The parameter table as Markdown (docs/monitor.md holds it; a test compares)."""
+    lines = ['| name | default | unit | allowed | description |', '|---|---|---|---|---|']
+    for s in MONITOR_PARAMETER_TABLE:
+        lines.append(f'| `{s.name}` | `{s.default!r}` | {s.unit} | {s.range_text()} | '
+                     f'{s.description} |')
+    return '\n'.join(lines)

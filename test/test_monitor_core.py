@@ -219,3 +219,16 @@ def test_core_never_imports_rclpy():
     code = ('import sys, bolt_vib_ros.monitor_core; '
             "sys.exit(1 if 'rclpy' in sys.modules else 0)")
     assert subprocess.run([sys.executable, '-c', code]).returncode == 0
+
+
+def test_docs_hold_the_parameter_table_and_every_key():
+    import os
+    from bolt_vib_ros.monitor_core import parameter_markdown
+    doc = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',
+                       'monitor.md')
+    text = open(doc).read()
+    assert parameter_markdown() in text
+    core = MonitorCore(defaults())
+    feed(core, ramp(20.0, 0.0, 1.001))
+    for key, _ in core.status(0.0).values:
+        assert f'`{key}`' in text, key

@@ -107,6 +107,12 @@ class VirtualBoltBench:
                 out.append(name)
         return out
 
+    def last_raw_time(self):
+        """Simulated time (s) of the newest recorded clamp_force sample (-inf if none)."""
+        if not self.raw:
+            return -math.inf
+        return stamp_s(deserialize_message(self.raw[-1], WrenchStamped).header.stamp) - self.t0
+
     def clamp_series(self):
         """(t s of simulated time, F_c N) of the recorded stream, read back independently."""
         rows = [deserialize_message(data, WrenchStamped) for data in self.raw]
@@ -143,37 +149,22 @@ def crossing_time(t, f, threshold, bin_s=0.1):
 
 
 def test_loosening_100_ms2_warns_then_errors_and_projects_the_crossing(ros_context):
-    """20 N at 100 m/s^2 loosens (towards about 9.5 N, README's level study).
+    """20 N at 100 m/s^2 loosens (to 13 N in 24 s, towards about 9.5 N: README's levels).
 
-    Thresholds lowered to WARN at -5 % and ERROR at -15 % (alarm threshold 17.0 N of the
-    20 N pre-load) so that the default run stays short; the slow test below uses the
-    defaults. The projected crossing at the first WARN must lie within 25 % of the time
-    that really remained until the recorded clamp force crossed 17.0 N.
+    Default thresholds: WARN at -10 % or when the trend reaches the alarm threshold within
+    60 s, ERROR at -30 % of the 20 N pre-load (14 N), about 21 s simulated. The projected
+    crossing at the first WARN must lie within 25 % of the time that really remained until
+    the recorded clamp force crossed 14 N.
     """
-    bench = VirtualBoltBench(ros_context, {'preload': 20.0, 'accel_amplitude': 100.0},
-                             {'reference': 20.0, 'warn_loss_pct': 5.0,
-                              'error_loss_pct': 15.0, 'diagnostics_rate': 5.0},
-                             record=True)
-    try:
-        assert bench.spin_until(lambda: bench.first(DiagnosticStatus.ERROR) is not None,
-                                240.0), f'no ERROR; levels {bench.levels()}'
-        t_stop = bench.sim_time() + 0.3
-        bench.spin_until(lambda: len(bench.raw) and bench.clamp_series()[0][-1] > t_stop, 10)
-        check_loosening(bench, 15.0, tolerance=0.25)
-    finally:
-        bench.close()
-
-
-@pytest.mark.slow
-def test_loosening_100_ms2_default_thresholds(ros_context):
-    """The same with the default thresholds: ERROR at -30 % (14 N), about 20 s simulated."""
     bench = VirtualBoltBench(ros_context, {'preload': 20.0, 'accel_amplitude': 100.0},
                              {'reference': 20.0, 'diagnostics_rate': 5.0}, record=True)
     try:
         assert bench.spin_until(lambda: bench.first(DiagnosticStatus.ERROR) is not None,
-                                600.0), f'no ERROR; levels {bench.levels()}'
+                                300.0), f'no ERROR; levels {bench.levels()}'
+        # The probe lags behind at rtf 0: slow the bolt down and let it catch up.
+        bench.sim.set_parameters([Parameter('real_time_factor', value=1.0)])
         t_stop = bench.sim_time() + 0.3
-        bench.spin_until(lambda: len(bench.raw) and bench.clamp_series()[0][-1] > t_stop, 10)
+        bench.spin_until(lambda: bench.last_raw_time() > t_stop, 60)
         check_loosening(bench, 30.0, tolerance=0.25)
     finally:
         bench.close()
