@@ -29,8 +29,9 @@ core are seconds since the first accepted stamp after the last restart (``origin
   ``error_loss_pct``; WARN when it reaches ``warn_loss_pct``, when the gain reaches
   ``tighten_warn_pct``, when a significant loosening trend (``b + trend_sigma s_b < 0``)
   projects the alarm threshold within ``horizon`` s, or when the window had bad input or a
-  gap longer than ``max_gap``; OK otherwise. STALE (checked at any time against the arrival
-  clock the caller passes) when no sample arrived for ``stale_timeout`` s, or none yet.
+  gap longer than ``max_gap``, or (checked at any time) when samples arrive but none was
+  accepted for ``stale_timeout`` s; OK otherwise. STALE (checked at any time against the
+  arrival clock the caller passes) when no sample arrived for ``stale_timeout`` s, or none yet.
 * **Bad input**, counted by reason and never used: non-finite values, stamps not after the
   newest accepted one (``backwards``, ``duplicate``), unset stamps (0 s 0 ns), and samples
   the caller marks as ``wrong_field`` (the watched component is exactly 0 while another one
@@ -229,6 +230,7 @@ class MonitorCore:
         self.restarts = 0
         self.gaps = 0
         self.last_arrival = None
+        self.last_accepted_arrival = None
         self.windows = deque(maxlen=HISTORY)
         self.reset()
 
@@ -304,11 +306,13 @@ class MonitorCore:
             self.restarts += 1
             replay = list(run)
             self.reset()
+            self.last_accepted_arrival = arrival
             verdict = None
             for s, v in replay:
                 verdict = self._accept(s, v) or verdict
             return verdict
         self._backwards_run = []
+        self.last_accepted_arrival = arrival
         return self._accept(stamp_ns, value)
 
     def _reject(self, reason):
@@ -483,8 +487,18 @@ class MonitorCore:
                            f'{s.stale_timeout:g} s)',
                            (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
                            self.last_stamp_ns or 0)
+        bad = sum(self.rejected.values())
+        good = self.last_accepted_arrival
+        if bad and (good is None or now - good > s.stale_timeout):
+            since = 'since start' if good is None else f'for {now - good:.1f} s'
+            counts = ', '.join(f'{n} {r}' for r, n in self.rejected.items() if n)
+            hint = ('; the clamp force is in another field: set component'
+                    if self.rejected['wrong_field'] else '')
+            return Verdict(WARN, f'input arrives but no sample accepted {since} (rejected so '
+                           f'far: {counts}){hint}',
+                           (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
+                           self.last_stamp_ns or 0)
         if self.verdict is None:
-            bad = sum(self.rejected.values())
             return Verdict(OK, f'collecting: first window not complete ({self.accepted} '
                            f'samples, {bad} rejected)',
                            (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),

@@ -232,3 +232,22 @@ def test_docs_hold_the_parameter_table_and_every_key():
     feed(core, ramp(20.0, 0.0, 1.001))
     for key, _ in core.status(0.0).values:
         assert f'`{key}`' in text, key
+
+
+def test_only_bad_input_is_a_warning_not_ok():
+    # Every sample in the wrong field (the source writes force.x, the monitor reads
+    # force.z): nothing accepted, so no window ever completes; the status says so.
+    core = MonitorCore(defaults(stale_timeout=2.0))
+    for i in range(50):
+        core.push(ns(i * 0.01), 0.0, 100.0 + i * 0.01, wrong_field=True)
+    st = core.status(100.5)
+    assert st.level == WARN and 'no sample accepted since start' in st.message
+    assert 'set component' in st.message
+    # Good samples, then 3 s of NaN only: WARN (input arrives, none accepted), not STALE.
+    core = MonitorCore(defaults(stale_timeout=2.0))
+    feed(core, ramp(20.0, 0.0, 1.001), arrival=100.0)
+    for i in range(300):
+        core.push(ns(1.01 + i * 0.01), math.nan, 100.0 + i * 0.01)
+    st = core.status(103.0)
+    assert st.level == WARN and 'no sample accepted for 3.0 s' in st.message
+    assert core.status(106.0).level == STALE
