@@ -179,8 +179,9 @@ class BoltMonitorNode(Node):
             f'bolt_monitor started: watching {self.watched_topic} ({s.component}), windows '
             f'{s.window:g} s, trend over {s.trend_windows} windows, reference '
             + (f'{s.reference:g} N' if s.reference > 0 else 'first settled window')
-            + f'; WARN at -{s.warn_loss_pct:g} % or +{s.tighten_warn_pct:g} % or alarm within '
-            f'{s.horizon:g} s, ERROR at -{s.error_loss_pct:g} %, STALE after '
+            + f'; WARN at -{s.warn_loss_pct:g} % or +{s.tighten_warn_pct:g} %'
+            + (f' or alarm within {s.horizon:g} s' if s.horizon > 0 else '')
+            + f', ERROR at -{s.error_loss_pct:g} %, STALE after '
             f'{s.stale_timeout:g} s')
 
     @property
