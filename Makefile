@@ -85,3 +85,12 @@ ci-studies: $(STAMP)
 	rm -rf results/ci
 	$(PY) -m bolt_vib_ros.study --preset table1 --out results/ci/table1 --check --progress lines $(ARGS)
 	$(PY) -m bolt_vib_ros.study --preset levels --out results/ci/levels --check --progress lines $(ARGS)
+# ---- loosening monitor (issue 11) ----
+.PHONY: run-monitored bench-monitor
+
+run-monitored: $(STAMP)
+	@echo "bolts and monitors on ROS_DOMAIN_ID=$(ROS_DOMAIN_ID), discovery $(ROS_AUTOMATIC_DISCOVERY_RANGE) (ARGS='--bolts bolt_1,bolt_2 --preloads 45,20' for more)"
+	$(PY) -m bolt_vib_ros.monitor_run $(ARGS)
+
+bench-monitor: $(STAMP)
+	$(PY) -m bolt_vib_ros.monitor_bench $(ARGS)
