@@ -41,7 +41,7 @@ from bolt_vib_ros.core.parameters import ParameterError
 from bolt_vib_ros.monitor_core import (
     COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, MONITOR_PARAMETERS, OK,
     MonitorCore, MonitorSettings)
-from bolt_vib_ros.sim_node import descriptor_for
+from bolt_vib_ros.node.parameter_bridge import descriptor_for
 
 #: Default node name.
 NODE_NAME = 'bolt_monitor'
