@@ -23,7 +23,6 @@ def test_real_time_factor_one(ros_context):
         v = values(status)
         assert abs(float(v['real_time_factor']) - 1.0) < 0.05, v['real_time_factor']
         assert abs(float(v['steps_per_second']) - 1.0e6) < 5.0e4
-        assert float(v['chunk_wall_max']) < 0.05
         assert 'behind real time' not in status.message
     finally:
         h.close()
@@ -37,7 +36,8 @@ def test_as_fast_as_possible_beats_real_time(ros_context):
         rate = _rate(h, 2.0)
         assert rate > 1.1, rate
         v = values(h.last_status())
-        assert float(v['chunk_wall_max']) < 0.05      # chunks stay short: the executor runs
+        # Chunks stay short (bounded in steps by the pacer: test_node_parts), so services
+        # still answer between chunks; wall-time figures belong to the bench, not here.
         assert v['real_time_factor_target'] == '0'
         # Services still answer between chunks.
         from std_srvs.srv import SetBool
@@ -56,6 +56,5 @@ def test_falling_behind_is_reported(ros_context):
         v = values(status)
         assert status.level == b'\x01' and 'behind real time' in status.message
         assert float(v['real_time_factor']) < 190.0
-        assert float(v['chunk_wall_max']) < 0.05
     finally:
         h.close()
