@@ -1,0 +1,222 @@
+"""MCAP files in the rosbag2 layout: the bolt's topics, live or from a core sample array.
+
+An MCAP file written here is what ``ros2 bag record -s mcap`` writes: profile ``ros2``, one
+``ros2msg`` schema per message type (the ``.msg`` text with its dependencies, as rosbag2
+concatenates them), CDR messages, and per message a log time (receive time) and a publish
+time, both in ns. ``ros2 bag info``, Foxglove and PlotJuggler open it.
+
+* :class:`McapRos2Writer`: the file (schemas, channels, messages), used by ``record`` with
+  the serialized messages exactly as they arrived from DDS.
+* :func:`write_samples`: a sample array of :func:`bolt_vib_ros.core.simulate` (rows in the
+  :data:`~bolt_vib_ros.core.layouts.SAMPLE` layout) as the node's ``clamp_force``,
+  ``bolt_twist`` and ``contact_forces`` messages, stamped in simulated time, so that an
+  offline run can be scrubbed through like a live one. The sample-to-message mapping is the
+  table :data:`SAMPLE_MESSAGES`.
+
+Schemas and the CDR of :func:`write_samples` come from ``rosbags`` (its ROS 2 Jazzy type
+store), the file container from ``mcap``; no rclpy is needed here.
+"""
+
+import os
+
+from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+
+from bolt_vib_ros.core.layouts import SAMPLE
+
+#: Message type of each topic the bolt publishes (relative names as the node uses them).
+TOPIC_TYPES = {
+    'clamp_force': 'geometry_msgs/msg/WrenchStamped',
+    'bolt_twist': 'sensor_msgs/msg/JointState',
+    'contact_forces': 'geometry_msgs/msg/Vector3Stamped',
+    'base_accel': 'geometry_msgs/msg/AccelStamped',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/clock': 'rosgraph_msgs/msg/Clock',
+}
+
+#: QoS the bolt's publishers offer (reliable, volatile, keep last 10), in rosbag2's
+#: ``offered_qos_profiles`` channel metadata form (Jazzy).
+OFFERED_QOS = ('- history: keep_last\n  depth: 10\n  reliability: reliable\n'
+               '  durability: volatile\n  deadline:\n    sec: 2147483647\n'
+               '    nsec: 4294967295\n  lifespan:\n    sec: 2147483647\n'
+               '    nsec: 4294967295\n  liveliness: automatic\n'
+               '  liveliness_lease_duration:\n    sec: 2147483647\n'
+               '    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n')
+
+_TYPESTORE = None
+
+
+def typestore():
+    """The rosbags ROS 2 Jazzy type store (loaded once)."""
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        from rosbags.typesys import Stores, get_typestore
+        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+    return _TYPESTORE
+
+
+def resolve(topic, namespace=''):
+    """Fully qualified name of a (relative or absolute) topic under ``namespace``."""
+    if topic.startswith('/'):
+        return topic
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return f'{ns}/{topic}'
+
+
+class McapRos2Writer:
+    """An MCAP file in the rosbag2 layout.
+
+    :param path: output file (created or overwritten).
+    :param compression: ``'zstd'`` (rosbag2's default for MCAP), ``'lz4'`` or ``'none'``.
+    :param chunk_size: bytes per chunk; each finished chunk is written to the file at once.
+    """
+
+    def __init__(self, path, compression='zstd', chunk_size=1024 * 1024):
+        self.path = os.fspath(path)
+        self._stream = open(self.path, 'wb')
+        kinds = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+                 'none': CompressionType.NONE}
+        self._writer = Writer(self._stream, chunk_size=chunk_size,
+                              compression=kinds[compression])
+        self._writer.start(profile=Profile.ROS2, library='bolt_vib_ros (mcap)')
+        self._schemas = {}
+        self._channels = {}
+        self._sequence = {}
+        #: Messages written per topic.
+        self.counts = {}
+        self.closed = False
+
+    def add_topic(self, topic, typename, offered_qos=OFFERED_QOS):
+        """Register ``topic`` (fully qualified) of ROS type ``typename`` (``pkg/msg/Name``)."""
+        if topic in self._channels:
+            return self._channels[topic]
+        schema = self._schemas.get(typename)
+        if schema is None:
+            text, _ = typestore().generate_msgdef(typename, ros_version=2)
+            schema = self._writer.register_schema(typename, SchemaEncoding.ROS2,
+                                                  text.encode())
+            self._schemas[typename] = schema
+        metadata = {'offered_qos_profiles': offered_qos} if offered_qos else {}
+        channel = self._writer.register_channel(topic, MessageEncoding.CDR, schema, metadata)
+        self._channels[topic] = channel
+        self._sequence[topic] = 0
+        self.counts[topic] = 0
+        return channel
+
+    def write_raw(self, topic, data, log_time, publish_time=None):
+        """Append one CDR-serialized message (``bytes``) of a registered topic.
+
+        :param log_time: receive time in ns.
+        :param publish_time: send time in ns (default ``log_time``).
+        """
+        self._sequence[topic] += 1
+        self._writer.add_message(self._channels[topic], log_time=int(log_time), data=data,
+                                 publish_time=int(log_time if publish_time is None
+                                                  else publish_time),
+                                 sequence=self._sequence[topic])
+        self.counts[topic] += 1
+
+    def close(self):
+        """Write the summary and close the file (idempotent)."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            self._writer.finish()
+        finally:
+            self._stream.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+# ---------------------------------------------------------------------- core samples
+
+def _stamp(ts, ns):
+    return ts.types['builtin_interfaces/msg/Time'](sec=int(ns // 1_000_000_000),
+                                                   nanosec=int(ns % 1_000_000_000))
+
+
+def _header(ts, ns, frame_id):
+    return ts.types['std_msgs/msg/Header'](stamp=_stamp(ts, ns), frame_id=frame_id)
+
+
+def _vector(ts, x=0.0, y=0.0, z=0.0):
+    return ts.types['geometry_msgs/msg/Vector3'](x=float(x), y=float(y), z=float(z))
+
+
+def _clamp_force(ts, header, row, params):
+    wrench = ts.types['geometry_msgs/msg/Wrench'](
+        force=_vector(ts, z=row[SAMPLE.clamp_force]), torque=_vector(ts))
+    return ts.types['geometry_msgs/msg/WrenchStamped'](header=header, wrench=wrench)
+
+
+def _bolt_twist(ts, header, row, params):
+    import numpy as np
+    return ts.types['sensor_msgs/msg/JointState'](
+        header=header, name=['bolt_twist'],
+        position=np.array([row[SAMPLE.x] / params.r_p]),
+        velocity=np.array([row[SAMPLE.x_dot] / params.r_p]),
+        effort=np.array([], dtype=np.float64))
+
+
+def _contact_forces(ts, header, row, params):
+    return ts.types['geometry_msgs/msg/Vector3Stamped'](
+        header=header, vector=_vector(ts, row[SAMPLE.thread_normal_force],
+                                      row[SAMPLE.head_normal_force],
+                                      row[SAMPLE.base_normal_force]))
+
+
+#: How one SAMPLE row becomes the node's messages (the same fields sim_node fills):
+#: topic, type, builder ``(typestore, header, row, params) -> message``, what it carries.
+SAMPLE_MESSAGES = (
+    ('clamp_force', 'geometry_msgs/msg/WrenchStamped', _clamp_force,
+     'wrench.force.z = clamp_force (N)'),
+    ('bolt_twist', 'sensor_msgs/msg/JointState', _bolt_twist,
+     "name ['bolt_twist'], position = x / r_p (rad), velocity = x_dot / r_p (rad/s)"),
+    ('contact_forces', 'geometry_msgs/msg/Vector3Stamped', _contact_forces,
+     'vector.x / y / z = thread / head / base normal force (N)'),
+)
+
+
+def write_samples(path, samples, params, namespace='', frame_id='bolt', start_ns=0,
+                  compression='zstd'):
+    """Write a core sample array as the node's topics into an MCAP file (rosbag2 layout).
+
+    :param path: output ``.mcap`` file.
+    :param samples: array ``(n, len(SAMPLE))``, rows in the SAMPLE layout (simulated time
+        in s in column ``t``, strictly increasing), e.g. ``simulate(..., sample_rate=1000)
+        .samples``.
+    :param params: the run's :class:`~bolt_vib_ros.core.BoltParameters` (``r_p`` for the
+        twist).
+    :param namespace: ROS namespace of the topics (``''``: ``/clamp_force``, ...).
+    :param frame_id: ``header.frame_id`` (the node's default ``'bolt'``).
+    :param start_ns: header stamp in ns of simulated time 0 (log and publish time too).
+    :returns: ``{topic: messages written}``.
+    :raises ValueError: if ``samples`` has the wrong shape or non-increasing times.
+    """
+    import numpy as np
+    samples = np.asarray(samples, dtype=np.float64)
+    if samples.ndim != 2 or samples.shape[1] < len(SAMPLE):
+        raise ValueError(f'samples must have shape (n, {len(SAMPLE)}) in the SAMPLE layout, '
+                         f'got {samples.shape}')
+    t = samples[:, SAMPLE.t]
+    if t.size > 1 and not np.all(np.diff(t) > 0.0):
+        raise ValueError('samples: simulated time (column t) must be strictly increasing')
+    ts = typestore()
+    with McapRos2Writer(path, compression=compression) as out:
+        topics = []
+        for topic, typename, build, _ in SAMPLE_MESSAGES:
+            name = resolve(topic, namespace)
+            out.add_topic(name, typename)
+            topics.append((name, typename, build))
+        for row in samples:
+            ns = int(start_ns) + int(round(row[SAMPLE.t] * 1e9))
+            header = _header(ts, ns, frame_id)
+            for name, typename, build in topics:
+                msg = build(ts, header, row, params)
+                out.write_raw(name, ts.serialize_cdr(msg, typename), ns, ns)
+        return dict(out.counts)
