@@ -1,0 +1,36 @@
+"""Min/max decimation of a time series per screen pixel (no ROS, no I/O).
+
+A plot ``width`` pixels wide cannot show more than one vertical stroke per pixel; keeping the
+smallest and the largest sample of each pixel column (in time order) draws the same picture as
+all samples and never drops an extreme, which thinning by a stride would.
+"""
+
+import numpy as np
+
+
+def minmax(t, y, t0, t1, bins):
+    """Decimate samples ``(t, y)`` in ``[t0, t1]`` to at most two per bin.
+
+    :param t: sample times, 1-D, ascending (any unit).
+    :param y: sample values, same shape as ``t``.
+    :param t0: start of the window (same unit as ``t``).
+    :param t1: end of the window (> ``t0``).
+    :param bins: number of equal-width time bins (the plot's width in pixels), >= 1.
+    :returns: ``(t_out, y_out)``, ascending in time: for every non-empty bin the sample with
+        the smallest and the one with the largest ``y`` (one if they coincide). A window with
+        at most ``2 * bins`` samples is returned whole.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    bins = max(int(bins), 1)
+    lo, hi = np.searchsorted(t, [t0, t1], side='left')[0], np.searchsorted(t, t1, 'right')
+    t, y = t[lo:hi], y[lo:hi]
+    if t.size <= 2 * bins or not t1 > t0:
+        return t, y
+    which = np.minimum(((t - t0) * (bins / (t1 - t0))).astype(np.int64), bins - 1)
+    order = np.lexsort((y, which))          # by bin, then by value within the bin
+    b = which[order]
+    first = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
+    last = np.r_[first[1:] - 1, b.size - 1]
+    keep = np.unique(np.concatenate((order[first], order[last])))
+    return t[keep], y[keep]

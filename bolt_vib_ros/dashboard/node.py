@@ -1,0 +1,289 @@
+"""ROS side of the dashboard: node ``bolt_dashboard``, its parameters, buffers and controls.
+
+The node subscribes to one bolt's ``clamp_force`` and ``bolt_twist`` (sensor-data QoS: best
+effort, so a slow page can never hold the bolt back) and to ``/diagnostics`` (the bolt's own
+status and every ``bolt_monitor`` status), keeps ``history`` s of samples, and offers
+:meth:`DashboardNode.snapshot` (decimated for a plot of a given width) and the controls
+(pause/resume and reset through the bolt's services, parameters through its SetParameters
+service) to the web server, which runs in another thread.
+"""
+
+import math
+import threading
+import time
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.srv import SetParameters
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from bolt_vib_ros.core.parameters import PARAMETERS, ParameterError, ParameterSpec
+from bolt_vib_ros.dashboard.decimate import minmax
+from bolt_vib_ros.sim_node import descriptor_for
+
+NODE_NAME = 'bolt_dashboard'
+
+#: The dashboard's parameters (one table: name, default, unit, description, range).
+DASHBOARD_PARAMETERS = (
+    ParameterSpec('namespace', '', '', 'namespace of the bolt\'s topics and node (\'\': none)',
+                  runtime=False, group='dashboard'),
+    ParameterSpec('bolt_node', 'bolt_sim', '', 'name of the bolt node (its services, '
+                  'parameters and /diagnostics status)', runtime=False, group='dashboard'),
+    ParameterSpec('port', 8080, '', 'TCP port of the web page (0: any free port, logged)',
+                  0, 65535, runtime=False, group='dashboard'),
+    ParameterSpec('bind_address', '127.0.0.1', '', 'address the web server listens on; '
+                  'loopback by default: anyone who reaches the page can pause the bolt and '
+                  'change its parameters', runtime=False, group='dashboard'),
+    ParameterSpec('window', 10.0, 's', 'simulated time shown in the plots', 0.1, 600.0,
+                  group='dashboard'),
+    ParameterSpec('history', 60.0, 's', 'simulated time of samples kept (the largest window)',
+                  1.0, 3600.0, runtime=False, group='dashboard'),
+    ParameterSpec('update_rate', 5.0, 'Hz', 'page updates per second', 0.5, 30.0,
+                  group='dashboard'),
+    ParameterSpec('stale_after', 3.0, 's', 'wall time without /diagnostics from the bolt '
+                  'after which its level shows STALE', 0.5, 60.0, group='dashboard'),
+)
+SPECS = {spec.name: spec for spec in DASHBOARD_PARAMETERS}
+
+#: Bolt parameters the page can set, in the bolt's own table (type from its default).
+CONTROLLED = ('preload', 'accel_amplitude', 'frequency', 'real_time_factor', 'excitation')
+
+#: Subscription QoS of the sample topics: sensor data (best effort), 0.5 s at 1 kHz.
+SENSOR_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
+                        reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
+DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+LEVEL_TEXT = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
+              DiagnosticStatus.ERROR: 'ERROR', DiagnosticStatus.STALE: 'STALE'}
+#: Keys of the bolt's status the page shows (the rest stays in /diagnostics).
+STATUS_KEYS = (
+    'simulated_time', 'clamp_force', 'twist', 'real_time_factor', 'real_time_factor_target',
+    'preload', 'accel_amplitude', 'frequency', 'excitation', 'paused', 'diverged',
+    'input_state', 'thread_mode', 'head_mode', 'base_contact',
+    'contact_fraction_thread', 'contact_fraction_head', 'contact_fraction_base',
+    'stick_fraction_thread', 'slip_fraction_thread', 'stick_fraction_head',
+    'slip_fraction_head', 'publish_rate', 'samples_published')
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class Series:
+    """Samples of one topic: header stamps (ns) and one value, newest ``history`` s kept."""
+
+    def __init__(self, history):
+        self.history_ns = int(history * 1e9)
+        self.stamps = np.zeros(0, dtype=np.int64)
+        self.values = np.zeros(0)
+        self._new_stamps = []
+        self._new_values = []
+        self.latest = None                   # (stamp ns, value)
+        self.received = 0
+
+    def add(self, stamp_ns, value):
+        """Called from the subscription (executor thread) under the node's lock."""
+        if self.latest is not None and stamp_ns <= self.latest[0]:
+            if stamp_ns < self.latest[0] - 1_000_000_000:
+                self.clear()                 # the bolt restarted: its clock began again
+            else:
+                return                       # duplicate or reordered: keep the stream sorted
+        self._new_stamps.append(stamp_ns)
+        self._new_values.append(value)
+        self.latest = (stamp_ns, value)
+        self.received += 1
+
+    def clear(self):
+        self.stamps = self.stamps[:0]
+        self.values = self.values[:0]
+        self._new_stamps.clear()
+        self._new_values.clear()
+        self.latest = None
+
+    def merge(self):
+        """Move the new samples into the arrays and drop those older than ``history``."""
+        if self._new_stamps:
+            self.stamps = np.concatenate((self.stamps, np.array(self._new_stamps, np.int64)))
+            self.values = np.concatenate((self.values, np.array(self._new_values)))
+            self._new_stamps.clear()
+            self._new_values.clear()
+        if self.stamps.size:
+            cut = np.searchsorted(self.stamps, self.stamps[-1] - self.history_ns)
+            if cut:
+                self.stamps = self.stamps[cut:]
+                self.values = self.values[cut:]
+
+
+class DashboardNode(Node):
+    """Node ``bolt_dashboard`` (see the module docstring and ``docs/dashboard.md``)."""
+
+    def __init__(self, node_name=NODE_NAME, **kwargs):
+        super().__init__(node_name, **kwargs)
+        for spec in DASHBOARD_PARAMETERS:
+            self.declare_parameter(spec.name, spec.default, descriptor_for(spec))
+        self.settings = {}
+        for spec in DASHBOARD_PARAMETERS:
+            value = self.get_parameter(spec.name).value
+            reason = spec.check(value)
+            if reason is not None:
+                raise ParameterError(reason)
+            self.settings[spec.name] = value
+        self.add_on_set_parameters_callback(self._on_set)
+        self._lock = threading.Lock()
+        ns = self.settings['namespace'].strip('/')
+        self.prefix = f'/{ns}' if ns else ''
+        bolt = f"{self.prefix}/{self.settings['bolt_node']}"
+        self.topics = {'clamp_force': f'{self.prefix}/clamp_force',
+                       'bolt_twist': f'{self.prefix}/bolt_twist'}
+        self.clamp = Series(self.settings['history'])
+        self.twist = Series(self.settings['history'])
+        self.status = None                   # the bolt's latest DiagnosticStatus as a dict
+        self.status_wall = None
+        self.status_count = 0
+        self.sim_offset_ns = None            # header stamp of simulated time 0
+        self.monitors = {}                   # name -> dict, wall time
+        self.create_subscription(WrenchStamped, self.topics['clamp_force'], self._on_clamp,
+                                 SENSOR_QOS)
+        self.create_subscription(JointState, self.topics['bolt_twist'], self._on_twist,
+                                 SENSOR_QOS)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                 DIAG_QOS)
+        self.bolt = bolt
+        self._pause = self.create_client(SetBool, f'{bolt}/pause')
+        self._reset = self.create_client(Trigger, f'{bolt}/reset')
+        self._set = self.create_client(SetParameters, f'{bolt}/set_parameters')
+
+    def _on_set(self, parameters):
+        for p in parameters:
+            spec = SPECS.get(p.name)
+            if spec is None:
+                continue
+            reason = spec.check(p.value)
+            if reason is not None:
+                return SetParametersResult(successful=False, reason=reason)
+        for p in parameters:
+            if p.name in SPECS:
+                self.settings[p.name] = p.value
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ subscriptions
+
+    def _on_clamp(self, msg):
+        with self._lock:
+            self.clamp.add(_ns(msg.header.stamp), msg.wrench.force.z)
+
+    def _on_twist(self, msg):
+        value = msg.position[0] if len(msg.position) else math.nan
+        with self._lock:
+            self.twist.add(_ns(msg.header.stamp), value)
+
+    def _on_diagnostics(self, msg):
+        now = time.monotonic()
+        with self._lock:
+            for st in msg.status:
+                entry = {'name': st.name, 'level': LEVEL_TEXT.get(st.level, str(st.level)),
+                         'message': st.message, 'hardware_id': st.hardware_id,
+                         'values': {kv.key: kv.value for kv in st.values}}
+                if st.name == self.settings['bolt_node']:
+                    entry['values'] = {k: v for k, v in entry['values'].items()
+                                       if k in STATUS_KEYS}
+                    self.status = entry
+                    self.status_wall = now
+                    self.status_count += 1
+                    try:
+                        t = float(entry['values'].get('simulated_time', 'nan'))
+                    except ValueError:
+                        t = math.nan
+                    if math.isfinite(t):
+                        self.sim_offset_ns = _ns(msg.header.stamp) - int(round(t * 1e9))
+                elif st.name.startswith('bolt_monitor'):
+                    self.monitors[st.name] = (entry, now)
+
+    # ------------------------------------------------------------------ page data
+
+    def snapshot(self, width):
+        """Everything the page shows, for plots ``width`` pixels wide (JSON-ready dict)."""
+        now = time.monotonic()
+        with self._lock:
+            self.clamp.merge()
+            self.twist.merge()
+            offset = self.sim_offset_ns
+            if offset is None and self.clamp.stamps.size:
+                offset = int(self.clamp.stamps[0])
+            status = dict(self.status) if self.status else None
+            age = None if self.status_wall is None else now - self.status_wall
+            monitors = [dict(e, age=round(now - w, 3)) for e, w in self.monitors.values()]
+            clamp_t, clamp_v = self.clamp.stamps, self.clamp.values
+            twist_t, twist_v = self.twist.stamps, self.twist.values
+            latest = self.clamp.latest
+            twist_latest = self.twist.latest
+            counts = {'clamp_force': self.clamp.received, 'bolt_twist': self.twist.received,
+                      'diagnostics': self.status_count}
+        window = self.settings['window']
+        stale = age is None or age > self.settings['stale_after']
+        if status is not None and stale:
+            status['level'] = 'STALE'
+        for m in monitors:
+            if m['age'] > self.settings['stale_after']:
+                m['level'] = 'STALE'
+        out = {'type': 'update', 'window': window, 'counts': counts, 'status': status,
+               'status_age': age, 'monitors': sorted(monitors, key=lambda m: m['name']),
+               'bolt': self.bolt, 'topics': self.topics}
+        if latest is not None and offset is not None:
+            end = (latest[0] - offset) * 1e-9
+            out['latest'] = {'stamp_ns': str(latest[0]), 't': end, 'clamp_force': latest[1],
+                             'twist': twist_latest[1] if twist_latest else None}
+            out['clamp'] = self._plot(clamp_t, clamp_v, offset, end, window, width)
+            out['twist'] = self._plot(twist_t, twist_v, offset, end, window, width)
+        return out
+
+    @staticmethod
+    def _plot(stamps, values, offset, end, window, width):
+        t = (stamps - offset) * 1e-9
+        td, yd = minmax(t, values, end - window, end, width)
+        return {'t': np.round(td, 6).tolist(), 'y': yd.tolist()}
+
+    # ------------------------------------------------------------------ controls
+
+    def pause(self, paused):
+        """Call the bolt's ``~/pause``; returns an rclpy Future or a reason (text)."""
+        return self._call(self._pause, SetBool.Request(data=bool(paused)))
+
+    def reset(self):
+        """Call the bolt's ``~/reset``."""
+        return self._call(self._reset, Trigger.Request())
+
+    def set_parameter(self, name, text):
+        """Ask the bolt to set ``name`` (one of :data:`CONTROLLED`) to ``text`` (page input).
+
+        :returns: an rclpy Future of the SetParameters response, or a reason (text) if the
+            value cannot even be sent (unknown name, not a number).
+        """
+        if name not in CONTROLLED:
+            return f'{name} cannot be set from the dashboard (only {", ".join(CONTROLLED)})'
+        kind = type(PARAMETERS[name].default)
+        if kind is float:
+            try:
+                value = float(str(text).strip())
+            except ValueError:
+                return f'{name}: {text!r} is not a number'
+        else:
+            value = str(text).strip()
+        request = SetParameters.Request(parameters=[Parameter(name, value=value)
+                                                    .to_parameter_msg()])
+        return self._call(self._set, request)
+
+    def _call(self, client, request):
+        if not client.service_is_ready():
+            return (f'service {client.srv_name} is not available (is the bolt running, '
+                    'namespace and bolt_node right?)')
+        return client.call_async(request)

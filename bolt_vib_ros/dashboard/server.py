@@ -1,0 +1,210 @@
+"""Web side of the dashboard: an aiohttp server (HTTP + WebSocket) in its own thread.
+
+``GET /`` serves the page, ``/static/`` its script, style sheet and uPlot (shipped with the
+package, nothing from a CDN), ``/ws`` is the WebSocket: the server pushes an ``update``
+message (:meth:`DashboardNode.snapshot`) ``update_rate`` times a second; the page sends
+``{"op": "view", "width": px}``, ``{"op": "pause", "value": bool}``, ``{"op": "reset"}`` and
+``{"op": "set", "name": ..., "value": ...}`` and gets ``{"type": "result", ...}`` back with
+the bolt's answer (its rejection reason when a parameter is refused).
+
+The asyncio loop runs in a daemon thread beside the rclpy executor; rclpy futures of the
+service calls are bridged into it with ``call_soon_threadsafe``.
+"""
+
+import asyncio
+import json
+import os
+import threading
+
+from aiohttp import WSMsgType, web
+
+STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'static')
+#: Seconds to wait for the bolt to answer a service call.
+CALL_TIMEOUT = 5.0
+#: Plot width (px) assumed until the page says.
+DEFAULT_WIDTH = 800
+
+
+class DashboardServer:
+    """The web server of one :class:`~bolt_vib_ros.dashboard.node.DashboardNode`.
+
+    :param node: the dashboard node (snapshot and controls).
+    :param host: bind address.
+    :param port: TCP port (0: any free port; :attr:`port` tells which after :meth:`start`).
+    """
+
+    def __init__(self, node, host, port):
+        self.node = node
+        self.host = host
+        self.port = port
+        self.loop = None
+        self._thread = None
+        self._runner = None
+        self._sockets = set()
+        self._started = threading.Event()
+        self._error = None
+        #: Messages the page sent that could not be understood (counted, logged once).
+        self.bad_requests = 0
+
+    @property
+    def url(self):
+        host = f'[{self.host}]' if ':' in self.host else self.host
+        return f'http://{host}:{self.port}/'
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def start(self, timeout=10.0):
+        """Start the thread and listen; raises ``OSError`` if the address cannot be bound."""
+        self._thread = threading.Thread(target=self._run, name='dashboard-http', daemon=True)
+        self._thread.start()
+        if not self._started.wait(timeout):
+            raise OSError(f'web server did not start within {timeout:g} s')
+        if self._error is not None:
+            raise self._error
+
+    def _run(self):
+        self.loop = asyncio.new_event_loop()
+        asyncio.set_event_loop(self.loop)
+        try:
+            self.loop.run_until_complete(self._listen())
+        except OSError as exc:
+            self._error = OSError(f'cannot listen on {self.host}:{self.port}: {exc.strerror}')
+            self._started.set()
+            self.loop.close()
+            return
+        self._started.set()
+        try:
+            self.loop.run_forever()
+        finally:
+            self.loop.run_until_complete(self._close())
+            self.loop.close()
+
+    async def _listen(self):
+        app = web.Application()
+        app.router.add_get('/', self._index)
+        app.router.add_get('/ws', self._websocket)
+        app.router.add_static('/static/', STATIC, show_index=False)
+        self._runner = web.AppRunner(app, handle_signals=False, access_log=None)
+        await self._runner.setup()
+        site = web.TCPSite(self._runner, self.host, self.port, shutdown_timeout=1.0)
+        await site.start()
+        server = site._server
+        if server is not None and server.sockets:
+            self.port = server.sockets[0].getsockname()[1]
+
+    async def _close(self):
+        for ws in list(self._sockets):
+            await ws.close(code=1001, message=b'dashboard shutting down')
+        if self._runner is not None:
+            await self._runner.cleanup()
+
+    def stop(self, timeout=3.0):
+        """Close the connections and the server, join the thread."""
+        if self.loop is not None and self._thread is not None and self._thread.is_alive():
+            self.loop.call_soon_threadsafe(self.loop.stop)
+            self._thread.join(timeout)
+
+    # ------------------------------------------------------------------ handlers
+
+    async def _index(self, request):
+        return web.FileResponse(os.path.join(STATIC, 'index.html'))
+
+    async def _websocket(self, request):
+        ws = web.WebSocketResponse(heartbeat=10.0)
+        await ws.prepare(request)
+        self._sockets.add(ws)
+        view = {'width': DEFAULT_WIDTH}
+        pusher = asyncio.ensure_future(self._push(ws, view))
+        try:
+            async for msg in ws:
+                if msg.type == WSMsgType.TEXT:
+                    await self._on_request(ws, view, msg.data)
+                elif msg.type == WSMsgType.ERROR:
+                    break
+        finally:
+            pusher.cancel()
+            self._sockets.discard(ws)
+        return ws
+
+    async def _push(self, ws, view):
+        while not ws.closed:
+            data = await self.loop.run_in_executor(None, self.node.snapshot, view['width'])
+            try:
+                text = json.dumps(data, allow_nan=False)
+            except ValueError:
+                text = json.dumps(_clean(data))
+            try:
+                await ws.send_str(text)
+            except ConnectionResetError:
+                return
+            await asyncio.sleep(1.0 / self.node.settings['update_rate'])
+
+    async def _on_request(self, ws, view, text):
+        try:
+            req = json.loads(text)
+            op = req['op']
+        except (ValueError, KeyError, TypeError):
+            self._bad(f'not a request: {text[:80]!r}')
+            return
+        if op == 'view':
+            try:
+                view['width'] = min(max(int(req.get('width', DEFAULT_WIDTH)), 50), 4000)
+            except (TypeError, ValueError):
+                self._bad(f'bad view width {req.get("width")!r}')
+            return
+        if op == 'pause':
+            result = await self._answer(self.node.pause(bool(req.get('value'))))
+        elif op == 'reset':
+            result = await self._answer(self.node.reset())
+        elif op == 'set':
+            name = str(req.get('name', ''))
+            answer = await self._answer(self.node.set_parameter(name, req.get('value', '')))
+            result = answer
+            result['name'] = name
+        else:
+            self._bad(f'unknown op {op!r}')
+            return
+        result.update(type='result', op=op)
+        if not ws.closed:
+            await ws.send_str(json.dumps(result))
+
+    def _bad(self, what):
+        self.bad_requests += 1
+        if self.bad_requests == 1:
+            self.node.get_logger().warning(f'page sent {what} (ignored; later ones counted '
+                                           'only)')
+
+    async def _answer(self, future):
+        """``{'ok': bool, 'message': text}`` of a service call (or of a refusal text)."""
+        if isinstance(future, str):
+            return {'ok': False, 'message': future}
+        done = self.loop.create_future()
+
+        def on_done(f):
+            self.loop.call_soon_threadsafe(lambda: done.done() or done.set_result(f))
+        future.add_done_callback(on_done)
+        try:
+            f = await asyncio.wait_for(done, CALL_TIMEOUT)
+        except asyncio.TimeoutError:
+            future.cancel()
+            return {'ok': False, 'message': f'no answer from {self.node.bolt} within '
+                                            f'{CALL_TIMEOUT:g} s'}
+        response = f.result()
+        if response is None:
+            return {'ok': False, 'message': f'call to {self.node.bolt} failed'}
+        if hasattr(response, 'results'):            # SetParameters
+            r = response.results[0]
+            return {'ok': bool(r.successful),
+                    'message': 'set' if r.successful else (r.reason or 'rejected')}
+        return {'ok': bool(response.success), 'message': response.message}
+
+
+def _clean(obj):
+    """Replace NaN / Inf (not valid JSON) with ``None``."""
+    if isinstance(obj, float):
+        return obj if obj == obj and abs(obj) != float('inf') else None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
