@@ -1,0 +1,260 @@
+"""The dashboard: min/max decimation, and the page in a real headless Chromium.
+
+The browser test runs sim_node and the dashboard as processes (``python -m``) on the test's
+domain, reads what the node publishes with its own sensor-data QoS subscriber, and checks
+what the page shows through its stable element ids. The screenshot is saved as
+``out/test-artifacts/dashboard.png``.
+"""
+
+import os
+import re
+import shutil
+import signal
+import tempfile
+import threading
+
+import numpy as np
+import pytest
+
+from test_record import REPO, start, stop
+
+CHROMIUM = '/usr/bin/chromium'
+CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
+                 '--no-first-run', '--disable-background-networking',
+                 '--disable-component-update', '--disable-sync']
+
+
+# ---------------------------------------------------------------------- decimation
+
+def _brute_force(t, y, t0, t1, bins):
+    """Per-bin min and max by a plain loop (the reference)."""
+    out = []
+    for b in range(bins):
+        lo, hi = t0 + (t1 - t0) * b / bins, t0 + (t1 - t0) * (b + 1) / bins
+        m = (t >= lo) & ((t < hi) if b < bins - 1 else (t <= hi))
+        if m.any():
+            out.append((y[m].min(), y[m].max()))
+    return out
+
+
+def test_minmax_keeps_every_extreme():
+    from bolt_vib_ros.dashboard.decimate import minmax
+    rng = np.random.default_rng(3)
+    t = np.sort(rng.uniform(0.0, 10.0, 20000))
+    y = np.sin(40 * t) + 0.1 * rng.standard_normal(t.size)
+    y[[17, 5000, 12345]] = [9.0, -7.0, 5.5]          # single-sample spikes
+    td, yd = minmax(t, y, 0.0, 10.0, 300)
+    assert td.size <= 600 and np.all(np.diff(td) > 0)
+    assert {9.0, -7.0, 5.5} <= set(yd.tolist())
+    ref = _brute_force(t, y, 0.0, 10.0, 300)
+    which = np.minimum((td / 10.0 * 300).astype(int), 299)
+    got = [(yd[which == b].min(), yd[which == b].max()) for b in np.unique(which)]
+    assert got == ref
+    # The output samples are samples of the input (same time, same value).
+    idx = np.searchsorted(t, td)
+    assert np.array_equal(t[idx], td) and np.array_equal(y[idx], yd)
+
+
+def test_minmax_window_and_short_input():
+    from bolt_vib_ros.dashboard.decimate import minmax
+    t = np.arange(100) * 0.1
+    td, yd = minmax(t, t * 2, 2.0, 5.0, 400)
+    assert np.allclose(td, t[(t >= 2.0) & (t <= 5.0)]) and np.allclose(yd, td * 2)
+    td, yd = minmax(t[:0], t[:0], 0.0, 1.0, 10)
+    assert td.size == 0 and yd.size == 0
+
+
+# ---------------------------------------------------------------------- the page
+
+def _chromium():
+    if not os.path.exists(CHROMIUM):
+        pytest.fail(f'{CHROMIUM} missing: apt-get install chromium (.ci/run does)')
+    from playwright.sync_api import sync_playwright
+    return sync_playwright
+
+
+class Probe:
+    """The test's own sensor-QoS subscriber of clamp_force, spun in a thread."""
+
+    def __init__(self, context):
+        import rclpy
+        from geometry_msgs.msg import WrenchStamped
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import qos_profile_sensor_data
+        self.node = rclpy.create_node('dashboard_probe', context=context)
+        self.samples = {}
+        self.lock = threading.Lock()
+        self.node.create_subscription(WrenchStamped, 'clamp_force', self._on,
+                                      qos_profile_sensor_data)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _on(self, msg):
+        with self.lock:
+            self.samples[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = \
+                msg.wrench.force.z
+
+    def _spin(self):
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def value_at(self, stamp_ns):
+        """The published clamp force with this stamp (or the nearest one received)."""
+        with self.lock:
+            if stamp_ns in self.samples:
+                return self.samples[stamp_ns]
+            keys = np.array(sorted(self.samples))
+        return self.samples[int(keys[np.argmin(np.abs(keys - stamp_ns))])]
+
+    def publisher(self, msg_type, topic):
+        from rclpy.qos import QoSProfile
+        return self.node.create_publisher(msg_type, topic, QoSProfile(depth=10))
+
+    def close(self):
+        self._stop.set()
+        self.thread.join(2.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def _page_value(page):
+    """``(clamp force as shown, its stamp in ns)``."""
+    text = page.text_content('#clamp-force')
+    return float(text), int(page.get_attribute('#clamp-force', 'data-stamp-ns'))
+
+
+def test_dashboard_in_chromium(ros_context, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    sync_playwright = _chromium()
+    sim = start(['bolt_vib_ros.sim_node'], tmp_path / 'sim.log', 'bolt_sim started')
+    dash = start(['bolt_vib_ros.dashboard', '--ros-args', '-p', 'port:=0'],
+                 tmp_path / 'dash.log', 'dashboard of')
+    url = re.search(r'at (http://\S+)', (tmp_path / 'dash.log').read_text()).group(1)
+    assert url.startswith('http://127.0.0.1:')
+    probe = Probe(ros_context)
+    errors = []
+    profile = tempfile.mkdtemp(prefix='chromium-')
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch_persistent_context(
+                profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
+                viewport={'width': 1100, 'height': 1000})
+            page = browser.new_page()
+            page.on('console', lambda m: m.type == 'error' and errors.append(m.text))
+            page.on('pageerror', lambda e: errors.append(str(e)))
+            page.goto(url)
+            # 1. Within a few seconds the page shows what the node publishes.
+            page.wait_for_function(
+                "document.getElementById('clamp-force').dataset.stampNs !== ''", timeout=15000)
+            shown, stamp = _page_value(page)
+            published = probe.value_at(stamp)
+            print(f'page {shown:.3f} N at stamp {stamp}, published {published:.6f} N')
+            assert abs(shown - published) < 0.5
+            page.wait_for_function("document.getElementById('rtf').textContent !== '-'",
+                                   timeout=10000)
+            assert page.text_content('#level') in ('OK', 'WARN')
+            float(page.text_content('#rtf'))
+            assert page.text_content('#preload') == '20'
+            # 2. It changes over time (new stamps, new values: the joint tightens).
+            page.wait_for_function(
+                f"Number(document.getElementById('clamp-force').dataset.stampNs) > {stamp}"
+                " + 500000000", timeout=10000)
+            later, _ = _page_value(page)
+            assert later != shown
+            # 3. Pause stops it.
+            page.click('#pause')
+            page.wait_for_function(
+                "document.getElementById('control-result').textContent === 'pause: paused'",
+                timeout=10000)
+            page.wait_for_function(
+                "document.getElementById('run-state').textContent === 'paused'", timeout=10000)
+            frozen = _page_value(page)
+            n = int(page.text_content('#received'))
+            # Nothing new while paused (1.5 s of wall time: 1500 samples at real time).
+            page.wait_for_timeout(1500)
+            assert _page_value(page) == frozen, 'clamp force changed while paused'
+            assert int(page.text_content('#received')) == n
+            # 4. Let it climb, then reset: back near the pre-load.
+            page.click('#resume')
+            page.wait_for_function(
+                "Number(document.getElementById('clamp-force').textContent) > 21.2",
+                timeout=30000)
+            high, _ = _page_value(page)
+            page.click('#reset')
+            page.wait_for_function(
+                "document.getElementById('control-result').textContent.startsWith("
+                "'reset: restarted')", timeout=10000)
+            page.wait_for_function(
+                "Number(document.getElementById('clamp-force').textContent) < 20.6",
+                timeout=10000)
+            after, stamp = _page_value(page)
+            print(f'before reset {high:.3f} N, after {after:.3f} N')
+            assert abs(after - 20.0) < 0.6 and abs(after - probe.value_at(stamp)) < 0.5
+            # 5. An invalid preload shows the node's own reason.
+            page.fill('#param-preload', '-5')
+            page.click('#set-preload')
+            page.wait_for_function(
+                "document.getElementById('param-result').textContent.startsWith('preload:')",
+                timeout=10000)
+            shown_reason = page.text_content('#param-result')
+            client = probe.node.create_client(SetParameters, '/bolt_sim/set_parameters')
+            assert client.wait_for_service(timeout_sec=5.0)
+            req = SetParameters.Request(parameters=[
+                Parameter('preload', value=-5.0).to_parameter_msg()])
+            reply = client.call(req, timeout_sec=5.0)
+            node_reason = reply.results[0].reason
+            print(f'page: {shown_reason!r}; node: {node_reason!r}')
+            assert not reply.results[0].successful
+            assert shown_reason == f'preload: {node_reason}'
+            assert 'bad' in page.get_attribute('#param-result', 'class')
+            # 6. A loosening monitor's verdict appears.
+            pub = probe.publisher(DiagnosticArray, '/diagnostics')
+            verdict = 'loosening: -12.5 % in 40 s, alarm in 3 min'
+            msg = DiagnosticArray(status=[DiagnosticStatus(
+                level=DiagnosticStatus.WARN, name='bolt_monitor: /clamp_force',
+                hardware_id='/clamp_force', message=verdict,
+                values=[KeyValue(key='change_percent', value='-12.5')])])
+            assert _publish_until_seen(page, pub, msg)
+            assert verdict in page.text_content('#monitor-list')
+            assert 'WARN' in page.text_content('#monitor-list')
+            # A valid change goes through, too.
+            page.fill('#param-preload', '25')
+            page.click('#set-preload')
+            page.wait_for_function(
+                "document.getElementById('param-result').textContent === 'preload: set'",
+                timeout=10000)
+            page.wait_for_function("document.getElementById('preload').textContent === '25'",
+                                   timeout=10000)
+            artifacts = os.path.join(REPO, 'out', 'test-artifacts')
+            os.makedirs(artifacts, exist_ok=True)
+            page.screenshot(path=os.path.join(artifacts, 'dashboard.png'))
+            browser.close()
+    finally:
+        probe.close()
+        dash_code, _ = stop(dash, signal.SIGTERM)
+        sim_code, _ = stop(sim)
+        shutil.rmtree(profile, ignore_errors=True)
+    assert errors == [], errors
+    log = (tmp_path / 'dash.log').read_text()
+    assert dash_code == 0 and 'Traceback' not in log, log
+    assert sim_code == 0
+
+
+def _publish_until_seen(page, pub, msg, tries=50):
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+    """Publish the monitor status every 0.2 s until the page shows it (True if it did)."""
+    for _ in range(tries):
+        pub.publish(msg)
+        try:
+            page.wait_for_function(
+                "document.getElementById('monitor-list').textContent.includes('loosening')",
+                timeout=200)
+            return True
+        except PlaywrightTimeout:
+            pass
+    return False
