@@ -65,3 +65,13 @@ colcon: $(STAMP)
 
 clean:
 	rm -rf build install log .pytest_cache .numba_cache results
+
+# ---- dashboard (issue 12): the bolt and its live dashboard together
+DASHBOARD_PORT ?= 8080
+.PHONY: dashboard
+dashboard: $(STAMP)
+	@echo "sim_node + dashboard on ROS_DOMAIN_ID=$(ROS_DOMAIN_ID): open http://127.0.0.1:$(DASHBOARD_PORT)/ (Ctrl-C stops both)"
+	@$(PY) -m bolt_vib_ros.sim_node --ros-args --params-file $(PARAMS) & SIM=$$!; \
+	$(PY) -m bolt_vib_ros.dashboard --ros-args -p port:=$(DASHBOARD_PORT) $(ARGS); CODE=$$?; \
+	for i in $$(seq 30); do kill -0 $$SIM 2>/dev/null || break; sleep 0.1; done; \
+	kill -INT $$SIM 2>/dev/null; wait $$SIM; exit $$CODE
