@@ -258,3 +258,21 @@ def _publish_until_seen(page, pub, msg, tries=50):
         except PlaywrightTimeout:
             pass
     return False
+
+
+@pytest.mark.parametrize('frame_id', ['', 'b', 'bolt', 'a_longer_frame'])
+def test_parse_sample_reads_what_rclpy_serializes(frame_id):
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from bolt_vib_ros.dashboard.node import parse_sample
+    m = WrenchStamped()
+    m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id = 12, 345, frame_id
+    m.wrench.force.x, m.wrench.force.z, m.wrench.torque.z = 3.0, 21.5, -1.0
+    assert parse_sample(serialize_message(m), 'clamp_force') == (12_000_000_345, 21.5)
+    j = JointState()
+    j.header.stamp.sec, j.header.frame_id = 7, frame_id
+    j.name, j.position, j.velocity = ['bolt_twist', 'xyz'], [-0.42, 1.0], [3.0, 1.0]
+    assert parse_sample(serialize_message(j), 'bolt_twist') == (7_000_000_000, -0.42)
+    stamp, value = parse_sample(serialize_message(JointState()), 'bolt_twist')
+    assert stamp == 0 and np.isnan(value)

@@ -39,6 +39,12 @@ def main(args=None):
     except OSError as exc:
         log.fatal(str(exc))
         code = 2
+    except Exception:
+        # SIGINT / SIGTERM shut the context down from rclpy's signal handler beside the
+        # Python thread (see sim_node.main): an rclpy call in flight then fails with
+        # RCLError. That is the shutdown; anything raised while the context is valid is not.
+        if rclpy.ok():
+            raise
     finally:
         if server is not None:
             server.stop()

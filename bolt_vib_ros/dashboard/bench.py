@@ -180,6 +180,9 @@ def main(argv=None):
     finally:
         probe.close()
         codes = [_stop(p) for p in (dash, sim) if p is not None]
+        for name, code in zip(('dash.log', 'sim.log'), codes):
+            if code != 0:
+                print(f'{name} (exit {code}):\n' + open(os.path.join(tmp, name)).read()[-3000:])
         shutil.rmtree(tmp, ignore_errors=True)
     load1 = os.getloadavg()
     print(f'bolt_vib_ros dashboard bench: {opts.seconds:g} s per phase, sim_node at '

@@ -9,12 +9,14 @@ service) to the web server, which runs in another thread.
 """
 
 import math
+import struct
 import threading
 import time
 
 import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
@@ -76,6 +78,55 @@ STATUS_KEYS = (
 
 def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+_U32 = struct.Struct('<I')
+_HEADER = struct.Struct('<iII')          # stamp.sec, stamp.nanosec, len(frame_id) + 1
+_F64 = struct.Struct('<d')
+
+
+def _align(off, n):
+    return (off + n - 1) // n * n
+
+
+def parse_sample(data, kind):
+    """Stamp (ns) and value of one serialized ``clamp_force`` or ``bolt_twist`` message.
+
+    Read straight from little-endian CDR (XCDR1: doubles 8-aligned, XCDR2: 4-aligned), which
+    is about ten times cheaper than building the Python message: ``force.z`` of a
+    WrenchStamped (``kind='clamp_force'``) or ``position[0]`` of a JointState
+    (``kind='bolt_twist'``, NaN if empty). Any other encoding goes through
+    ``rclpy.serialization.deserialize_message``.
+    """
+    enc = data[:4]
+    align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
+    if align:
+        body = memoryview(data)[4:]
+        try:
+            sec, nanosec, n = _HEADER.unpack_from(body, 0)
+            off = 12 + n
+            stamp = sec * 1_000_000_000 + nanosec
+            if kind == 'clamp_force':
+                return stamp, _F64.unpack_from(body, _align(off, align) + 16)[0]
+            off = _align(off, 4)
+            (names,) = _U32.unpack_from(body, off)
+            off += 4
+            for _ in range(names):
+                off = _align(off, 4)
+                (n,) = _U32.unpack_from(body, off)
+                off += 4 + n
+            off = _align(off, 4)
+            (count,) = _U32.unpack_from(body, off)
+            if count == 0:
+                return stamp, math.nan
+            return stamp, _F64.unpack_from(body, _align(off + 4, align))[0]
+        except struct.error:
+            pass
+    if kind == 'clamp_force':
+        msg = deserialize_message(bytes(data), WrenchStamped)
+        return _ns(msg.header.stamp), msg.wrench.force.z
+    msg = deserialize_message(bytes(data), JointState)
+    return _ns(msg.header.stamp), msg.position[0] if len(msg.position) else math.nan
 
 
 class Series:
@@ -152,9 +203,9 @@ class DashboardNode(Node):
         self.sim_offset_ns = None            # header stamp of simulated time 0
         self.monitors = {}                   # name -> dict, wall time
         self.create_subscription(WrenchStamped, self.topics['clamp_force'], self._on_clamp,
-                                 SENSOR_QOS)
+                                 SENSOR_QOS, raw=True)
         self.create_subscription(JointState, self.topics['bolt_twist'], self._on_twist,
-                                 SENSOR_QOS)
+                                 SENSOR_QOS, raw=True)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  DIAG_QOS)
         self.bolt = bolt
@@ -177,14 +228,15 @@ class DashboardNode(Node):
 
     # ------------------------------------------------------------------ subscriptions
 
-    def _on_clamp(self, msg):
+    def _on_clamp(self, data):
+        stamp, value = parse_sample(data, 'clamp_force')
         with self._lock:
-            self.clamp.add(_ns(msg.header.stamp), msg.wrench.force.z)
+            self.clamp.add(stamp, value)
 
-    def _on_twist(self, msg):
-        value = msg.position[0] if len(msg.position) else math.nan
+    def _on_twist(self, data):
+        stamp, value = parse_sample(data, 'bolt_twist')
         with self._lock:
-            self.twist.add(_ns(msg.header.stamp), value)
+            self.twist.add(stamp, value)
 
     def _on_diagnostics(self, msg):
         now = time.monotonic()

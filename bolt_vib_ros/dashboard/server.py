@@ -110,7 +110,7 @@ class DashboardServer:
         return web.FileResponse(os.path.join(STATIC, 'index.html'))
 
     async def _websocket(self, request):
-        ws = web.WebSocketResponse(heartbeat=10.0)
+        ws = web.WebSocketResponse(heartbeat=10.0, compress=False)
         await ws.prepare(request)
         self._sockets.add(ws)
         view = {'width': DEFAULT_WIDTH}
