@@ -12,6 +12,7 @@ import shutil
 import signal
 import tempfile
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -80,12 +81,13 @@ class Probe:
         import rclpy
         from geometry_msgs.msg import WrenchStamped
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import qos_profile_sensor_data
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
         self.node = rclpy.create_node('dashboard_probe', context=context)
         self.samples = {}
         self.lock = threading.Lock()
         self.node.create_subscription(WrenchStamped, 'clamp_force', self._on,
-                                      qos_profile_sensor_data)
+                                      QoSProfile(depth=1000,
+                                                 reliability=ReliabilityPolicy.BEST_EFFORT))
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()
@@ -101,13 +103,34 @@ class Probe:
         while not self._stop.is_set():
             self.executor.spin_once(timeout_sec=0.05)
 
-    def value_at(self, stamp_ns):
-        """The published clamp force with this stamp (or the nearest one received)."""
-        with self.lock:
-            if stamp_ns in self.samples:
-                return self.samples[stamp_ns]
-            keys = np.array(sorted(self.samples))
-        return self.samples[int(keys[np.argmin(np.abs(keys - stamp_ns))])]
+    def value_at(self, stamp_ns, timeout=5.0):
+        """The published clamp force with this stamp (or the nearest one received).
+
+        Waits (bounded) until the probe has received samples up to ``stamp_ns``.
+        """
+        deadline = time.monotonic() + timeout
+        while True:
+            with self.lock:
+                if stamp_ns in self.samples:
+                    return self.samples[stamp_ns]
+                keys = np.array(sorted(self.samples), dtype=np.int64)
+            if (keys.size and keys[-1] >= stamp_ns) or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+        assert keys.size, 'the test subscriber received no clamp_force'
+        nearest = int(keys[np.argmin(np.abs(keys - stamp_ns))])
+        assert abs(nearest - stamp_ns) <= 5_000_000, 'no published sample within 5 ms'
+        return self.samples[nearest]
+
+    def first_stamp(self, count=50, timeout=20.0):
+        """Stamp of the first sample received, once ``count`` have arrived."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self.lock:
+                if len(self.samples) >= count:
+                    return min(self.samples)
+            time.sleep(0.05)
+        pytest.fail('the test subscriber received no clamp_force')
 
     def publisher(self, msg_type, topic):
         from rclpy.qos import QoSProfile
@@ -149,8 +172,10 @@ def test_dashboard_in_chromium(ros_context, tmp_path):
             page.on('pageerror', lambda e: errors.append(str(e)))
             page.goto(url)
             # 1. Within a few seconds the page shows what the node publishes.
+            first = probe.first_stamp()
             page.wait_for_function(
-                "document.getElementById('clamp-force').dataset.stampNs !== ''", timeout=15000)
+                "Number(document.getElementById('clamp-force').dataset.stampNs || 0) > "
+                f'{first}', timeout=15000)
             shown, stamp = _page_value(page)
             published = probe.value_at(stamp)
             print(f'page {shown:.3f} N at stamp {stamp}, published {published:.6f} N')
