@@ -143,6 +143,14 @@ def _line(name, f):
             f'CPU cores: {cpu}')
 
 
+def _shrink(path, colors=64):
+    """Re-save a screenshot as a palette PNG (a third of the size; pillow via matplotlib)."""
+    from PIL import Image
+    with Image.open(path) as im:
+        small = im.convert('RGB').quantize(colors=colors)
+    small.save(path, optimize=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.dashboard --bench',
                                      description=__doc__.split('\n')[0])
@@ -176,6 +184,7 @@ def main(argv=None):
             shown = measure(probe, opts.seconds, {'node': sim.pid, 'dashboard': dash.pid})
             if opts.screenshot:
                 page.screenshot(path=opts.screenshot)
+                _shrink(opts.screenshot)
             browser.close()
     finally:
         probe.close()
