@@ -116,7 +116,7 @@ def test_record_10_s_of_the_node(sim_node, tmp_path):
     assert set(topics) == {'/clamp_force', '/bolt_twist', '/contact_forces', '/diagnostics'}
     clamp = topics['/clamp_force']
     print(f'record printed: {printed.strip()}')
-    print(f'file: ' + ', '.join(f'{t} {len(r)}' for t, r in topics.items()))
+    print('file: ' + ', '.join(f'{t} {len(r)}' for t, r in topics.items()))
     stamps = check_complete(clamp, 'clamp_force')
     # Against the node's own count: between two of its statuses it published
     # samples_published(2) - samples_published(1) samples, all stamped in (stamp 1, stamp 2].
