@@ -301,3 +301,25 @@ def test_parse_sample_reads_what_rclpy_serializes(frame_id):
     assert parse_sample(serialize_message(j), 'bolt_twist') == (7_000_000_000, -0.42)
     stamp, value = parse_sample(serialize_message(JointState()), 'bolt_twist')
     assert stamp == 0 and np.isnan(value)
+
+
+def test_dashboard_refuses_bad_parameters_and_a_busy_port():
+    import socket
+    import subprocess
+    import sys
+    from test_record import env
+    busy = socket.socket()
+    busy.bind(('127.0.0.1', 0))
+    busy.listen()
+    try:
+        for args, reason in (
+                (['-p', 'port:=70000'], 'port = 70000 is outside the allowed range [0, 65535]'),
+                (['-p', 'window:=0.0'], 'Parameter window out of range Min: 0.1'),
+                (['-p', f'port:={busy.getsockname()[1]}'], 'address already in use')):
+            proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.dashboard',
+                                   '--ros-args'] + args, cwd=REPO, env=env(),
+                                  capture_output=True, text=True, timeout=60)
+            assert proc.returncode == 2, proc.stderr
+            assert reason in proc.stderr and 'Traceback' not in proc.stderr, proc.stderr
+    finally:
+        busy.close()
