@@ -24,6 +24,10 @@ stop once settled unless ``--no-early-stop``. Output folder:
 ``study.json``
     the command, every base parameter value, the sweeps and distributions, the
     Dask workers' start costs and the throughput.
+``mcap/<case id>.mcap`` (``--mcap HZ``)
+    the run at ``dt`` as the node's topics (clamp_force, bolt_twist, contact_forces),
+    sampled at HZ of simulated time and stamped in simulated time, in the rosbag2 MCAP
+    layout: scrub through it in Foxglove like a live run (docs/recording.md).
 ``clamp_force.png``, ``steady_vs_<name>.png`` (one swept parameter),
 ``histogram.png`` and ``montecarlo.md`` (Monte Carlo), ``comparison.md``
 (rows at Table 1's 750 m/s^2 and 500 Hz).
@@ -119,6 +123,9 @@ def build_parser():
                      help='s between plain progress lines (default 30)')
     how.add_argument('--quiet', action='store_true', help='no progress output')
     how.add_argument('--no-plot', action='store_true', help='do not write the figures')
+    how.add_argument('--mcap', type=float, default=0.0, metavar='HZ',
+                     help='also write each case\'s run at dt as mcap/<id>.mcap: the node\'s '
+                          'topics sampled at HZ of simulated time (0: none, the default)')
     how.add_argument('--check', action='store_true',
                      help='exit 1 unless the results pass the preset\'s check against the '
                           'paper (table1: 10 of 12 rows within 0.2 N, misses only at 12 and '
@@ -225,6 +232,8 @@ def main(argv=None):
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    if not 0.0 <= args.mcap < float('inf'):
+        _fail(f'--mcap must be a sample rate in Hz >= 0 (0: no MCAP files), got {args.mcap}')
     saved_argv = argv
     if args.resume:
         args, saved_argv = _resume_args(argv, args, parser)
@@ -271,7 +280,8 @@ def main(argv=None):
         res = study_run.execute(cases, out, args.converged_tol, param_names,
                                 scheduler=args.scheduler, workers=args.workers,
                                 in_process=args.in_process, progress_mode=progress,
-                                progress_interval=args.progress_interval)
+                                progress_interval=args.progress_interval,
+                                mcap_rate=args.mcap)
     except (OSError, ValueError) as exc:
         _fail(f'{type(exc).__name__}: {exc}')
     except KeyboardInterrupt:

@@ -94,18 +94,19 @@ def run_one(task):
 
     :param task: dict with ``key``, ``case`` (id), ``role`` (``'dt'`` or ``'dt/2'``),
         ``params`` (every model parameter), ``dt`` (s), ``cycles``, ``method``,
-        ``early_stop``.
+        ``early_stop``, optionally ``sample_rate`` (Hz of returned samples, 0: none).
     :returns: dict with ``status`` (``ok``/``diverged``/``error``), ``error``,
         ``steady`` (dict of :class:`~bolt_vib_ros.core.SteadyState` or ``None``),
         ``cycles`` (run), ``final_clamp_force``, ``series`` ((n, len(CYCLE_COLUMNS))
         array, ``None`` once formatted), ``body`` (its CSV text, :func:`format_series`),
-        ``final`` (:func:`final_window_means`), ``wall`` (s), ``host``, ``pid``.
+        ``final`` (:func:`final_window_means`), ``samples`` ((n, len(SAMPLE)) array or
+        ``None``), ``wall`` (s), ``host``, ``pid``.
     """
     started = time.perf_counter()
     out = dict(key=task['key'], case=task['case'], role=task['role'], dt=task['dt'],
                status='ok', error='', steady=None, cycles=0, final_clamp_force=float('nan'),
                series=np.zeros((0, len(CYCLE_COLUMNS))), wall=0.0, final={},
-               host=socket.gethostname(), pid=os.getpid())
+               host=socket.gethostname(), pid=os.getpid(), samples=None)
     worker = _current_worker()
     last = [0.0]
 
@@ -119,7 +120,10 @@ def run_one(task):
         from bolt_vib_ros.core import BoltParameters, CYCLE, simulate
         params = BoltParameters(**task['params'])
         result = simulate(params, cycles=task['cycles'], dt=task['dt'], progress=progress,
-                          stop_when_settled=task['early_stop'], method=task['method'])
+                          stop_when_settled=task['early_stop'], method=task['method'],
+                          sample_rate=task.get('sample_rate', 0.0))
+        if task.get('sample_rate', 0.0) > 0:
+            out['samples'] = result.samples
         cols = [CYCLE.index(name) for name in CYCLE_COLUMNS]
         out['series'] = np.ascontiguousarray(result.cycles[:, cols])
         out['cycles'] = int(result.cycles.shape[0])
@@ -182,6 +186,24 @@ def write_run(out_dir, res):
     buf.write(body)
     os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     _atomic_write(run_file(out_dir, res['case'], res['dt']), buf.getvalue())
+
+
+def mcap_file(out_dir, case_id):
+    """Path of the MCAP file of one case (``--mcap``)."""
+    return os.path.join(out_dir, 'mcap', f'{case_id}.mcap')
+
+
+def write_mcap(out_dir, task, samples):
+    """Write a run's samples as the node's topics (nothing when ``samples`` is empty)."""
+    if samples is None or not len(samples):
+        return None
+    from bolt_vib_ros.core import BoltParameters
+    from bolt_vib_ros.recording import write_samples
+    os.makedirs(os.path.join(out_dir, 'mcap'), exist_ok=True)
+    path = mcap_file(out_dir, task['case'])
+    write_samples(path + '.tmp', samples, BoltParameters(**task['params']))
+    os.replace(path + '.tmp', path)
+    return path
 
 
 def read_run(path):
@@ -415,13 +437,15 @@ def warm_workers(client, method):
 
 
 def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_process=False,
-            progress_mode='auto', progress_interval=30.0, log=print):
+            progress_mode='auto', progress_interval=30.0, log=print, mcap_rate=0.0):
     """Run every case not already finished in ``out_dir``; write files as results arrive.
 
     :returns: dict with ``rows`` (every case's row, in case order, including earlier
         ones), ``wall`` (s), ``simulated`` (s integrated in this call), ``runs`` (runs
         integrated), ``skipped`` (cases kept from before), ``reused_runs``,
         ``workers`` (per-worker start costs), ``interrupted``, ``dashboard``.
+    :param mcap_rate: Hz; > 0 writes each case's run at dt as ``mcap/<id>.mcap``
+        (:func:`bolt_vib_ros.recording.write_samples`) as it arrives.
     """
     os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     path = os.path.join(out_dir, 'results.csv')
@@ -460,7 +484,8 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
             tasks.append(dict(key=f"bolt-{case['id']}-{role.replace('/', '')}",
                               case=case['id'], role=role, params=case['params'], dt=dt,
                               cycles=case['cycles'], method=case['method'],
-                              early_stop=case['early_stop']))
+                              early_stop=case['early_stop'],
+                              sample_rate=mcap_rate if role == 'dt' else 0.0))
         pending_runs[case['id']] = (case, have, {r for r, _ in roles})
     # Cases whose runs were all on disk already.
     for cid, (case, have, roles) in list(pending_runs.items()):
@@ -543,6 +568,10 @@ def _submit_and_collect(tasks, pending_runs, rows, writer, out_dir, tol, param_n
                     fut.release()
                     t_write = time.perf_counter()
                     write_run(out_dir, res)
+                    try:
+                        write_mcap(out_dir, task, res.pop('samples', None))
+                    except (OSError, ValueError) as exc:
+                        log(f"study: {task['case']}: MCAP not written: {exc}")
                     result['write_s'] += time.perf_counter() - t_write
                     result['runs'] += 1
                     result['simulated'] += res['cycles'] / task['params']['frequency']
