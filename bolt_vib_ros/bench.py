@@ -15,7 +15,8 @@ method took (accepted, rejected, located) are per 2 ms cycle in their own column
 the kernel's counters. "rtf" is the real-time factor, simulated seconds per wall second;
 "x default" is the rtf relative to the default method. SciPy is compared over the same
 span from the same state, with the end clamp-force error of each against a fine fixed step.
-The node rows come from ``bolt_vib_ros.bench_node`` when that module exists. See
+The node rows: warm start, rtf and CPU of a node subprocess, and the sensor-QoS reception of
+both publishing ways side by side (``bolt_vib_ros.bench_node``). See
 docs/speed.md.
 """
 
@@ -358,14 +359,15 @@ def accuracy_table(methods, cycles=5000):
     return rows
 
 
-def _node_rows(repeats):
-    """Node figures: ``bolt_vib_ros.bench_node.node_figures(repeats, preload=..., rate_hz=...)``
-    when that module exists (the node's own measurement), else :func:`node_figures`."""
-    try:
+def _node_rows(repeats, qos_seconds=10.0):
+    """Node figures: warm start, rtf and CPU (:func:`node_figures`), and what sensor-QoS
+    subscribers receive, the burst way and the spread way in the same run
+    (:func:`bolt_vib_ros.bench_node.run`)."""
+    out = node_figures(repeats)
+    if out.get('available'):
         from bolt_vib_ros import bench_node
-    except ImportError:
-        return node_figures(repeats)
-    return bench_node.node_figures(repeats, preload=BENCH_PRELOAD, rate_hz=BENCH_DECIMATION_HZ)
+        out['sensor_qos'] = bench_node.run(seconds=qos_seconds, rtfs=(1.0, 2.0))
+    return out
 
 
 def _print_kernels(kernels):
@@ -513,6 +515,9 @@ def main(argv=None):
                   f'{rt1["cpu_fraction"]:.1%} of one core (target <= '
                   f'{TARGETS["node_cpu_fraction_rtf1"]:.0%}), warm start to first clamp_force '
                   f'{rt1["first_sample_s"]:.2f} s (target <= {TARGETS["warm_start_s"]:g} s)')
+        if 'sensor_qos' in node:
+            from bolt_vib_ros import bench_node
+            print('\n'.join(bench_node.report(node['sensor_qos'])))
     if 'jit' in result:
         print(f'JIT: cold cache import + compile {result["jit"]["cold_compile_s"]:.1f} s, '
               f'warm cache {result["jit"]["warm_load_s"]:.2f} s')
