@@ -267,7 +267,11 @@ def test_package_xml_declares_what_the_code_imports():
     keys = {'numpy': 'python3-numpy', 'numba': 'python3-numba', 'scipy': 'python3-scipy',
             'matplotlib': 'python3-matplotlib', 'yaml': 'python3-yaml',
             'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis',
-            'launch': 'launch', 'launch_ros': 'launch_ros'}
+            'launch': 'launch', 'launch_ros': 'launch_ros', 'aiohttp': 'python3-aiohttp',
+            'distributed': 'python3-distributed', 'tqdm': 'python3-tqdm', 'PIL': 'python3-pil',
+            'mcap': 'python3-mcap-pip', 'rosbags': 'python3-rosbags-pip',
+            'playwright': 'python3-playwright-pip',
+            'mcap_ros2': 'python3-mcap-ros2-support-pip'}
     ros = {'rclpy', 'std_srvs', 'geometry_msgs', 'sensor_msgs', 'diagnostic_msgs',
            'rosgraph_msgs', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs'}
 
