@@ -17,31 +17,25 @@ Service ``~/reset`` (std_srvs/Trigger) forgets the reference and the history.
 Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor``.
 """
 
+import dataclasses
 import functools
-import signal
 import struct
 import sys
 import threading
 import time
 
-import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from rcl_interfaces.msg import SetParametersResult
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from std_srvs.srv import Trigger
 
-from bolt_vib_ros.core.parameters import ParameterError
 from bolt_vib_ros.monitor_core import (
-    COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, MONITOR_PARAMETERS, OK,
-    MonitorCore, MonitorSettings)
-from bolt_vib_ros.sim_node import descriptor_for
+    COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, OK, MonitorCore, MonitorSettings)
+from bolt_vib_ros.node import process
+from bolt_vib_ros.node.parameter_bridge import ParameterBridge
 
 #: Default node name.
 NODE_NAME = 'bolt_monitor'
@@ -95,61 +89,8 @@ def _locked(method):
     return wrapper
 
 
-# ---------------------------------------------------------------------- parameters
-# The one place that knows how the table becomes ROS parameters (declare, validate in the
-# on-set callback, apply in the post-set callback); the node only sees MonitorSettings.
-
-def _coerce(spec, value):
-    """Integers are accepted for floating-point parameters."""
-    if type(spec.default) is float and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    return value
-
-
-def _coerce_overrides(node):
-    """Integer overrides of float parameters (``-p window:=1``) become doubles.
-
-    rclpy has no public API for the overrides, hence the private dict (as in sim_node).
-    """
-    overrides = getattr(node, '_parameter_overrides', None) or {}
-    for name, param in list(overrides.items()):
-        spec = MONITOR_PARAMETERS.get(name)
-        if spec is not None and param.type_ == Parameter.Type.INTEGER \
-                and type(spec.default) is float:
-            overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(param.value))
-
-
-def declare_parameters(node):
-    """Declare every row of the table on ``node``; return the validated settings."""
-    _coerce_overrides(node)
-    for spec in MONITOR_PARAMETER_TABLE:
-        node.declare_parameter(spec.name, spec.default, descriptor_for(spec))
-    return MonitorSettings.from_values(
-        {s.name: node.get_parameter(s.name).value for s in MONITOR_PARAMETER_TABLE})
-
-
-def _pre_set(parameters):
-    out = []
-    for p in parameters:
-        spec = MONITOR_PARAMETERS.get(p.name)
-        if spec is not None and p.type_ == Parameter.Type.INTEGER \
-                and type(spec.default) is float:
-            p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-        out.append(p)
-    return out
-
-
-def candidate_settings(settings, parameters):
-    """Settings after ``parameters`` (a list of rclpy Parameter), validated.
-
-    :raises ParameterError: with the reason.
-    """
-    values = {name: getattr(settings, name) for name in MONITOR_PARAMETERS}
-    for p in parameters:
-        spec = MONITOR_PARAMETERS.get(p.name)
-        if spec is not None:
-            values[p.name] = _coerce(spec, p.value)
-    return MonitorSettings.from_values(values)
+#: Declares, coerces and validates the monitor's parameters (the one table).
+BRIDGE = ParameterBridge(MONITOR_PARAMETER_TABLE, MonitorSettings.from_values)
 
 
 # ---------------------------------------------------------------------- node
@@ -160,7 +101,7 @@ class BoltMonitorNode(Node):
     def __init__(self, node_name=NODE_NAME, **kwargs):
         self._lock = threading.RLock()
         super().__init__(node_name, **kwargs)
-        settings = declare_parameters(self)
+        settings = BRIDGE.validate(BRIDGE.declare(self))
         self.core = MonitorCore(settings)
         self._frame_id = ''
         self._published_level = None
@@ -169,7 +110,7 @@ class BoltMonitorNode(Node):
         self._pub_summary = self.create_publisher(Vector3Stamped, '~/summary', PUBLISH_QOS)
         self._subscribe()
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self.add_pre_set_parameters_callback(_pre_set)
+        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         self._timer = None
@@ -206,20 +147,16 @@ class BoltMonitorNode(Node):
     @_locked
     def _on_set(self, parameters):
         """Validate a change; nothing is applied here."""
-        try:
-            candidate_settings(self.core.settings, parameters)
-        except ParameterError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
+        return BRIDGE.on_set(dataclasses.asdict(self.core.settings), parameters)
 
     @_locked
     def _post_set(self, parameters):
         """Apply an accepted change (rclpy calls this after storing the values)."""
         old = self.core.settings
-        new = candidate_settings(old, parameters)
-        changed = sorted(n for n in MONITOR_PARAMETERS if getattr(new, n) != getattr(old, n))
+        values, changed = BRIDGE.changed_values(dataclasses.asdict(old), parameters)
         if not changed:
             return
+        new = BRIDGE.validate(values)
         restarted = self.core.configure(new)
         if new.topic != old.topic:
             self.destroy_subscription(self._sub)
@@ -228,7 +165,7 @@ class BoltMonitorNode(Node):
             self._make_timer()
         self.get_logger().info(
             'parameters changed: ' + ', '.join(f'{n} {getattr(old, n)!r} -> '
-                                               f'{getattr(new, n)!r}' for n in changed)
+                                               f'{getattr(new, n)!r}' for n in sorted(changed))
             + ('; history and reference restarted' if restarted else ''))
 
     # ------------------------------------------------------------------ input
@@ -324,33 +261,25 @@ class BoltMonitorNode(Node):
         return response
 
 
-def main(args=None):
-    """Entry point of ``monitor`` (Ctrl-C and SIGTERM exit 0; invalid parameters exit 2)."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = BoltMonitorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
-        rclpy.logging.get_logger(NODE_NAME).fatal(f'invalid parameters: {exc}')
-        code = 2
-    except Exception:
-        # A signal shuts the context down beside the Python thread; a callback publishing at
-        # that moment fails with an invalid-context error. That is the shutdown, not a fault.
-        if rclpy.ok():
-            raise
-    finally:
-        # A repeated Ctrl-C during the teardown would kill the process with SIGINT (rclpy
-        # has given the default disposition back by then): the teardown ignores it.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+def usage():
+    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
+    return process.usage('monitor', 'bolt_vib_ros.monitor', [
+        'The loosening monitor: windowed mean, change against a reference, least-squares',
+        'trend and projected time to the alarm threshold of a clamp-force stream.'], [
+        'subscribed (sensor-data QoS): topic (parameter, default clamp_force)  '
+        'geometry_msgs/WrenchStamped, N',
+        'published: /diagnostics  diagnostic_msgs/DiagnosticArray: one status '
+        "'bolt_monitor: <watched topic>', level OK / WARN / ERROR / STALE",
+        '           ~/summary     geometry_msgs/Vector3Stamped per window: x mean clamp force '
+        '(N), y trend (N/s), z change (%)',
+        'services: ~/reset (std_srvs/Trigger)'], BRIDGE,
+        'docs/monitor.md of bolt_vib_ros (interface, parameters, diagnostics keys).')
+
+
+def main(args=None, node_factory=BoltMonitorNode):
+    """Entry point of ``monitor`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
+    SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
+    return process.run(node_factory, sys.argv if args is None else args, NODE_NAME, usage)
 
 
 if __name__ == '__main__':

@@ -7,17 +7,14 @@ executor, until Ctrl-C. Arguments after ``--ros-args`` go to rclpy.
 """
 
 import argparse
-import signal
+import functools
 import sys
 
-import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from bolt_vib_ros.core.parameters import ParameterError
 from bolt_vib_ros.monitor import BoltMonitorNode
 from bolt_vib_ros.monitor_launch import monitored_bolts
+from bolt_vib_ros.node import process
 from bolt_vib_ros.sim_node import BoltSimNode
 
 
@@ -52,7 +49,8 @@ def parse_args(argv):
 
 
 def main(argv=None):
-    """Entry point (exit 0 on Ctrl-C, 2 on invalid arguments or parameters)."""
+    """Entry point (exit 0 on Ctrl-C and SIGTERM, also repeated; 2 on invalid arguments or
+    parameters; see :func:`bolt_vib_ros.node.process.run`)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     ros_args = []
     if '--ros-args' in argv:
@@ -65,31 +63,8 @@ def main(argv=None):
     except ValueError as exc:
         print(f'monitor_run: {exc}', file=sys.stderr)
         return 2
-    rclpy.init(args=['monitor_run'] + ros_args)
-    nodes = []
-    code = 0
-    executor = SingleThreadedExecutor()
-    try:
-        nodes = build_nodes(plan)
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
-        rclpy.logging.get_logger('monitor_run').fatal(f'invalid parameters: {exc}')
-        code = 2
-    except Exception:
-        if rclpy.ok():       # a callback cut off by the shutdown of a signal is no fault
-            raise
-    finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return process.run(functools.partial(build_nodes, plan), ['monitor_run'] + ros_args,
+                       'monitor_run')
 
 
 if __name__ == '__main__':

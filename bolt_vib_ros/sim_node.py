@@ -27,22 +27,22 @@ from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rcl_interfaces.msg import SetParametersResult
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.base_input import DROP_REASONS, BaseInput
 from bolt_vib_ros.core.layouts import CYCLE, SAMPLE
-from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES, ParameterError
+from bolt_vib_ros.core.parameters import (
+    MODEL_PARAMETER_NAMES, PARAMETER_TABLE, BoltParameters)
 from bolt_vib_ros.core.simulate import Simulator
-from bolt_vib_ros.node import diagnostics, parameter_bridge as bridge, process
+from bolt_vib_ros.node import diagnostics, process
 from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  # noqa: F401
                                               InputFollower, parse_input)
-from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
+from bolt_vib_ros.node.outputs import CHANNELS, ClockGrid, Outputs, clock_messages, set_stamp
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import Releaser
-from bolt_vib_ros.node.parameter_bridge import NODE_SPECS, validate  # noqa: F401
+from bolt_vib_ros.node.parameter_bridge import ParameterBridge
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
@@ -67,6 +67,27 @@ _NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 _LEVELS = {diagnostics.OK: DiagnosticStatus.OK, diagnostics.WARN: DiagnosticStatus.WARN,
            diagnostics.ERROR: DiagnosticStatus.ERROR}
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
+
+#: The rows of PARAMETER_TABLE that are parameters of the node, in table order.
+NODE_SPECS = tuple(spec for spec in PARAMETER_TABLE if spec.group in ('model', 'run', 'node'))
+#: Reason given when ``use_sim_time`` is set to true.
+SIM_TIME_REASON = (
+    'use_sim_time is not supported: sim_node is paced by the wall clock and is itself the '
+    'source of simulated time (/clock, publish_clock); with use_sim_time its timers would '
+    'wait for a /clock that only its own timer publishes')
+
+
+def _model_and_dt(values):
+    """A complete node parameter set -> ``(BoltParameters, dt)`` (model consistency and
+    step stability)."""
+    model = BoltParameters(**{n: values[n] for n in MODEL_PARAMETER_NAMES})
+    return model, model.check_dt(values['dt'])
+
+
+#: Declares, coerces and validates the node's parameters (the one table, NODE_SPECS).
+BRIDGE = ParameterBridge(NODE_SPECS, _model_and_dt, guards={
+    'use_sim_time': lambda value: SIM_TIME_REASON if value is True else None})
+validate = BRIDGE.validate
 
 
 def _locked(method):
@@ -108,14 +129,8 @@ class BoltSimNode(Node):
         #: set_parameters() calls the on-set and post-set callbacks.
         self._lock = threading.RLock()
         super().__init__(node_name, **kwargs)
-        self._coerce_overrides()
-        if self.get_parameter('use_sim_time').value:
-            raise ParameterError(bridge.SIM_TIME_REASON)
-        for spec in NODE_SPECS:   # the one declaration loop
-            self.declare_parameter(spec.name, bridge.coerce(spec, spec.default),
-                                   bridge.descriptor_for(spec))
         #: Current parameter values ``{name: value}`` (read-only view for callers).
-        self.values = {s.name: self.get_parameter(s.name).value for s in NODE_SPECS}
+        self.values = BRIDGE.declare(self)
         model, dt = validate(self.values)
         self._warm(model, dt)
 
@@ -158,7 +173,7 @@ class BoltSimNode(Node):
 
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
-        self.add_pre_set_parameters_callback(self._pre_set)
+        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
 
@@ -178,15 +193,6 @@ class BoltSimNode(Node):
 
     # ------------------------------------------------------------------ parameters
 
-    def _coerce_overrides(self):
-        """Integer or plain-number text overrides of floating-point parameters as doubles.
-
-        rclpy has no public API for overrides, hence the private dict.
-        """
-        overrides = getattr(self, '_parameter_overrides', None) or {}
-        for name, param in list(overrides.items()):
-            overrides[name] = bridge.coerce_parameter(param)
-
     def set_parameters(self, parameter_list):
         """rclpy's set_parameters under the state lock (validate, store, apply as one)."""
         with self._lock:
@@ -197,20 +203,15 @@ class BoltSimNode(Node):
         with self._lock:
             return super().set_parameters_atomically(parameter_list)
 
-    def _pre_set(self, parameters):
-        return [bridge.coerce_parameter(p) for p in parameters]
-
     @_locked
     def _on_set(self, parameters):
         """Validate a change (type, range, model consistency and step stability)."""
-        reason = bridge.check_change(self.values, [(p.name, p.value) for p in parameters])
-        return SetParametersResult(successful=reason is None, reason=reason or '')
+        return BRIDGE.on_set(self.values, parameters)
 
     @_locked
     def _post_set(self, parameters):
         """Apply an accepted change (called by rclpy after the values are stored)."""
-        new, changed = bridge.changed_values(self.values, [(p.name, p.value)
-                                                           for p in parameters])
+        new, changed = BRIDGE.changed_values(self.values, parameters)
         if not changed:
             return
         old = self.values
@@ -517,10 +518,27 @@ class BoltSimNode(Node):
             self.paused, self.diverged, self.input.state if self.input is not None else None))
 
 
+def usage():
+    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
+    topics = [f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: '
+              f'{c.doc}' for c in CHANNELS]
+    return process.usage('sim_node', 'bolt_vib_ros.sim_node', [
+        'The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
+        'real time, publishing clamp force, bolt twist and contact forces (SI units).'], [
+        'published topics (relative to the namespace; reliable, keep last 100):', *topics,
+        '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
+        'fractions, real-time factor, input state',
+        '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
+        'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
+        'sensor_msgs/Imu (input_type, input_axis), m/s^2',
+        'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)'], BRIDGE,
+        'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys, reliability).')
+
+
 def main(args=None, node_factory=BoltSimNode):
     """Entry point of ``sim_node`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
     SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
-    return process.run(node_factory, sys.argv if args is None else args, NODE_NAME)
+    return process.run(node_factory, sys.argv if args is None else args, NODE_NAME, usage)
 
 
 if __name__ == '__main__':

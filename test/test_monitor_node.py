@@ -232,9 +232,8 @@ def test_parse_wrench_matches_rclpy(frame, z, sec, nanosec):
 
 
 def _env():
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=REPO)
-    env['ROS_DOMAIN_ID'] = '42'
-    return env
+    # The domain is the test run's (conftest), not a fixed one shared with other runs.
+    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=REPO)
 
 
 def test_process_bad_parameters_exit_2():

@@ -10,8 +10,11 @@ from bolt_vib_ros.node import launch_args
 from bolt_vib_ros.node.outputs import ClockGrid
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import GRANULARITY, MAX_BATCH, Releaser
-from bolt_vib_ros.node.parameter_bridge import check_change, coerce, NODE_SPECS
+from bolt_vib_ros.node.parameter_bridge import coerce
 from bolt_vib_ros.core.parameters import PARAMETERS
+from bolt_vib_ros.sim_node import BRIDGE, NODE_SPECS
+
+check_change = BRIDGE.check_change
 
 DT = 1.0e-6
 QUANTUM = 8

@@ -1,4 +1,4 @@
-"""Process side of ``sim_node``: ``--help``, and spinning until SIGINT / SIGTERM.
+"""Process side of a node (sim_node, monitor): ``--help``, spinning until SIGINT / SIGTERM.
 
 Signals are handled here rather than by rclpy's handler: that handler shuts the context
 down beside the Python thread and then raises ``KeyboardInterrupt`` wherever the main
@@ -20,9 +20,6 @@ from rclpy.signals import SignalHandlerOptions
 
 from bolt_vib_ros.core.parameters import ParameterError
 
-from bolt_vib_ros.node.outputs import CHANNELS
-from bolt_vib_ros.node.parameter_bridge import NODE_SPECS
-
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -36,37 +33,23 @@ def wants_help(argv):
     return any(a in ('-h', '--help') for a in own)
 
 
-def usage(prog='sim_node'):
-    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
+def usage(prog, module, about, interface, bridge, reference):
+    """A node's ``--help`` text: how to run, what it is, its interface, its parameters.
+
+    :param prog: executable name (``ros2 run bolt_vib_ros PROG``).
+    :param module: module for ``python -m``.
+    :param about: lines saying what the node is.
+    :param interface: lines listing topics and services.
+    :param bridge: the node's :class:`~bolt_vib_ros.node.parameter_bridge.ParameterBridge`.
+    :param reference: where the full reference is.
+    """
     lines = [
         f'usage: ros2 run bolt_vib_ros {prog} [--ros-args -p NAME:=VALUE ... '
         '--params-file FILE -r __ns:=/NS -r __node:=NAME]',
-        '       python -m bolt_vib_ros.sim_node [same arguments]',
-        '',
-        'The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
-        'real time, publishing clamp force, bolt twist and contact forces (SI units).',
-        '',
-        'published topics (relative to the namespace; reliable, keep last 100):',
-    ]
-    lines += [f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: '
-              f'{c.doc}' for c in CHANNELS]
-    lines += [
-        '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
-        'fractions, real-time factor, input state',
-        '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
-        'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
-        'sensor_msgs/Imu (input_type, input_axis), m/s^2',
-        'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)',
-        '',
-        'parameters (name, default, allowed range, description):',
-    ]
-    for spec in NODE_SPECS:
-        ro = '' if spec.runtime else ' (read-only while running)'
-        unit = f' [{spec.unit}]' if spec.unit else ''
-        lines.append(f'  {spec.name} = {spec.default!r}: {spec.range_text()}{ro}; '
-                     f'{spec.description}{unit}')
-    lines += ['', 'Full reference: docs/node.md of bolt_vib_ros (interface, parameters, '
-              'diagnostics keys, reliability).']
+        f'       python -m {module} [same arguments]', '']
+    lines += list(about) + [''] + list(interface) + [
+        '', 'parameters (name, default, allowed range, description):']
+    lines += bridge.help_lines() + ['', f'Full reference: {reference}']
     return '\n'.join(lines)
 
 
@@ -102,28 +85,33 @@ class StopFlag:
         return self.event.is_set()
 
 
-def run(node_factory, argv, name):
-    """Run a node until SIGINT / SIGTERM; the process's exit code.
+def run(node_factory, argv, name, help_text=None):
+    """Run a node (or several in one executor) until SIGINT / SIGTERM; the exit code.
 
-    ``--help`` prints :func:`usage` (0). Invalid start-up parameters: 2, with the reason.
+    ``--help`` prints ``help_text()`` (0). Invalid start-up parameters: 2, with the reason.
     Any other error propagates (traceback, non-zero), also one raised during shutdown.
 
-    :param node_factory: ``node_factory(context=...)`` makes the node.
+    :param node_factory: ``node_factory(context=...)`` makes the node, or a list of nodes.
+    :param argv: the process's arguments (``argv[0]`` the program).
     :param name: logger name for the start-up error.
+    :param help_text: callable returning the ``--help`` text (see :func:`usage`); ``None``
+        when the caller handles ``--help`` itself.
     """
-    if wants_help(argv):
-        print(usage())
+    if help_text is not None and wants_help(argv):
+        print(help_text())
         return 0
     context = rclpy.Context()
     rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     stop = StopFlag(executor.wake)              # a signal wakes spin_once at once
     stop.install()
-    node = None
+    nodes = []
     code = 0
     try:
-        node = node_factory(context=context)
-        executor.add_node(node)
+        made = node_factory(context=context)
+        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+        for node in nodes:
+            executor.add_node(node)
         while not stop.set:
             executor.spin_once(timeout_sec=0.1)
     except (ParameterError, InvalidParameterTypeException, InvalidParameterValueException) as exc:
@@ -131,7 +119,7 @@ def run(node_factory, argv, name):
         code = 2
     finally:
         stop.ignore_further()
-        if node is not None:
+        for node in nodes:
             executor.remove_node(node)
             node.destroy_node()
         executor.shutdown()
