@@ -18,14 +18,12 @@ Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor``
 """
 
 import dataclasses
-import functools
 import struct
 import sys
 import threading
 import time
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -35,21 +33,15 @@ from std_srvs.srv import Trigger
 from bolt_vib_ros.monitor_core import (
     COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, OK, MonitorCore, MonitorSettings)
 from bolt_vib_ros.node import process
-from bolt_vib_ros.node.parameter_bridge import ParameterBridge
+from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
+from bolt_vib_ros.node.wire import PUBLISH_QOS, drain, read_header, sensor_qos
 
 #: Default node name.
 NODE_NAME = 'bolt_monitor'
 #: Depth of the best-effort input subscription (1 s at 1 kHz).
 INPUT_DEPTH = 1000
-#: Sensor-data QoS (best effort, volatile) with a deeper queue than rclpy's preset 5.
-INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
-                       reliability=ReliabilityPolicy.BEST_EFFORT,
-                       durability=DurabilityPolicy.VOLATILE)
-PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
+INPUT_QOS = sensor_qos(INPUT_DEPTH)
 
-_HEADER = struct.Struct('<iII')       # stamp.sec, stamp.nanosec, len(frame_id) + 1
 _WRENCH = struct.Struct('<6d')        # force.x, .y, .z, torque.x, .y, .z
 
 
@@ -59,17 +51,13 @@ def parse_wrench(data):
     Read straight from little-endian CDR (XCDR1: doubles 8-byte aligned, XCDR2: 4-byte),
     as sim_node does for base_accel; anything else goes through ``deserialize_message``.
     """
-    enc = data[:4]
-    align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
-    if align:
-        try:
-            sec, nanosec, n = _HEADER.unpack_from(data, 4)
-            off = 12 + n
-            frame = bytes(data[16:15 + n]).decode('utf-8', 'replace') if n else ''
-            off = (off + align - 1) // align * align
-            return sec * 1_000_000_000 + nanosec, frame, _WRENCH.unpack_from(data, 4 + off)
-        except struct.error:
-            pass
+    try:
+        header = read_header(data)
+        if header is not None:
+            stamp_ns, frame, off, _ = header
+            return stamp_ns, frame.decode('utf-8', 'replace'), _WRENCH.unpack_from(data, off)
+    except struct.error:
+        pass
     msg = deserialize_message(data, WrenchStamped)
     f, tq = msg.wrench.force, msg.wrench.torque
     stamp = msg.header.stamp
@@ -81,21 +69,13 @@ def _stamp(ns):
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
-def _locked(method):
-    @functools.wraps(method)
-    def wrapper(self, *args, **kwargs):
-        with self._lock:
-            return method(self, *args, **kwargs)
-    return wrapper
-
-
 #: Declares, coerces and validates the monitor's parameters (the one table).
 BRIDGE = ParameterBridge(MONITOR_PARAMETER_TABLE, MonitorSettings.from_values)
 
 
 # ---------------------------------------------------------------------- node
 
-class BoltMonitorNode(Node):
+class BoltMonitorNode(LockedParameters, Node):
     """The loosening monitor (see the module docstring and ``docs/monitor.md``)."""
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
@@ -136,20 +116,12 @@ class BoltMonitorNode(Node):
 
     # ------------------------------------------------------------------ parameters
 
-    def set_parameters(self, parameter_list):
-        with self._lock:
-            return super().set_parameters(parameter_list)
-
-    def set_parameters_atomically(self, parameter_list):
-        with self._lock:
-            return super().set_parameters_atomically(parameter_list)
-
-    @_locked
+    @locked
     def _on_set(self, parameters):
         """Validate a change; nothing is applied here."""
         return BRIDGE.on_set(dataclasses.asdict(self.core.settings), parameters)
 
-    @_locked
+    @locked
     def _post_set(self, parameters):
         """Apply an accepted change (rclpy calls this after storing the values)."""
         old = self.core.settings
@@ -174,17 +146,11 @@ class BoltMonitorNode(Node):
         self._sub = self.create_subscription(WrenchStamped, self.core.settings.topic,
                                              self._on_input, INPUT_QOS, raw=True)
 
-    @_locked
+    @locked
     def _on_input(self, data):
         """Take this message and every other one queued (one per wait cycle is too slow)."""
         self._take(data)
-        sub = self._sub
-        with sub.handle:
-            for _ in range(INPUT_DEPTH):
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                if taken is None:
-                    break
-                self._take(taken[0])
+        drain(self._sub, self._take, INPUT_DEPTH)
 
     def _take(self, data):
         stamp_ns, frame, wrench = parse_wrench(data)
@@ -220,7 +186,7 @@ class BoltMonitorNode(Node):
                                    message=v.message, hardware_id=self.watched_topic,
                                    values=values)
 
-    @_locked
+    @locked
     def _publish_diagnostics(self):
         verdict, status = self.diagnostics_status()
         msg = DiagnosticArray()
@@ -250,7 +216,7 @@ class BoltMonitorNode(Node):
 
     # ------------------------------------------------------------------ services
 
-    @_locked
+    @locked
     def _on_reset(self, request, response):
         self.core.reset()
         response.success = True
@@ -279,7 +245,7 @@ def usage():
 def main(args=None, node_factory=BoltMonitorNode):
     """Entry point of ``monitor`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
     SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
-    return process.run(node_factory, sys.argv if args is None else args, NODE_NAME, usage)
+    return process.run(node_factory, args, NODE_NAME, usage)
 
 
 if __name__ == '__main__':

@@ -24,7 +24,6 @@ import traceback
 
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -33,22 +32,20 @@ from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.base_input import DROP_REASONS, BaseInput
 from bolt_vib_ros.core.layouts import CYCLE, SAMPLE
-from bolt_vib_ros.core.parameters import (
-    MODEL_PARAMETER_NAMES, PARAMETER_TABLE, BoltParameters)
+from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.node import diagnostics, process
 from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  # noqa: F401
                                               InputFollower, parse_input)
-from bolt_vib_ros.node.outputs import CHANNELS, ClockGrid, Outputs, clock_messages, set_stamp
+from bolt_vib_ros.node.interface import BRIDGE, NODE_SPECS, usage, validate  # noqa: F401
+from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import Releaser
-from bolt_vib_ros.node.parameter_bridge import ParameterBridge
+from bolt_vib_ros.node.parameter_bridge import LockedParameters, locked
+from bolt_vib_ros.node.wire import PUBLISH_QOS, drain, sensor_qos
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
-PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
 #: The sample topics keep 100 (0.1 s at 1 kHz) for retransmission to reliable subscribers:
 #: with samples leaving one by one, a sample lost on the way (a reader process not
 #: scheduled) is resent only while still in the history; with 10 the soak run lost 93-171
@@ -56,10 +53,7 @@ PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-#: Sensor-data QoS (best effort, volatile) with a deeper queue than rclpy's preset 5.
-INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
-                       reliability=ReliabilityPolicy.BEST_EFFORT,
-                       durability=DurabilityPolicy.VOLATILE)
+INPUT_QOS = sensor_qos(INPUT_DEPTH)
 #: No QoS event handlers on the publishers: each is one more entity in every executor wait
 #: (rclpy builds the wait set in Python), and the node's reliable, volatile publishers are
 #: compatible with every subscriber but a transient-local one.
@@ -67,36 +61,6 @@ _NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 _LEVELS = {diagnostics.OK: DiagnosticStatus.OK, diagnostics.WARN: DiagnosticStatus.WARN,
            diagnostics.ERROR: DiagnosticStatus.ERROR}
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
-
-#: The rows of PARAMETER_TABLE that are parameters of the node, in table order.
-NODE_SPECS = tuple(spec for spec in PARAMETER_TABLE if spec.group in ('model', 'run', 'node'))
-#: Reason given when ``use_sim_time`` is set to true.
-SIM_TIME_REASON = (
-    'use_sim_time is not supported: sim_node is paced by the wall clock and is itself the '
-    'source of simulated time (/clock, publish_clock); with use_sim_time its timers would '
-    'wait for a /clock that only its own timer publishes')
-
-
-def _model_and_dt(values):
-    """A complete node parameter set -> ``(BoltParameters, dt)`` (model consistency and
-    step stability)."""
-    model = BoltParameters(**{n: values[n] for n in MODEL_PARAMETER_NAMES})
-    return model, model.check_dt(values['dt'])
-
-
-#: Declares, coerces and validates the node's parameters (the one table, NODE_SPECS).
-BRIDGE = ParameterBridge(NODE_SPECS, _model_and_dt, guards={
-    'use_sim_time': lambda value: SIM_TIME_REASON if value is True else None})
-validate = BRIDGE.validate
-
-
-def _locked(method):
-    """Run a callback under the node's state lock (see ``BoltSimNode._lock``)."""
-    @functools.wraps(method)
-    def wrapper(self, *args, **kwargs):
-        with self._lock:
-            return method(self, *args, **kwargs)
-    return wrapper
 
 
 def shift_assembly(sim, dw, dv):
@@ -112,7 +76,7 @@ def shift_assembly(sim, dw, dv):
     s[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
 
 
-class BoltSimNode(Node):
+class BoltSimNode(LockedParameters, Node):
     """The virtual bolt node (see the module docstring and ``docs/node.md``).
 
     :param tick_period: wall period in s of the simulation timer (see
@@ -193,22 +157,12 @@ class BoltSimNode(Node):
 
     # ------------------------------------------------------------------ parameters
 
-    def set_parameters(self, parameter_list):
-        """rclpy's set_parameters under the state lock (validate, store, apply as one)."""
-        with self._lock:
-            return super().set_parameters(parameter_list)
-
-    def set_parameters_atomically(self, parameter_list):
-        """rclpy's set_parameters_atomically under the state lock."""
-        with self._lock:
-            return super().set_parameters_atomically(parameter_list)
-
-    @_locked
+    @locked
     def _on_set(self, parameters):
         """Validate a change (type, range, model consistency and step stability)."""
         return BRIDGE.on_set(self.values, parameters)
 
-    @_locked
+    @locked
     def _post_set(self, parameters):
         """Apply an accepted change (called by rclpy after the values are stored)."""
         new, changed = BRIDGE.changed_values(self.values, parameters)
@@ -323,26 +277,15 @@ class BoltSimNode(Node):
                                     f'internal_errors; further ones not logged):\n'
                                     + traceback.format_exc())
 
-    @_locked
+    @locked
     def _on_input(self, msg):
         self._take_input(msg)
         self._drain_input()
 
     def _drain_input(self):
-        """Take every queued base_accel message at once (the executor hands over one per
-        wait cycle, which is too slow at several kHz)."""
-        sub = self._input_sub
-        if sub is None:
-            return
-        try:
-            with sub.handle:
-                for _ in range(INPUT_DEPTH):
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                    if taken is None:
-                        break
-                    self._take_input(taken[0])
-        except InvalidHandle:       # destroyed subscription (excitation switched off)
-            return
+        """Take every queued base_accel message at once."""
+        if self._input_sub is not None:
+            drain(self._input_sub, self._take_input, INPUT_DEPTH)
 
     def _take_input(self, data):
         if self.input is None:
@@ -356,7 +299,7 @@ class BoltSimNode(Node):
 
     # ------------------------------------------------------------------ simulation
 
-    @_locked
+    @locked
     def _tick(self):
         """Advance one chunk, paced by the wall clock, and publish its samples."""
         try:
@@ -454,7 +397,7 @@ class BoltSimNode(Node):
 
     # ------------------------------------------------------------------ services
 
-    @_locked
+    @locked
     def _on_reset(self, request, response):
         self._reset_state('~/reset')
         response.success = True
@@ -462,7 +405,7 @@ class BoltSimNode(Node):
                             f'{self.sim.params.preload:g} N) at t = {self.sim.time:.6f} s')
         return response
 
-    @_locked
+    @locked
     def _on_pause(self, request, response):
         self.paused = bool(request.data)
         if self.paused and self.releaser is not None:
@@ -500,7 +443,7 @@ class BoltSimNode(Node):
                                 hardware_id=f"bolt_vib_ros/{v['frame_id']}",
                                 values=[KeyValue(key=k, value=t) for k, t in pairs])
 
-    @_locked
+    @locked
     def _publish_diagnostics(self):
         msg = DiagnosticArray()
         set_stamp(msg.header.stamp, self.start_stamp_ns + int(round(self.sim.time * 1e9)))
@@ -508,7 +451,7 @@ class BoltSimNode(Node):
         msg.status = [self.diagnostics_status()]
         self._pub_diag.publish(msg)
 
-    @_locked
+    @locked
     def _log_status(self):
         wall, sim = time.perf_counter(), self.sim
         last, self._status_mark = self._status_mark, (wall, sim.time)
@@ -518,27 +461,10 @@ class BoltSimNode(Node):
             self.paused, self.diverged, self.input.state if self.input is not None else None))
 
 
-def usage():
-    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
-    topics = [f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: '
-              f'{c.doc}' for c in CHANNELS]
-    return process.usage('sim_node', 'bolt_vib_ros.sim_node', [
-        'The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
-        'real time, publishing clamp force, bolt twist and contact forces (SI units).'], [
-        'published topics (relative to the namespace; reliable, keep last 100):', *topics,
-        '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
-        'fractions, real-time factor, input state',
-        '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
-        'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
-        'sensor_msgs/Imu (input_type, input_axis), m/s^2',
-        'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)'], BRIDGE,
-        'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys, reliability).')
-
-
 def main(args=None, node_factory=BoltSimNode):
     """Entry point of ``sim_node`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
     SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
-    return process.run(node_factory, sys.argv if args is None else args, NODE_NAME, usage)
+    return process.run(node_factory, args, NODE_NAME, usage)
 
 
 if __name__ == '__main__':

@@ -15,6 +15,7 @@ from sensor_msgs.msg import Imu
 
 from bolt_vib_ros.base_input import (
     ACCEPTED, DROP_REASONS, DROPPED_MALFORMED, MIN_JUMP, BaseInput)
+from bolt_vib_ros.node.wire import read_header
 
 #: Depth of the best-effort ``base_accel`` subscription (0.25 s at 4 kHz).
 INPUT_DEPTH = 1000
@@ -24,7 +25,6 @@ MAX_INPUT_BACKLOG = 1.0
 #: Message types by ``input_type``.
 INPUT_TYPES = {'accel_stamped': AccelStamped, 'imu': Imu}
 
-_HEADER = struct.Struct('<iII')         # stamp.sec, stamp.nanosec, len(frame_id) + 1
 _VEC3 = struct.Struct('<3d')
 #: Offset of Imu.linear_acceleration after the header (orientation 4, orientation_covariance
 #: 9, angular_velocity 3, angular_velocity_covariance 9 doubles).
@@ -46,19 +46,14 @@ def parse_input(data, msg_type, axis):
 
     :raises MalformedMessage: if the bytes are neither.
     """
-    enc = data[:4]
-    align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
-    if align:
-        try:
-            sec, nanosec, n = _HEADER.unpack_from(data, 4)
-            off = 12 + n
-            off = (off + align - 1) // align * align
-            if msg_type is Imu:
-                off += _IMU_SKIP
-            vec = _VEC3.unpack_from(data, 4 + off)
-            return sec * 1_000_000_000 + nanosec, vec[_AXIS_INDEX[axis]]
-        except struct.error:
-            pass
+    try:
+        header = read_header(data)
+        if header is not None:
+            stamp_ns, _, off, _ = header
+            vec = _VEC3.unpack_from(data, off + (_IMU_SKIP if msg_type is Imu else 0))
+            return stamp_ns, vec[_AXIS_INDEX[axis]]
+    except struct.error:
+        pass
     try:
         msg = deserialize_message(data, msg_type)
     except Exception as exc:    # rclpy raises RCLError, TypeError or others by cause

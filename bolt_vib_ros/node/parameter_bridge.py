@@ -7,6 +7,7 @@ and validate their parameters the same way. No ROS state: a node calls it from i
 constructor and its pre-set / on-set / post-set callbacks.
 """
 
+import functools
 import re
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
@@ -50,6 +51,30 @@ def coerce(spec, value):
     if isinstance(value, str) and _NUMBER.match(value):
         return float(value)
     return value
+
+
+def locked(method):
+    """Run a node callback under the node's state lock ``self._lock``."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+    return wrapper
+
+
+class LockedParameters:
+    """Mixin (before ``Node``): set_parameters under ``self._lock``, so validation, store
+    and apply of a change are one step for the other callbacks holding the lock."""
+
+    def set_parameters(self, parameter_list):
+        """rclpy's set_parameters under the state lock."""
+        with self._lock:
+            return super().set_parameters(parameter_list)
+
+    def set_parameters_atomically(self, parameter_list):
+        """rclpy's set_parameters_atomically under the state lock."""
+        with self._lock:
+            return super().set_parameters_atomically(parameter_list)
 
 
 class ParameterBridge:

@@ -11,6 +11,7 @@ from the shutdown itself propagates with its message and a non-zero exit code.
 """
 
 import signal
+import sys
 import threading
 
 import rclpy
@@ -92,11 +93,12 @@ def run(node_factory, argv, name, help_text=None):
     Any other error propagates (traceback, non-zero), also one raised during shutdown.
 
     :param node_factory: ``node_factory(context=...)`` makes the node, or a list of nodes.
-    :param argv: the process's arguments (``argv[0]`` the program).
+    :param argv: the process's arguments (``argv[0]`` the program); ``None``: ``sys.argv``.
     :param name: logger name for the start-up error.
     :param help_text: callable returning the ``--help`` text (see :func:`usage`); ``None``
         when the caller handles ``--help`` itself.
     """
+    argv = sys.argv if argv is None else argv
     if help_text is not None and wants_help(argv):
         print(help_text())
         return 0

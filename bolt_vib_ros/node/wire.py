@@ -1,0 +1,58 @@
+"""What sim_node and bolt_monitor share on the wire: QoS profiles, the CDR header, intake.
+
+No node: functions take the subscription or the bytes they work on.
+"""
+
+import struct
+
+from rclpy.exceptions import InvalidHandle
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+#: Reliable, volatile, keep last 10: /diagnostics, /clock, the monitor's summary.
+PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+_HEADER = struct.Struct('<iII')         # stamp.sec, stamp.nanosec, len(frame_id) + 1
+_ALIGN = {b'\x00\x01\x00\x00': 8, b'\x00\x07\x00\x00': 4}   # XCDR1, XCDR2 little-endian
+
+
+def sensor_qos(depth):
+    """Sensor-data QoS (best effort, volatile) with a deeper queue than rclpy's preset 5."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def read_header(data):
+    """The std_msgs/Header at the start of a serialized message, read straight from CDR.
+
+    :returns: ``(stamp in ns, frame_id bytes, offset of the next field, alignment of
+        doubles)``, the offset counted from the start of ``data`` and aligned for a double;
+        ``None`` if ``data`` is not little-endian XCDR1 / XCDR2 (the caller then
+        deserializes it).
+    :raises struct.error: if ``data`` is too short for a header.
+    """
+    align = _ALIGN.get(bytes(data[:4]))
+    if align is None:
+        return None
+    sec, nanosec, n = _HEADER.unpack_from(data, 4)
+    off = (12 + n + align - 1) // align * align
+    return sec * 1_000_000_000 + nanosec, bytes(data[16:15 + n]) if n else b'', 4 + off, align
+
+
+def drain(sub, take, limit):
+    """Hand every message queued on a raw subscription to ``take`` (at most ``limit``).
+
+    The executor hands over one message per wait cycle, which is too slow at several kHz.
+    A destroyed subscription (a topic change, excitation switched off) ends it quietly.
+    """
+    try:
+        with sub.handle:
+            for _ in range(limit):
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    return
+                take(taken[0])
+    except InvalidHandle:
+        return
