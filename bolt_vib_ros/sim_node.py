@@ -16,7 +16,6 @@ Run with ``ros2 run bolt_vib_ros sim_node`` or ``python -m bolt_vib_ros.sim_node
 """
 
 import functools
-import math
 import sys
 import threading
 import time
@@ -30,8 +29,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
-from bolt_vib_ros.base_input import DROP_REASONS, BaseInput
-from bolt_vib_ros.core.layouts import CYCLE, SAMPLE
+from bolt_vib_ros.base_input import DROP_REASONS
+from bolt_vib_ros.core.layouts import SAMPLE
 from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.node import diagnostics, process
@@ -41,6 +40,7 @@ from bolt_vib_ros.node.interface import BRIDGE, NODE_SPECS, usage, validate  # n
 from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import Releaser
+from bolt_vib_ros.node.run import Run, warm
 from bolt_vib_ros.node.parameter_bridge import LockedParameters, locked
 from bolt_vib_ros.node.wire import PUBLISH_QOS, drain, sensor_qos
 
@@ -63,19 +63,6 @@ _LEVELS = {diagnostics.OK: DiagnosticStatus.OK, diagnostics.WARN: DiagnosticStat
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 
 
-def shift_assembly(sim, dw, dv):
-    """Translate bolt and component rigidly by a base jump (dw m, dv m/s).
-
-    The model depends only on relative positions and velocities, so this keeps every
-    contact and friction state while the base jumps.
-    """
-    if dw == 0.0 and dv == 0.0:
-        return
-    sb, cb = math.sin(sim.params.beta), math.cos(sim.params.beta)
-    s = sim.state
-    s[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
-
-
 class BoltSimNode(LockedParameters, Node):
     """The virtual bolt node (see the module docstring and ``docs/node.md``).
 
@@ -96,28 +83,22 @@ class BoltSimNode(LockedParameters, Node):
         #: Current parameter values ``{name: value}`` (read-only view for callers).
         self.values = BRIDGE.declare(self)
         model, dt = validate(self.values)
-        self._warm(model, dt)
-
+        warm(model, dt, self.values['input_highpass'])
+        now = time.perf_counter()
+        #: The run: simulator, pacer, run state and diagnostics window.
+        self.run = Run(Simulator(model, dt), Pacer(tick_period, now), now)
         #: The simulator (core); read its ``time``, ``params``, ``dt``, ``counters``.
-        self.sim = Simulator(model, dt)
+        self.sim = self.run.sim
+        self.pacer = self.run.pacer
         #: Header stamp (ns, node clock) of simulated time 0.
         self.start_stamp_ns = self.get_clock().now().nanoseconds
-        self.pacer = Pacer(tick_period, time.perf_counter())
         #: The base_accel follower (``None`` unless ``excitation`` is ``topic``).
         self.input = None
         self._input_sub = None
-        self.paused = False
-        self.diverged = False
         self._divergence_logged = False
-        self.last_sample = None
-        self.cycles = 0
-        self._last_cycle_mean = float('nan')
         #: Errors raised by the node's own code in a callback (logged with a traceback once).
         self.internal_errors = 0
-        self._input_limited = False
         self._status_mark = None
-        self._window = None
-        self._reset_window()
 
         self.outputs = Outputs(functools.partial(self.create_publisher,
                                                  event_callbacks=_NO_EVENTS), SAMPLE_QOS)
@@ -146,14 +127,15 @@ class BoltSimNode(LockedParameters, Node):
         self._make_timers()
         self.get_logger().info(diagnostics.start_line(self.values, dt, self.decimation))
 
-    def _warm(self, model, dt):
-        """Compile or load the jitted kernels before any timer exists."""
-        warm = Simulator(model, dt)
-        warm.advance(10, 1)
-        warm_input = BaseInput(self.values['input_highpass'])
-        for i in range(6):
-            warm_input.push(i * 1e-4, 0.0, 0.0)
-        warm.advance(10, 1, warm_input.fill(0.0, dt, 10))
+    @property
+    def paused(self):
+        """Whether ``~/pause`` holds the simulation."""
+        return self.run.paused
+
+    @property
+    def diverged(self):
+        """Whether the integration diverged (until ``~/reset`` or a parameter change)."""
+        return self.run.diverged
 
     # ------------------------------------------------------------------ parameters
 
@@ -183,12 +165,12 @@ class BoltSimNode(LockedParameters, Node):
         if self.diverged:
             self._reset_state('parameter change')
         elif 'preload' in changed:
-            self._retighten()
+            self.run.retighten(*self._base_now())
         else:
             # Keep the relative state continuous where the base motion jumps (a new
             # amplitude, frequency or excitation source): move the assembly with it.
             w_new, v_new = self._base_now()
-            shift_assembly(sim, w_new - w_old, v_new - v_old)
+            self.run.shift((w_new - w_old, v_new - v_old))
         if changed & {'dt', 'publish_rate'}:
             self._update_decimation()
         if 'real_time_factor' in changed:
@@ -228,32 +210,11 @@ class BoltSimNode(LockedParameters, Node):
         w, wd, _ = self.sim.base_motion(self.sim.time)
         return w, wd
 
-    def _apply_jump(self, jump):
-        if jump is not None:
-            shift_assembly(self.sim, *jump)
-
-    def _retighten(self):
-        """Back to the pre-load at the current base position (and velocity for 'base')."""
-        w, wd = self._base_now()
-        self.sim.retighten(w)
-        if self.sim.params.initial_motion == 'base':
-            shift_assembly(self.sim, 0.0, wd - self.sim.state[5])
-
     def _reset_state(self, why):
-        self.sim.reset()
-        self._retighten()
-        self.diverged = False
+        self.run.reset(time.perf_counter(), *self._base_now())
         self._divergence_logged = False
-        self.cycles = 0
-        self._last_cycle_mean = float('nan')
-        self.last_sample = None
-        self._reset_window()
-        self.pacer.reanchor(time.perf_counter(), self.sim.time)
         self.get_logger().info(f'reset ({why}): pre-loaded state P = '
                                f'{self.sim.params.preload:g} N at t = {self.sim.time:.6f} s')
-
-    def _reset_window(self):
-        self._window = diagnostics.Window(time.perf_counter(), self.sim.time, self.sim.counters)
 
     # ------------------------------------------------------------------ input
 
@@ -291,9 +252,9 @@ class BoltSimNode(LockedParameters, Node):
         if self.input is None:
             return
         try:
-            self._apply_jump(self.input.take(data, self.start_stamp_ns, self.sim.time,
-                                             time.perf_counter(),
-                                             blocked=self.paused or self.diverged))
+            self.run.shift(self.input.take(data, self.start_stamp_ns, self.sim.time,
+                                           time.perf_counter(),
+                                           blocked=self.paused or self.diverged))
         except Exception:
             self._internal_error('base_accel intake')
 
@@ -309,51 +270,22 @@ class BoltSimNode(LockedParameters, Node):
 
     def _advance(self):
         started = time.perf_counter()
-        if self._input_sub is not None:
-            self._drain_input()
-        sim, win = self.sim, self._window
-        if self.paused or self.diverged:
-            win.paused = True
-            self.pacer.reanchor(started, sim.time)
+        self._drain_input()
+        tick = self.run.tick(started, self.values['real_time_factor'], self.decimation,
+                             self.input)
+        if tick is None:
             return
-        due = self.pacer.due(started, sim.time, sim.dt, self.values['real_time_factor'],
-                             sim.step_quantum, waiting_for_input=self._input_limited)
-        win.behind |= due.behind
-        n_steps, base = due.steps, None
-        if n_steps <= 0:
+        if tick.diverged:
+            self._log_divergence(tick)
             return
-        if self.input is not None:
-            n_steps, base, jump = self.input.steps(n_steps, sim.time, sim.dt,
-                                                   sim.step_quantum, started)
-            self._apply_jump(jump)
-            self._input_limited = n_steps < due.steps
-            win.input_limited |= self._input_limited
-            if n_steps <= 0:
-                if not self.input.base.live:
-                    self.pacer.reanchor(started, sim.time)
-                return
-        t_before = sim.time
-        k0 = time.perf_counter()
-        chunk = sim.advance(n_steps, self.decimation, base)
-        win.kernel_wall += time.perf_counter() - k0
-        win.steps += chunk.steps
-        if chunk.cycles.shape[0]:
-            self.cycles += chunk.cycles.shape[0]
-            self._last_cycle_mean = float(chunk.cycles[-1, CYCLE.mean_clamp_force])
-        if chunk.diverged:
-            self._on_divergence(t_before)
-            return
-        if chunk.samples.shape[0]:
-            self.last_sample = chunk.samples[-1].copy()
-            ctx = (self.values['frame_id'], 1.0 / sim.params.r_p)
-            self._release(chunk.samples[:, SAMPLE.t], chunk.samples.tolist(), ctx, started)
-            win.samples += chunk.samples.shape[0]
+        if tick.samples.shape[0]:
+            ctx = (self.values['frame_id'], 1.0 / self.sim.params.r_p)
+            self._release(tick.samples[:, SAMPLE.t], tick.samples.tolist(), ctx, started)
         if self.values['publish_clock']:
-            msgs = clock_messages(self.clock_grid, t_before, sim.time, self.start_stamp_ns)
-            self._release(np.full(len(msgs), sim.time), msgs, None, started)
-        spent = time.perf_counter() - started
-        win.chunk_wall_max = max(win.chunk_wall_max, spent)
-        self.pacer.account(spent, chunk.steps)
+            msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after,
+                                  self.start_stamp_ns)
+            self._release(np.full(len(msgs), tick.t_after), msgs, None, started)
+        self.run.account(time.perf_counter() - started, tick.steps)
 
     def _release(self, times, items, tag, now):
         """Hand messages to the releaser, each due at the wall time of its simulated time
@@ -381,19 +313,11 @@ class BoltSimNode(LockedParameters, Node):
             self.releaser.stop()
         return super().destroy_node()
 
-    def _on_divergence(self, t_before):
-        self.diverged = True
-        self._window.diverged = True
-        if self.input is not None and self.input.base.live:
-            self.input.end_segment()   # input is ignored until recovery
+    def _log_divergence(self, tick):
         if not self._divergence_logged:
             self._divergence_logged = True
-            p = self.sim.params
-            self.get_logger().error(
-                f'integration diverged between t = {t_before:.6f} s and t = '
-                f'{self.sim.time:.6f} s (preload {p.preload:g} N, accel_amplitude '
-                f'{p.accel_amplitude:g} m/s^2, dt {self.sim.dt:g} s): publishing stopped; '
-                'call ~/reset or change a parameter to recover')
+            self.get_logger().error(diagnostics.divergence_line(
+                tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
 
     # ------------------------------------------------------------------ services
 
@@ -407,7 +331,7 @@ class BoltSimNode(LockedParameters, Node):
 
     @locked
     def _on_pause(self, request, response):
-        self.paused = bool(request.data)
+        self.run.paused = bool(request.data)
         if self.paused and self.releaser is not None:
             self.releaser.flush()           # what was integrated before the pause goes out
         if not self.paused:
@@ -426,9 +350,9 @@ class BoltSimNode(LockedParameters, Node):
         with self._lock:
             sim, v = self.sim, self.values
             snap = diagnostics.Snapshot(
-                now=time.perf_counter(), window=self._window, sim_time=sim.time,
-                counters=sim.counters.copy(), row=self.last_sample, r_p=sim.params.r_p,
-                cycles=self.cycles, last_cycle_mean=self._last_cycle_mean,
+                now=time.perf_counter(), window=self.run.window, sim_time=sim.time,
+                counters=sim.counters.copy(), row=self.run.last_sample, r_p=sim.params.r_p,
+                cycles=self.run.cycles, last_cycle_mean=self.run.last_cycle_mean,
                 target_rtf=v['real_time_factor'], pacing_resyncs=self.pacer.resyncs,
                 samples_published=self.outputs.published, dt=sim.dt,
                 preload=sim.params.preload, accel_amplitude=sim.params.accel_amplitude,
@@ -438,7 +362,7 @@ class BoltSimNode(LockedParameters, Node):
                 input_window=self.input.take_window() if self.input else {},
                 input_timeout=v['input_timeout'])
             level, message, pairs = diagnostics.report(snap, _INPUT_KEYS)
-            self._reset_window()
+            self.run.new_window(time.perf_counter())
         return DiagnosticStatus(level=_LEVELS[level], name=self.get_name(), message=message,
                                 hardware_id=f"bolt_vib_ros/{v['frame_id']}",
                                 values=[KeyValue(key=k, value=t) for k, t in pairs])
@@ -457,7 +381,7 @@ class BoltSimNode(LockedParameters, Node):
         last, self._status_mark = self._status_mark, (wall, sim.time)
         rtf = None if last is None else (sim.time - last[1]) / max(wall - last[0], 1e-9)
         self.get_logger().info(diagnostics.status_line(
-            sim.time, self.last_sample, sim.params.r_p, rtf, self.values['real_time_factor'],
+            sim.time, self.run.last_sample, sim.params.r_p, rtf, self.values['real_time_factor'],
             self.paused, self.diverged, self.input.state if self.input is not None else None))
 
 

@@ -226,3 +226,10 @@ def status_line(t, row, r_p, rtf, target, paused, diverged, input_state):
                      f' input {input_state}' if input_state is not None else ''])
     rtf_text = 'n/a' if rtf is None else f'{rtf:.2f}'
     return f't {t:.3f} s: {state}; RTF {rtf_text} (target {target:g}){flags}'
+
+
+def divergence_line(t_before, t_after, p, dt):
+    """The error log line when the integration diverged (``p``: the BoltParameters)."""
+    return (f'integration diverged between t = {t_before:.6f} s and t = {t_after:.6f} s '
+            f'(preload {p.preload:g} N, accel_amplitude {p.accel_amplitude:g} m/s^2, dt '
+            f'{dt:g} s): publishing stopped; call ~/reset or change a parameter to recover')

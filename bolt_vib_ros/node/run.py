@@ -1,0 +1,164 @@
+"""The run of the virtual bolt: the simulator advanced in chunks the pacer says are due.
+
+No ROS: :class:`Run` owns the :class:`~bolt_vib_ros.core.simulate.Simulator`, the
+:class:`~bolt_vib_ros.node.pacer.Pacer` and the diagnostics window, and the run state
+(paused, diverged, cycle count, last sample). The caller passes wall times, the target
+real-time factor, the decimation and the input follower (or ``None`` for the sine), and
+gets back a :class:`Tick` of plain values to publish.
+"""
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from bolt_vib_ros.base_input import BaseInput
+from bolt_vib_ros.core.layouts import CYCLE
+from bolt_vib_ros.core.simulate import Simulator
+from bolt_vib_ros.node import diagnostics
+
+
+def warm(model, dt, highpass):
+    """Compile or load the jitted kernels (sine and topic base) before any timer exists."""
+    sim = Simulator(model, dt)
+    sim.advance(10, 1)
+    base = BaseInput(highpass)
+    for i in range(6):
+        base.push(i * 1e-4, 0.0, 0.0)
+    sim.advance(10, 1, base.fill(0.0, dt, 10))
+
+
+def shift_assembly(sim, dw, dv):
+    """Translate bolt and component rigidly by a base jump (dw m, dv m/s).
+
+    The model depends only on relative positions and velocities, so this keeps every
+    contact and friction state while the base jumps.
+    """
+    if dw == 0.0 and dv == 0.0:
+        return
+    sb, cb = math.sin(sim.params.beta), math.cos(sim.params.beta)
+    s = sim.state
+    s[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
+
+
+@dataclass
+class Tick:
+    """What one tick integrated.
+
+    :ivar t_before: simulated time in s before the chunk.
+    :ivar t_after: simulated time in s after it.
+    :ivar samples: the chunk's samples (SAMPLE layout rows; none if it diverged).
+    :ivar steps: integration steps run.
+    :ivar diverged: the integration diverged in this chunk.
+    """
+
+    t_before: float
+    t_after: float
+    samples: np.ndarray
+    steps: int
+    diverged: bool = False
+
+
+class Run:
+    """The simulator stepped against the wall clock, and what the diagnostics count of it.
+
+    :param sim: the simulator (its ``time``, ``params``, ``dt``, ``counters``).
+    :param pacer: the pacer of the caller's timer.
+    :param now: wall time in s (``time.perf_counter()``).
+    """
+
+    def __init__(self, sim, pacer, now):
+        self.sim = sim
+        self.pacer = pacer
+        self.paused = False
+        self.diverged = False
+        #: Statistics cycles completed and the mean clamp force (N) of the latest one.
+        self.cycles = 0
+        self.last_cycle_mean = float('nan')
+        #: Last sample of the latest chunk (SAMPLE layout), ``None`` before the first.
+        self.last_sample = None
+        self._input_limited = False
+        self.window = None
+        self.new_window(now)
+
+    def new_window(self, now):
+        """Start a new diagnostics window at wall time ``now``; return the old one."""
+        old = self.window
+        self.window = diagnostics.Window(now, self.sim.time, self.sim.counters)
+        return old
+
+    def shift(self, jump):
+        """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""
+        if jump is not None:
+            shift_assembly(self.sim, *jump)
+
+    def retighten(self, w, wd):
+        """Back to the pre-load at base position ``w`` (m; and velocity ``wd`` m/s for
+        ``initial_motion`` 'base')."""
+        self.sim.retighten(w)
+        if self.sim.params.initial_motion == 'base':
+            shift_assembly(self.sim, 0.0, wd - self.sim.state[5])
+
+    def reset(self, now, w, wd):
+        """Restart from the pre-loaded state at base ``(w, wd)``; clears divergence."""
+        self.sim.reset()
+        self.retighten(w, wd)
+        self.diverged = False
+        self.cycles = 0
+        self.last_cycle_mean = float('nan')
+        self.last_sample = None
+        self.new_window(now)
+        self.pacer.reanchor(now, self.sim.time)
+
+    def tick(self, now, rtf, decimation, follower=None):
+        """Advance the chunk due at wall time ``now``; ``None`` if nothing ran.
+
+        :param rtf: target real-time factor (0: as fast as possible).
+        :param decimation: steps per published sample.
+        :param follower: the :class:`~bolt_vib_ros.node.input_follower.InputFollower`
+            giving the base, or ``None`` for the sine.
+        """
+        sim, win = self.sim, self.window
+        if self.paused or self.diverged:
+            win.paused = True
+            self.pacer.reanchor(now, sim.time)
+            return None
+        due = self.pacer.due(now, sim.time, sim.dt, rtf, sim.step_quantum,
+                             waiting_for_input=self._input_limited)
+        win.behind |= due.behind
+        n_steps, base = due.steps, None
+        if n_steps <= 0:
+            return None
+        if follower is not None:
+            n_steps, base, jump = follower.steps(n_steps, sim.time, sim.dt, sim.step_quantum,
+                                                 now)
+            self.shift(jump)
+            self._input_limited = n_steps < due.steps
+            win.input_limited |= self._input_limited
+            if n_steps <= 0:
+                if not follower.base.live:
+                    self.pacer.reanchor(now, sim.time)
+                return None
+        t_before = sim.time
+        k0 = time.perf_counter()
+        chunk = sim.advance(n_steps, decimation, base)
+        win.kernel_wall += time.perf_counter() - k0
+        win.steps += chunk.steps
+        if chunk.cycles.shape[0]:
+            self.cycles += chunk.cycles.shape[0]
+            self.last_cycle_mean = float(chunk.cycles[-1, CYCLE.mean_clamp_force])
+        if chunk.diverged:
+            self.diverged = win.diverged = True
+            if follower is not None and follower.base.live:
+                follower.end_segment()      # input is ignored until recovery
+            return Tick(t_before, sim.time, chunk.samples[:0], chunk.steps, diverged=True)
+        if chunk.samples.shape[0]:
+            self.last_sample = chunk.samples[-1].copy()
+            win.samples += chunk.samples.shape[0]
+        return Tick(t_before, sim.time, chunk.samples, chunk.steps)
+
+    def account(self, spent, steps):
+        """A tick took ``spent`` wall s for ``steps`` steps (pacing and diagnostics)."""
+        self.window.chunk_wall_max = max(self.window.chunk_wall_max, spent)
+        self.pacer.account(spent, steps)
