@@ -24,7 +24,6 @@ import traceback
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
@@ -42,17 +41,10 @@ from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import Releaser
 from bolt_vib_ros.node.run import Run, warm
 from bolt_vib_ros.node.parameter_bridge import LockedParameters, locked
-from bolt_vib_ros.node.wire import PUBLISH_QOS, drain, sensor_qos
+from bolt_vib_ros.node.wire import PUBLISH_QOS, SAMPLE_QOS, drain, sensor_qos
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
-#: The sample topics keep 100 (0.1 s at 1 kHz) for retransmission to reliable subscribers:
-#: with samples leaving one by one, a sample lost on the way (a reader process not
-#: scheduled) is resent only while still in the history; with 10 the soak run lost 93-171
-#: per topic in 10 s on a loaded machine, with 100 none.
-SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
 INPUT_QOS = sensor_qos(INPUT_DEPTH)
 #: No QoS event handlers on the publishers: each is one more entity in every executor wait
 #: (rclpy builds the wait set in Python), and the node's reliable, volatile publishers are
@@ -204,11 +196,7 @@ class BoltSimNode(LockedParameters, Node):
     # ------------------------------------------------------------------ base and state
 
     def _base_now(self):
-        """Base displacement (m) and velocity (m/s) at the current simulated time."""
-        if self.input is not None:
-            return self.input.base_now
-        w, wd, _ = self.sim.base_motion(self.sim.time)
-        return w, wd
+        return self.run.base_now(self.input)
 
     def _reset_state(self, why):
         self.run.reset(time.perf_counter(), *self._base_now())
@@ -348,21 +336,14 @@ class BoltSimNode(LockedParameters, Node):
     def diagnostics_status(self):
         """Build the DiagnosticStatus of the window since the last report (and restart it)."""
         with self._lock:
-            sim, v = self.sim, self.values
-            snap = diagnostics.Snapshot(
-                now=time.perf_counter(), window=self.run.window, sim_time=sim.time,
-                counters=sim.counters.copy(), row=self.run.last_sample, r_p=sim.params.r_p,
-                cycles=self.run.cycles, last_cycle_mean=self.run.last_cycle_mean,
-                target_rtf=v['real_time_factor'], pacing_resyncs=self.pacer.resyncs,
-                samples_published=self.outputs.published, dt=sim.dt,
-                preload=sim.params.preload, accel_amplitude=sim.params.accel_amplitude,
-                frequency=sim.params.frequency, excitation=v['excitation'],
-                paused=self.paused, diverged=self.diverged,
+            v = self.values
+            snap = self.run.snapshot(
+                time.perf_counter(), target_rtf=v['real_time_factor'],
+                samples_published=self.outputs.published, excitation=v['excitation'],
                 internal_errors=self.internal_errors, input=self.input,
                 input_window=self.input.take_window() if self.input else {},
                 input_timeout=v['input_timeout'])
             level, message, pairs = diagnostics.report(snap, _INPUT_KEYS)
-            self.run.new_window(time.perf_counter())
         return DiagnosticStatus(level=_LEVELS[level], name=self.get_name(), message=message,
                                 hardware_id=f"bolt_vib_ros/{v['frame_id']}",
                                 values=[KeyValue(key=k, value=t) for k, t in pairs])

@@ -88,6 +88,26 @@ class Run:
         self.window = diagnostics.Window(now, self.sim.time, self.sim.counters)
         return old
 
+    def base_now(self, follower=None):
+        """Base displacement (m) and velocity (m/s) now: the follower's, or the sine's."""
+        if follower is not None:
+            return follower.base_now
+        w, wd, _ = self.sim.base_motion(self.sim.time)
+        return w, wd
+
+    def snapshot(self, now, **node_values):
+        """The diagnostics :class:`~bolt_vib_ros.node.diagnostics.Snapshot` of the window
+        up to wall time ``now`` (run values plus the node's ``node_values``); a new window
+        starts."""
+        sim, p = self.sim, self.sim.params
+        snap = diagnostics.Snapshot(
+            now=now, window=self.new_window(now), sim_time=sim.time,
+            counters=sim.counters.copy(), row=self.last_sample, r_p=p.r_p, cycles=self.cycles,
+            last_cycle_mean=self.last_cycle_mean, pacing_resyncs=self.pacer.resyncs,
+            dt=sim.dt, preload=p.preload, accel_amplitude=p.accel_amplitude,
+            frequency=p.frequency, paused=self.paused, diverged=self.diverged, **node_values)
+        return snap
+
     def shift(self, jump):
         """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""
         if jump is not None:

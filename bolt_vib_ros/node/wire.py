@@ -13,6 +13,14 @@ PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
+#: The sample topics keep 100 (0.1 s at 1 kHz) for retransmission to reliable subscribers:
+#: with samples leaving one by one, a sample lost on the way (a reader process not
+#: scheduled) is resent only while still in the history; with 10 the soak run lost 93-171
+#: per topic in 10 s on a loaded machine, with 100 none.
+SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+
 _HEADER = struct.Struct('<iII')         # stamp.sec, stamp.nanosec, len(frame_id) + 1
 _ALIGN = {b'\x00\x01\x00\x00': 8, b'\x00\x07\x00\x00': 4}   # XCDR1, XCDR2 little-endian
 
