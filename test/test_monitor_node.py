@@ -271,3 +271,28 @@ def test_process_exits_0_on_signal(tmp_path, sig):
     text = err.read_text()
     assert code == 0, text
     assert 'Traceback' not in text, text
+
+
+def test_process_help_prints_usage_and_starts_nothing():
+    proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.monitor', '--help'], cwd=REPO,
+                          env=_env(), capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert 'bolt_monitor started' not in proc.stderr
+    for spec in MONITOR_PARAMETER_TABLE:
+        assert f'  {spec.name} = {spec.default!r}: ' in proc.stdout, spec.name
+    for word in ('/diagnostics', '~/summary', '~/reset', 'docs/monitor.md'):
+        assert word in proc.stdout, word
+
+
+def test_numbers_as_text_are_taken_for_float_parameters(ros_context):
+    rig = Rig(ros_context, window='0.25')
+    mon = rig.monitor
+    try:
+        assert mon.core.settings.window == 0.25
+        assert mon.set_parameters([Parameter('horizon', value='1e2')])[0].successful
+        assert mon.core.settings.horizon == 100.0
+        result = mon.set_parameters([Parameter('horizon', value='soon')])[0]
+        assert not result.successful and 'type' in result.reason     # rclpy's type check
+        assert mon.core.settings.horizon == 100.0
+    finally:
+        rig.close()

@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 import pytest
+from rclpy.parameter import Parameter
 
 from bolt_vib_ros.node import launch_args
 from bolt_vib_ros.node.outputs import ClockGrid
@@ -182,3 +183,33 @@ def test_encoded_messages_read_back_as_the_samples():
                 got = deserialize_message(enc.encode(12, 345678901, values), c.msg_type)
                 want = enc.message(12, 345678901, values)
                 assert got == want, (c.topic, frame, got, want)
+
+
+def test_the_bridge_takes_any_table_and_whole_set_validator():
+    from bolt_vib_ros.core.parameters import ParameterError, ParameterSpec
+    from bolt_vib_ros.node.parameter_bridge import ParameterBridge
+
+    def whole(values):
+        if values['mode'] == 'b' and values['gain'] > 5.0:
+            raise ParameterError('mode b takes gain up to 5 N')
+        return values['gain'] * 2
+
+    specs = (ParameterSpec('gain', 1.0, 'N', 'a gain', 0.0, 10.0),
+             ParameterSpec('mode', 'a', '', 'a mode', choices=('a', 'b')),
+             ParameterSpec('size', 2, '', 'fixed at start', 0, 5, runtime=False))
+    bridge = ParameterBridge(specs, whole, guards={
+        'use_sim_time': lambda v: 'no sim time' if v is True else None})
+    values = {'gain': 1.0, 'mode': 'a', 'size': 2}
+    assert bridge.validate(values) == 2.0
+    assert bridge.check_change(values, [('gain', '7')]) is None          # text as number
+    assert bridge.check_change(values, [('gain', 11)]).startswith('gain = 11 is outside')
+    assert bridge.check_change(values, [('gain', 7), ('mode', 'b')]) == \
+        'mode b takes gain up to 5 N'
+    assert bridge.check_change(values, [('size', 3)]) == 'size is read-only while the node runs'
+    assert bridge.check_change(values, [('use_sim_time', True)]) == 'no sim time'
+    assert bridge.check_change(values, [('other', 1)]) is None           # not in the table
+    assert bridge.changed_values(values, [Parameter('gain', value=3)]) == (
+        {'gain': 3.0, 'mode': 'a', 'size': 2}, {'gain'})
+    assert bridge.pre_set([Parameter('gain', value='4')])[0].value == 4.0
+    assert bridge.help_lines()[0] == '  gain = 1.0: [0, 10] N; a gain [N]'
+    assert '(read-only while running)' in bridge.help_lines()[2]
