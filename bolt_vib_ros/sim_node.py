@@ -90,11 +90,9 @@ class BoltSimNode(LockedParameters, Node):
         self._divergence_logged = False
         #: Errors raised by the node's own code in a callback (logged with a traceback once).
         self.internal_errors = 0
-        self._status_mark = None
 
         self.outputs = Outputs(functools.partial(self.create_publisher,
                                                  event_callbacks=_NO_EVENTS), SAMPLE_QOS)
-        self._tick_period = tick_period
         #: Publishes samples and /clock at their wall times (None: at once, in the tick).
         self.releaser = Releaser(self._publish_items, on_error=functools.partial(
             self._internal_error, 'publishing')) if spread else None
@@ -156,13 +154,8 @@ class BoltSimNode(LockedParameters, Node):
                 self._stop_input()
         if self.diverged:
             self._reset_state('parameter change')
-        elif 'preload' in changed:
-            self.run.retighten(*self._base_now())
         else:
-            # Keep the relative state continuous where the base motion jumps (a new
-            # amplitude, frequency or excitation source): move the assembly with it.
-            w_new, v_new = self._base_now()
-            self.run.shift((w_new - w_old, v_new - v_old))
+            self.run.follow_base(changed, (w_old, v_old), self._base_now())
         if changed & {'dt', 'publish_rate'}:
             self._update_decimation()
         if 'real_time_factor' in changed:
@@ -278,14 +271,11 @@ class BoltSimNode(LockedParameters, Node):
     def _release(self, times, items, tag, now):
         """Hand messages to the releaser, each due at the wall time of its simulated time
         (s) plus one tick; at once as fast as possible, or without releaser."""
-        rtf = self.values['real_time_factor']
         if self.releaser is None:
             self._publish_items(tag, items)
-        elif rtf > 0.0:
-            dues = self.pacer.wall_of(np.asarray(times), rtf) + self._tick_period
-            self.releaser.put(dues, items, tag)
         else:
-            self.releaser.put(np.full(len(items), now), items, tag)
+            self.releaser.put(self.pacer.release_times(
+                np.asarray(times), self.values['real_time_factor'], now), items, tag)
 
     def _publish_items(self, tag, items):
         """Publish sample rows (``tag`` = (frame_id, 1 / r_p)) or Clock messages (None)."""
@@ -358,9 +348,7 @@ class BoltSimNode(LockedParameters, Node):
 
     @locked
     def _log_status(self):
-        wall, sim = time.perf_counter(), self.sim
-        last, self._status_mark = self._status_mark, (wall, sim.time)
-        rtf = None if last is None else (sim.time - last[1]) / max(wall - last[0], 1e-9)
+        sim, rtf = self.sim, self.run.achieved_rtf(time.perf_counter())
         self.get_logger().info(diagnostics.status_line(
             sim.time, self.run.last_sample, sim.params.r_p, rtf, self.values['real_time_factor'],
             self.paused, self.diverged, self.input.state if self.input is not None else None))

@@ -5,6 +5,8 @@ No ROS: times are passed in (``time.perf_counter()`` in the node, a fake clock i
 
 from dataclasses import dataclass
 
+import numpy as np
+
 #: Period in s (wall) of the simulation timer; the samples of a tick's chunk are published
 #: one by one over the next tick by :class:`bolt_vib_ros.node.releaser.Releaser`.
 TICK_PERIOD = 0.01
@@ -61,6 +63,14 @@ class Pacer:
     def wall_of(self, sim_time, rtf):
         """Wall time in s at which ``sim_time`` is due at the factor ``rtf`` (> 0)."""
         return self.anchor_wall + (sim_time - self.anchor_sim) / rtf
+
+    def release_times(self, sim_times, rtf, now):
+        """Wall times in s at which messages of simulated times ``sim_times`` (s, array)
+        go out: one tick after they are due at the factor ``rtf``; ``now`` for all when
+        ``rtf`` is 0 (as fast as possible)."""
+        if rtf > 0.0:
+            return self.wall_of(sim_times, rtf) + self.tick_period
+        return np.full(len(sim_times), now)
 
     def due(self, now, sim_time, dt, rtf, quantum=1, waiting_for_input=False):
         """Steps due at wall time ``now``.

@@ -79,6 +79,7 @@ class Run:
         #: Last sample of the latest chunk (SAMPLE layout), ``None`` before the first.
         self.last_sample = None
         self._input_limited = False
+        self._status_mark = None
         self.window = None
         self.new_window(now)
 
@@ -107,6 +108,27 @@ class Run:
             dt=sim.dt, preload=p.preload, accel_amplitude=p.accel_amplitude,
             frequency=p.frequency, paused=self.paused, diverged=self.diverged, **node_values)
         return snap
+
+    def achieved_rtf(self, now):
+        """Real-time factor achieved since the previous call (``None`` at the first)."""
+        last, self._status_mark = self._status_mark, (now, self.sim.time)
+        if last is None:
+            return None
+        return (self.sim.time - last[1]) / max(now - last[0], 1e-9)
+
+    def follow_base(self, changed, before, after):
+        """Keep the state consistent with the base after a parameter change.
+
+        :param changed: names of the changed parameters.
+        :param before: base ``(w, wd)`` (m, m/s) before the change; ``after``: after it.
+        A new pre-load re-tightens at the new base; otherwise the assembly moves with a
+        base jump (a new amplitude, frequency or excitation source), so the relative
+        state stays continuous.
+        """
+        if 'preload' in changed:
+            self.retighten(*after)
+        else:
+            self.shift((after[0] - before[0], after[1] - before[1]))
 
     def shift(self, jump):
         """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""
