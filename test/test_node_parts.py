@@ -1,4 +1,4 @@
-"""The node's parts without a running node: pacer, /clock grid, launch arguments, coercion."""
+"""The node's parts without a running node: pacer, run, /clock grid, launch arguments, bridge."""
 
 import math
 
@@ -213,3 +213,28 @@ def test_the_bridge_takes_any_table_and_whole_set_validator():
     assert bridge.pre_set([Parameter('gain', value='4')])[0].value == 4.0
     assert bridge.help_lines()[0] == '  gain = 1.0: [0, 10] N; a gain [N]'
     assert '(read-only while running)' in bridge.help_lines()[2]
+
+
+def test_run_integrates_what_is_due_and_holds_while_paused():
+    from bolt_vib_ros.core import BoltParameters, Simulator
+    from bolt_vib_ros.node.run import Run
+
+    sim = Simulator(BoltParameters(), 1.0e-6)
+    run = Run(sim, Pacer(TICK_PERIOD, 0.0), 0.0)
+    # 5 ms of wall time at real_time_factor 1: 5000 steps of 1 us are due (below the cap of
+    # the elapsed wall time plus one tick, 15000), rounded down to the step quantum.
+    tick = run.tick(0.005, 1.0, 1000)
+    expected = 5000 - 5000 % sim.step_quantum
+    assert tick.steps == expected and not tick.diverged
+    assert math.isclose(tick.t_after - tick.t_before, expected * 1.0e-6, rel_tol=1e-12)
+    assert tick.samples.shape[0] == expected // 1000 and run.window.steps == expected
+    run.paused = True
+    assert run.tick(0.010, 1.0, 1000) is None and run.window.paused
+    assert sim.time == tick.t_after                      # nothing ran while paused
+
+
+def test_release_times_are_one_tick_after_the_wall_time_due():
+    pacer = Pacer(TICK_PERIOD, 0.0)
+    assert np.allclose(pacer.release_times(np.array([0.0, 1.0]), 2.0, 5.0),
+                       [TICK_PERIOD, 0.5 + TICK_PERIOD])
+    assert list(pacer.release_times(np.array([0.0, 1.0]), 0.0, 5.0)) == [5.0, 5.0]
