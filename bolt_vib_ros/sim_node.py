@@ -16,7 +16,6 @@ Run with ``ros2 run bolt_vib_ros sim_node`` or ``python -m bolt_vib_ros.sim_node
 """
 
 import functools
-import math
 import sys
 import threading
 import time
@@ -24,42 +23,29 @@ import traceback
 
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rcl_interfaces.msg import SetParametersResult
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
-from bolt_vib_ros.base_input import DROP_REASONS, BaseInput
-from bolt_vib_ros.core.layouts import CYCLE, SAMPLE
-from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES, ParameterError
+from bolt_vib_ros.base_input import DROP_REASONS
+from bolt_vib_ros.core.layouts import SAMPLE
+from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
 from bolt_vib_ros.core.simulate import Simulator
-from bolt_vib_ros.node import diagnostics, parameter_bridge as bridge, process
+from bolt_vib_ros.node import diagnostics, process
 from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  # noqa: F401
                                               InputFollower, parse_input)
+from bolt_vib_ros.node.interface import BRIDGE, NODE_SPECS, usage, validate  # noqa: F401
 from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import Releaser
-from bolt_vib_ros.node.parameter_bridge import NODE_SPECS, validate  # noqa: F401
+from bolt_vib_ros.node.run import Run, warm
+from bolt_vib_ros.node.parameter_bridge import LockedParameters, locked
+from bolt_vib_ros.node.wire import PUBLISH_QOS, SAMPLE_QOS, drain, sensor_qos
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
-PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-#: The sample topics keep 100 (0.1 s at 1 kHz) for retransmission to reliable subscribers:
-#: with samples leaving one by one, a sample lost on the way (a reader process not
-#: scheduled) is resent only while still in the history; with 10 the soak run lost 93-171
-#: per topic in 10 s on a loaded machine, with 100 none.
-SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
-#: Sensor-data QoS (best effort, volatile) with a deeper queue than rclpy's preset 5.
-INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
-                       reliability=ReliabilityPolicy.BEST_EFFORT,
-                       durability=DurabilityPolicy.VOLATILE)
+INPUT_QOS = sensor_qos(INPUT_DEPTH)
 #: No QoS event handlers on the publishers: each is one more entity in every executor wait
 #: (rclpy builds the wait set in Python), and the node's reliable, volatile publishers are
 #: compatible with every subscriber but a transient-local one.
@@ -69,29 +55,7 @@ _LEVELS = {diagnostics.OK: DiagnosticStatus.OK, diagnostics.WARN: DiagnosticStat
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 
 
-def _locked(method):
-    """Run a callback under the node's state lock (see ``BoltSimNode._lock``)."""
-    @functools.wraps(method)
-    def wrapper(self, *args, **kwargs):
-        with self._lock:
-            return method(self, *args, **kwargs)
-    return wrapper
-
-
-def shift_assembly(sim, dw, dv):
-    """Translate bolt and component rigidly by a base jump (dw m, dv m/s).
-
-    The model depends only on relative positions and velocities, so this keeps every
-    contact and friction state while the base jumps.
-    """
-    if dw == 0.0 and dv == 0.0:
-        return
-    sb, cb = math.sin(sim.params.beta), math.cos(sim.params.beta)
-    s = sim.state
-    s[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
-
-
-class BoltSimNode(Node):
+class BoltSimNode(LockedParameters, Node):
     """The virtual bolt node (see the module docstring and ``docs/node.md``).
 
     :param tick_period: wall period in s of the simulation timer (see
@@ -108,41 +72,27 @@ class BoltSimNode(Node):
         #: set_parameters() calls the on-set and post-set callbacks.
         self._lock = threading.RLock()
         super().__init__(node_name, **kwargs)
-        self._coerce_overrides()
-        if self.get_parameter('use_sim_time').value:
-            raise ParameterError(bridge.SIM_TIME_REASON)
-        for spec in NODE_SPECS:   # the one declaration loop
-            self.declare_parameter(spec.name, bridge.coerce(spec, spec.default),
-                                   bridge.descriptor_for(spec))
         #: Current parameter values ``{name: value}`` (read-only view for callers).
-        self.values = {s.name: self.get_parameter(s.name).value for s in NODE_SPECS}
+        self.values = BRIDGE.declare(self)
         model, dt = validate(self.values)
-        self._warm(model, dt)
-
+        warm(model, dt, self.values['input_highpass'])
+        now = time.perf_counter()
+        #: The run: simulator, pacer, run state and diagnostics window.
+        self.run = Run(Simulator(model, dt), Pacer(tick_period, now), now)
         #: The simulator (core); read its ``time``, ``params``, ``dt``, ``counters``.
-        self.sim = Simulator(model, dt)
+        self.sim = self.run.sim
+        self.pacer = self.run.pacer
         #: Header stamp (ns, node clock) of simulated time 0.
         self.start_stamp_ns = self.get_clock().now().nanoseconds
-        self.pacer = Pacer(tick_period, time.perf_counter())
         #: The base_accel follower (``None`` unless ``excitation`` is ``topic``).
         self.input = None
         self._input_sub = None
-        self.paused = False
-        self.diverged = False
         self._divergence_logged = False
-        self.last_sample = None
-        self.cycles = 0
-        self._last_cycle_mean = float('nan')
         #: Errors raised by the node's own code in a callback (logged with a traceback once).
         self.internal_errors = 0
-        self._input_limited = False
-        self._status_mark = None
-        self._window = None
-        self._reset_window()
 
         self.outputs = Outputs(functools.partial(self.create_publisher,
                                                  event_callbacks=_NO_EVENTS), SAMPLE_QOS)
-        self._tick_period = tick_period
         #: Publishes samples and /clock at their wall times (None: at once, in the tick).
         self.releaser = Releaser(self._publish_items, on_error=functools.partial(
             self._internal_error, 'publishing')) if spread else None
@@ -158,7 +108,7 @@ class BoltSimNode(Node):
 
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
-        self.add_pre_set_parameters_callback(self._pre_set)
+        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
 
@@ -167,50 +117,27 @@ class BoltSimNode(Node):
         self._make_timers()
         self.get_logger().info(diagnostics.start_line(self.values, dt, self.decimation))
 
-    def _warm(self, model, dt):
-        """Compile or load the jitted kernels before any timer exists."""
-        warm = Simulator(model, dt)
-        warm.advance(10, 1)
-        warm_input = BaseInput(self.values['input_highpass'])
-        for i in range(6):
-            warm_input.push(i * 1e-4, 0.0, 0.0)
-        warm.advance(10, 1, warm_input.fill(0.0, dt, 10))
+    @property
+    def paused(self):
+        """Whether ``~/pause`` holds the simulation."""
+        return self.run.paused
+
+    @property
+    def diverged(self):
+        """Whether the integration diverged (until ``~/reset`` or a parameter change)."""
+        return self.run.diverged
 
     # ------------------------------------------------------------------ parameters
 
-    def _coerce_overrides(self):
-        """Integer or plain-number text overrides of floating-point parameters as doubles.
-
-        rclpy has no public API for overrides, hence the private dict.
-        """
-        overrides = getattr(self, '_parameter_overrides', None) or {}
-        for name, param in list(overrides.items()):
-            overrides[name] = bridge.coerce_parameter(param)
-
-    def set_parameters(self, parameter_list):
-        """rclpy's set_parameters under the state lock (validate, store, apply as one)."""
-        with self._lock:
-            return super().set_parameters(parameter_list)
-
-    def set_parameters_atomically(self, parameter_list):
-        """rclpy's set_parameters_atomically under the state lock."""
-        with self._lock:
-            return super().set_parameters_atomically(parameter_list)
-
-    def _pre_set(self, parameters):
-        return [bridge.coerce_parameter(p) for p in parameters]
-
-    @_locked
+    @locked
     def _on_set(self, parameters):
         """Validate a change (type, range, model consistency and step stability)."""
-        reason = bridge.check_change(self.values, [(p.name, p.value) for p in parameters])
-        return SetParametersResult(successful=reason is None, reason=reason or '')
+        return BRIDGE.on_set(self.values, parameters)
 
-    @_locked
+    @locked
     def _post_set(self, parameters):
         """Apply an accepted change (called by rclpy after the values are stored)."""
-        new, changed = bridge.changed_values(self.values, [(p.name, p.value)
-                                                           for p in parameters])
+        new, changed = BRIDGE.changed_values(self.values, parameters)
         if not changed:
             return
         old = self.values
@@ -227,13 +154,8 @@ class BoltSimNode(Node):
                 self._stop_input()
         if self.diverged:
             self._reset_state('parameter change')
-        elif 'preload' in changed:
-            self._retighten()
         else:
-            # Keep the relative state continuous where the base motion jumps (a new
-            # amplitude, frequency or excitation source): move the assembly with it.
-            w_new, v_new = self._base_now()
-            shift_assembly(sim, w_new - w_old, v_new - v_old)
+            self.run.follow_base(changed, (w_old, v_old), self._base_now())
         if changed & {'dt', 'publish_rate'}:
             self._update_decimation()
         if 'real_time_factor' in changed:
@@ -267,38 +189,13 @@ class BoltSimNode(Node):
     # ------------------------------------------------------------------ base and state
 
     def _base_now(self):
-        """Base displacement (m) and velocity (m/s) at the current simulated time."""
-        if self.input is not None:
-            return self.input.base_now
-        w, wd, _ = self.sim.base_motion(self.sim.time)
-        return w, wd
-
-    def _apply_jump(self, jump):
-        if jump is not None:
-            shift_assembly(self.sim, *jump)
-
-    def _retighten(self):
-        """Back to the pre-load at the current base position (and velocity for 'base')."""
-        w, wd = self._base_now()
-        self.sim.retighten(w)
-        if self.sim.params.initial_motion == 'base':
-            shift_assembly(self.sim, 0.0, wd - self.sim.state[5])
+        return self.run.base_now(self.input)
 
     def _reset_state(self, why):
-        self.sim.reset()
-        self._retighten()
-        self.diverged = False
+        self.run.reset(time.perf_counter(), *self._base_now())
         self._divergence_logged = False
-        self.cycles = 0
-        self._last_cycle_mean = float('nan')
-        self.last_sample = None
-        self._reset_window()
-        self.pacer.reanchor(time.perf_counter(), self.sim.time)
         self.get_logger().info(f'reset ({why}): pre-loaded state P = '
                                f'{self.sim.params.preload:g} N at t = {self.sim.time:.6f} s')
-
-    def _reset_window(self):
-        self._window = diagnostics.Window(time.perf_counter(), self.sim.time, self.sim.counters)
 
     # ------------------------------------------------------------------ input
 
@@ -322,40 +219,29 @@ class BoltSimNode(Node):
                                     f'internal_errors; further ones not logged):\n'
                                     + traceback.format_exc())
 
-    @_locked
+    @locked
     def _on_input(self, msg):
         self._take_input(msg)
         self._drain_input()
 
     def _drain_input(self):
-        """Take every queued base_accel message at once (the executor hands over one per
-        wait cycle, which is too slow at several kHz)."""
-        sub = self._input_sub
-        if sub is None:
-            return
-        try:
-            with sub.handle:
-                for _ in range(INPUT_DEPTH):
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                    if taken is None:
-                        break
-                    self._take_input(taken[0])
-        except InvalidHandle:       # destroyed subscription (excitation switched off)
-            return
+        """Take every queued base_accel message at once."""
+        if self._input_sub is not None:
+            drain(self._input_sub, self._take_input, INPUT_DEPTH)
 
     def _take_input(self, data):
         if self.input is None:
             return
         try:
-            self._apply_jump(self.input.take(data, self.start_stamp_ns, self.sim.time,
-                                             time.perf_counter(),
-                                             blocked=self.paused or self.diverged))
+            self.run.shift(self.input.take(data, self.start_stamp_ns, self.sim.time,
+                                           time.perf_counter(),
+                                           blocked=self.paused or self.diverged))
         except Exception:
             self._internal_error('base_accel intake')
 
     # ------------------------------------------------------------------ simulation
 
-    @_locked
+    @locked
     def _tick(self):
         """Advance one chunk, paced by the wall clock, and publish its samples."""
         try:
@@ -365,63 +251,31 @@ class BoltSimNode(Node):
 
     def _advance(self):
         started = time.perf_counter()
-        if self._input_sub is not None:
-            self._drain_input()
-        sim, win = self.sim, self._window
-        if self.paused or self.diverged:
-            win.paused = True
-            self.pacer.reanchor(started, sim.time)
+        self._drain_input()
+        tick = self.run.tick(started, self.values['real_time_factor'], self.decimation,
+                             self.input)
+        if tick is None:
             return
-        due = self.pacer.due(started, sim.time, sim.dt, self.values['real_time_factor'],
-                             sim.step_quantum, waiting_for_input=self._input_limited)
-        win.behind |= due.behind
-        n_steps, base = due.steps, None
-        if n_steps <= 0:
+        if tick.diverged:
+            self._log_divergence(tick)
             return
-        if self.input is not None:
-            n_steps, base, jump = self.input.steps(n_steps, sim.time, sim.dt,
-                                                   sim.step_quantum, started)
-            self._apply_jump(jump)
-            self._input_limited = n_steps < due.steps
-            win.input_limited |= self._input_limited
-            if n_steps <= 0:
-                if not self.input.base.live:
-                    self.pacer.reanchor(started, sim.time)
-                return
-        t_before = sim.time
-        k0 = time.perf_counter()
-        chunk = sim.advance(n_steps, self.decimation, base)
-        win.kernel_wall += time.perf_counter() - k0
-        win.steps += chunk.steps
-        if chunk.cycles.shape[0]:
-            self.cycles += chunk.cycles.shape[0]
-            self._last_cycle_mean = float(chunk.cycles[-1, CYCLE.mean_clamp_force])
-        if chunk.diverged:
-            self._on_divergence(t_before)
-            return
-        if chunk.samples.shape[0]:
-            self.last_sample = chunk.samples[-1].copy()
-            ctx = (self.values['frame_id'], 1.0 / sim.params.r_p)
-            self._release(chunk.samples[:, SAMPLE.t], chunk.samples.tolist(), ctx, started)
-            win.samples += chunk.samples.shape[0]
+        if tick.samples.shape[0]:
+            ctx = (self.values['frame_id'], 1.0 / self.sim.params.r_p)
+            self._release(tick.samples[:, SAMPLE.t], tick.samples.tolist(), ctx, started)
         if self.values['publish_clock']:
-            msgs = clock_messages(self.clock_grid, t_before, sim.time, self.start_stamp_ns)
-            self._release(np.full(len(msgs), sim.time), msgs, None, started)
-        spent = time.perf_counter() - started
-        win.chunk_wall_max = max(win.chunk_wall_max, spent)
-        self.pacer.account(spent, chunk.steps)
+            msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after,
+                                  self.start_stamp_ns)
+            self._release(np.full(len(msgs), tick.t_after), msgs, None, started)
+        self.run.account(time.perf_counter() - started, tick.steps)
 
     def _release(self, times, items, tag, now):
         """Hand messages to the releaser, each due at the wall time of its simulated time
         (s) plus one tick; at once as fast as possible, or without releaser."""
-        rtf = self.values['real_time_factor']
         if self.releaser is None:
             self._publish_items(tag, items)
-        elif rtf > 0.0:
-            dues = self.pacer.wall_of(np.asarray(times), rtf) + self._tick_period
-            self.releaser.put(dues, items, tag)
         else:
-            self.releaser.put(np.full(len(items), now), items, tag)
+            self.releaser.put(self.pacer.release_times(
+                np.asarray(times), self.values['real_time_factor'], now), items, tag)
 
     def _publish_items(self, tag, items):
         """Publish sample rows (``tag`` = (frame_id, 1 / r_p)) or Clock messages (None)."""
@@ -437,23 +291,15 @@ class BoltSimNode(Node):
             self.releaser.stop()
         return super().destroy_node()
 
-    def _on_divergence(self, t_before):
-        self.diverged = True
-        self._window.diverged = True
-        if self.input is not None and self.input.base.live:
-            self.input.end_segment()   # input is ignored until recovery
+    def _log_divergence(self, tick):
         if not self._divergence_logged:
             self._divergence_logged = True
-            p = self.sim.params
-            self.get_logger().error(
-                f'integration diverged between t = {t_before:.6f} s and t = '
-                f'{self.sim.time:.6f} s (preload {p.preload:g} N, accel_amplitude '
-                f'{p.accel_amplitude:g} m/s^2, dt {self.sim.dt:g} s): publishing stopped; '
-                'call ~/reset or change a parameter to recover')
+            self.get_logger().error(diagnostics.divergence_line(
+                tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
 
     # ------------------------------------------------------------------ services
 
-    @_locked
+    @locked
     def _on_reset(self, request, response):
         self._reset_state('~/reset')
         response.success = True
@@ -461,9 +307,9 @@ class BoltSimNode(Node):
                             f'{self.sim.params.preload:g} N) at t = {self.sim.time:.6f} s')
         return response
 
-    @_locked
+    @locked
     def _on_pause(self, request, response):
-        self.paused = bool(request.data)
+        self.run.paused = bool(request.data)
         if self.paused and self.releaser is not None:
             self.releaser.flush()           # what was integrated before the pause goes out
         if not self.paused:
@@ -480,26 +326,19 @@ class BoltSimNode(Node):
     def diagnostics_status(self):
         """Build the DiagnosticStatus of the window since the last report (and restart it)."""
         with self._lock:
-            sim, v = self.sim, self.values
-            snap = diagnostics.Snapshot(
-                now=time.perf_counter(), window=self._window, sim_time=sim.time,
-                counters=sim.counters.copy(), row=self.last_sample, r_p=sim.params.r_p,
-                cycles=self.cycles, last_cycle_mean=self._last_cycle_mean,
-                target_rtf=v['real_time_factor'], pacing_resyncs=self.pacer.resyncs,
-                samples_published=self.outputs.published, dt=sim.dt,
-                preload=sim.params.preload, accel_amplitude=sim.params.accel_amplitude,
-                frequency=sim.params.frequency, excitation=v['excitation'],
-                paused=self.paused, diverged=self.diverged,
+            v = self.values
+            snap = self.run.snapshot(
+                time.perf_counter(), target_rtf=v['real_time_factor'],
+                samples_published=self.outputs.published, excitation=v['excitation'],
                 internal_errors=self.internal_errors, input=self.input,
                 input_window=self.input.take_window() if self.input else {},
                 input_timeout=v['input_timeout'])
             level, message, pairs = diagnostics.report(snap, _INPUT_KEYS)
-            self._reset_window()
         return DiagnosticStatus(level=_LEVELS[level], name=self.get_name(), message=message,
                                 hardware_id=f"bolt_vib_ros/{v['frame_id']}",
                                 values=[KeyValue(key=k, value=t) for k, t in pairs])
 
-    @_locked
+    @locked
     def _publish_diagnostics(self):
         msg = DiagnosticArray()
         set_stamp(msg.header.stamp, self.start_stamp_ns + int(round(self.sim.time * 1e9)))
@@ -507,20 +346,18 @@ class BoltSimNode(Node):
         msg.status = [self.diagnostics_status()]
         self._pub_diag.publish(msg)
 
-    @_locked
+    @locked
     def _log_status(self):
-        wall, sim = time.perf_counter(), self.sim
-        last, self._status_mark = self._status_mark, (wall, sim.time)
-        rtf = None if last is None else (sim.time - last[1]) / max(wall - last[0], 1e-9)
+        sim, rtf = self.sim, self.run.achieved_rtf(time.perf_counter())
         self.get_logger().info(diagnostics.status_line(
-            sim.time, self.last_sample, sim.params.r_p, rtf, self.values['real_time_factor'],
+            sim.time, self.run.last_sample, sim.params.r_p, rtf, self.values['real_time_factor'],
             self.paused, self.diverged, self.input.state if self.input is not None else None))
 
 
 def main(args=None, node_factory=BoltSimNode):
     """Entry point of ``sim_node`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
     SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
-    return process.run(node_factory, sys.argv if args is None else args, NODE_NAME)
+    return process.run(node_factory, args, NODE_NAME, usage)
 
 
 if __name__ == '__main__':

@@ -1,17 +1,21 @@
-"""The node's parts without a running node: pacer, /clock grid, launch arguments, coercion."""
+"""The node's parts without a running node: pacer, run, /clock grid, launch arguments, bridge."""
 
 import math
 
 import numpy as np
 
 import pytest
+from rclpy.parameter import Parameter
 
 from bolt_vib_ros.node import launch_args
 from bolt_vib_ros.node.outputs import ClockGrid
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import GRANULARITY, MAX_BATCH, Releaser
-from bolt_vib_ros.node.parameter_bridge import check_change, coerce, NODE_SPECS
+from bolt_vib_ros.node.parameter_bridge import coerce
 from bolt_vib_ros.core.parameters import PARAMETERS
+from bolt_vib_ros.sim_node import BRIDGE, NODE_SPECS
+
+check_change = BRIDGE.check_change
 
 DT = 1.0e-6
 QUANTUM = 8
@@ -179,3 +183,58 @@ def test_encoded_messages_read_back_as_the_samples():
                 got = deserialize_message(enc.encode(12, 345678901, values), c.msg_type)
                 want = enc.message(12, 345678901, values)
                 assert got == want, (c.topic, frame, got, want)
+
+
+def test_the_bridge_takes_any_table_and_whole_set_validator():
+    from bolt_vib_ros.core.parameters import ParameterError, ParameterSpec
+    from bolt_vib_ros.node.parameter_bridge import ParameterBridge
+
+    def whole(values):
+        if values['mode'] == 'b' and values['gain'] > 5.0:
+            raise ParameterError('mode b takes gain up to 5 N')
+        return values['gain'] * 2
+
+    specs = (ParameterSpec('gain', 1.0, 'N', 'a gain', 0.0, 10.0),
+             ParameterSpec('mode', 'a', '', 'a mode', choices=('a', 'b')),
+             ParameterSpec('size', 2, '', 'fixed at start', 0, 5, runtime=False))
+    bridge = ParameterBridge(specs, whole, guards={
+        'use_sim_time': lambda v: 'no sim time' if v is True else None})
+    values = {'gain': 1.0, 'mode': 'a', 'size': 2}
+    assert bridge.validate(values) == 2.0
+    assert bridge.check_change(values, [('gain', '7')]) is None          # text as number
+    assert bridge.check_change(values, [('gain', 11)]).startswith('gain = 11 is outside')
+    assert bridge.check_change(values, [('gain', 7), ('mode', 'b')]) == \
+        'mode b takes gain up to 5 N'
+    assert bridge.check_change(values, [('size', 3)]) == 'size is read-only while the node runs'
+    assert bridge.check_change(values, [('use_sim_time', True)]) == 'no sim time'
+    assert bridge.check_change(values, [('other', 1)]) is None           # not in the table
+    assert bridge.changed_values(values, [Parameter('gain', value=3)]) == (
+        {'gain': 3.0, 'mode': 'a', 'size': 2}, {'gain'})
+    assert bridge.pre_set([Parameter('gain', value='4')])[0].value == 4.0
+    assert bridge.help_lines()[0] == '  gain = 1.0: [0, 10] N; a gain [N]'
+    assert '(read-only while running)' in bridge.help_lines()[2]
+
+
+def test_run_integrates_what_is_due_and_holds_while_paused():
+    from bolt_vib_ros.core import BoltParameters, Simulator
+    from bolt_vib_ros.node.run import Run
+
+    sim = Simulator(BoltParameters(), 1.0e-6)
+    run = Run(sim, Pacer(TICK_PERIOD, 0.0), 0.0)
+    # 5 ms of wall time at real_time_factor 1: 5000 steps of 1 us are due (below the cap of
+    # the elapsed wall time plus one tick, 15000), rounded down to the step quantum.
+    tick = run.tick(0.005, 1.0, 1000)
+    expected = 5000 - 5000 % sim.step_quantum
+    assert tick.steps == expected and not tick.diverged
+    assert math.isclose(tick.t_after - tick.t_before, expected * 1.0e-6, rel_tol=1e-12)
+    assert tick.samples.shape[0] == expected // 1000 and run.window.steps == expected
+    run.paused = True
+    assert run.tick(0.010, 1.0, 1000) is None and run.window.paused
+    assert sim.time == tick.t_after                      # nothing ran while paused
+
+
+def test_release_times_are_one_tick_after_the_wall_time_due():
+    pacer = Pacer(TICK_PERIOD, 0.0)
+    assert np.allclose(pacer.release_times(np.array([0.0, 1.0]), 2.0, 5.0),
+                       [TICK_PERIOD, 0.5 + TICK_PERIOD])
+    assert list(pacer.release_times(np.array([0.0, 1.0]), 0.0, 5.0)) == [5.0, 5.0]
