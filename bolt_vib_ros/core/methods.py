@@ -158,7 +158,7 @@ def crossing_fraction(p, s, w0, wd0, y, w1, wd1):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table_wd,
             table_wdd, counters, cycle_acc, samples, cycles, method, coarse, refine, rtol,
             atol, h_max, h_event):
