@@ -323,3 +323,61 @@ def test_dashboard_refuses_bad_parameters_and_a_busy_port():
             assert reason in proc.stderr and 'Traceback' not in proc.stderr, proc.stderr
     finally:
         busy.close()
+
+
+def test_dashboard_parameters_are_checked_before_and_applied_after_they_are_stored(
+        ros_context):
+    from rcl_interfaces.msg import SetParametersResult
+    from rclpy.parameter import Parameter
+    from bolt_vib_ros.dashboard.node import DashboardNode
+    node = DashboardNode(context=ros_context, parameter_overrides=[
+        Parameter('window', value=5), Parameter('update_rate', value='2.5')])
+    try:
+        # Integers and number text are taken for floating-point parameters.
+        assert node.settings['window'] == 5.0 and node.settings['update_rate'] == 2.5
+        assert node.snapshot(100)['window'] == 5.0
+        for name, value, reason in (
+                ('window', 0.01, 'window out of range Min: 0.1'),
+                ('stale_after', 'soon', 'Wrong parameter type'),
+                ('port', 9000, 'read-only parameter: port')):
+            result = node.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful and reason in result.reason, (name, result.reason)
+        assert node.settings['window'] == 5.0 and node.settings['port'] == 8080
+        assert node.set_parameters([Parameter('stale_after', value='12')])[0].successful
+        assert node.settings['stale_after'] == 12.0
+        # A change the node accepts but a later check refuses is not applied.
+        node.remove_on_set_parameters_callback(node._on_set)
+        node.add_on_set_parameters_callback(
+            lambda params: SetParametersResult(successful=False, reason='vetoed'))
+        node.add_on_set_parameters_callback(node._on_set)
+        result = node.set_parameters([Parameter('window', value=20.0)])[0]
+        assert not result.successful and result.reason == 'vetoed'
+        assert node.settings['window'] == 5.0
+        assert node.get_parameter('window').value == 5.0
+    finally:
+        node.destroy_node()
+
+
+def test_dashboard_help_and_a_repeated_ctrl_c(tmp_path):
+    import subprocess
+    import sys
+    import urllib.request
+    from test_record import env
+    proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.dashboard', '--help'],
+                          cwd=REPO, env=env(), capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert 'usage: ros2 run bolt_vib_ros dashboard' in proc.stdout
+    assert "  port = 8080: [0, 65535] (read-only while running); TCP port" in proc.stdout
+    assert '  window = 10.0: [0.1, 600] s; simulated time shown' in proc.stdout
+    dash = start(['bolt_vib_ros.dashboard', '--ros-args', '-p', 'port:=0'],
+                 tmp_path / 'dash.log', 'dashboard of')
+    try:
+        url = re.search(r'at (http://\S+)', (tmp_path / 'dash.log').read_text()).group(1)
+        with urllib.request.urlopen(url, timeout=10) as reply:
+            assert 'id="clamp-force"' in reply.read().decode()
+        dash.send_signal(signal.SIGINT)
+        time.sleep(0.05)
+    finally:
+        code, _ = stop(dash, signal.SIGINT)
+    log = (tmp_path / 'dash.log').read_text()
+    assert code == 0 and 'Traceback' not in log, log

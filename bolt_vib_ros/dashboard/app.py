@@ -1,57 +1,51 @@
-"""Entry point of the dashboard: the node in the main thread, the web server beside it."""
+"""Entry point of the dashboard: the node in the main thread, the web server beside it.
+
+Run through :func:`bolt_vib_ros.node.process.run`, as sim_node and the monitor are: its
+signal handling only sets a flag, so the executor loop ends, :meth:`DashboardNode.destroy_node`
+closes the sockets and the server thread, and the context is shut down in order.
+"""
 
 import sys
 
-import rclpy
-from rclpy.exceptions import (InvalidParameterTypeException,
-                              InvalidParameterValueException)
-from rclpy.executors import ExternalShutdownException
-
 from bolt_vib_ros.core.parameters import ParameterError
+from bolt_vib_ros.dashboard.node import BRIDGE, CONTROLLED, NODE_NAME, DashboardNode
+from bolt_vib_ros.node import process
 
-from bolt_vib_ros.dashboard.node import NODE_NAME, DashboardNode
-from bolt_vib_ros.dashboard.server import DashboardServer
 
+def serving_node(context=None, **kwargs):
+    """A :class:`DashboardNode` with its web server started.
 
-def main(args=None):
-    """Run ``bolt_dashboard`` until Ctrl-C or SIGTERM (exit 0; 2 on bad parameters)."""
-    rclpy.init(args=args)
-    log = rclpy.logging.get_logger(NODE_NAME)
-    node = server = None
-    code = 0
+    :raises ParameterError: when ``bind_address``:``port`` cannot be listened on (the node
+        is destroyed first), so that :func:`process.run` exits 2 with the reason.
+    """
+    node = DashboardNode(context=context, **kwargs)
     try:
-        node = DashboardNode()
-        s = node.settings
-        server = DashboardServer(node, s['bind_address'], s['port'])
-        server.start()
-        where = f"namespace '{s['namespace']}'" if s['namespace'] else 'no namespace'
-        log.info(f'dashboard of {node.bolt} ({where}) at {server.url}'
-                 + ('' if s['bind_address'] in ('127.0.0.1', 'localhost', '::1') else
-                    f" (listening on {s['bind_address']}: anyone who reaches it can "
-                    'control the bolt)'))
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterError, InvalidParameterTypeException,
-            InvalidParameterValueException) as exc:
-        log.fatal(f'invalid parameters: {exc}')
-        code = 2
+        node.serve()
     except OSError as exc:
-        log.fatal(str(exc))
-        code = 2
-    except Exception:
-        # SIGINT / SIGTERM shut the context down from rclpy's signal handler beside the
-        # Python thread (see sim_node.main): an rclpy call in flight then fails with
-        # RCLError. That is the shutdown; anything raised while the context is valid is not.
-        if rclpy.ok():
-            raise
-    finally:
-        if server is not None:
-            server.stop()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+        node.destroy_node()
+        raise ParameterError(f'port / bind_address: {exc}') from exc
+    return node
+
+
+def usage():
+    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
+    return process.usage('dashboard', 'bolt_vib_ros.dashboard', [
+        'The live dashboard of a virtual bolt: one web page (served by this node, nothing',
+        'from a CDN) plotting clamp force and bolt twist with min/max decimation, the',
+        "bolt's diagnostics and any loosening monitor's verdict, with its controls."], [
+        'subscribed (relative to namespace; sensor-data QoS):',
+        '  clamp_force   geometry_msgs/WrenchStamped: force.z, N',
+        '  bolt_twist    sensor_msgs/JointState: position[0], rad',
+        '  /diagnostics  diagnostic_msgs/DiagnosticArray: the bolt and bolt_monitor statuses',
+        'calls (of bolt_node): ~/pause (std_srvs/SetBool), ~/reset (std_srvs/Trigger),',
+        f'  ~/set_parameters (rcl_interfaces/SetParameters: {", ".join(CONTROLLED)})'], BRIDGE,
+        'docs/dashboard.md of bolt_vib_ros (page, element ids, parameters, load figures).')
+
+
+def main(args=None, node_factory=serving_node):
+    """Entry point of ``dashboard`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
+    SIGTERM exit 0, also repeated; invalid parameters or a busy port exit 2; ``--help``."""
+    return process.run(node_factory, args, NODE_NAME, usage)
 
 
 if __name__ == '__main__':

@@ -18,16 +18,16 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from bolt_vib_ros.core.parameters import PARAMETERS, ParameterError, ParameterSpec
+from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
 from bolt_vib_ros.dashboard.decimate import minmax
-from bolt_vib_ros.node.parameter_bridge import descriptor_for
+from bolt_vib_ros.dashboard.server import DashboardServer
+from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
 
 NODE_NAME = 'bolt_dashboard'
 
@@ -51,7 +51,9 @@ DASHBOARD_PARAMETERS = (
     ParameterSpec('stale_after', 3.0, 's', 'wall time without /diagnostics from the bolt '
                   'after which its level shows STALE', 0.5, 60.0, group='dashboard'),
 )
-SPECS = {spec.name: spec for spec in DASHBOARD_PARAMETERS}
+#: Declares, coerces and validates the dashboard's parameters (the one table; no
+#: constraint across parameters, so a valid set is just its ``{name: value}`` dict).
+BRIDGE = ParameterBridge(DASHBOARD_PARAMETERS, dict)
 
 #: Bolt parameters the page can set, in the bolt's own table (type from its default).
 CONTROLLED = ('preload', 'accel_amplitude', 'frequency', 'real_time_factor', 'excitation')
@@ -174,22 +176,25 @@ class Series:
                 self.values = self.values[cut:]
 
 
-class DashboardNode(Node):
-    """Node ``bolt_dashboard`` (see the module docstring and ``docs/dashboard.md``)."""
+class DashboardNode(LockedParameters, Node):
+    """Node ``bolt_dashboard`` (see the module docstring and ``docs/dashboard.md``).
+
+    :attr:`settings` (``{name: value}`` of :data:`DASHBOARD_PARAMETERS`) changes only after
+    rclpy has stored an accepted change; :meth:`serve` starts the web server, which
+    :meth:`destroy_node` stops.
+    """
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
+        #: Guards the buffers, the status and the settings: the subscriptions, snapshot()
+        #: and the whole of set_parameters hold it. Re-entrant: set_parameters() calls the
+        #: on-set and post-set callbacks.
+        self._lock = threading.RLock()
         super().__init__(node_name, **kwargs)
-        for spec in DASHBOARD_PARAMETERS:
-            self.declare_parameter(spec.name, spec.default, descriptor_for(spec))
-        self.settings = {}
-        for spec in DASHBOARD_PARAMETERS:
-            value = self.get_parameter(spec.name).value
-            reason = spec.check(value)
-            if reason is not None:
-                raise ParameterError(reason)
-            self.settings[spec.name] = value
+        self.settings = BRIDGE.validate(BRIDGE.declare(self))
+        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
         self.add_on_set_parameters_callback(self._on_set)
-        self._lock = threading.Lock()
+        self.add_post_set_parameters_callback(self._post_set)
+        self.server = None
         ns = self.settings['namespace'].strip('/')
         self.prefix = f'/{ns}' if ns else ''
         bolt = f"{self.prefix}/{self.settings['bolt_node']}"
@@ -213,18 +218,47 @@ class DashboardNode(Node):
         self._reset = self.create_client(Trigger, f'{bolt}/reset')
         self._set = self.create_client(SetParameters, f'{bolt}/set_parameters')
 
+    # ------------------------------------------------------------------ web server
+
+    def serve(self):
+        """Start the web server on ``bind_address``:``port`` and log its address.
+
+        :raises OSError: if the address cannot be bound (the server is not left running).
+        """
+        s = self.settings
+        server = DashboardServer(self, s['bind_address'], s['port'])
+        server.start()
+        self.server = server
+        where = f"namespace '{s['namespace']}'" if s['namespace'] else 'no namespace'
+        self.get_logger().info(
+            f'dashboard of {self.bolt} ({where}) at {server.url}'
+            + ('' if s['bind_address'] in ('127.0.0.1', 'localhost', '::1') else
+               f" (listening on {s['bind_address']}: anyone who reaches it can control "
+               'the bolt)'))
+
+    def destroy_node(self):
+        """Close the page connections and the web server, then the node."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+        super().destroy_node()
+
+    # ------------------------------------------------------------------ parameters
+
+    @locked
     def _on_set(self, parameters):
-        for p in parameters:
-            spec = SPECS.get(p.name)
-            if spec is None:
-                continue
-            reason = spec.check(p.value)
-            if reason is not None:
-                return SetParametersResult(successful=False, reason=reason)
-        for p in parameters:
-            if p.name in SPECS:
-                self.settings[p.name] = p.value
-        return SetParametersResult(successful=True)
+        """Validate a change; nothing is applied here."""
+        return BRIDGE.on_set(self.settings, parameters)
+
+    @locked
+    def _post_set(self, parameters):
+        """Apply an accepted change (rclpy calls this after storing the values)."""
+        old = self.settings
+        values, changed = BRIDGE.changed_values(old, parameters)
+        if changed:
+            self.settings = BRIDGE.validate(values)
+            self.get_logger().info('parameters changed: ' + ', '.join(
+                f'{n} {old[n]!r} -> {values[n]!r}' for n in sorted(changed)))
 
     # ------------------------------------------------------------------ subscriptions
 
@@ -280,12 +314,13 @@ class DashboardNode(Node):
             twist_latest = self.twist.latest
             counts = {'clamp_force': self.clamp.received, 'bolt_twist': self.twist.received,
                       'diagnostics': self.status_count}
-        window = self.settings['window']
-        stale = age is None or age > self.settings['stale_after']
+            settings = self.settings
+        window = settings['window']
+        stale = age is None or age > settings['stale_after']
         if status is not None and stale:
             status['level'] = 'STALE'
         for m in monitors:
-            if m['age'] > self.settings['stale_after']:
+            if m['age'] > settings['stale_after']:
                 m['level'] = 'STALE'
         out = {'type': 'update', 'window': window, 'counts': counts, 'status': status,
                'status_age': age, 'monitors': sorted(monitors, key=lambda m: m['name']),
