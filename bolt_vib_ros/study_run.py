@@ -20,6 +20,7 @@ import json
 import logging
 import math
 import os
+import signal
 import socket
 import sys
 import threading
@@ -418,9 +419,17 @@ def start_client(scheduler=None, workers=None, in_process=False):
     n = workers or os.cpu_count() or 1
     # Loopback only; the dashboard on a free port (several studies may run at once).
     where = {} if in_process else {'host': '127.0.0.1'}
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=not in_process,
-                           dashboard_address='127.0.0.1:0', silence_logs=logging.ERROR,
-                           **where)
+    # The worker processes start with SIGINT ignored (an ignored signal stays ignored in a
+    # child): a terminal's Ctrl-C goes to the whole process group, and only this process
+    # should act on it (stop the study, close the cluster), not print worker tracebacks.
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if not in_process else None
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=not in_process,
+                               dashboard_address='127.0.0.1:0', silence_logs=logging.ERROR,
+                               **where)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     return Client(cluster), cluster
 
 
