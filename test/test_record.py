@@ -119,7 +119,10 @@ def test_record_10_s_of_the_node(sim_node, tmp_path):
     print('file: ' + ', '.join(f'{t} {len(r)}' for t, r in topics.items()))
     stamps = check_complete(clamp, 'clamp_force')
     # Against the node's own count: between two of its statuses it published
-    # samples_published(2) - samples_published(1) samples, all stamped in (stamp 1, stamp 2].
+    # samples_published(2) - samples_published(1) samples. The release thread sends each
+    # sample one tick (10 ms) after it is computed and counts it when sent, so at a status
+    # up to two ticks of samples (20 at 1 kHz) stamped before it may still be queued: the
+    # counts agree within that; check_complete above already showed that none is missing.
     diags = [(stamp_ns(d), int({kv.key: kv.value for kv in d.status[0].values}
                                ['samples_published'])) for _, _, d, _ in topics['/diagnostics']]
     inside = [(s, n) for s, n in diags if stamps[0] <= s <= stamps[-1]]
@@ -127,7 +130,7 @@ def test_record_10_s_of_the_node(sim_node, tmp_path):
     (s1, n1), (s2, n2) = inside[0], inside[-1]
     recorded = int(np.sum((stamps > s1) & (stamps <= s2)))
     print(f'clamp_force between two statuses: published {n2 - n1}, recorded {recorded}')
-    assert recorded == n2 - n1
+    assert abs(recorded - (n2 - n1)) <= 20, (recorded, n2 - n1)
     check_complete(topics['/bolt_twist'], 'bolt_twist')
     check_complete(topics['/contact_forces'], 'contact_forces')
     assert {r[3] for r in clamp} == {'geometry_msgs/msg/WrenchStamped'}
