@@ -28,6 +28,7 @@ from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
 from bolt_vib_ros.dashboard.decimate import minmax
 from bolt_vib_ros.dashboard.server import DashboardServer
 from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
+from bolt_vib_ros.node.wire import sensor_qos
 
 NODE_NAME = 'bolt_dashboard'
 
@@ -59,9 +60,7 @@ BRIDGE = ParameterBridge(DASHBOARD_PARAMETERS, dict)
 CONTROLLED = ('preload', 'accel_amplitude', 'frequency', 'real_time_factor', 'excitation')
 
 #: Subscription QoS of the sample topics: sensor data (best effort), 0.5 s at 1 kHz.
-SENSOR_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
-                        reliability=ReliabilityPolicy.BEST_EFFORT,
-                        durability=DurabilityPolicy.VOLATILE)
+SENSOR_QOS = sensor_qos(500)
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
