@@ -381,3 +381,56 @@ def test_dashboard_help_and_a_repeated_ctrl_c(tmp_path):
         code, _ = stop(dash, signal.SIGINT)
     log = (tmp_path / 'dash.log').read_text()
     assert code == 0 and 'Traceback' not in log, log
+
+
+def test_series_extend_keeps_order_and_restarts_like_one_by_one():
+    from bolt_vib_ros.dashboard.node import Series
+    s = Series(60.0)
+    # Hand-made stream in two batches: a duplicate (2 ms) and a reordered sample (1.5 ms,
+    # less than 1 s back) are dropped.
+    ms = 1_000_000
+    s.extend(np.array([1, 2, 2, 3], np.int64) * ms, np.array([10.0, 20.0, 21.0, 30.0]))
+    s.extend(np.array([3 * ms // 2, 4 * ms], np.int64), np.array([15.0, 40.0]))
+    s.merge()
+    assert s.stamps.tolist() == [ms, 2 * ms, 3 * ms, 4 * ms]
+    assert s.values.tolist() == [10.0, 20.0, 30.0, 40.0] and s.received == 4
+    # The bolt restarts at 5 s -> 0.002 s: more than 1 s back, so the buffer starts over.
+    s.extend(np.array([5000, 2, 3, 3, 4], np.int64) * ms, np.array([50.0, 1.0, 2.0, 9.0, 3.0]))
+    s.merge()
+    assert s.stamps.tolist() == [2 * ms, 3 * ms, 4 * ms] and s.values.tolist() == [1.0, 2.0, 3.0]
+    assert s.latest == (4 * ms, 3.0) and s.received == 8
+
+
+def test_dashboard_takes_every_queued_sample_without_executor_callbacks(ros_context):
+    """Samples reach the buffers through the drain timer: all of them, the spike included."""
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from bolt_vib_ros.dashboard.node import SENSOR_QOS, DashboardNode
+    from conftest import spin_until
+    node = DashboardNode(context=ros_context)
+    pub_node = __import__('rclpy').create_node('fake_bolt', context=ros_context)
+    pub = pub_node.create_publisher(WrenchStamped, 'clamp_force', SENSOR_QOS)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    executor.add_node(pub_node)
+    try:
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 10.0)
+        sent = 0
+        for burst in range(3):
+            for _ in range(200):                      # 200 in a row: many per drain period
+                sent += 1
+                m = WrenchStamped()
+                m.header.stamp.sec, m.header.stamp.nanosec = divmod(sent * 1_000_000, 10**9)
+                m.wrench.force.z = 99.0 if sent == 317 else 20.0 + 1e-3 * sent
+                pub.publish(m)
+            assert spin_until(executor, lambda: node.clamp.received >= sent, 10.0), \
+                (node.clamp.received, sent)
+        assert node.clamp.received == sent == 600
+        snap = node.snapshot(50)                      # 600 samples on 50 px: decimated
+        assert len(snap['clamp']['y']) <= 100 and 99.0 in snap['clamp']['y']
+        assert snap['latest']['clamp_force'] == pytest.approx(20.6)
+        assert snap['counts']['clamp_force'] == 600
+    finally:
+        executor.shutdown()
+        pub_node.destroy_node()
+        node.destroy_node()

@@ -1,7 +1,8 @@
 """ROS side of the dashboard: node ``bolt_dashboard``, its parameters, buffers and controls.
 
 The node subscribes to one bolt's ``clamp_force`` and ``bolt_twist`` (sensor-data QoS: best
-effort, so a slow page can never hold the bolt back) and to ``/diagnostics`` (the bolt's own
+effort, so a slow page can never hold the bolt back; read in bulk by a 50 Hz timer, not by one
+executor callback per message) and to ``/diagnostics`` (the bolt's own
 status and every ``bolt_monitor`` status), keeps ``history`` s of samples, and offers
 :meth:`DashboardNode.snapshot` (decimated for a plot of a given width) and the controls
 (pause/resume and reset through the bolt's services, parameters through its SetParameters
@@ -28,7 +29,7 @@ from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
 from bolt_vib_ros.dashboard.decimate import minmax
 from bolt_vib_ros.dashboard.server import DashboardServer
 from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
-from bolt_vib_ros.node.wire import sensor_qos
+from bolt_vib_ros.node.wire import DrainedGroup, drain, sensor_qos
 
 NODE_NAME = 'bolt_dashboard'
 
@@ -59,8 +60,13 @@ BRIDGE = ParameterBridge(DASHBOARD_PARAMETERS, dict)
 #: Bolt parameters the page can set, in the bolt's own table (type from its default).
 CONTROLLED = ('preload', 'accel_amplitude', 'frequency', 'real_time_factor', 'excitation')
 
-#: Subscription QoS of the sample topics: sensor data (best effort), 0.5 s at 1 kHz.
-SENSOR_QOS = sensor_qos(500)
+#: Period (s) of the timer that takes the queued samples of both topics in bulk.
+DRAIN_PERIOD = 0.02
+#: Queue depth of the sample topics (1 s at 1 kHz: 50 drain periods; every queued sample is
+#: taken each period, so none is lost to the min/max decimation below 50 kHz of samples).
+SAMPLE_DEPTH = 1000
+#: Subscription QoS of the sample topics: sensor data (best effort), :data:`SAMPLE_DEPTH`.
+SENSOR_QOS = sensor_qos(SAMPLE_DEPTH)
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -130,6 +136,21 @@ def parse_sample(data, kind):
     return _ns(msg.header.stamp), msg.position[0] if len(msg.position) else math.nan
 
 
+def parse_samples(messages, kind):
+    """Stamps (ns, int64 array) and values (float array) of serialized samples, in order.
+
+    :param messages: serialized ``clamp_force`` or ``bolt_twist`` messages (bytes).
+    :param kind: as for :func:`parse_sample`, which reads each of them.
+    """
+    parsed = [parse_sample(m, kind) for m in messages]
+    return (np.fromiter((p[0] for p in parsed), np.int64, len(parsed)),
+            np.fromiter((p[1] for p in parsed), np.float64, len(parsed)))
+
+
+def _unused(data):
+    raise RuntimeError('sample subscriptions are read by the drain timer, not the executor')
+
+
 class Series:
     """Samples of one topic: header stamps (ns) and one value, newest ``history`` s kept."""
 
@@ -137,37 +158,55 @@ class Series:
         self.history_ns = int(history * 1e9)
         self.stamps = np.zeros(0, dtype=np.int64)
         self.values = np.zeros(0)
-        self._new_stamps = []
-        self._new_values = []
+        self._new = []                       # (stamps, values) array pairs not merged yet
         self.latest = None                   # (stamp ns, value)
         self.received = 0
 
     def add(self, stamp_ns, value):
-        """Called from the subscription (executor thread) under the node's lock."""
-        if self.latest is not None and stamp_ns <= self.latest[0]:
-            if stamp_ns < self.latest[0] - 1_000_000_000:
-                self.clear()                 # the bolt restarted: its clock began again
-            else:
-                return                       # duplicate or reordered: keep the stream sorted
-        self._new_stamps.append(stamp_ns)
-        self._new_values.append(value)
-        self.latest = (stamp_ns, value)
-        self.received += 1
+        """One sample (see :meth:`extend`)."""
+        self.extend(np.array([stamp_ns], np.int64), np.array([value], np.float64))
+
+    def extend(self, stamps, values):
+        """Samples in arrival order; called by the drain timer under the node's lock.
+
+        :param stamps: header stamps (ns), 1-D int64 array.
+        :param values: their values, float array of the same shape.
+
+        The same rules as taking them one by one: a stamp not after the latest one kept is
+        dropped (duplicate or reordered: the stream stays sorted); one more than 1 s before
+        it means the bolt restarted (its clock began again): the buffer is cleared and
+        starts over with that sample.
+        """
+        while stamps.size:
+            last = self.latest[0] if self.latest is not None else stamps[0] - 1
+            # Latest stamp before each sample: the running maximum (a dropped stamp is never
+            # above it, so it is also the latest one kept).
+            before = np.maximum.accumulate(np.concatenate(([last], stamps[:-1])))
+            restart = np.flatnonzero(stamps < before - 1_000_000_000)
+            end = restart[0] if restart.size else stamps.size
+            keep = stamps[:end] > before[:end]
+            if keep.any():
+                kept_t, kept_v = stamps[:end][keep], values[:end][keep]
+                self._new.append((kept_t, kept_v))
+                self.latest = (int(kept_t[-1]), float(kept_v[-1]))
+                self.received += kept_t.size
+            if end == stamps.size:
+                return
+            self.clear()
+            stamps, values = stamps[end:], values[end:]
 
     def clear(self):
         self.stamps = self.stamps[:0]
         self.values = self.values[:0]
-        self._new_stamps.clear()
-        self._new_values.clear()
+        self._new.clear()
         self.latest = None
 
     def merge(self):
         """Move the new samples into the arrays and drop those older than ``history``."""
-        if self._new_stamps:
-            self.stamps = np.concatenate((self.stamps, np.array(self._new_stamps, np.int64)))
-            self.values = np.concatenate((self.values, np.array(self._new_values)))
-            self._new_stamps.clear()
-            self._new_values.clear()
+        if self._new:
+            self.stamps = np.concatenate([self.stamps] + [t for t, _ in self._new])
+            self.values = np.concatenate([self.values] + [v for _, v in self._new])
+            self._new.clear()
         if self.stamps.size:
             cut = np.searchsorted(self.stamps, self.stamps[-1] - self.history_ns)
             if cut:
@@ -206,10 +245,17 @@ class DashboardNode(LockedParameters, Node):
         self.status_count = 0
         self.sim_offset_ns = None            # header stamp of simulated time 0
         self.monitors = {}                   # name -> dict, wall time
-        self.create_subscription(WrenchStamped, self.topics['clamp_force'], self._on_clamp,
-                                 SENSOR_QOS, raw=True)
-        self.create_subscription(JointState, self.topics['bolt_twist'], self._on_twist,
-                                 SENSOR_QOS, raw=True)
+        # Read by the drain timer only (DrainedGroup: never by the executor, so no wake-up
+        # and no Python callback per message).
+        drained = DrainedGroup()
+        self._samples = [
+            (self.create_subscription(WrenchStamped, self.topics['clamp_force'], _unused,
+                                      SENSOR_QOS, raw=True, callback_group=drained),
+             'clamp_force', self.clamp),
+            (self.create_subscription(JointState, self.topics['bolt_twist'], _unused,
+                                      SENSOR_QOS, raw=True, callback_group=drained),
+             'bolt_twist', self.twist)]
+        self.create_timer(DRAIN_PERIOD, self._drain)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  DIAG_QOS)
         self.bolt = bolt
@@ -261,15 +307,16 @@ class DashboardNode(LockedParameters, Node):
 
     # ------------------------------------------------------------------ subscriptions
 
-    def _on_clamp(self, data):
-        stamp, value = parse_sample(data, 'clamp_force')
-        with self._lock:
-            self.clamp.add(stamp, value)
-
-    def _on_twist(self, data):
-        stamp, value = parse_sample(data, 'bolt_twist')
-        with self._lock:
-            self.twist.add(stamp, value)
+    def _drain(self):
+        """Take every queued sample of both topics (timer, every :data:`DRAIN_PERIOD`)."""
+        for sub, kind, series in self._samples:
+            queued = []
+            drain(sub, queued.append, SAMPLE_DEPTH)
+            if not queued:
+                continue
+            stamps, values = parse_samples(queued, kind)
+            with self._lock:
+                series.extend(stamps, values)
 
     def _on_diagnostics(self, msg):
         now = time.monotonic()
@@ -334,6 +381,9 @@ class DashboardNode(LockedParameters, Node):
 
     @staticmethod
     def _plot(stamps, values, offset, end, window, width):
+        # Only the window (and 1 ms before it) is converted to seconds; minmax cuts exactly.
+        lo = np.searchsorted(stamps, offset + int((end - window) * 1e9) - 1_000_000)
+        stamps, values = stamps[lo:], values[lo:]
         t = (stamps - offset) * 1e-9
         td, yd = minmax(t, values, end - window, end, width)
         return {'t': np.round(td, 6).tolist(), 'y': yd.tolist()}

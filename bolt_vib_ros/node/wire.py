@@ -5,6 +5,7 @@ No node: functions take the subscription or the bytes they work on.
 
 import struct
 
+from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import InvalidHandle
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -47,6 +48,24 @@ def read_header(data):
     sec, nanosec, n = _HEADER.unpack_from(data, 4)
     off = (12 + n + align - 1) // align * align
     return sec * 1_000_000_000 + nanosec, bytes(data[16:15 + n]) if n else b'', 4 + off, align
+
+
+class DrainedGroup(CallbackGroup):
+    """Callback group of subscriptions a timer reads with :func:`drain`, never the executor.
+
+    The executor leaves them out of its wait set (``can_execute`` is always false), so a
+    1 kHz topic costs no executor wake-up and no Python callback per message; the messages
+    wait in the subscription's queue (its QoS depth) until the timer takes them in bulk.
+    """
+
+    def can_execute(self, entity):
+        return False
+
+    def beginning_execution(self, entity):
+        return False
+
+    def ending_execution(self, entity):
+        pass
 
 
 def drain(sub, take, limit):
