@@ -27,10 +27,18 @@ def minmax(t, y, t0, t1, bins):
     t, y = t[lo:hi], y[lo:hi]
     if t.size <= 2 * bins or not t1 > t0:
         return t, y
+    # Bins are runs of consecutive samples (t ascending): reduce each run in O(n), no sort.
     which = np.minimum(((t - t0) * (bins / (t1 - t0))).astype(np.int64), bins - 1)
-    order = np.lexsort((y, which))          # by bin, then by value within the bin
-    b = which[order]
-    first = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
-    last = np.r_[first[1:] - 1, b.size - 1]
-    keep = np.unique(np.concatenate((order[first], order[last])))
+    starts = np.flatnonzero(np.r_[True, which[1:] != which[:-1]])
+    run = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, t.size]))
+    idx = np.arange(t.size)
+    # Smallest value (NaN ignored, first of equal ones; the first sample if all are NaN) and
+    # largest (a NaN counts as largest, last of equal ones), as a sort by value would give.
+    lo = np.fmin.reduceat(y, starts)[run]
+    hi = np.maximum.reduceat(y, starts)[run]
+    nan = np.isnan(y)
+    first = np.minimum.reduceat(np.where((y == lo) | (nan & np.isnan(lo)), idx, t.size),
+                                starts)
+    last = np.maximum.reduceat(np.where((y == hi) | (nan & np.isnan(hi)), idx, -1), starts)
+    keep = np.unique(np.concatenate((first, last)))
     return t[keep], y[keep]
