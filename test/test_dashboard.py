@@ -65,6 +65,18 @@ def test_minmax_window_and_short_input():
     assert td.size == 0 and yd.size == 0
 
 
+def test_minmax_nan_bins_keep_their_gap():
+    """A NaN (no value: a gap in the plot) counts as the largest sample of its bin."""
+    from bolt_vib_ros.dashboard.decimate import minmax
+    t = np.arange(12.0)
+    nan = np.nan
+    y = np.array([1.0, nan, 3.0, 0.0, 5.0, 2.0, nan, nan, nan, nan, nan, nan])
+    td, yd = minmax(t, y, 0.0, 12.0, 2)               # bins [0, 6) and [6, 12]
+    # Bin 0: smallest 0.0 (t 3) and the NaN (t 1); bin 1 (all NaN): its first and last.
+    assert td.tolist() == [1.0, 3.0, 6.0, 11.0]
+    assert np.array_equal(yd, [nan, 0.0, nan, nan], equal_nan=True)
+
+
 # ---------------------------------------------------------------------- the page
 
 def _chromium():
