@@ -415,12 +415,13 @@ def test_series_extend_keeps_order_and_restarts_like_one_by_one():
 
 def test_dashboard_takes_every_queued_sample_without_executor_callbacks(ros_context):
     """Samples reach the buffers through the drain timer: all of them, the spike included."""
+    import rclpy
     from geometry_msgs.msg import WrenchStamped
     from rclpy.executors import SingleThreadedExecutor
     from bolt_vib_ros.dashboard.node import SENSOR_QOS, DashboardNode
     from conftest import spin_until
     node = DashboardNode(context=ros_context)
-    pub_node = __import__('rclpy').create_node('fake_bolt', context=ros_context)
+    pub_node = rclpy.create_node('fake_bolt', context=ros_context)
     pub = pub_node.create_publisher(WrenchStamped, 'clamp_force', SENSOR_QOS)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)

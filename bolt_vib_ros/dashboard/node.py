@@ -162,10 +162,6 @@ class Series:
         self.latest = None                   # (stamp ns, value)
         self.received = 0
 
-    def add(self, stamp_ns, value):
-        """One sample (see :meth:`extend`)."""
-        self.extend(np.array([stamp_ns], np.int64), np.array([value], np.float64))
-
     def extend(self, stamps, values):
         """Samples in arrival order; called by the drain timer under the node's lock.
 
