@@ -18,10 +18,12 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
+from bolt_vib_ros.node.process import StopFlag
 from bolt_vib_ros.recording import TOPIC_TYPES, McapRos2Writer, resolve
 
 NODE_NAME = 'bolt_record'
@@ -113,16 +115,25 @@ def discover_types(node, topics, timeout=DISCOVERY_TIMEOUT):
 
 
 def main(args=None):
-    """Entry point of ``record`` (Ctrl-C and SIGTERM close the file and exit 0)."""
+    """Entry point of ``record`` (Ctrl-C and SIGTERM close the file and exit 0).
+
+    Signals are handled as in :func:`bolt_vib_ros.node.process.run`: a signal only sets a
+    flag and wakes the executor, so a second one during shutdown cannot interrupt it.
+    """
     argv = sys.argv if args is None else args
     opts = parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    context = rclpy.Context()
+    rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    executor = SingleThreadedExecutor(context=context)
+    stop = StopFlag(executor.wake)
+    stop.install()
     log = rclpy.logging.get_logger(NODE_NAME)
     node = writer = None
     code = 0
     started = time.monotonic()
     try:
-        node = rclpy.create_node(NODE_NAME)
+        node = rclpy.create_node(NODE_NAME, context=context)
+        executor.add_node(node)
         topics = {}
         unknown = []
         for t in opts.topics:
@@ -137,16 +148,15 @@ def main(args=None):
         Recorder(node, writer, topics)
         log.info(f'recording {", ".join(topics)} into {opts.output}'
                  + (f' for {opts.duration:g} s' if opts.duration else ' until Ctrl-C'))
-        if opts.duration:
-            node.create_timer(min(0.1, opts.duration), lambda: (
-                time.monotonic() - started >= opts.duration) and rclpy.try_shutdown())
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while not stop.set and not (
+                opts.duration and time.monotonic() - started >= opts.duration):
+            executor.spin_once(timeout_sec=0.1 if not opts.duration else min(
+                0.1, max(0.0, opts.duration - (time.monotonic() - started))))
     except (LookupError, OSError) as exc:
         log.fatal(str(exc))
         code = 2
     finally:
+        stop.ignore_further()
         if writer is not None:
             writer.close()
             total = sum(writer.counts.values())
@@ -154,8 +164,10 @@ def main(args=None):
             print(f'wrote {total} messages to {opts.output} in '
                   f'{time.monotonic() - started:.1f} s: {lines}', flush=True)
         if node is not None:
+            executor.remove_node(node)
             node.destroy_node()
-        rclpy.try_shutdown()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
     return code
 
 

@@ -169,14 +169,24 @@ def _wait(proc, timeout):
     return proc.returncode, out
 
 
-@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
-def test_record_survives_a_signal(sim_node, tmp_path, sig):
+@pytest.mark.parametrize('sigs', [
+    (signal.SIGTERM,), (signal.SIGINT,),
+    # A terminal's Ctrl-C reaches the whole process group and a launcher may forward a
+    # second one: the second lands while the file is being closed.
+    (signal.SIGINT, signal.SIGINT), (signal.SIGINT, signal.SIGTERM)],
+    ids=['SIGTERM', 'SIGINT', 'SIGINT+SIGINT', 'SIGINT+SIGTERM'])
+def test_record_survives_a_signal(sim_node, tmp_path, sigs):
     out = tmp_path / 'cut.mcap'
     log = tmp_path / 'record.log'
     proc = start(['bolt_vib_ros.record', '--output', str(out)], log, 'recording')
     deadline = time.monotonic() + 20.0
     while out.stat().st_size < 200_000 and time.monotonic() < deadline:
         time.sleep(0.1)                      # at least one chunk on disk: mid-recording
+    for extra in sigs[1:]:
+        proc.send_signal(sigs[0])
+        time.sleep(0.02)
+        sigs = (extra,)
+    sig = sigs[0]
     code, printed = stop(proc, sig)
     text = open(log).read()
     assert code == 0, text
