@@ -39,7 +39,7 @@ def usage():
     return process.usage('sim_node', 'bolt_vib_ros.sim_node', [
         'The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
         'real time, publishing clamp force, bolt twist and contact forces (SI units).'], [
-        'published topics (relative to the namespace; reliable, keep last 100):', *topics,
+        'published topics (relative to the namespace; reliable, keep last 1000):', *topics,
         '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
         'fractions, real-time factor, input state',
         '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',

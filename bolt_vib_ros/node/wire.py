@@ -14,11 +14,12 @@ PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
-#: The sample topics keep 100 (0.1 s at 1 kHz) for retransmission to reliable subscribers:
+#: The sample topics keep 1000 (1 s at 1 kHz) for retransmission to reliable subscribers:
 #: with samples leaving one by one, a sample lost on the way (a reader process not
 #: scheduled) is resent only while still in the history; with 10 the soak run lost 93-171
-#: per topic in 10 s on a loaded machine, with 100 none.
-SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+#: per topic in 10 s on a loaded machine, and with 100 a recorder in CI (test_record)
+#: once lost 85 in a row during an 86 ms stall.
+SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
