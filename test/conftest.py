@@ -10,6 +10,32 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))   # safe range 0-101
 
 
+#: The repository root (the package is imported from here in subprocesses).
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def subprocess_env(**extra):
+    """Environment of a test's child process: loopback-only discovery, the test run's
+    ``ROS_DOMAIN_ID`` and the repository on ``PYTHONPATH``; ``extra`` overrides."""
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env['PYTHONPATH'] = REPO + (os.pathsep + env['PYTHONPATH'] if env.get('PYTHONPATH') else '')
+    env.update(extra)
+    return env
+
+
+def wait_for_text(path, text, proc, timeout):
+    """Poll the file ``path`` until it contains ``text`` (False if ``proc`` ends first)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with open(path, errors='replace') as fh:
+            if text in fh.read():
+                return True
+        if proc.poll() is not None:
+            return False
+        time.sleep(0.05)
+    return False
+
+
 def spin_until(executor, predicate, timeout, step=0.01):
     """Spin ``executor`` until ``predicate()`` is true or ``timeout`` s pass.
 

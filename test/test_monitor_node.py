@@ -5,7 +5,6 @@ counts and means are the ones the test sends.
 """
 
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -19,7 +18,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
-from conftest import spin_until
+from conftest import REPO, spin_until, subprocess_env as _env
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -29,7 +28,6 @@ from std_srvs.srv import Trigger
 from bolt_vib_ros.monitor import BoltMonitorNode, parse_wrench
 from bolt_vib_ros.monitor_core import MONITOR_PARAMETER_TABLE
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BASE_S = 1_700_000_000
 RELIABLE = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -229,11 +227,6 @@ def test_parse_wrench_matches_rclpy(frame, z, sec, nanosec):
     assert stamp == sec * 1_000_000_000 + nanosec
     assert got_frame == frame
     assert values == (0.0, 0.0, z, 0.0, -1.5, 0.0)
-
-
-def _env():
-    # The domain is the test run's (conftest), not a fixed one shared with other runs.
-    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONPATH=REPO)
 
 
 def test_process_bad_parameters_exit_2():

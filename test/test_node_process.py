@@ -14,27 +14,9 @@ import time
 
 import pytest
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import REPO, subprocess_env as _env, wait_for_text as _wait_for_text
+
 VENV_BIN = os.path.dirname(sys.executable)
-
-
-def _env(**extra):
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.update(extra)
-    return env
-
-
-def _wait_for_text(path, text, proc, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        with open(path, errors='replace') as fh:
-            if text in fh.read():
-                return True
-        if proc.poll() is not None:
-            return False
-        time.sleep(0.05)
-    return False
 
 
 def _stop(proc, sig, bound):

@@ -7,7 +7,6 @@ load and soak runs are ``python -m bolt_vib_ros.soak`` (``make soak``); a 10 s v
 """
 
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -25,7 +24,8 @@ from bolt_vib_ros.base_input import MAX_ACCEL, RESYNC_SAMPLES
 from bolt_vib_ros.core.parameters import PARAMETERS
 from bolt_vib_ros.sim_node import NODE_SPECS
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import REPO, subprocess_env as _env
+
 ERROR = b'\x02'
 
 
@@ -486,12 +486,6 @@ def test_reset_and_parameters_during_ticks_multithreaded(ros_context):
 
 
 # ---------------------------------------------------------------------- signals
-
-def _env():
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['PYTHONPATH'] = REPO
-    return env
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])

@@ -4,7 +4,6 @@ Every file is read back with mcap's reader and mcap-ros2-support's decoder (whic
 file's own ros2msg schemas), independently of the writer and of its counters.
 """
 
-import os
 import signal
 import subprocess
 import sys
@@ -13,28 +12,9 @@ import time
 import numpy as np
 import pytest
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import REPO, subprocess_env as env, wait_for_text
+
 PERIOD_NS = 1_000_000                    # publish_rate 1000 Hz
-
-
-def env():
-    e = dict(os.environ)
-    e['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    e['PYTHONPATH'] = REPO + (os.pathsep + e['PYTHONPATH'] if e.get('PYTHONPATH') else '')
-    return e
-
-
-def wait_for_text(path, text, proc, timeout):
-    """Poll the file ``path`` until it contains ``text`` (False if ``proc`` ends first)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        with open(path, errors='replace') as fh:
-            if text in fh.read():
-                return True
-        if proc.poll() is not None:
-            return False
-        time.sleep(0.05)
-    return False
 
 
 def start(args, log, ready, timeout=90.0):

@@ -18,7 +18,8 @@ import numpy as np
 import bolt_vib_ros.core as core
 from bolt_vib_ros import study
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from conftest import REPO, subprocess_env as _env
+
 BIN = os.path.dirname(sys.executable)
 SMALL = ['--cycles', '400', '--no-early-stop', '--quiet']
 
@@ -32,12 +33,6 @@ def _free_port():
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
         return s.getsockname()[1]
-
-
-def _env():
-    env = dict(os.environ)
-    env['PYTHONPATH'] = REPO + (os.pathsep + env['PYTHONPATH'] if env.get('PYTHONPATH') else '')
-    return env
 
 
 def _without_wall(rows):
