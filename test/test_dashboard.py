@@ -1,8 +1,10 @@
 """The dashboard: min/max decimation, and the page in a real headless Chromium.
 
 The browser test runs sim_node and the dashboard as processes (``python -m``) on the test's
-domain, reads what the node publishes with its own sensor-data QoS subscriber, and checks
-what the page shows through its stable element ids. The screenshot is saved as
+domain, reads what the node publishes with its own reliable subscriber (the oracle must not
+lose the sample the page shows: a best-effort one did on a loaded CI machine, and a neighbour
+1-5 ms away differs by up to 2 N at this excitation), and checks what the page shows through
+its stable element ids. The screenshot is saved as
 ``out/test-artifacts/dashboard.png``.
 """
 
@@ -87,7 +89,7 @@ def _chromium():
 
 
 class Probe:
-    """The test's own sensor-QoS subscriber of clamp_force, spun in a thread."""
+    """The test's own reliable subscriber of clamp_force (keep last 1000), spun in a thread."""
 
     def __init__(self, context):
         import rclpy
@@ -99,7 +101,7 @@ class Probe:
         self.lock = threading.Lock()
         self.node.create_subscription(WrenchStamped, 'clamp_force', self._on,
                                       QoSProfile(depth=1000,
-                                                 reliability=ReliabilityPolicy.BEST_EFFORT))
+                                                 reliability=ReliabilityPolicy.RELIABLE))
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()
@@ -116,23 +118,23 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def value_at(self, stamp_ns, timeout=5.0):
-        """The published clamp force with this stamp (or the nearest one received).
+        """The published clamp force with exactly this stamp.
 
-        Waits (bounded) until the probe has received samples up to ``stamp_ns``.
+        Waits (bounded) until the probe has received samples up to ``stamp_ns``; fails if
+        that stamp never arrived (no nearest-neighbour guess).
         """
         deadline = time.monotonic() + timeout
         while True:
             with self.lock:
                 if stamp_ns in self.samples:
                     return self.samples[stamp_ns]
-                keys = np.array(sorted(self.samples), dtype=np.int64)
-            if (keys.size and keys[-1] >= stamp_ns) or time.monotonic() > deadline:
+                last = max(self.samples) if self.samples else None
+            if (last is not None and last > stamp_ns) or time.monotonic() > deadline:
                 break
             time.sleep(0.05)
-        assert keys.size, 'the test subscriber received no clamp_force'
-        nearest = int(keys[np.argmin(np.abs(keys - stamp_ns))])
-        assert abs(nearest - stamp_ns) <= 5_000_000, 'no published sample within 5 ms'
-        return self.samples[nearest]
+        assert last is not None, 'the test subscriber received no clamp_force'
+        pytest.fail(f'the page shows a sample stamped {stamp_ns} that the test subscriber '
+                    f'never received (latest received {last})')
 
     def first_stamp(self, count=50, timeout=20.0):
         """Stamp of the first sample received, once ``count`` have arrived."""
@@ -156,9 +158,15 @@ class Probe:
 
 
 def _page_value(page):
-    """``(clamp force as shown, its stamp in ns)``."""
-    text = page.text_content('#clamp-force')
-    return float(text), int(page.get_attribute('#clamp-force', 'data-stamp-ns'))
+    """``(clamp force as shown, its stamp in ns)``, read together in one evaluation.
+
+    Two separate reads can straddle a page update (text of one update, stamp of the next: in
+    a CI run 23.000 N was paired with a stamp whose sample was 23.908 N).
+    """
+    text, stamp = page.evaluate(
+        "() => { const e = document.getElementById('clamp-force');"
+        " return [e.textContent, e.dataset.stampNs]; }")
+    return float(text), int(stamp)
 
 
 def test_dashboard_in_chromium(ros_context, tmp_path):
