@@ -366,6 +366,13 @@ class Progress:
             self._last_line = now
             self.line()
 
+    def add_cycles(self, n):
+        """More cycles to run (a case run again in full)."""
+        self.n_cycles += int(n)
+        if self._bars is not None:
+            self._bars[1].total = self.n_cycles
+            self._bars[1].refresh()
+
     def line(self):
         elapsed = time.perf_counter() - self.started
         frac = self.cycles / self.n_cycles
@@ -391,6 +398,42 @@ class Progress:
 
 
 # --- the runner -----------------------------------------------------------------------------
+
+def needs_full_run(case, runs, row):
+    """Whether a case's runs stopped early and disagree, so that both must run in full.
+
+    An early stop can take a metastable plateau for the steady state: at 250 m/s^2 the
+    fixed step at dt = 5e-7 s holds 17.37 N from cycle 3,000 to 7,000 and stopped there,
+    then drops to 16.86 N, where dt = 1e-6 s and 2.5e-7 s settle (docs/study.md). When the
+    dt and dt/2 runs of a case do not agree (``converged`` false) and either stopped
+    before the case's ``cycles``, both are run again without the early stop.
+
+    :param runs: ``{'dt': result, 'dt/2': result}`` as for :func:`case_row`.
+    :param row: the row :func:`case_row` made of them.
+    """
+    return bool(case['early_stop'] and case['check_dt'] and row['status'] == 'ok'
+                and not row['converged'] and set(runs) == {'dt', 'dt/2'}
+                and any(r['cycles'] < case['cycles'] for r in runs.values()))
+
+
+def _task(case, role, dt, early_stop, mcap_rate):
+    """The Dask task of one run of ``case`` (see :func:`run_one`)."""
+    key = f"bolt-{case['id']}-{role.replace('/', '')}" + ('' if early_stop else '-full')
+    return dict(key=key, case=case['id'], role=role, params=case['params'], dt=dt,
+                cycles=case['cycles'], method=case['method'], early_stop=early_stop,
+                sample_rate=mcap_rate if role == 'dt' else 0.0)
+
+
+def _full_tasks(case, mcap_rate):
+    return [_task(case, 'dt', case['dt'], False, mcap_rate),
+            _task(case, 'dt/2', case['dt'] / 2.0, False, mcap_rate)]
+
+
+def _full_run_note(case, row):
+    return (f"study: case {case['index']}: dt and dt/2 differ by "
+            f"{row['half_dt_diff_N']:+.3f} N after an early stop "
+            f"({row['cycles']} cycles at dt); running both for all {case['cycles']} cycles")
+
 
 def _describe(case, row):
     point = ', '.join(f'{n}={v:g}' if isinstance(v, float) else f'{n}={v}'
@@ -490,17 +533,19 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
                         have[role] = res
                         reused += 1
                         continue
-            tasks.append(dict(key=f"bolt-{case['id']}-{role.replace('/', '')}",
-                              case=case['id'], role=role, params=case['params'], dt=dt,
-                              cycles=case['cycles'], method=case['method'],
-                              early_stop=case['early_stop'],
-                              sample_rate=mcap_rate if role == 'dt' else 0.0))
+            tasks.append(_task(case, role, dt, case['early_stop'], mcap_rate))
         pending_runs[case['id']] = (case, have, {r for r, _ in roles})
     # Cases whose runs were all on disk already.
     for cid, (case, have, roles) in list(pending_runs.items()):
         if set(have) == roles:
-            rows[cid] = case_row(case, have, tol, param_names)
-            writer.write(rows[cid])
+            row = case_row(case, have, tol, param_names)
+            if needs_full_run(case, have, row):
+                log(_full_run_note(case, row))
+                have.clear()
+                tasks.extend(_full_tasks(case, mcap_rate))
+                continue
+            rows[cid] = row
+            writer.write(row)
             del pending_runs[cid]
     skipped = len(finished)
     result = dict(rows=[], wall=0.0, startup=0.0, write_s=0.0, simulated=0.0, runs=0,
@@ -510,7 +555,7 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
     if tasks:
         _submit_and_collect(tasks, pending_runs, rows, writer, out_dir, tol, param_names,
                             scheduler, workers, in_process, progress_mode, progress_interval,
-                            log, result)
+                            log, result, mcap_rate)
     writer.close()
     result['wall'] = time.perf_counter() - started
     all_rows = old_rows + [
@@ -521,7 +566,7 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
 
 def _submit_and_collect(tasks, pending_runs, rows, writer, out_dir, tol, param_names,
                         scheduler, workers, in_process, progress_mode, progress_interval, log,
-                        result):
+                        result, mcap_rate=0.0):
     from distributed import as_completed
     # Longest runs first (small steps, many cycles) for load balance.
     tasks.sort(key=lambda t: (-t['cycles'] / t['dt'], t['key']))
@@ -590,6 +635,16 @@ def _submit_and_collect(tasks, pending_runs, rows, writer, out_dir, tol, param_n
                     have[task['role']] = res
                     if set(have) == roles:
                         row = case_row(case, have, tol, param_names)
+                        if needs_full_run(case, have, row):
+                            progress.note(_full_run_note(case, row))
+                            have.clear()
+                            for t in _full_tasks(case, mcap_rate):
+                                by_key[t['key']] = t
+                                futures.append(client.submit(run_one, t, key=t['key'],
+                                                             pure=False, priority=len(tasks)))
+                                ac.add(futures[-1])
+                                progress.add_cycles(t['cycles'])
+                            continue
                         rows[case['id']] = row
                         writer.write(row)
                         del pending_runs[task['case']]

@@ -7,6 +7,7 @@ Everything listens on 127.0.0.1 only.
 import csv
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -182,3 +183,37 @@ def test_diverging_case_is_recorded_and_the_others_finish(tmp_path):
     # A diverged case is final: --resume does not run it again.
     assert study.main(['--resume', str(out), '--in-process', '--quiet']) == 0
     assert _rows(out / 'results.csv') == rows
+
+
+def test_early_stop_on_a_plateau_is_run_again_in_full(tmp_path, monkeypatch, capsys):
+    """dt and dt/2 disagreeing after an early stop: both run again for all cycles.
+
+    The injected early stop at dt is the 250 m/s^2 case in miniature: it stops after 300 of
+    400 cycles on a value 0.5 N above where the full run settles (the real one held
+    17.37 N for 4,500 cycles at dt = 5e-7 s, then dropped to 16.86 N).
+    """
+    from dataclasses import replace
+    real = core.simulate
+    calls = []
+
+    def plateau(params, **kw):
+        if kw.get('cycles') != 400:                   # the workers' warm-up run
+            return real(params, **kw)
+        calls.append((kw['dt'], kw['stop_when_settled']))
+        res = real(params, **dict(kw, stop_when_settled=False))
+        if kw['stop_when_settled'] and kw['dt'] == 1e-6:
+            return replace(res, cycles=res.cycles[:300],
+                           steady=replace(res.steady, clamp_force=res.steady.clamp_force + 0.5))
+        return res
+
+    monkeypatch.setattr(core, 'simulate', plateau)
+    out = tmp_path / 'out'
+    assert study.main(['--preloads', '20', '--cycles', '400', '--workers', '1', '--in-process',
+                       '--out', str(out)]) == 0
+    assert sorted(calls) == sorted([(1e-6, True), (5e-7, True), (1e-6, False), (5e-7, False)])
+    assert re.search(r'differ by -0\.5\d\d N after an early stop \(300 cycles',
+                     capsys.readouterr().err)
+    (row,) = _rows(out / 'results.csv')
+    assert int(row['cycles']) == 400 and abs(float(row['half_dt_diff_N'])) < 0.1
+    direct = real(core.BoltParameters(preload=20.0), cycles=400, dt=1e-6)
+    assert float(row['steady_clamp_force_N']) == direct.steady.clamp_force
