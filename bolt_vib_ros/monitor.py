@@ -26,15 +26,17 @@ import time
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from std_srvs.srv import Trigger
 
 from bolt_vib_ros.monitor_core import (
     COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, OK, MonitorCore, MonitorSettings)
 from bolt_vib_ros.node import process
-from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
-from bolt_vib_ros.node.wire import PUBLISH_QOS, drain, read_header, sensor_qos
+from bolt_vib_ros.node.parameter_bridge import (LockedParameters, ParameterBridge, change_text,
+                                               locked)
+from bolt_vib_ros.node.wire import (PUBLISH_QOS, diagnostic_status, drain, read_header,
+                                    sensor_qos)
 
 #: Default node name.
 NODE_NAME = 'bolt_monitor'
@@ -91,7 +93,7 @@ class BoltMonitorNode(LockedParameters, Node):
         self._subscribe()
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_pre_set_parameters_callback(BRIDGE.pre_set)
-        self.add_on_set_parameters_callback(self._on_set)
+        self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self._post_set)
         self._timer = None
         self._make_timer()
@@ -117,8 +119,8 @@ class BoltMonitorNode(LockedParameters, Node):
     # ------------------------------------------------------------------ parameters
 
     @locked
-    def _on_set(self, parameters):
-        """Validate a change; nothing is applied here."""
+    def check_parameters(self, parameters):
+        """The on-set callback: validate a change; nothing is applied here."""
         return BRIDGE.on_set(dataclasses.asdict(self.core.settings), parameters)
 
     @locked
@@ -136,8 +138,7 @@ class BoltMonitorNode(LockedParameters, Node):
         if new.diagnostics_rate != old.diagnostics_rate:
             self._make_timer()
         self.get_logger().info(
-            'parameters changed: ' + ', '.join(f'{n} {getattr(old, n)!r} -> '
-                                               f'{getattr(new, n)!r}' for n in sorted(changed))
+            change_text(dataclasses.asdict(old), dataclasses.asdict(new), changed)
             + ('; history and reference restarted' if restarted else ''))
 
     # ------------------------------------------------------------------ input
@@ -179,12 +180,9 @@ class BoltMonitorNode(LockedParameters, Node):
         """DiagnosticStatus of the current verdict (STALE if the input stopped)."""
         v = self.core.status(time.monotonic())
         s = self.core.settings
-        values = [KeyValue(key='topic', value=self.watched_topic),
-                  KeyValue(key='component', value=s.component)]
-        values += [KeyValue(key=k, value=text) for k, text in v.values]
-        return v, DiagnosticStatus(level=bytes([v.level]), name=self.status_name,
-                                   message=v.message, hardware_id=self.watched_topic,
-                                   values=values)
+        return v, diagnostic_status(
+            v.level, self.status_name, v.message, self.watched_topic,
+            [('topic', self.watched_topic), ('component', s.component), *v.values])
 
     @locked
     def _publish_diagnostics(self):

@@ -19,29 +19,29 @@ import functools
 import sys
 import threading
 import time
-import traceback
 
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.base_input import DROP_REASONS
 from bolt_vib_ros.core.layouts import SAMPLE
-from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.node import diagnostics, process
+from bolt_vib_ros.node.changes import Change
 from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  # noqa: F401
                                               InputFollower, parse_input)
 from bolt_vib_ros.node.interface import BRIDGE, NODE_SPECS, usage, validate  # noqa: F401
 from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
 from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import Releaser
-from bolt_vib_ros.node.run import Run, warm
+from bolt_vib_ros.node.run import Run, decimation, warm
 from bolt_vib_ros.node.parameter_bridge import LockedParameters, locked
-from bolt_vib_ros.node.wire import PUBLISH_QOS, SAMPLE_QOS, drain, sensor_qos
+from bolt_vib_ros.node.wire import (PUBLISH_QOS, SAMPLE_QOS, diagnostic_status, drain,
+                                    sensor_qos)
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
@@ -50,8 +50,6 @@ INPUT_QOS = sensor_qos(INPUT_DEPTH)
 #: (rclpy builds the wait set in Python), and the node's reliable, volatile publishers are
 #: compatible with every subscriber but a transient-local one.
 _NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
-_LEVELS = {diagnostics.OK: DiagnosticStatus.OK, diagnostics.WARN: DiagnosticStatus.WARN,
-           diagnostics.ERROR: DiagnosticStatus.ERROR}
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 
 
@@ -87,29 +85,28 @@ class BoltSimNode(LockedParameters, Node):
         #: The base_accel follower (``None`` unless ``excitation`` is ``topic``).
         self.input = None
         self._input_sub = None
-        self._divergence_logged = False
         #: Errors raised by the node's own code in a callback (logged with a traceback once).
-        self.internal_errors = 0
+        self.errors = diagnostics.InternalErrors(self.get_logger().error)
 
         self.outputs = Outputs(functools.partial(self.create_publisher,
                                                  event_callbacks=_NO_EVENTS), SAMPLE_QOS)
         #: Publishes samples and /clock at their wall times (None: at once, in the tick).
         self.releaser = Releaser(self._publish_items, on_error=functools.partial(
-            self._internal_error, 'publishing')) if spread else None
+            self.errors.record, 'publishing')) if spread else None
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS,
                                                event_callbacks=_NO_EVENTS)
         self._pub_clock = self.create_publisher(Clock, '/clock', PUBLISH_QOS,
                                                 event_callbacks=_NO_EVENTS)
         self.clock_grid = ClockGrid(self.values['clock_rate'])
-        self.decimation = 1
-        self._update_decimation()
+        #: Integration steps per published sample.
+        self.decimation = decimation(self.values['publish_rate'], dt)
         if self.values['excitation'] == 'topic':
             self._start_input()
 
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.add_pre_set_parameters_callback(BRIDGE.pre_set)
-        self.add_on_set_parameters_callback(self._on_set)
+        self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self._post_set)
 
         self._tick_timer = self.create_timer(tick_period, self._tick)
@@ -130,8 +127,9 @@ class BoltSimNode(LockedParameters, Node):
     # ------------------------------------------------------------------ parameters
 
     @locked
-    def _on_set(self, parameters):
-        """Validate a change (type, range, model consistency and step stability)."""
+    def check_parameters(self, parameters):
+        """The on-set callback: validate a change (type, range, model consistency and step
+        stability); nothing is applied here."""
         return BRIDGE.on_set(self.values, parameters)
 
     @locked
@@ -140,40 +138,23 @@ class BoltSimNode(LockedParameters, Node):
         new, changed = BRIDGE.changed_values(self.values, parameters)
         if not changed:
             return
-        old = self.values
+        change = Change(self.values, new, frozenset(changed))
         model, dt = validate(new)
-        sim = self.sim
-        w_old, v_old = self._base_now()
+        base_before = self.run.base_now(self.input)
         self.values = new
-        if changed & (set(MODEL_PARAMETER_NAMES) | {'dt'}):
-            sim.set_params(model, dt)
-        if 'excitation' in changed:
-            if new['excitation'] == 'topic':
-                self._start_input(w_hold=w_old)
-            else:
-                self._stop_input()
-        if self.diverged:
-            self._reset_state('parameter change')
-        else:
-            self.run.follow_base(changed, (w_old, v_old), self._base_now())
-        if changed & {'dt', 'publish_rate'}:
-            self._update_decimation()
-        if 'real_time_factor' in changed:
-            self.pacer.reanchor(time.perf_counter(), sim.time)
-        if self.input is not None:
-            self.input.update(new)
-        if changed & {'diagnostics_rate', 'status_period'}:
+        if change.input == 'start':
+            self._start_input(w_hold=base_before[0])
+        elif change.input == 'stop':
+            self._stop_input()
+        if self.run.apply(change, model, dt, base_before, self.input, time.perf_counter()):
+            self._reset_done('parameter change')
+        if change.decimation:
+            self.decimation = decimation(new['publish_rate'], self.sim.dt)
+        if change.timers:
             self._make_timers()
-        if changed & {'clock_rate', 'publish_clock'}:
-            self.clock_grid.set_rate(new['clock_rate'], sim.time)
-        note = ''
-        if 'initial_motion' in changed and not ({'preload'} & changed or self.diverged):
-            note = ' (initial_motion applies from the next ~/reset or preload change)'
-        self.get_logger().info('parameters changed: ' + ', '.join(
-            f'{n} {old[n]!r} -> {new[n]!r}' for n in sorted(changed)) + note)
-
-    def _update_decimation(self):
-        self.decimation = max(1, int(round(1.0 / (self.values['publish_rate'] * self.sim.dt))))
+        if change.clock:
+            self.clock_grid.set_rate(new['clock_rate'], self.sim.time)
+        self.get_logger().info(change.log_line())
 
     def _make_timers(self):
         for timer in (self._diag_timer, self._status_timer):
@@ -185,17 +166,6 @@ class BoltSimNode(LockedParameters, Node):
         if self.values['status_period'] > 0:
             self._status_timer = self.create_timer(self.values['status_period'],
                                                    self._log_status)
-
-    # ------------------------------------------------------------------ base and state
-
-    def _base_now(self):
-        return self.run.base_now(self.input)
-
-    def _reset_state(self, why):
-        self.run.reset(time.perf_counter(), *self._base_now())
-        self._divergence_logged = False
-        self.get_logger().info(f'reset ({why}): pre-loaded state P = '
-                               f'{self.sim.params.preload:g} N at t = {self.sim.time:.6f} s')
 
     # ------------------------------------------------------------------ input
 
@@ -211,14 +181,6 @@ class BoltSimNode(LockedParameters, Node):
         self._input_sub = None
         self.input = None
 
-    def _internal_error(self, where):
-        """A bug in the node's own code: count it, log the first with its traceback."""
-        self.internal_errors += 1
-        if self.internal_errors == 1:
-            self.get_logger().error(f'internal error in {where} (counted in /diagnostics '
-                                    f'internal_errors; further ones not logged):\n'
-                                    + traceback.format_exc())
-
     @locked
     def _on_input(self, msg):
         self._take_input(msg)
@@ -233,11 +195,9 @@ class BoltSimNode(LockedParameters, Node):
         if self.input is None:
             return
         try:
-            self.run.shift(self.input.take(data, self.start_stamp_ns, self.sim.time,
-                                           time.perf_counter(),
-                                           blocked=self.paused or self.diverged))
+            self.run.take_input(self.input, data, self.start_stamp_ns, time.perf_counter())
         except Exception:
-            self._internal_error('base_accel intake')
+            self.errors.record('base_accel intake')
 
     # ------------------------------------------------------------------ simulation
 
@@ -247,7 +207,7 @@ class BoltSimNode(LockedParameters, Node):
         try:
             self._advance()
         except Exception:
-            self._internal_error('the simulation tick')
+            self.errors.record('the simulation tick')
 
     def _advance(self):
         started = time.perf_counter()
@@ -256,8 +216,9 @@ class BoltSimNode(LockedParameters, Node):
                              self.input)
         if tick is None:
             return
-        if tick.diverged:
-            self._log_divergence(tick)
+        if tick.diverged:       # once: the run holds until a reset
+            self.get_logger().error(diagnostics.divergence_line(
+                tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
             return
         if tick.samples.shape[0]:
             ctx = (self.values['frame_id'], 1.0 / self.sim.params.r_p)
@@ -291,31 +252,30 @@ class BoltSimNode(LockedParameters, Node):
             self.releaser.stop()
         return super().destroy_node()
 
-    def _log_divergence(self, tick):
-        if not self._divergence_logged:
-            self._divergence_logged = True
-            self.get_logger().error(diagnostics.divergence_line(
-                tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
-
     # ------------------------------------------------------------------ services
 
     @locked
+    def reset(self, why='~/reset'):
+        """Restart from the pre-loaded state at the current base (clears a divergence);
+        return what was done."""
+        self.run.reset(time.perf_counter(), *self.run.base_now(self.input))
+        return self._reset_done(why)
+
+    def _reset_done(self, why):
+        p, t = self.sim.params.preload, self.sim.time
+        self.get_logger().info(f'reset ({why}): pre-loaded state P = {p:g} N at t = {t:.6f} s')
+        return f'restarted from the pre-loaded state (P = {p:g} N) at t = {t:.6f} s'
+
     def _on_reset(self, request, response):
-        self._reset_state('~/reset')
+        response.message = self.reset('~/reset')
         response.success = True
-        response.message = (f'restarted from the pre-loaded state (P = '
-                            f'{self.sim.params.preload:g} N) at t = {self.sim.time:.6f} s')
         return response
 
     @locked
     def _on_pause(self, request, response):
-        self.run.paused = bool(request.data)
+        self.run.pause(bool(request.data), time.perf_counter(), self.input)
         if self.paused and self.releaser is not None:
             self.releaser.flush()           # what was integrated before the pause goes out
-        if not self.paused:
-            self.pacer.reanchor(time.perf_counter(), self.sim.time)
-        elif self.input is not None and self.input.base.live:
-            self.input.end_segment()
         response.success = True
         response.message = 'paused' if self.paused else 'running'
         self.get_logger().info(f'simulation {response.message} at t = {self.sim.time:.6f} s')
@@ -327,16 +287,13 @@ class BoltSimNode(LockedParameters, Node):
         """Build the DiagnosticStatus of the window since the last report (and restart it)."""
         with self._lock:
             v = self.values
-            snap = self.run.snapshot(
-                time.perf_counter(), target_rtf=v['real_time_factor'],
+            level, message, pairs = diagnostics.report(self.run.snapshot(
+                time.perf_counter(), self.input, target_rtf=v['real_time_factor'],
                 samples_published=self.outputs.published, excitation=v['excitation'],
-                internal_errors=self.internal_errors, input=self.input,
-                input_window=self.input.take_window() if self.input else {},
-                input_timeout=v['input_timeout'])
-            level, message, pairs = diagnostics.report(snap, _INPUT_KEYS)
-        return DiagnosticStatus(level=_LEVELS[level], name=self.get_name(), message=message,
-                                hardware_id=f"bolt_vib_ros/{v['frame_id']}",
-                                values=[KeyValue(key=k, value=t) for k, t in pairs])
+                internal_errors=self.errors.count, input_timeout=v['input_timeout']),
+                _INPUT_KEYS)
+        return diagnostic_status(level, self.get_name(), message,
+                                 f"bolt_vib_ros/{v['frame_id']}", pairs)
 
     @locked
     def _publish_diagnostics(self):
@@ -348,10 +305,8 @@ class BoltSimNode(LockedParameters, Node):
 
     @locked
     def _log_status(self):
-        sim, rtf = self.sim, self.run.achieved_rtf(time.perf_counter())
-        self.get_logger().info(diagnostics.status_line(
-            sim.time, self.run.last_sample, sim.params.r_p, rtf, self.values['real_time_factor'],
-            self.paused, self.diverged, self.input.state if self.input is not None else None))
+        self.get_logger().info(self.run.status_line(
+            time.perf_counter(), self.values['real_time_factor'], self.input))
 
 
 def main(args=None, node_factory=BoltSimNode):

@@ -366,10 +366,10 @@ def test_dashboard_parameters_are_checked_before_and_applied_after_they_are_stor
         assert node.set_parameters([Parameter('stale_after', value='12')])[0].successful
         assert node.settings['stale_after'] == 12.0
         # A change the node accepts but a later check refuses is not applied.
-        node.remove_on_set_parameters_callback(node._on_set)
+        node.remove_on_set_parameters_callback(node.check_parameters)
         node.add_on_set_parameters_callback(
             lambda params: SetParametersResult(successful=False, reason='vetoed'))
-        node.add_on_set_parameters_callback(node._on_set)
+        node.add_on_set_parameters_callback(node.check_parameters)
         result = node.set_parameters([Parameter('window', value=20.0)])[0]
         assert not result.successful and result.reason == 'vetoed'
         assert node.settings['window'] == 5.0

@@ -238,3 +238,173 @@ def test_release_times_are_one_tick_after_the_wall_time_due():
     assert np.allclose(pacer.release_times(np.array([0.0, 1.0]), 2.0, 5.0),
                        [TICK_PERIOD, 0.5 + TICK_PERIOD])
     assert list(pacer.release_times(np.array([0.0, 1.0]), 0.0, 5.0)) == [5.0, 5.0]
+
+
+def _defaults():
+    return {s.name: s.default for s in NODE_SPECS}
+
+
+def _change(**changed):
+    from bolt_vib_ros.node.changes import Change
+    old = _defaults()
+    return Change(old, dict(old, **changed), frozenset(changed))
+
+
+def test_a_parameter_change_says_what_it_does():
+    """The effects listed in docs/node.md (Parameters, Effects), parameter by parameter."""
+    def effects(c):
+        return {e for e in ('model', 'decimation', 'reanchor', 'timers', 'clock')
+                if getattr(c, e)} | ({f'input {c.input}'} if c.input else set())
+    expected = {
+        'preload': {'model'}, 'k_t': {'model'}, 'initial_motion': {'model'},
+        'dt': {'model', 'decimation'}, 'publish_rate': {'decimation'},
+        'real_time_factor': {'reanchor'}, 'diagnostics_rate': {'timers'},
+        'status_period': {'timers'}, 'clock_rate': {'clock'}, 'publish_clock': {'clock'},
+        'frame_id': set(), 'input_axis': set(), 'input_highpass': set()}
+    changed_to = {'preload': 30.0, 'k_t': 3.0e7, 'initial_motion': 'base', 'dt': 2.0e-6,
+                  'publish_rate': 500.0, 'real_time_factor': 2.0, 'diagnostics_rate': 5.0,
+                  'status_period': 1.0, 'clock_rate': 50.0, 'publish_clock': False,
+                  'frame_id': 'b2', 'input_axis': 'x', 'input_highpass': 1.0}
+    for name, want in expected.items():
+        assert effects(_change(**{name: changed_to[name]})) == want, name
+    assert effects(_change(excitation='topic')) == {'input start'}
+    c = _change(excitation='topic')
+    back = type(c)(c.new, c.old, c.names)
+    assert effects(back) == {'input stop'}
+
+
+def test_the_log_line_of_a_change_notes_when_initial_motion_waits():
+    from bolt_vib_ros.node.changes import INITIAL_MOTION_NOTE
+    c = _change(initial_motion='base', accel_amplitude=500.0)
+    assert c.log_line() == ("parameters changed: accel_amplitude 750.0 -> 500.0, "
+                            "initial_motion 'rest' -> 'base'" + INITIAL_MOTION_NOTE)
+    # It applies at once with a new pre-load, or when the change restarts a diverged run.
+    assert not _change(initial_motion='base', preload=30.0).log_line().endswith(')')
+    assert c.log_line(diverged=True).endswith("'base'")
+    assert _change(frame_id='x').log_line() == "parameters changed: frame_id 'bolt' -> 'x'"
+
+
+def test_decimation_is_steps_per_published_sample():
+    from bolt_vib_ros.node.run import decimation
+    assert decimation(1000.0, 1.0e-6) == 1000
+    assert decimation(250.0, 2.0e-6) == 2000
+    assert decimation(3000.0, 1.0e-6) == 333              # 333.3 steps, rounded
+    assert decimation(100000.0, 1.0e-4) == 1              # faster than the grid: every step
+
+
+def test_internal_errors_are_counted_and_the_first_is_logged_with_its_traceback():
+    from bolt_vib_ros.node.diagnostics import InternalErrors
+    log = []
+    errors = InternalErrors(log.append)
+    for i in range(3):
+        try:
+            raise ZeroDivisionError(f'planted {i}')
+        except ZeroDivisionError:
+            errors.record('the simulation tick')
+    assert errors.count == 3 and len(log) == 1
+    assert log[0].startswith('internal error in the simulation tick (counted in /diagnostics '
+                             'internal_errors; further ones not logged):\nTraceback')
+    assert 'ZeroDivisionError: planted 0' in log[0]
+
+
+def _run(dt=1.0e-6, **params):
+    from bolt_vib_ros.core import BoltParameters, Simulator
+    from bolt_vib_ros.node.run import Run
+    sim = Simulator(BoltParameters(**params), dt)
+    return Run(sim, Pacer(TICK_PERIOD, 0.0), 0.0)
+
+
+def test_a_diverged_run_reports_one_diverged_tick_and_holds_until_reset():
+    run = _run()
+    assert not run.tick(0.002, 1.0, 1000).diverged
+    run.sim.state[1] += 0.1                               # the bolt 0.1 m off its thread
+    tick = run.tick(0.004, 1.0, 1000)
+    assert tick.diverged and tick.samples.shape[0] == 0 and run.diverged
+    t = run.sim.time
+    assert [run.tick(0.004 + 0.002 * i, 1.0, 1000) for i in range(1, 4)] == [None] * 3
+    assert run.sim.time == t
+    run.reset(0.012, 0.0, 0.0)
+    assert not run.diverged and not run.tick(0.014, 1.0, 1000).diverged
+
+
+def test_a_change_while_diverged_restarts_and_otherwise_moves_with_the_base():
+    from bolt_vib_ros.core import BoltParameters
+    run = _run()
+    run.tick(0.0023, 1.0, 1000)
+    sim, t = run.sim, run.sim.time
+    z = sim.state[2]
+    before = run.base_now()
+    # A new amplitude: the base jumps from w_0 sin(omega t) at 750 m/s^2 to 500 m/s^2, and
+    # the assembly with it (z by the jump).
+    omega = 2 * math.pi * 500.0
+    jump = (500.0 - 750.0) / omega ** 2 * math.sin(omega * t)
+    c = _change(accel_amplitude=500.0)
+    assert not run.apply(c, BoltParameters(accel_amplitude=500.0), 1.0e-6, before, None, 0.003)
+    assert sim.params.accel_amplitude == 500.0 and sim.time == t
+    assert sim.state[2] - z == pytest.approx(jump, abs=1e-15) and jump != 0.0
+    # A new target factor re-anchors the pacing at the current simulated time.
+    c = _change(accel_amplitude=500.0, real_time_factor=2.0)
+    run.apply(c, sim.params, 1.0e-6, run.base_now(), None, 0.004)
+    assert (run.pacer.anchor_wall, run.pacer.anchor_sim) == (0.004, t)
+    # While diverged, any change restarts from the pre-load.
+    sim.state[1] += 0.1
+    assert run.tick(0.006, 2.0, 1000).diverged
+    assert run.apply(_change(frame_id='b'), sim.params, 1.0e-6, run.base_now(), None, 0.007)
+    assert not run.diverged and run.last_sample is None and run.cycles == 0
+    assert not run.tick(0.009, 2.0, 1000).diverged
+
+
+def _accel_message(stamp_ns, value):
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.serialization import serialize_message
+    msg = AccelStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    msg.accel.linear.z = value
+    return serialize_message(msg)
+
+
+class _Log:
+    def warn(self, text, **kwargs):
+        pass
+
+
+def test_input_is_ignored_while_paused_and_a_pause_holds_the_base():
+    from bolt_vib_ros.node.input_follower import InputFollower
+    run = _run()
+    follower = InputFollower(_defaults(), _Log(), 0.0)
+    for i in range(20):                                   # 2 ms at 10 kHz, from t = 0
+        run.take_input(follower, _accel_message(i * 100_000, 1.0), 0, 0.0)
+    assert follower.base.accepted == 20 and follower.base.live
+    run.pause(True, 0.001, follower)
+    assert run.paused and not follower.base.live          # the base is held still
+    run.take_input(follower, _accel_message(2_000_000, 1.0), 0, 0.001)
+    assert follower.ignored == 1 and follower.base.accepted == 20
+    assert run.tick(0.005, 1.0, 1000, follower) is None
+    run.pause(False, 0.5, follower)
+    assert not run.paused and (run.pacer.anchor_wall, run.pacer.anchor_sim) == (0.5, 0.0)
+    run.take_input(follower, _accel_message(2_100_000, 1.0), 0, 0.5)
+    assert follower.base.accepted == 21
+
+
+def test_the_status_line_gives_the_factor_achieved_since_the_previous_line():
+    run = _run()
+    assert run.status_line(0.0, 1.0) == 't 0.000 s: no samples yet; RTF n/a (target 1)'
+    tick = run.tick(0.005, 1.0, 1000)
+    line = run.status_line(0.010, 1.0)
+    assert line.startswith(f't {tick.t_after:.3f} s: F_c ') and line.endswith(
+        f'; RTF {tick.t_after / 0.010:.2f} (target 1)'), line
+    run.paused = True
+    assert run.status_line(0.020, 1.0).endswith('RTF 0.00 (target 1) PAUSED')
+
+
+def test_diagnostic_status_levels_are_the_message_constants():
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from bolt_vib_ros.node import diagnostics
+    from bolt_vib_ros.node.wire import diagnostic_status
+    for level, const in ((diagnostics.OK, DiagnosticStatus.OK),
+                         (diagnostics.WARN, DiagnosticStatus.WARN),
+                         (diagnostics.ERROR, DiagnosticStatus.ERROR), (3, DiagnosticStatus.STALE)):
+        s = diagnostic_status(level, 'bolt_sim', 'msg', 'hw', [('a', '1'), ('b', 'x')])
+        assert s.level == const
+    assert [(kv.key, kv.value) for kv in s.values] == [('a', '1'), ('b', 'x')]
+    assert (s.name, s.message, s.hardware_id) == ('bolt_sim', 'msg', 'hw')

@@ -442,7 +442,7 @@ def test_reset_and_parameters_during_ticks_multithreaded(ros_context):
                     errors.append(res.reason)
                 calls['direct_set'] += 1
                 if i % 3 == 0:
-                    node._on_reset(Trigger.Request(), Trigger.Response())
+                    node.reset()
                     calls['direct_reset'] += 1
                 i += 1
                 time.sleep(0.002)

@@ -28,7 +28,8 @@ from std_srvs.srv import SetBool, Trigger
 from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
 from bolt_vib_ros.dashboard.decimate import minmax
 from bolt_vib_ros.dashboard.server import DashboardServer
-from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
+from bolt_vib_ros.node.parameter_bridge import (LockedParameters, ParameterBridge, change_text,
+                                               locked)
 from bolt_vib_ros.node.wire import DrainedGroup, drain, sensor_qos
 
 NODE_NAME = 'bolt_dashboard'
@@ -226,7 +227,7 @@ class DashboardNode(LockedParameters, Node):
         super().__init__(node_name, **kwargs)
         self.settings = BRIDGE.validate(BRIDGE.declare(self))
         self.add_pre_set_parameters_callback(BRIDGE.pre_set)
-        self.add_on_set_parameters_callback(self._on_set)
+        self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self._post_set)
         self.server = None
         ns = self.settings['namespace'].strip('/')
@@ -287,8 +288,8 @@ class DashboardNode(LockedParameters, Node):
     # ------------------------------------------------------------------ parameters
 
     @locked
-    def _on_set(self, parameters):
-        """Validate a change; nothing is applied here."""
+    def check_parameters(self, parameters):
+        """The on-set callback: validate a change; nothing is applied here."""
         return BRIDGE.on_set(self.settings, parameters)
 
     @locked
@@ -298,8 +299,7 @@ class DashboardNode(LockedParameters, Node):
         values, changed = BRIDGE.changed_values(old, parameters)
         if changed:
             self.settings = BRIDGE.validate(values)
-            self.get_logger().info('parameters changed: ' + ', '.join(
-                f'{n} {old[n]!r} -> {values[n]!r}' for n in sorted(changed)))
+            self.get_logger().info(change_text(old, values, changed))
 
     # ------------------------------------------------------------------ subscriptions
 

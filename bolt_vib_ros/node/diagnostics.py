@@ -6,6 +6,7 @@ DiagnosticStatus values (OK 0, WARN 1, ERROR 2). The keys and their meaning are 
 table of docs/node.md (tested against :data:`KEYS` and :data:`INPUT_KEYS` by name).
 """
 
+import traceback
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -34,6 +35,26 @@ class Window:
         self.behind = False         # a tick could not run all that was due
         self.diverged = False
         self.input_limited = False  # waited for base_accel at some time in the window
+
+
+class InternalErrors:
+    """Errors raised by the node's own code in a callback: counted, the first logged with
+    its traceback (call :meth:`record` inside the ``except`` block).
+
+    :param log: ``log(text)``, e.g. an rclpy logger's ``error``.
+    """
+
+    def __init__(self, log):
+        self._log = log
+        #: Errors since start (``internal_errors`` in /diagnostics).
+        self.count = 0
+
+    def record(self, where):
+        """Count the exception being handled; log the first, naming ``where`` it happened."""
+        self.count += 1
+        if self.count == 1:
+            self._log(f'internal error in {where} (counted in /diagnostics internal_errors; '
+                      f'further ones not logged):\n' + traceback.format_exc())
 
 
 @dataclass

@@ -29,6 +29,12 @@ def warm(model, dt, highpass):
     sim.advance(10, 1, base.fill(0.0, dt, 10))
 
 
+def decimation(publish_rate, dt):
+    """Integration steps per published sample: ``publish_rate`` (Hz of simulated time) on
+    the grid of ``dt`` (s), at least 1."""
+    return max(1, int(round(1.0 / (publish_rate * dt))))
+
+
 def shift_assembly(sim, dw, dv):
     """Translate bolt and component rigidly by a base jump (dw m, dv m/s).
 
@@ -96,18 +102,28 @@ class Run:
         w, wd, _ = self.sim.base_motion(self.sim.time)
         return w, wd
 
-    def snapshot(self, now, **node_values):
+    def snapshot(self, now, follower=None, **node_values):
         """The diagnostics :class:`~bolt_vib_ros.node.diagnostics.Snapshot` of the window
-        up to wall time ``now`` (run values plus the node's ``node_values``); a new window
-        starts."""
+        up to wall time ``now`` (run values, the follower's window, and the node's
+        ``node_values``); a new window starts, for the follower too."""
         sim, p = self.sim, self.sim.params
         snap = diagnostics.Snapshot(
             now=now, window=self.new_window(now), sim_time=sim.time,
             counters=sim.counters.copy(), row=self.last_sample, r_p=p.r_p, cycles=self.cycles,
             last_cycle_mean=self.last_cycle_mean, pacing_resyncs=self.pacer.resyncs,
             dt=sim.dt, preload=p.preload, accel_amplitude=p.accel_amplitude,
-            frequency=p.frequency, paused=self.paused, diverged=self.diverged, **node_values)
+            frequency=p.frequency, paused=self.paused, diverged=self.diverged,
+            input=follower, input_window=follower.take_window() if follower else {},
+            **node_values)
         return snap
+
+    def status_line(self, now, target_rtf, follower=None):
+        """The periodic status log line at wall time ``now`` (the factor achieved since
+        the previous line)."""
+        sim, rtf = self.sim, self.achieved_rtf(now)
+        return diagnostics.status_line(
+            sim.time, self.last_sample, sim.params.r_p, rtf, target_rtf, self.paused,
+            self.diverged, follower.state if follower is not None else None)
 
     def achieved_rtf(self, now):
         """Real-time factor achieved since the previous call (``None`` at the first)."""
@@ -115,6 +131,28 @@ class Run:
         if last is None:
             return None
         return (self.sim.time - last[1]) / max(now - last[0], 1e-9)
+
+    def apply(self, change, model, dt, before, follower, now):
+        """Apply an accepted parameter change (a :class:`~bolt_vib_ros.node.changes.Change`)
+        at wall time ``now``.
+
+        :param model: the validated BoltParameters of ``change.new``; ``dt`` its step.
+        :param before: base ``(w, wd)`` (m, m/s) before the change.
+        :param follower: the input follower after the change (``None``: the sine).
+        :returns: whether the run restarted from the pre-load (a change while diverged).
+        """
+        if change.model:
+            self.sim.set_params(model, dt)
+        restarted = self.diverged
+        if restarted:
+            self.reset(now, *self.base_now(follower))
+        else:
+            self.follow_base(change.names, before, self.base_now(follower))
+        if change.reanchor:
+            self.pacer.reanchor(now, self.sim.time)
+        if follower is not None:
+            follower.update(change.new)
+        return restarted
 
     def follow_base(self, changed, before, after):
         """Keep the state consistent with the base after a parameter change.
@@ -129,6 +167,25 @@ class Run:
             self.retighten(*after)
         else:
             self.shift((after[0] - before[0], after[1] - before[1]))
+
+    def take_input(self, follower, data, start_ns, now):
+        """Offer one raw base_accel message to ``follower`` (ignored while paused or
+        diverged; ``start_ns``: node stamp of simulated time 0) and move the assembly
+        with the base jump it returns."""
+        self.shift(follower.take(data, start_ns, self.sim.time, now,
+                                 blocked=self.paused or self.diverged))
+
+    def pause(self, paused, now, follower=None):
+        """Hold or resume the simulation at wall time ``now``.
+
+        Pausing ends the follower's open segment (the base is held still, input is
+        ignored until resumed); resuming re-anchors the pacing, so no lag is caught up.
+        """
+        self.paused = paused
+        if not paused:
+            self.pacer.reanchor(now, self.sim.time)
+        elif follower is not None and follower.base.live:
+            follower.end_segment()
 
     def shift(self, jump):
         """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""

@@ -1,4 +1,5 @@
-"""What sim_node and bolt_monitor share on the wire: QoS profiles, the CDR header, intake.
+"""What sim_node and bolt_monitor share on the wire: QoS profiles, the CDR header, intake,
+the DiagnosticStatus message.
 
 No node: functions take the subscription or the bytes they work on.
 """
@@ -8,6 +9,7 @@ import struct
 from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import InvalidHandle
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 #: Reliable, volatile, keep last 10: /diagnostics, /clock, the monitor's summary.
 PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -32,6 +34,14 @@ def sensor_qos(depth):
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
+
+
+def diagnostic_status(level, name, message, hardware_id, pairs):
+    """A ``diagnostic_msgs/DiagnosticStatus``: ``level`` 0-3 (OK, WARN, ERROR, STALE),
+    ``pairs`` the key-values ``[(key, text)]`` in order."""
+    return DiagnosticStatus(level=bytes([level]), name=name, message=message,
+                            hardware_id=hardware_id,
+                            values=[KeyValue(key=k, value=v) for k, v in pairs])
 
 
 def read_header(data):
