@@ -148,11 +148,11 @@ class BoltSimNode(LockedParameters, Node):
             self._stop_input()
         if self.run.apply(change, model, dt, base_before, self.input, time.perf_counter()):
             self._reset_done('parameter change')
-        if change.decimation:
+        if change.does('decimation'):
             self.decimation = decimation(new['publish_rate'], self.sim.dt)
-        if change.timers:
+        if change.does('timers'):
             self._make_timers()
-        if change.clock:
+        if change.does('clock'):
             self.clock_grid.set_rate(new['clock_rate'], self.sim.time)
         self.get_logger().info(change.log_line())
 

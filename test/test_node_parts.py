@@ -252,9 +252,10 @@ def _change(**changed):
 
 def test_a_parameter_change_says_what_it_does():
     """The effects listed in docs/node.md (Parameters, Effects), parameter by parameter."""
+    from bolt_vib_ros.node.changes import EFFECTS
+
     def effects(c):
-        return {e for e in ('model', 'decimation', 'reanchor', 'timers', 'clock')
-                if getattr(c, e)} | ({f'input {c.input}'} if c.input else set())
+        return {e for e in EFFECTS if c.does(e)} | ({f'input {c.input}'} if c.input else set())
     expected = {
         'preload': {'model'}, 'k_t': {'model'}, 'initial_motion': {'model'},
         'dt': {'model', 'decimation'}, 'publish_rate': {'decimation'},

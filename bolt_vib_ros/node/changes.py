@@ -11,12 +11,14 @@ from dataclasses import dataclass
 from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
 from bolt_vib_ros.node.parameter_bridge import change_text
 
-#: The parameters behind each effect.
-REBUILDS_MODEL = frozenset(MODEL_PARAMETER_NAMES) | {'dt'}
-REDECIMATES = frozenset({'dt', 'publish_rate'})
-REANCHORS = frozenset({'real_time_factor'})
-REMAKES_TIMERS = frozenset({'diagnostics_rate', 'status_period'})
-REGRIDS_CLOCK = frozenset({'clock_rate', 'publish_clock'})
+#: What a change does to the running node, by effect: the parameters that cause it.
+EFFECTS = {
+    'model': frozenset(MODEL_PARAMETER_NAMES) | {'dt'},   # new model parameters or step
+    'decimation': frozenset({'dt', 'publish_rate'}),      # steps per published sample
+    'reanchor': frozenset({'real_time_factor'}),          # the pacing restarts from now
+    'timers': frozenset({'diagnostics_rate', 'status_period'}),   # made anew
+    'clock': frozenset({'clock_rate', 'publish_clock'}),  # /clock grid from the current time
+}
 #: Appended to the log line when ``initial_motion`` changes without taking effect.
 INITIAL_MOTION_NOTE = ' (initial_motion applies from the next ~/reset or preload change)'
 
@@ -29,13 +31,9 @@ class Change:
     new: dict
     names: frozenset
 
-    def _any(self, names):
-        return bool(self.names & names)
-
-    @property
-    def model(self):
-        """The simulator takes new model parameters or a new step."""
-        return self._any(REBUILDS_MODEL)
+    def does(self, effect):
+        """Whether the change has ``effect`` (a key of :data:`EFFECTS`)."""
+        return bool(self.names & EFFECTS[effect])
 
     @property
     def input(self):
@@ -43,26 +41,6 @@ class Change:
         if 'excitation' not in self.names:
             return None
         return 'start' if self.new['excitation'] == 'topic' else 'stop'
-
-    @property
-    def decimation(self):
-        """Steps per published sample change."""
-        return self._any(REDECIMATES)
-
-    @property
-    def reanchor(self):
-        """The pacing restarts from now (a new target factor)."""
-        return self._any(REANCHORS)
-
-    @property
-    def timers(self):
-        """The diagnostics and status timers are made anew."""
-        return self._any(REMAKES_TIMERS)
-
-    @property
-    def clock(self):
-        """The ``/clock`` grid takes the (new) rate from the current time."""
-        return self._any(REGRIDS_CLOCK)
 
     def log_line(self, diverged=False):
         """The log line of the change (``diverged``: the node is diverged, so the change

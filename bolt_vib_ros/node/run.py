@@ -141,14 +141,14 @@ class Run:
         :param follower: the input follower after the change (``None``: the sine).
         :returns: whether the run restarted from the pre-load (a change while diverged).
         """
-        if change.model:
+        if change.does('model'):
             self.sim.set_params(model, dt)
         restarted = self.diverged
         if restarted:
             self.reset(now, *self.base_now(follower))
         else:
             self.follow_base(change.names, before, self.base_now(follower))
-        if change.reanchor:
+        if change.does('reanchor'):
             self.pacer.reanchor(now, self.sim.time)
         if follower is not None:
             follower.update(change.new)
