@@ -33,8 +33,8 @@ from std_srvs.srv import Trigger
 from bolt_vib_ros.monitor_core import (
     COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, OK, MonitorCore, MonitorSettings)
 from bolt_vib_ros.node import process
-from bolt_vib_ros.node.parameter_bridge import (LockedParameters, ParameterBridge, change_text,
-                                               locked)
+from bolt_vib_ros.node.changes import change_text
+from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
 from bolt_vib_ros.node.wire import (PUBLISH_QOS, diagnostic_status, drain, read_header,
                                     sensor_qos)
 

@@ -3,13 +3,12 @@
 No ROS: a :class:`Change` holds the values before and after and says which effects are
 due (docs/node.md, "Parameters", Effects); the node's post-set callback applies them in
 order (model, input follower, base, decimation, pacing, timers, ``/clock`` grid) and logs
-:meth:`Change.log_line`.
+:meth:`Change.log_line`. :func:`change_text` is the log line of the other nodes' changes.
 """
 
 from dataclasses import dataclass
 
 from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
-from bolt_vib_ros.node.parameter_bridge import change_text
 
 #: What a change does to the running node, by effect: the parameters that cause it.
 EFFECTS = {
@@ -21,6 +20,13 @@ EFFECTS = {
 }
 #: Appended to the log line when ``initial_motion`` changes without taking effect.
 INITIAL_MOTION_NOTE = ' (initial_motion applies from the next ~/reset or preload change)'
+
+
+def change_text(old, new, names):
+    """The log line of a change, any node's: ``parameters changed: name old -> new, ...``
+    (``names`` sorted)."""
+    return 'parameters changed: ' + ', '.join(
+        f'{n} {old[n]!r} -> {new[n]!r}' for n in sorted(names))
 
 
 @dataclass(frozen=True)

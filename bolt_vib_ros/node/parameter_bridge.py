@@ -53,12 +53,6 @@ def coerce(spec, value):
     return value
 
 
-def change_text(old, new, names):
-    """The log line of a change: ``parameters changed: name old -> new, ...`` (by name)."""
-    return 'parameters changed: ' + ', '.join(
-        f'{n} {old[n]!r} -> {new[n]!r}' for n in sorted(names))
-
-
 def locked(method):
     """Run a node callback under the node's state lock ``self._lock``."""
     @functools.wraps(method)
