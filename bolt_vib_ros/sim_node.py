@@ -141,6 +141,7 @@ class BoltSimNode(LockedParameters, Node):
         change = Change(self.values, new, frozenset(changed))
         model, dt = validate(new)
         base_before = self.run.base_now(self.input)
+        was_diverged = self.diverged            # a change restarts a diverged run
         self.values = new
         if change.input == 'start':
             self._start_input(w_hold=base_before[0])
@@ -154,7 +155,7 @@ class BoltSimNode(LockedParameters, Node):
             self._make_timers()
         if change.does('clock'):
             self.clock_grid.set_rate(new['clock_rate'], self.sim.time)
-        self.get_logger().info(change.log_line())
+        self.get_logger().info(change.log_line(diverged=was_diverged))
 
     def _make_timers(self):
         for timer in (self._diag_timer, self._status_timer):

@@ -36,8 +36,29 @@ def test_divergence_error_and_recovery(ros_context):
         assert res.success
         assert h.wait_status(_is_error, 5.0) is not None
 
+        # While diverged, any change restarts the run, so initial_motion applies at once:
+        # its log line must not say that it waits for the next ~/reset.
+        lines = []
+        logger = node.get_logger()
+
+        class Capture:
+            def __getattr__(self, name):
+                return getattr(logger, name)
+
+            def info(self, msg, **kw):
+                lines.append(msg)
+                return logger.info(msg, **kw)
+
+        node.get_logger = Capture
+        result = h.set_params(initial_motion='base')
+        del node.get_logger
+        assert result.successful, result.reason
+        (line,) = [m for m in lines if 'initial_motion' in m]
+        assert "'rest' -> 'base'" in line and 'next ~/reset' not in line, line
+        assert h.wait_status(_is_error, 5.0) is not None    # restarted, diverges again
+
         # A parameter change recovers.
-        result = h.set_params(accel_amplitude=750.0, frequency=500.0)
+        result = h.set_params(accel_amplitude=750.0, frequency=500.0, initial_motion='rest')
         assert result.successful, result.reason
         assert not node.diverged
         assert h.spin_until(lambda: len(h.clamp) > n + 10, 5.0)
