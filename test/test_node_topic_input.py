@@ -77,7 +77,12 @@ def _reference_mean(preload):
 def _run_topic(ros_context, kind, axis):
     params = {'excitation': 'topic', 'preload': 40.0, 'accel_amplitude': 0.0,
               'input_type': 'imu' if kind == 'imu' else 'accel_stamped', 'input_axis': axis,
-              'publish_rate': 1000.0, 'publish_clock': False, 'diagnostics_rate': 2.0}
+              'publish_rate': 1000.0, 'publish_clock': False, 'diagnostics_rate': 2.0,
+              # The sine comes from a timer of the same test process; on a loaded machine
+              # (load 5 on 2 cores) it paused past the default 0.5 s, the input went stale
+              # and restarted 3 times (segments 4). This test is about the interpolation,
+              # the stale path is test_follows_stamps_holds_when_stale_and_drops_bad_samples.
+              'input_timeout': 5.0}
     h = Harness(ros_context, params)
     try:
         src = SinePublisher(h.probe, kind, axis)
