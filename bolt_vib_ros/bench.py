@@ -35,8 +35,10 @@ from bolt_vib_ros.core.layouts import COUNTER, STATE
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
 from bolt_vib_ros.core.simulate import (
-    DEFAULT_ATOL, DEFAULT_COARSE, DEFAULT_DT, DEFAULT_METHOD, DEFAULT_REFINE, DEFAULT_RTOL,
-    Simulator, simulate)
+    DEFAULT_ATOL, DEFAULT_COARSE, DEFAULT_DT, DEFAULT_HOLD, DEFAULT_METHOD, DEFAULT_REFINE,
+    DEFAULT_RTOL, Simulator, simulate)
+from bolt_vib_ros.core.methods import LOCATE
+from bolt_vib_ros.core.model import R_BAND
 
 #: Table 1 rows that settle within 5,000 cycles (750 m/s^2).
 QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
@@ -64,7 +66,7 @@ _COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_be
 
 def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, rtol=DEFAULT_RTOL,
                   atol=DEFAULT_ATOL, warm_cycles=50, coarse=DEFAULT_COARSE,
-                  rate_hz=BENCH_DECIMATION_HZ, refine=DEFAULT_REFINE):
+                  rate_hz=BENCH_DECIMATION_HZ, refine=DEFAULT_REFINE, hold=DEFAULT_HOLD):
     """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures.
 
     Speeds are in grid steps of ``dt`` of simulated time per wall second, for every method;
@@ -73,7 +75,7 @@ def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, rtol=DEFAU
     """
     params = BoltParameters(preload=preload)
     sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, coarse=coarse,
-                    refine=refine)
+                    refine=refine, hold=hold)
     steps_per_cycle = int(round(params.period / dt))
     decimation = max(1, int(round(1.0 / (rate_hz * dt))))
     sim.advance(10)   # compile / load the cache
@@ -418,6 +420,9 @@ def main(argv=None):
                    ('hybrid_16', dict(method='hybrid', coarse=16)),
                    ('hybrid_8_refine2', dict(method='hybrid', refine=2)),
                    ('hybrid_16_refine1', dict(method='hybrid', coarse=16, refine=1)),
+                   ('hybrid_8_locate', dict(method='hybrid', refine=LOCATE)),
+                   ('hybrid_16_locate', dict(method='hybrid', coarse=16, refine=LOCATE)),
+                   ('hybrid_8_band', dict(method='hybrid', hold=R_BAND)),
                    ('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
                    ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
         methods.insert(0, ('default', dict()))
@@ -451,6 +456,10 @@ def main(argv=None):
     kernels['hybrid_8_refine2'] = kernel_figure('hybrid', 1e-6, cycles, repeats, refine=2)
     kernels['hybrid_16_refine1'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
                                                  refine=1)
+    kernels['hybrid_8_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, refine=LOCATE)
+    kernels['hybrid_16_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+                                                refine=LOCATE)
+    kernels['hybrid_8_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, hold=R_BAND)
     kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
                                         atol=args.atol)
     if args.baseline:

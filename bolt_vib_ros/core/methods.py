@@ -33,7 +33,8 @@ from numba import njit
 from bolt_vib_ros.core import tableau
 from bolt_vib_ros.core.layouts import COUNTER as K, STATE as X
 from bolt_vib_ros.core.model import (
-    N_SWITCHING, P_COS_B, P_OMEGA, R_BAND, bolt_forces, switching, switching_rates)
+    N_SWITCHING, P_COS_B, P_OMEGA, R_BAND, R_BASE, R_HEAD, R_HEAD_ABOVE, R_HEAD_DEAD, R_LOWER,
+    R_THREAD_ABOVE, R_THREAD_DEAD, R_UPPER, bolt_forces, switching, switching_rates)
 from bolt_vib_ros.core.recorder import record
 from bolt_vib_ros.core.stepper import ALL_STAGES, BASE_SINE, N_STAGES, base_at, rk_step
 
@@ -57,6 +58,15 @@ RESYNC_STEPS = 1024
 VELOCITY_SCALE = 1.0e3
 #: Every regime bit: the hybrid method's coarse steps keep all of them.
 ALL_BITS = 1023
+#: Hybrid ``refine`` mode: locate the switch inside a failed try (docs/speed.md).
+LOCATE = 3
+#: Plain steps at most that cross a located switch before the next try.
+LOCATE_PLAIN = 2
+
+#: The regime bits of each switching function of :func:`.model.switching`.
+SWITCH_BITS = (R_THREAD_DEAD | R_THREAD_ABOVE, R_THREAD_DEAD | R_THREAD_ABOVE,
+               R_HEAD_DEAD | R_HEAD_ABOVE, R_HEAD_DEAD | R_HEAD_ABOVE, R_UPPER, R_LOWER,
+               R_HEAD, R_BASE)
 
 _C = tableau.C
 _E = tableau.E
@@ -126,29 +136,34 @@ def _hermite_crosses(g0, r0, g1, r1, h):
 
 
 @njit(cache=True)
-def crossed_between(p, s, k0, w0, wd0, wdd0, y, k1, w1, wd1, wdd1, h):
+def crossed_between(p, s, k0, w0, wd0, wdd0, y, k1, w1, wd1, wdd1, h, hold):
     """Whether a switching function crossed zero and back inside a step from ``s`` to ``y``.
 
     :param k0, k1: derivatives at the two ends (6,); ``w*, wd*, wdd*`` the base there.
+    :param hold: regime bits that matter; switching functions of other bits are skipped
+        (``SWITCH_BITS``).
     """
     g0, q0 = switching(p, s[0], s[1], s[2], s[3], s[4], s[5], w0, wd0)
     g1, q1 = switching(p, y[0], y[1], y[2], y[3], y[4], y[5], w1, wd1)
     r0 = switching_rates(p, q0, k0[3], k0[4], wdd0)
     r1 = switching_rates(p, q1, k1[3], k1[4], wdd1)
     for m in range(N_SWITCHING):
-        if _hermite_crosses(g0[m], r0[m], g1[m], r1[m], h):
+        if (SWITCH_BITS[m] & hold) != 0 and _hermite_crosses(g0[m], r0[m], g1[m], r1[m], h):
             return True
     return False
 
 
 @njit(cache=True)
-def crossing_fraction(p, s, w0, wd0, y, w1, wd1):
+def crossing_fraction(p, s, w0, wd0, y, w1, wd1, hold):
     """Fraction in (0, 1] of the way from ``s`` to ``y`` where the first switching function
-    that changes sign crosses zero (linear interpolation; 1.0 if none does)."""
+    of the ``hold`` bits that changes sign crosses zero (linear interpolation; 1.0 if none
+    does)."""
     g0, _ = switching(p, s[0], s[1], s[2], s[3], s[4], s[5], w0, wd0)
     g1, _ = switching(p, y[0], y[1], y[2], y[3], y[4], y[5], w1, wd1)
     best = 1.0
     for m in range(N_SWITCHING):
+        if (SWITCH_BITS[m] & hold) == 0:
+            continue
         a = g0[m]
         b = g1[m]
         if (a > 0.0) != (b > 0.0) and a != b:
@@ -161,7 +176,7 @@ def crossing_fraction(p, s, w0, wd0, y, w1, wd1):
 @njit(cache=True, nogil=True)
 def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table_wd,
             table_wdd, counters, cycle_acc, samples, cycles, method, coarse, refine, rtol,
-            atol, h_max, h_event):
+            atol, h_max, h_event, hold):
     """Integrate ``n_steps`` grid steps of ``dt`` (s) in place.
 
     :param p: packed parameters (``BoltParameters.to_array()``, layout ``PARAMETER``).
@@ -195,12 +210,13 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     top = 0
     while (1 << (top + 1)) <= size:
         top += 1
-    rot_c = np.empty((top + 1, N_STAGES))
-    rot_s = np.empty((top + 1, N_STAGES))
-    for level in range(top + 1):
+    # Rotations by omega C[i] k dt for the steps of k grid steps.
+    rot_c = np.empty((size + 1, N_STAGES))
+    rot_s = np.empty((size + 1, N_STAGES))
+    for k in range(1, size + 1):
         for i in range(N_STAGES):
-            rot_c[level, i] = math.cos(omega * _C[i] * dt * (1 << level))
-            rot_s[level, i] = math.sin(omega * _C[i] * dt * (1 << level))
+            rot_c[k, i] = math.cos(omega * _C[i] * dt * k)
+            rot_s[k, i] = math.sin(omega * _C[i] * dt * k)
     if state[_X_K1_VALID] == 0.0 or base_mode != BASE_SINE:
         if state[_X_K1_VALID] == 0.0:
             state[_X_T_ORIGIN] = t
@@ -235,6 +251,11 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     cap_level = np.zeros(top + 2, dtype=np.int64)
     cap_until = np.zeros(top + 2, dtype=np.int64)
     depth = 0
+    # Hybrid with LOCATE: the end of the next try (a located switch), plain steps to take.
+    locate = method == HYBRID and refine == LOCATE
+    cap_end = 0
+    plain_left = 0
+    loc_block = -1
     # Adaptive.
     h = state[_X_H_NEXT]
     if h <= 0.0 or h > h_max:
@@ -250,34 +271,76 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
             # Fixed and hybrid: steps on the grid, coarse where it fits the grid, the
             # chunk, the next sample and the cycle end.
             n = index - index0
-            while depth > 0 and index >= cap_until[depth - 1]:
-                depth -= 1
-            level = top if depth == 0 else cap_level[depth - 1]
-            # The largest try of 2^level steps aligned to its size that fits the chunk, the
-            # next sample and the cycle end (without refine: the full size or none).
-            while level > 0:
+            if locate:
+                # Tries end on the block (multiple of `size`), the chunk end, the next
+                # sample, the cycle end and a located switch; nothing carries over a block.
+                if index // size != loc_block:
+                    cap_end = 0
+                    plain_left = 0
+                k = (index // size + 1) * size - index
+                if index + k > end:
+                    k = end - index
+                if decimation > 0:
+                    kd = int(decimation - counters[_K_DECIM] + 0.5)
+                    if kd < k:
+                        k = kd
+                kc = int(math.floor((state[_X_CYCLE_T0] + period + 0.5 * dt - origin) / dt)
+                         ) - index
+                if kc < k:
+                    k = kc
+                if cap_end > index and cap_end - index < k:
+                    k = cap_end - index
+                if plain_left > 0 or k < 1:
+                    k = 1
+            else:
+                while depth > 0 and index >= cap_until[depth - 1]:
+                    depth -= 1
+                level = top if depth == 0 else cap_level[depth - 1]
+                # The largest try of 2^level steps aligned to its size that fits the chunk,
+                # the next sample and the cycle end (without refine: the full size or none).
+                while level > 0:
+                    k = 1 << level
+                    if (index % k == 0 and index + k <= end
+                            and (decimation == 0 or counters[_K_DECIM] + k <= decimation)
+                            and origin + (index + k) * dt
+                            <= state[_X_CYCLE_T0] + period + 0.5 * dt):
+                        break
+                    level = level - 1 if refine else 0
                 k = 1 << level
-                if (index % k == 0 and index + k <= end
-                        and (decimation == 0 or counters[_K_DECIM] + k <= decimation)
-                        and origin + (index + k) * dt <= state[_X_CYCLE_T0] + period + 0.5 * dt):
-                    break
-                level = level - 1 if refine else 0
-            if level > 0:
-                k = 1 << level
+            if k > 1:
                 stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt * k, base_mode, sn, cs,
-                                                 rot_c[level], rot_s[level], float(n),
-                                                 float(k), table_w, table_wd, table_wdd,
-                                                 regime, ALL_BITS)
+                                                 rot_c[k], rot_s[k], float(n), float(k),
+                                                 table_w, table_wd, table_wdd, regime, hold)
                 ok = stage == ALL_STAGES and _physical(y, w, cb)
                 if ok:
                     w0, wd0, wdd0 = base_at(base_mode, p, sn, cs, 1.0, 0.0, float(n), table_w,
                                             table_wd, table_wdd)
                     if crossed_between(p, s, K[0], w0, wd0, wdd0, y, K[last], w, wd, wdd,
-                                       dt * k):
+                                       dt * k, hold):
                         counters[_K_COARSE_BETWEEN] += 1.0
                         ok = False
                 elif stage != ALL_STAGES:
                     counters[_K_COARSE_BAD] += 1.0
+                if not ok and locate:
+                    # Where inside the try did the switch happen? Try up to the grid step
+                    # before it next, then cross it with plain steps.
+                    before = 0
+                    if stage != ALL_STAGES:
+                        w0, wd0, _ = base_at(base_mode, p, sn, cs, 1.0, 0.0, float(n),
+                                             table_w, table_wd, table_wdd)
+                        f = crossing_fraction(p, s, w0, wd0, y, w, wd, hold) * _C[stage]
+                        if f < _C[stage - 1]:
+                            f = _C[stage - 1]
+                        before = int(f * k)
+                        if before > k - 1:
+                            before = k - 1
+                    loc_block = index // size
+                    if before >= 2:
+                        cap_end = index + before
+                    else:
+                        cap_end = 0
+                        plain_left = before + LOCATE_PLAIN
+                    continue
                 if not ok:
                     cap_level[depth] = level - 1 if refine else 0
                     cap_until[depth] = index + k
@@ -297,32 +360,39 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                             depth += 1
                     continue
                 counters[_K_COARSE_OK] += 1.0
-                step = k
+                if locate and cap_end == index + k:
+                    # Landed just before a located switch: cross it with plain steps.
+                    counters[_K_LOCATED] += 1.0
+                    cap_end = 0
+                    plain_left = LOCATE_PLAIN
+                    loc_block = (index + k - 1) // size
             else:
-                stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt, base_mode, sn, cs, rot_c[0],
-                                                 rot_s[0], float(n), 1.0, table_w, table_wd,
+                stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt, base_mode, sn, cs, rot_c[1],
+                                                 rot_s[1], float(n), 1.0, table_w, table_wd,
                                                  table_wdd, regime, 0)
                 if not _physical(y, w, cb):
                     status = STATUS_DIVERGED
                     break
-                step = 1
-                level = 0
+                if plain_left > 0:
+                    plain_left -= 1
+                    if (aux[12] & hold) != (regime & hold):
+                        plain_left = 0   # the switch is crossed: try again
             for c in range(6):
                 s[c] = y[c]
                 K[0, c] = K[last, c]
             regime = aux[12]
-            index += step
+            index += k
             t = origin + index * dt
-            if index // RESYNC_STEPS != (index - step) // RESYNC_STEPS:
+            if index // RESYNC_STEPS != (index - k) // RESYNC_STEPS:
                 sn = math.sin(omega * t)
                 cs = math.cos(omega * t)
             else:
-                sn, cs = (sn * rot_c[level, last] + cs * rot_s[level, last],
-                          cs * rot_c[level, last] - sn * rot_s[level, last])
+                sn, cs = (sn * rot_c[k, last] + cs * rot_s[k, last],
+                          cs * rot_c[k, last] - sn * rot_s[k, last])
             counters[_K_ACCEPTED] += 1.0
             n_samples, n_cycles = record(state, counters, cycle_acc, samples, cycles,
                                          n_samples, n_cycles, aux, s, w, t, dt, period,
-                                         decimation, float(step))
+                                         decimation, float(k))
             continue
 
         # Adaptive: the next grid index a step must land on (sample, cycle end, chunk end).
@@ -355,7 +425,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                 counters[_K_LOCATED] += 1.0
                 w0, wd0, _ = base_at(base_mode, p, sn, cs, 1.0, 0.0, (t - t_start) / dt,
                                      table_w, table_wd, table_wdd)
-                f = crossing_fraction(p, s, w0, wd0, y, w, wd)
+                f = crossing_fraction(p, s, w0, wd0, y, w, wd, ALL_BITS)
                 t_cross = f * _C[stage] * hh
                 h = t_cross - 0.5 * h_event if t_cross > h_event else h_event
                 continue

@@ -133,7 +133,7 @@ def switching_rates(p, rate, xdd, ydd, wdd):
     return (at, at, ah, ah, rate[4], rate[5], rate[6], rate[7])
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _contact(penetration, rate, stiffness, damping):
     """Normal force of one contact, eqs 4-6: N = pen (k + c pen'), zero when open, never < 0."""
     if penetration <= 0.0:
@@ -144,7 +144,7 @@ def _contact(penetration, rate, stiffness, damping):
     return force
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _clip(value, limit):
     """Limit a stick friction force to +- limit (eqs 10, 11, 15, 18)."""
     if value > limit:
@@ -154,7 +154,7 @@ def _clip(value, limit):
     return value
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _slip(velocity, limit):
     """Sliding friction opposing the slip velocity (eqs 14, 17)."""
     if velocity > 0.0:
@@ -162,7 +162,7 @@ def _slip(velocity, limit):
     return limit
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     """Evaluate the model at one state.
 

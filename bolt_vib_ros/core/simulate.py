@@ -47,6 +47,8 @@ DEFAULT_COARSE = 8
 #: it, 1 try its halves (recursively), 2 the same but skip the halves that the stage that
 #: changed regime already rules out.
 DEFAULT_REFINE = 0
+#: Regime bits (``model.R_*``) that a hybrid coarse step must keep (docs/speed.md).
+DEFAULT_HOLD = methods.ALL_BITS
 
 
 @dataclass
@@ -87,7 +89,7 @@ class Simulator:
 
     def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None, rtol=DEFAULT_RTOL,
                  atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT, coarse=DEFAULT_COARSE,
-                 refine=DEFAULT_REFINE):
+                 refine=DEFAULT_REFINE, hold=DEFAULT_HOLD):
         method = DEFAULT_METHOD if method is None else method
         if method not in METHODS:
             raise ParameterError(f'method must be one of {METHODS}, not {method!r}')
@@ -99,6 +101,7 @@ class Simulator:
             raise ParameterError(f'coarse must be a positive integer, not {coarse!r}')
         self.coarse = int(coarse)
         self.refine = int(refine)
+        self.hold = int(hold)
         self.params = params if params is not None else BoltParameters()
         if not isinstance(self.params, BoltParameters):
             raise ParameterError('params must be a BoltParameters instance')
@@ -123,8 +126,11 @@ class Simulator:
         """
         if self.method != 'hybrid':
             return 1
-        # A power of two, and the coarse step within the stability bound.
-        limit = min(self.coarse, int(self.params.max_stable_dt() / self.dt))
+        # The coarse step within the stability bound; a power of two unless the switches
+        # are located (the halves of refine 1 and 2 must be aligned).
+        limit = max(1, min(self.coarse, int(self.params.max_stable_dt() / self.dt)))
+        if self.refine == methods.LOCATE:
+            return limit
         q = 1
         while q * 2 <= limit:
             q *= 2
@@ -235,7 +241,7 @@ class Simulator:
             self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
             self.counters, self.cycle_acc, samples, cycles, _METHOD_CODES[self.method],
             self.step_quantum, self.refine, self.rtol, self.atol, self.params.max_stable_dt(),
-            self.h_event)
+            self.h_event, self.hold)
         self.diverged = status == methods.STATUS_DIVERGED
         return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
 
@@ -270,7 +276,7 @@ class SimulationResult:
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
              progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None,
              method=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT,
-             coarse=DEFAULT_COARSE, refine=DEFAULT_REFINE):
+             coarse=DEFAULT_COARSE, refine=DEFAULT_REFINE, hold=DEFAULT_HOLD):
     """Integrate from the pre-loaded state for a number of excitation cycles.
 
     :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
@@ -290,7 +296,7 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     """
     params = params if params is not None else BoltParameters()
     sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, h_event=h_event,
-                    coarse=coarse, refine=refine)
+                    coarse=coarse, refine=refine, hold=hold)
     steps_per_cycle = params.period / sim.dt
     decimation = 0
     if sample_rate > 0:
