@@ -416,13 +416,13 @@ def main(argv=None):
                   preload=BENCH_PRELOAD, output_rate_hz=BENCH_DECIMATION_HZ)
 
     if args.accuracy:
-        methods = [('hybrid_4', dict(method='hybrid', coarse=4)),
-                   ('hybrid_16', dict(method='hybrid', coarse=16)),
-                   ('hybrid_8_refine2', dict(method='hybrid', refine=2)),
+        methods = [('hybrid_8', dict(method='hybrid', coarse=8, refine=0)),
+                   ('hybrid_4', dict(method='hybrid', coarse=4, refine=0)),
+                   ('hybrid_16', dict(method='hybrid', coarse=16, refine=0)),
+                   ('hybrid_8_refine2', dict(method='hybrid', coarse=8, refine=2)),
                    ('hybrid_16_refine1', dict(method='hybrid', coarse=16, refine=1)),
-                   ('hybrid_8_locate', dict(method='hybrid', refine=LOCATE)),
-                   ('hybrid_16_locate', dict(method='hybrid', coarse=16, refine=LOCATE)),
-                   ('hybrid_8_band', dict(method='hybrid', hold=R_BAND)),
+                   ('hybrid_8_locate', dict(method='hybrid', coarse=8, refine=LOCATE)),
+                   ('hybrid_8_band', dict(method='hybrid', coarse=8, refine=0, hold=R_BAND)),
                    ('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
                    ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
         methods.insert(0, ('default', dict()))
@@ -451,15 +451,22 @@ def main(argv=None):
     kernels['default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
     kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
-    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
-    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
-    kernels['hybrid_8_refine2'] = kernel_figure('hybrid', 1e-6, cycles, repeats, refine=2)
+    kernels['hybrid_8'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8, refine=0)
+    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4, refine=0)
+    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+                                         refine=0)
+    kernels['hybrid_8_refine2'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
+                                                refine=2)
     kernels['hybrid_16_refine1'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
                                                  refine=1)
-    kernels['hybrid_8_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, refine=LOCATE)
-    kernels['hybrid_16_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+    kernels['hybrid_8_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
+                                               refine=LOCATE)
+    kernels['hybrid_19_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=19,
                                                 refine=LOCATE)
-    kernels['hybrid_8_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, hold=R_BAND)
+    kernels['hybrid_16_locate_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats,
+                                                     hold=R_BAND)
+    kernels['hybrid_8_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
+                                             refine=0, hold=R_BAND)
     kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
                                         atol=args.atol)
     if args.baseline:

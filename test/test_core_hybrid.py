@@ -113,7 +113,7 @@ def test_hybrid_with_a_table_base_follows_the_fixed_step():
     b = Simulator(params, method='hybrid')
     ca = a.advance(n, decimation=1000, base=base)
     cb = b.advance(n, decimation=1000, base=base)
-    assert b.step_quantum == 8 and a.step_quantum == 1
+    assert b.step_quantum == 16 and a.step_quantum == 1
     fa = ca.cycles[:, CYCLE.mean_clamp_force]
     fb = cb.cycles[:, CYCLE.mean_clamp_force]
     assert fa.size == fb.size == 100
@@ -129,10 +129,64 @@ def test_bad_coarse_is_rejected():
 
 def test_coarse_step_stays_within_the_stability_bound():
     params = BoltParameters()
-    assert Simulator(params, dt=1e-6, method='hybrid').step_quantum == 8
+    # 20 N: max_stable_dt() = 19.7 us; the default locates switches, so any block size up
+    # to the bound; refine 0-2 round down to a power of two.
+    assert params.max_stable_dt() == pytest.approx(19.73e-6, rel=1e-3)
+    assert Simulator(params, dt=1e-6, method='hybrid').step_quantum == 16
+    assert Simulator(params, dt=1e-6, method='hybrid', coarse=64).step_quantum == 19
     assert Simulator(params, dt=4e-6, method='hybrid').step_quantum == 4
     assert Simulator(params, dt=1e-5, method='hybrid').step_quantum == 1
-    assert Simulator(params, dt=1e-6, method='hybrid', coarse=12).step_quantum == 8
+    assert Simulator(params, dt=1e-6, method='hybrid', coarse=12).step_quantum == 12
+    assert Simulator(params, dt=1e-6, method='hybrid', coarse=12,
+                     refine=0).step_quantum == 8
+    assert Simulator(params.replace(preload=100.0), dt=1e-6,
+                     method='hybrid').step_quantum == 13
     sim = Simulator(params.replace(accel_amplitude=0.0), dt=4e-6, method='hybrid', coarse=64)
     sim.advance(100000)
     assert not sim.diverged and abs(sim.clamp_force() - params.preload) < 1e-6
+
+
+def test_located_switches_take_fewer_steps_on_the_grid():
+    # The default (refine LOCATE): a failed try is followed by a try up to the grid step
+    # before the switch and plain steps across it, instead of plain steps over the whole
+    # block. Same block size, same 0.1 s: far fewer steps, switches located, every step
+    # on the grid (weights add up to the grid steps) and the same coarse steps kept at
+    # least.
+    n = 100000
+    plain = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=16, refine=0)
+    plain.advance(n)
+    loc = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=16)
+    chunk = loc.advance(n, decimation=100)
+    k, r = plain.counters, loc.counters
+    assert r[COUNTER.steps] == n
+    assert r[COUNTER.switches_located] > 0.01 * n / 16
+    assert r[COUNTER.coarse_accepted] > k[COUNTER.coarse_accepted]
+    assert r[COUNTER.accepted] < 0.75 * k[COUNTER.accepted]
+    # No step ends off the grid or crosses a sample.
+    np.testing.assert_allclose(np.diff(chunk.samples[:, SAMPLE.t]), 1e-4, rtol=1e-9)
+
+
+def test_located_switches_chunked_runs_with_a_block_off_the_power_of_two():
+    # A block of 13 steps (the 100 N row's stability bound): chunks of whole blocks give
+    # bitwise the run of one call.
+    params = BoltParameters(preload=20.0)
+    one = Simulator(params, method='hybrid', coarse=13)
+    assert one.step_quantum == 13
+    whole = one.advance(13 * 6000, decimation=100)
+    two = Simulator(params, method='hybrid', coarse=13)
+    parts = [two.advance(13 * m, decimation=100) for m in (1000, 2000, 3000)]
+    np.testing.assert_array_equal(whole.samples, np.concatenate([p.samples for p in parts]))
+    np.testing.assert_array_equal(one.state, two.state)
+    assert one.counters[COUNTER.switches_located] > 0
+
+
+def test_located_switches_follow_the_fixed_step():
+    # 0.1 s of the 20 N row: the located run stays on the fixed step's path (the steady
+    # state is checked by test_hybrid_matches_fixed_reference_on_tightening_rows).
+    params = BoltParameters(preload=20.0)
+    a = Simulator(params, method='fixed')
+    b = Simulator(params, method='hybrid')
+    fa = a.advance(100000).cycles[:, CYCLE.mean_clamp_force]
+    fb = b.advance(100000).cycles[:, CYCLE.mean_clamp_force]
+    assert fa.size == fb.size == 50
+    assert np.max(np.abs(fa - fb)) < 0.02

@@ -41,12 +41,14 @@ DEFAULT_METHOD = 'hybrid'
 DEFAULT_RTOL = 1.0e-3
 DEFAULT_ATOL = 1.0e-7
 DEFAULT_H_EVENT = 0.0
-#: Steps of dt merged into one by the hybrid method where the model is smooth.
-DEFAULT_COARSE = 8
+#: Steps of dt merged into one by the hybrid method where the model is smooth (at most: the
+#: stability bound caps it, :attr:`Simulator.step_quantum`).
+DEFAULT_COARSE = 16
 #: What the hybrid method does after a failed coarse try (docs/speed.md): 0 plain steps over
 #: it, 1 try its halves (recursively), 2 the same but skip the halves that the stage that
-#: changed regime already rules out.
-DEFAULT_REFINE = 0
+#: changed regime already rules out, 3 (``methods.LOCATE``, the default) locate the switch
+#: in it, try up to the grid step before it and cross it with plain steps.
+DEFAULT_REFINE = methods.LOCATE
 #: Regime bits (``model.R_*``) that a hybrid coarse step must keep (docs/speed.md).
 DEFAULT_HOLD = methods.ALL_BITS
 
@@ -77,8 +79,10 @@ class Simulator:
     :param coarse: grid steps merged by the hybrid method where the model is smooth
         (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
     :param refine: hybrid: after a failed coarse try, 0 plain steps over it, 1 its halves
-        (recursively), 2 the halves not ruled out by the failing stage (default 0:
-        docs/speed.md measures 1 and 2 faster but off by up to 1.7 N on fragile rows).
+        (recursively), 2 the halves not ruled out by the failing stage, 3 (``LOCATE``, the
+        default) a try up to the grid step before the located switch, then plain steps
+        across it (docs/speed.md: 1 and 2 are off by up to 1.7 N on fragile rows).
+    :param hold: regime bits (``model.R_*``) that a coarse step must keep (default all).
     :param rtol, atol, h_event: tolerances of the adaptive method, and the longest step it
         lets cross a Karnopp band edge (0: no switch location, the default)
         (:func:`bolt_vib_ros.core.methods.advance`).
