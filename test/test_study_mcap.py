@@ -54,7 +54,9 @@ def test_mcap_of_a_study_run(tmp_path):
         k = next(i for i, e in enumerate(ends) if t <= e + 1e-12)
         near = [cycles[j] for j in (k, k + 1) if j < len(cycles)]
         f = m.wrench.force.z
-        assert any(c['min_clamp_force'] - 1e-9 <= f <= c['max_clamp_force'] + 1e-9
+        # The cycle file keeps 9 significant digits (study_run.format_series): a sample
+        # that is its cycle's extreme may lie 5e-9 relative outside the rounded value.
+        assert any(c['min_clamp_force'] * (1 - 1e-8) <= f <= c['max_clamp_force'] * (1 + 1e-8)
                    for c in near), (t, f, near)
     # The 20 N joint is shaken hard: the stream moves by more than 0.1 N in 0.6 s.
     forces = [m.wrench.force.z for _, _, m in clamp]
