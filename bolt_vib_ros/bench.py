@@ -6,6 +6,7 @@ Usage::
     python -m bolt_vib_ros.bench --smoke     # kernel and comparison rows only (< 60 s)
     python -m bolt_vib_ros.bench --json      # one JSON object with the same figures
     python -m bolt_vib_ros.bench --accuracy  # Table 1 quick rows: methods vs fixed dt = 1e-6
+    python -m bolt_vib_ros.bench --ensemble  # sensitive rows, pre-load perturbed by 1e-9
     python -m bolt_vib_ros.bench --baseline /tmp/before   # + another checkout's kernels
 
 Every figure is the median of ``--repeats`` runs. Every kernel row runs the node's load
@@ -361,6 +362,58 @@ def accuracy_table(methods, cycles=5000):
     return rows
 
 
+#: The ensemble's rows (pre-load N, level m/s^2, dt s): the sensitive Table 1 rows and the
+#: levels rows that move most (docs/speed.md).
+ENSEMBLE_ROWS = ((17.0, 750.0, 1e-6), (20.0, 750.0, 1e-6), (25.0, 750.0, 1e-6),
+                 (30.0, 750.0, 1e-6), (20.0, 750.0, 5e-7), (20.0, 1000.0, 5e-7))
+#: Relative perturbations of the pre-load (a change of the steady force of ~1e-8 N).
+ENSEMBLE_EPS = (0.0, 1e-9, -1e-9, 2e-9, -2e-9, 3e-9, -3e-9, 4e-9)
+ENSEMBLE_METHODS = (('fixed', dict(method='fixed')), ('default', dict()),
+                    ('hybrid_8', dict(method='hybrid', coarse=8, refine=0)))
+
+
+def _ensemble_run(task):
+    (preload, level, dt), eps, kw = task
+    r = simulate(BoltParameters(preload=preload * (1.0 + eps), accel_amplitude=level), dt=dt,
+                 cycles=40000, stop_when_settled=True, **kw)
+    return r.steady.clamp_force
+
+
+def ensemble_table(workers=2):
+    """Steady clamp force of each method on ``ENSEMBLE_ROWS`` with the pre-load perturbed
+    by ``ENSEMBLE_EPS``: how far the fixed reference itself moves under a perturbation of
+    1e-9, and whether a method's mean stays on the reference's mean."""
+    from multiprocessing import Pool
+    tasks = [(row, eps, kw) for row in ENSEMBLE_ROWS for _, kw in ENSEMBLE_METHODS
+             for eps in ENSEMBLE_EPS]
+    with Pool(workers) as pool:
+        values = pool.map(_ensemble_run, tasks, chunksize=1)
+    out, i = [], 0
+    for row in ENSEMBLE_ROWS:
+        entry = dict(preload=row[0], level=row[1], dt=row[2])
+        for name, _ in ENSEMBLE_METHODS:
+            entry[name] = values[i:i + len(ENSEMBLE_EPS)]
+            i += len(ENSEMBLE_EPS)
+        out.append(entry)
+    return out
+
+
+def _print_ensemble(rows):
+    names = [n for n, _ in ENSEMBLE_METHODS]
+    print(f'pre-load perturbed by {", ".join(f"{e:g}" for e in ENSEMBLE_EPS)} (relative); '
+          'steady clamp force in N, mean +- sd (min..max)')
+    print('| row | ' + ' | '.join(names) + ' | '
+          + ' | '.join(f'{n} - fixed (means)' for n in names[1:]) + ' |')
+    print('|---' * (2 * len(names)) + '|')
+    for r in rows:
+        cells = [f'{statistics.mean(r[n]):.3f} +- {statistics.stdev(r[n]):.3f} '
+                 f'({min(r[n]):.3f}..{max(r[n]):.3f})' for n in names]
+        ref = statistics.mean(r['fixed'])
+        diffs = [f'{statistics.mean(r[n]) - ref:+.3f}' for n in names[1:]]
+        print(f'| {r["preload"]:g} N, {r["level"]:g} m/s^2, dt {r["dt"]:g} | '
+              + ' | '.join(cells + diffs) + ' |')
+
+
 def _node_rows(repeats, qos_seconds=10.0):
     """Node figures: warm start, rtf and CPU (:func:`node_figures`), and what sensor-QoS
     subscribers receive, the burst way and the spread way in the same run
@@ -404,6 +457,10 @@ def main(argv=None):
     ap.add_argument('--rtol', type=float, default=DEFAULT_RTOL)
     ap.add_argument('--atol', type=float, default=DEFAULT_ATOL)
     ap.add_argument('--no-node', action='store_true')
+    ap.add_argument('--ensemble', action='store_true',
+                    help='the sensitive rows with the pre-load perturbed by 1e-9: fixed, '
+                         'default and the old default (about 10 min on 2 workers)')
+    ap.add_argument('--workers', type=int, default=2, help='processes for --ensemble')
     ap.add_argument('--baseline', metavar='PATH', default=None,
                     help='also time the fixed and hybrid kernels of another checkout '
                          '(e.g. git worktree add /tmp/before <commit>) in the same run')
@@ -414,6 +471,15 @@ def main(argv=None):
     result = dict(loadavg=load, cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
                   default_dt=DEFAULT_DT, repeats=repeats, targets=TARGETS,
                   preload=BENCH_PRELOAD, output_rate_hz=BENCH_DECIMATION_HZ)
+
+    if args.ensemble:
+        rows = ensemble_table(args.workers)
+        if args.json:
+            print(json.dumps(dict(result, ensemble=rows), indent=1))
+        else:
+            print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}')
+            _print_ensemble(rows)
+        return 0
 
     if args.accuracy:
         methods = [('hybrid_8', dict(method='hybrid', coarse=8, refine=0)),

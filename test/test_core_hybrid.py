@@ -12,7 +12,9 @@ from core_cases import fixed_reference
 # 17 N (+6.6 N) and 20 N (+5.1 N); loosening at 55-100 N (-7.9 to -30.4 N) and the 250 m/s^2
 # level in the slow set. The criterion is the project's goal for the default method:
 # within 0.05 N of the fixed step.
-@pytest.mark.parametrize('preload, cycles', [(17.0, 4000), (20.0, 3000)])
+# 17 N: 6000 cycles, the located default settles after 4500 (its trajectory differs from the
+# fixed step's after the first few thousand switches, docs/speed.md).
+@pytest.mark.parametrize('preload, cycles', [(17.0, 6000), (20.0, 3000)])
 def test_hybrid_matches_fixed_reference_on_tightening_rows(preload, cycles):
     params = BoltParameters(preload=preload)
     fixed = fixed_reference(preload, 750.0, cycles)
@@ -113,7 +115,7 @@ def test_hybrid_with_a_table_base_follows_the_fixed_step():
     b = Simulator(params, method='hybrid')
     ca = a.advance(n, decimation=1000, base=base)
     cb = b.advance(n, decimation=1000, base=base)
-    assert b.step_quantum == 16 and a.step_quantum == 1
+    assert b.step_quantum == 8 and a.step_quantum == 1
     fa = ca.cycles[:, CYCLE.mean_clamp_force]
     fb = cb.cycles[:, CYCLE.mean_clamp_force]
     assert fa.size == fb.size == 100
@@ -132,15 +134,15 @@ def test_coarse_step_stays_within_the_stability_bound():
     # 20 N: max_stable_dt() = 19.7 us; the default locates switches, so any block size up
     # to the bound; refine 0-2 round down to a power of two.
     assert params.max_stable_dt() == pytest.approx(19.73e-6, rel=1e-3)
-    assert Simulator(params, dt=1e-6, method='hybrid').step_quantum == 16
+    assert Simulator(params, dt=1e-6, method='hybrid').step_quantum == 8
     assert Simulator(params, dt=1e-6, method='hybrid', coarse=64).step_quantum == 19
     assert Simulator(params, dt=4e-6, method='hybrid').step_quantum == 4
     assert Simulator(params, dt=1e-5, method='hybrid').step_quantum == 1
     assert Simulator(params, dt=1e-6, method='hybrid', coarse=12).step_quantum == 12
     assert Simulator(params, dt=1e-6, method='hybrid', coarse=12,
                      refine=0).step_quantum == 8
-    assert Simulator(params.replace(preload=100.0), dt=1e-6,
-                     method='hybrid').step_quantum == 13
+    assert Simulator(params.replace(preload=100.0), dt=1e-6, method='hybrid',
+                     coarse=16).step_quantum == 13
     sim = Simulator(params.replace(accel_amplitude=0.0), dt=4e-6, method='hybrid', coarse=64)
     sim.advance(100000)
     assert not sim.diverged and abs(sim.clamp_force() - params.preload) < 1e-6
@@ -149,19 +151,19 @@ def test_coarse_step_stays_within_the_stability_bound():
 def test_located_switches_take_fewer_steps_on_the_grid():
     # The default (refine LOCATE): a failed try is followed by a try up to the grid step
     # before the switch and plain steps across it, instead of plain steps over the whole
-    # block. Same block size, same 0.1 s: far fewer steps, switches located, every step
-    # on the grid (weights add up to the grid steps) and the same coarse steps kept at
-    # least.
+    # block. Same block size, same 0.1 s: fewer steps (0.72 of them, docs/speed.md),
+    # switches located, every step on the grid (weights add up to the grid steps) and more
+    # coarse steps kept.
     n = 100000
-    plain = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=16, refine=0)
+    plain = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=0)
     plain.advance(n)
-    loc = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=16)
+    loc = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8)
     chunk = loc.advance(n, decimation=100)
     k, r = plain.counters, loc.counters
     assert r[COUNTER.steps] == n
-    assert r[COUNTER.switches_located] > 0.01 * n / 16
+    assert r[COUNTER.switches_located] > 0.01 * n / 8
     assert r[COUNTER.coarse_accepted] > k[COUNTER.coarse_accepted]
-    assert r[COUNTER.accepted] < 0.75 * k[COUNTER.accepted]
+    assert r[COUNTER.accepted] < 0.8 * k[COUNTER.accepted]
     # No step ends off the grid or crosses a sample.
     np.testing.assert_allclose(np.diff(chunk.samples[:, SAMPLE.t]), 1e-4, rtol=1e-9)
 

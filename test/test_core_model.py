@@ -104,8 +104,9 @@ def test_samples_and_cycles_are_consistent():
 
 # dt against dt/2 on rows with a large, fragile effect (issue 10, item 8): 17 N tightens by
 # 6.6 N; 55 N loosens by 7.9 N (slow set). 0.1 N is the step study's convergence criterion.
+# 17 N: up to 6000 cycles (the default settles after 4500 at dt = 1e-6 s).
 @pytest.mark.parametrize('preload, cycles', [
-    (17.0, 4000), pytest.param(55.0, 10000, marks=pytest.mark.slow)])
+    (17.0, 6000), pytest.param(55.0, 10000, marks=pytest.mark.slow)])
 def test_step_size_convergence_on_informative_rows(preload, cycles):
     params = BoltParameters(preload=preload)
     coarse = simulate(params, cycles=cycles, dt=1e-6, stop_when_settled=True)

@@ -42,8 +42,9 @@ DEFAULT_RTOL = 1.0e-3
 DEFAULT_ATOL = 1.0e-7
 DEFAULT_H_EVENT = 0.0
 #: Steps of dt merged into one by the hybrid method where the model is smooth (at most: the
-#: stability bound caps it, :attr:`Simulator.step_quantum`).
-DEFAULT_COARSE = 16
+#: stability bound caps it, :attr:`Simulator.step_quantum`). Not more: blocks of 12 and 16
+#: settle 0.07-0.09 N low at 12 and 15 N, 10 is on the edge (docs/speed.md).
+DEFAULT_COARSE = 8
 #: What the hybrid method does after a failed coarse try (docs/speed.md): 0 plain steps over
 #: it, 1 try its halves (recursively), 2 the same but skip the halves that the stage that
 #: changed regime already rules out, 3 (``methods.LOCATE``, the default) locate the switch
