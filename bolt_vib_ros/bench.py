@@ -487,7 +487,9 @@ def main(argv=None):
                    ('hybrid_16', dict(method='hybrid', coarse=16, refine=0)),
                    ('hybrid_8_refine2', dict(method='hybrid', coarse=8, refine=2)),
                    ('hybrid_16_refine1', dict(method='hybrid', coarse=16, refine=1)),
-                   ('hybrid_8_locate', dict(method='hybrid', coarse=8, refine=LOCATE)),
+                   ('hybrid_16_locate', dict(method='hybrid', coarse=16, refine=LOCATE)),
+                   ('hybrid_8_locate_band', dict(method='hybrid', coarse=8, refine=LOCATE,
+                                                 hold=R_BAND)),
                    ('hybrid_8_band', dict(method='hybrid', coarse=8, refine=0, hold=R_BAND)),
                    ('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
                    ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
@@ -525,12 +527,14 @@ def main(argv=None):
                                                 refine=2)
     kernels['hybrid_16_refine1'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
                                                  refine=1)
-    kernels['hybrid_8_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
-                                               refine=LOCATE)
+    kernels['hybrid_12_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=12,
+                                                refine=LOCATE)
+    kernels['hybrid_16_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+                                                refine=LOCATE)
     kernels['hybrid_19_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=19,
                                                 refine=LOCATE)
-    kernels['hybrid_16_locate_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats,
-                                                     hold=R_BAND)
+    kernels['hybrid_8_locate_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
+                                                    refine=LOCATE, hold=R_BAND)
     kernels['hybrid_8_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
                                              refine=0, hold=R_BAND)
     kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
