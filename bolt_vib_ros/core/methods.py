@@ -9,10 +9,13 @@ the step they try and whether they keep it:
 * ``HYBRID`` (the default): on every multiple of ``coarse`` grid steps, one step of
   ``coarse dt`` is tried and kept only if every stage stayed in the start's switch regime
   and no switching function (:func:`.model.switching`) crossed zero and back between the
-  start and the end (a cubic Hermite test on its values and rates); otherwise its halves
-  are tried the same way (``refine``), down to plain steps of ``dt``. Every try is aligned
-  to its own size, so chunks of whole coarse steps give bitwise the same run. Switches are
-  always crossed with ``dt``; docs/speed.md.
+  start and the end (a cubic Hermite test on its values and rates). After a failed try,
+  ``refine`` = ``LOCATE`` (the default) locates the switch in it (the switching functions
+  interpolated between the start and the stage that changed regime), tries up to the grid
+  step before it and crosses it with at most ``LOCATE_PLAIN`` plain steps, then tries the
+  rest of the block; 0 takes plain steps over the whole try; 1 and 2 try its aligned
+  halves. No try crosses a block of ``coarse`` grid steps, so chunks of whole blocks give
+  bitwise the same run. Switches are always crossed with ``dt``; docs/speed.md.
 * ``ADAPTIVE``: Dormand-Prince 5(4) with the embedded error estimate of the same tableau,
   ``h *= clip(0.9 err^-1/5, 0.2, 5)``, ``h <= h_max``; steps are shortened to land exactly
   on sample times, cycle ends and the chunk end. With ``h_event > 0`` a step whose stages
@@ -185,10 +188,13 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     :param base_mode: ``BASE_SINE`` or ``BASE_TABLE`` (``table_*``: base at the
         ``n_steps + 1`` grid boundaries, m, m/s, m/s^2).
     :param method: ``FIXED``, ``HYBRID`` or ``ADAPTIVE``.
-    :param coarse: hybrid: grid steps per coarse step (a power of two; 1: the fixed step).
+    :param coarse: hybrid: grid steps per block, the longest try (a power of two unless
+        ``refine`` is ``LOCATE``; 1: the fixed step).
     :param refine: hybrid, after a failed coarse try: 0 plain steps over the whole try; 1 try
         its two halves (recursively down to one grid step); 2 the same, but go straight to
-        the largest aligned try that ends before the stage that changed regime.
+        the largest aligned try that ends before the stage that changed regime; ``LOCATE``
+        try up to the grid step before the located switch, then plain steps across it.
+    :param hold: hybrid: the regime bits (``model.R_*``) a coarse step must keep.
     :param rtol, atol, h_max, h_event: adaptive: tolerances (atol in m for positions,
         ``atol * VELOCITY_SCALE`` m/s for velocities), largest step (s), and the longest step
         allowed to cross a Karnopp band edge (0: no location).
