@@ -5,6 +5,7 @@ import pytest
 
 from bolt_vib_ros.core import BoltParameters, Simulator, simulate
 from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
+from bolt_vib_ros.core.methods import LOCATE
 from core_cases import fixed_reference
 
 
@@ -12,8 +13,8 @@ from core_cases import fixed_reference
 # 17 N (+6.6 N) and 20 N (+5.1 N); loosening at 55-100 N (-7.9 to -30.4 N) and the 250 m/s^2
 # level in the slow set. The criterion is the project's goal for the default method:
 # within 0.05 N of the fixed step.
-# 17 N: 6000 cycles, the located default settles after 4500 (its trajectory differs from the
-# fixed step's after the first few thousand switches, docs/speed.md).
+# 17 N: 6000 cycles (with refine LOCATE it settles after 4500: its trajectory differs from
+# the fixed step's after the first few thousand switches, docs/speed.md).
 @pytest.mark.parametrize('preload, cycles', [(17.0, 6000), (20.0, 3000)])
 def test_hybrid_matches_fixed_reference_on_tightening_rows(preload, cycles):
     params = BoltParameters(preload=preload)
@@ -131,25 +132,27 @@ def test_bad_coarse_is_rejected():
 
 def test_coarse_step_stays_within_the_stability_bound():
     params = BoltParameters()
-    # 20 N: max_stable_dt() = 19.7 us; the default locates switches, so any block size up
-    # to the bound; refine 0-2 round down to a power of two.
+    # 20 N: max_stable_dt() = 19.7 us; with located switches any block size up to the
+    # bound; refine 0-2 (0 is the default) round down to a power of two.
     assert params.max_stable_dt() == pytest.approx(19.73e-6, rel=1e-3)
     assert Simulator(params, dt=1e-6, method='hybrid').step_quantum == 8
-    assert Simulator(params, dt=1e-6, method='hybrid', coarse=64).step_quantum == 19
+    assert Simulator(params, dt=1e-6, method='hybrid', coarse=64).step_quantum == 16
+    assert Simulator(params, dt=1e-6, method='hybrid', coarse=64,
+                     refine=LOCATE).step_quantum == 19
     assert Simulator(params, dt=4e-6, method='hybrid').step_quantum == 4
     assert Simulator(params, dt=1e-5, method='hybrid').step_quantum == 1
-    assert Simulator(params, dt=1e-6, method='hybrid', coarse=12).step_quantum == 12
     assert Simulator(params, dt=1e-6, method='hybrid', coarse=12,
-                     refine=0).step_quantum == 8
+                     refine=LOCATE).step_quantum == 12
+    assert Simulator(params, dt=1e-6, method='hybrid', coarse=12).step_quantum == 8
     assert Simulator(params.replace(preload=100.0), dt=1e-6, method='hybrid',
-                     coarse=16).step_quantum == 13
+                     coarse=16, refine=LOCATE).step_quantum == 13
     sim = Simulator(params.replace(accel_amplitude=0.0), dt=4e-6, method='hybrid', coarse=64)
     sim.advance(100000)
     assert not sim.diverged and abs(sim.clamp_force() - params.preload) < 1e-6
 
 
 def test_located_switches_take_fewer_steps_on_the_grid():
-    # The default (refine LOCATE): a failed try is followed by a try up to the grid step
+    # refine LOCATE: a failed try is followed by a try up to the grid step
     # before the switch and plain steps across it, instead of plain steps over the whole
     # block. Same block size, same 0.1 s: fewer steps (0.72 of them, docs/speed.md),
     # switches located, every step on the grid (weights add up to the grid steps) and more
@@ -157,7 +160,7 @@ def test_located_switches_take_fewer_steps_on_the_grid():
     n = 100000
     plain = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=0)
     plain.advance(n)
-    loc = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8)
+    loc = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=LOCATE)
     chunk = loc.advance(n, decimation=100)
     k, r = plain.counters, loc.counters
     assert r[COUNTER.steps] == n
@@ -172,10 +175,10 @@ def test_located_switches_chunked_runs_with_a_block_off_the_power_of_two():
     # A block of 13 steps (the 100 N row's stability bound): chunks of whole blocks give
     # bitwise the run of one call.
     params = BoltParameters(preload=20.0)
-    one = Simulator(params, method='hybrid', coarse=13)
+    one = Simulator(params, method='hybrid', coarse=13, refine=LOCATE)
     assert one.step_quantum == 13
     whole = one.advance(13 * 6000, decimation=100)
-    two = Simulator(params, method='hybrid', coarse=13)
+    two = Simulator(params, method='hybrid', coarse=13, refine=LOCATE)
     parts = [two.advance(13 * m, decimation=100) for m in (1000, 2000, 3000)]
     np.testing.assert_array_equal(whole.samples, np.concatenate([p.samples for p in parts]))
     np.testing.assert_array_equal(one.state, two.state)
@@ -187,7 +190,7 @@ def test_located_switches_follow_the_fixed_step():
     # state is checked by test_hybrid_matches_fixed_reference_on_tightening_rows).
     params = BoltParameters(preload=20.0)
     a = Simulator(params, method='fixed')
-    b = Simulator(params, method='hybrid')
+    b = Simulator(params, method='hybrid', refine=LOCATE)
     fa = a.advance(100000).cycles[:, CYCLE.mean_clamp_force]
     fb = b.advance(100000).cycles[:, CYCLE.mean_clamp_force]
     assert fa.size == fb.size == 50

@@ -46,10 +46,12 @@ DEFAULT_H_EVENT = 0.0
 #: settle 0.07-0.09 N low at 12 and 15 N, 10 is on the edge (docs/speed.md).
 DEFAULT_COARSE = 8
 #: What the hybrid method does after a failed coarse try (docs/speed.md): 0 plain steps over
-#: it, 1 try its halves (recursively), 2 the same but skip the halves that the stage that
-#: changed regime already rules out, 3 (``methods.LOCATE``, the default) locate the switch
-#: in it, try up to the grid step before it and cross it with plain steps.
-DEFAULT_REFINE = methods.LOCATE
+#: it (the default), 1 try its halves (recursively), 2 the same but skip the halves that the
+#: stage that changed regime already rules out, 3 (``methods.LOCATE``) locate the switch in
+#: it, try up to the grid step before it and cross it with plain steps. Not LOCATE by
+#: default: 1.09x faster, but at 1000 m/s^2 it settles in the upper of the row's two states
+#: (+0.33 N against the fixed step, docs/speed.md); 0 gives the fixed step's state there.
+DEFAULT_REFINE = 0
 #: Regime bits (``model.R_*``) that a hybrid coarse step must keep (docs/speed.md).
 DEFAULT_HOLD = methods.ALL_BITS
 
@@ -80,9 +82,10 @@ class Simulator:
     :param coarse: grid steps merged by the hybrid method where the model is smooth
         (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
     :param refine: hybrid: after a failed coarse try, 0 plain steps over it, 1 its halves
-        (recursively), 2 the halves not ruled out by the failing stage, 3 (``LOCATE``, the
-        default) a try up to the grid step before the located switch, then plain steps
-        across it (docs/speed.md: 1 and 2 are off by up to 1.7 N on fragile rows).
+        (recursively), 2 the halves not ruled out by the failing stage, 3 (``LOCATE``) a
+        try up to the grid step before the located switch, then plain steps across it
+        (default 0; docs/speed.md: 1 and 2 are off by up to 1.7 N on fragile rows, LOCATE
+        by 0.33 N at 1000 m/s^2).
     :param hold: regime bits (``model.R_*``) that a coarse step must keep (default all).
     :param rtol, atol, h_event: tolerances of the adaptive method, and the longest step it
         lets cross a Karnopp band edge (0: no switch location, the default)
