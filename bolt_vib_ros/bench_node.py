@@ -105,7 +105,7 @@ def figures(window, period_ns=1_000_000):
 
 def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
     """Run the node one way and its listeners; return the figures (dict)."""
-    from bolt_vib_ros.node.pacer import TICK_PERIOD
+    from bolt_vib_ros.node.pacer import BURST_TICK_PERIOD, TICK_PERIOD
     env = _env()
     node = subprocess.Popen(
         [sys.executable, '-m', 'bolt_vib_ros.bench_node', '--serve', way,
@@ -131,7 +131,7 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
             text, _ = proc.communicate(timeout=timeout + seconds)
             out[topic] = json.loads(text.strip().splitlines()[-1])
         out['node_cpu_cores'] = (_cpu_seconds(node.pid) - cpu0) / (time.perf_counter() - w0)
-        out['tick_period_s'] = TICK_PERIOD
+        out['tick_period_s'] = TICK_PERIOD if way == 'spread' else BURST_TICK_PERIOD
         out['way'] = way
         out['rtf'] = rtf
         return out

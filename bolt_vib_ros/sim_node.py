@@ -36,12 +36,12 @@ from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  #
                                               InputFollower, parse_input)
 from bolt_vib_ros.node.interface import BRIDGE, NODE_SPECS, usage, validate  # noqa: F401
 from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
-from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
+from bolt_vib_ros.node.pacer import BURST_TICK_PERIOD, TICK_PERIOD, Pacer
 from bolt_vib_ros.node.releaser import Releaser
 from bolt_vib_ros.node.run import Run, decimation, warm
 from bolt_vib_ros.node.parameter_bridge import LockedParameters, locked
-from bolt_vib_ros.node.wire import (PUBLISH_QOS, SAMPLE_QOS, diagnostic_status, drain,
-                                    sensor_qos)
+from bolt_vib_ros.node.wire import (PUBLISH_QOS, SAMPLE_QOS, DrainedGroup, diagnostic_status,
+                                    drain, sensor_qos)
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
@@ -56,15 +56,16 @@ _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 class BoltSimNode(LockedParameters, Node):
     """The virtual bolt node (see the module docstring and ``docs/node.md``).
 
-    :param tick_period: wall period in s of the simulation timer (see
-        :data:`bolt_vib_ros.node.pacer.TICK_PERIOD`).
-    :param spread: publish each sample at its own wall time (:mod:`bolt_vib_ros.node.releaser`);
-        ``False`` publishes a tick's samples at once (the old way, kept for
-        ``bolt_vib_ros.bench_node``).
+    :param tick_period: wall period in s of the simulation tick (default
+        :data:`~bolt_vib_ros.node.pacer.TICK_PERIOD`, ``BURST_TICK_PERIOD`` without spread).
+    :param spread: tick and publish each sample at its own wall time on the release thread
+        (:mod:`bolt_vib_ros.node.releaser`); ``False``: tick on an executor timer and
+        publish a tick's samples at once (the old way, kept for ``bolt_vib_ros.bench_node``).
     """
 
-    def __init__(self, node_name=NODE_NAME, *, tick_period=TICK_PERIOD, spread=True,
-                 **kwargs):
+    def __init__(self, node_name=NODE_NAME, *, tick_period=None, spread=True, **kwargs):
+        if tick_period is None:
+            tick_period = TICK_PERIOD if spread else BURST_TICK_PERIOD
         #: Guards the simulator and run state: every callback that reads or changes them and
         #: the whole of set_parameters (validation, store, apply) hold it. Re-entrant:
         #: set_parameters() calls the on-set and post-set callbacks.
@@ -90,9 +91,13 @@ class BoltSimNode(LockedParameters, Node):
 
         self.outputs = Outputs(functools.partial(self.create_publisher,
                                                  event_callbacks=_NO_EVENTS), SAMPLE_QOS)
-        #: Publishes samples and /clock at their wall times (None: at once, in the tick).
-        self.releaser = Releaser(self._publish_items, on_error=functools.partial(
+        #: Publishes samples and /clock at their wall times and runs the ticks, on its own
+        #: thread (None: ticks on an executor timer, publishing at once).
+        self.releaser = Releaser(self._publish_items, start=False, on_error=functools.partial(
             self.errors.record, 'publishing')) if spread else None
+        #: The input is drained by the tick only (never the executor) when the releaser
+        #: thread ticks: one thread takes from the subscription, in order.
+        self._input_group = DrainedGroup() if spread else None
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS,
                                                event_callbacks=_NO_EVENTS)
         self._pub_clock = self.create_publisher(Clock, '/clock', PUBLISH_QOS,
@@ -109,7 +114,10 @@ class BoltSimNode(LockedParameters, Node):
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self._post_set)
 
-        self._tick_timer = self.create_timer(tick_period, self._tick)
+        if self.releaser is None:
+            self._tick_timer = self.create_timer(tick_period, self._tick)
+        else:
+            self.releaser.start(self._tick, tick_period)
         self._diag_timer = self._status_timer = None
         self._make_timers()
         self.get_logger().info(diagnostics.start_line(self.values, dt, self.decimation))
@@ -174,7 +182,8 @@ class BoltSimNode(LockedParameters, Node):
         self.input = InputFollower(self.values, self.get_logger(), time.perf_counter(), w_hold)
         if self._input_sub is None:
             self._input_sub = self.create_subscription(
-                self.input.msg_type, 'base_accel', self._on_input, INPUT_QOS, raw=True)
+                self.input.msg_type, 'base_accel', self._on_input, INPUT_QOS, raw=True,
+                callback_group=self._input_group)
 
     def _stop_input(self):
         if self._input_sub is not None:

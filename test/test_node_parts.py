@@ -9,8 +9,8 @@ from rclpy.parameter import Parameter
 
 from bolt_vib_ros.node import launch_args
 from bolt_vib_ros.node.outputs import ClockGrid
-from bolt_vib_ros.node.pacer import TICK_PERIOD, Pacer
-from bolt_vib_ros.node.releaser import GRANULARITY, MAX_BATCH, Releaser
+from bolt_vib_ros.node.pacer import RELEASE_MARGIN, TICK_PERIOD, Pacer
+from bolt_vib_ros.node.releaser import GRANULARITY, MAX_BATCH, Releaser, TickSchedule
 from bolt_vib_ros.node.parameter_bridge import coerce
 from bolt_vib_ros.core.parameters import PARAMETERS
 from bolt_vib_ros.sim_node import BRIDGE, NODE_SPECS
@@ -45,55 +45,118 @@ def test_pacer_keeps_up_and_catches_up_late_ticks_gradually():
         assert abs(sim_time - rtf * now) < 2 * TICK_PERIOD * rtf
 
 
-def _node_like_release(rtf=1.0, seconds=2.0, stall=None, spread=True):
-    """Chunks of 10 ms (10 samples at 1 kHz, rtf 1) queued as the node queues them, and the
-    release thread's wake-ups simulated every GRANULARITY s (a stall: no wake-up for
-    ``stall`` = (from, length) s). Returns the sizes of the published batches."""
-    batches = []
-    rel = Releaser(lambda tag, items: batches.append(len(items)), start=False)
+class _FakeClock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+def _release_thread(rtf=1.0, seconds=2.0, compute=0.003, stall=None, margin=RELEASE_MARGIN,
+                    rate=1000.0):
+    """The release thread's loop (``Releaser.step`` and the sleep to the wake-up it returns)
+    on a fake clock. Each tick integrates up to its wall time, takes ``compute`` s of wall
+    time and queues its samples at the pacer's release times, as the node does; ``stall`` =
+    (from, length) s: the thread is not scheduled then. Returns per item (sim time, due,
+    queued, published, start of its wake-up) and the wall times of the publishing calls."""
+    clock = _FakeClock()
+    items, calls, wake = [], [], [0.0]
+    rel = Releaser(lambda tag, batch: (calls.append(clock.now), items.extend(
+        (t, due, queued, clock.now, wake[0]) for t, due, queued in batch)), clock=clock,
+        start=False)
     pacer = Pacer(TICK_PERIOD, now=0.0)
-    sim_time, now, next_tick = 0.0, 0.0, TICK_PERIOD
-    rate = 1000.0
-    while now < seconds:
-        now = round(now + GRANULARITY / 4, 9)
-        if now >= next_tick:                       # a tick: integrate up to now
-            t_end = rtf * now
-            times = np.arange(math.floor(sim_time * rate) + 1,
-                              math.floor(t_end * rate + 1e-9) + 1) / rate
-            if spread:
-                rel.put(pacer.wall_of(times, rtf) + TICK_PERIOD, list(times))
-            elif times.size:
-                batches.append(times.size)         # the old way: all at once
-            sim_time = t_end
-            next_tick += TICK_PERIOD
-        stalled = stall is not None and stall[0] <= now < stall[0] + stall[1]
-        if not stalled and round(now / GRANULARITY, 6) % 1 == 0:
-            rel.release_due(now)
-    return batches
+    pacer.release_margin = margin
+    sim = [0.0]
+
+    def tick():
+        t_end = rtf * clock.now
+        times = np.arange(math.floor(sim[0] * rate + 1e-9) + 1,
+                          math.floor(t_end * rate + 1e-9) + 1) / rate
+        sim[0] = t_end
+        dues = pacer.release_times(times, rtf, clock.now)
+        clock.now += compute
+        rel.put(dues, [(t, d, clock.now) for t, d in zip(times, dues)])
+    rel.set_tick(tick, TICK_PERIOD)
+    while clock.now < seconds:
+        wake[0] = clock.now
+        clock.now = max(clock.now, rel.step())
+        if stall is not None and stall[0] <= clock.now < stall[0] + stall[1]:
+            clock.now = stall[0] + stall[1]
+    return np.array(items), np.array(calls)
 
 
-def test_samples_leave_one_wake_up_at_a_time():
+def test_samples_are_queued_before_due_and_leave_on_time():
+    """Each tick's samples are queued before they are due, even when its chunk takes 3 ms
+    (a loaded machine; with a release one tick after due, the first sample of a chunk was
+    due 1 ms after its tick and was late by the compute time), and leave within one
+    GRANULARITY of due: wake-ups carrying samples at most max(GRANULARITY, compute time)
+    apart, also across a tick."""
+    for compute in (0.001, 0.003):
+        items, calls = _release_thread(compute=compute)
+        t, due, queued, published, _ = items.T
+        assert np.allclose(np.diff(t), 1e-3) and t[-1] > 1.98      # every sample, in order
+        assert (due >= queued - 1e-12).all(), (due - queued).min()
+        assert (published >= due - 1e-12).all()
+        assert (published - due).max() <= GRANULARITY + compute + 1e-9
+        assert np.diff(calls).max() <= max(GRANULARITY, compute) + 1e-9, np.diff(calls).max()
+        # The latency: one tick plus the margin after the wall time due, plus the wait for
+        # the wake-up.
+        assert np.allclose(due, t + TICK_PERIOD + RELEASE_MARGIN)
+
+
+def test_samples_leave_two_per_wake_up_at_1khz():
     """At 1 kHz and real_time_factor 1 a wake-up publishes 2 samples per topic, at most 3 (the
-    old way: the tick's 10 at once), fewer than a keep-last-5 subscriber holds."""
-    spread = _node_like_release()
-    assert max(spread) <= 3 and sum(spread) >= 1980, (max(spread), sum(spread))
-    assert 1.8 < sum(spread) / len(spread) <= 2.01
-    old = _node_like_release(spread=False)
-    assert max(old) == 10
+    old way: a tick's 10 at once), fewer than a keep-last-5 subscriber holds."""
+    items, calls = _release_thread(compute=0.001)
+    _, counts = np.unique(items[:, 4], return_counts=True)
+    assert counts.max() <= 3 and 1.8 < counts.mean() <= 2.01, (counts.max(), counts.mean())
+
+
+def test_ticks_add_no_wake_ups_of_their_own():
+    """A tick runs at a release wake-up (up to GRANULARITY early): about 1 / GRANULARITY
+    wake-ups per second in all."""
+    clock = _FakeClock()
+    wakes = []
+    rel = Releaser(lambda tag, batch: None, clock=clock, start=False)
+    pacer = Pacer(TICK_PERIOD, now=0.0)
+    ticks = []
+
+    def tick():
+        ticks.append(clock.now)
+        times = np.arange(len(ticks) * 5, len(ticks) * 5 + 5) * 1e-3
+        rel.put(pacer.release_times(times, 1.0, clock.now), list(times))
+    rel.set_tick(tick, TICK_PERIOD)
+    while clock.now < 2.0:
+        wakes.append(clock.now)
+        clock.now = max(clock.now, rel.step())
+    assert len(wakes) <= 2.0 / GRANULARITY + 2, len(wakes)
+    assert abs(len(ticks) - 2.0 / TICK_PERIOD) <= 2
+
+
+def test_tick_schedule_stays_on_its_grid_and_skips_what_a_stall_missed():
+    sched = TickSchedule(0.005, 1.0)
+    assert not sched.due(0.999) and sched.due(1.0) and sched.next == 1.005
+    assert sched.due(1.0051) and sched.next == pytest.approx(1.010)
+    assert sched.due(1.1) and sched.next == pytest.approx(1.105)   # 18 points skipped
+    assert not sched.due(1.104)
 
 
 def test_a_stall_drains_in_bounded_batches():
-    batches = _node_like_release(stall=(1.0, 0.1))            # 100 ms not scheduled
-    assert max(batches) <= MAX_BATCH
-    batches = _node_like_release(stall=(1.0, 0.5))            # longer than MAX_LATE
-    assert max(batches) > MAX_BATCH                           # the backlog is not kept
-    assert sum(batches) >= 1980
+    items, _ = _release_thread(stall=(1.0, 0.1), compute=0.001)   # 100 ms not scheduled
+    _, counts = np.unique(items[:, 4], return_counts=True)
+    assert counts.max() <= MAX_BATCH
+    items, _ = _release_thread(stall=(1.0, 0.5), compute=0.001)   # longer than MAX_LATE
+    _, counts = np.unique(items[:, 4], return_counts=True)
+    assert counts.max() > MAX_BATCH                           # the backlog is not kept
+    assert counts.sum() >= 1980
 
 
 def test_rtf_above_one_publishes_about_r_samples_per_millisecond():
     for rtf in (2.0, 4.0):
-        batches = _node_like_release(rtf)
-        assert max(batches) <= math.ceil(rtf * 1000 * GRANULARITY) + 1, (rtf, max(batches))
+        items, _ = _release_thread(rtf, compute=0.001)
+        _, counts = np.unique(items[:, 4], return_counts=True)
+        assert counts.max() <= math.ceil(rtf * 1000 * GRANULARITY) + 1, (rtf, counts.max())
 
 
 def test_lag_beyond_half_a_second_resyncs():
@@ -233,10 +296,11 @@ def test_run_integrates_what_is_due_and_holds_while_paused():
     assert sim.time == tick.t_after                      # nothing ran while paused
 
 
-def test_release_times_are_one_tick_after_the_wall_time_due():
+def test_release_times_are_one_tick_and_the_margin_after_the_wall_time_due():
     pacer = Pacer(TICK_PERIOD, 0.0)
+    delay = TICK_PERIOD + RELEASE_MARGIN
     assert np.allclose(pacer.release_times(np.array([0.0, 1.0]), 2.0, 5.0),
-                       [TICK_PERIOD, 0.5 + TICK_PERIOD])
+                       [delay, 0.5 + delay])
     assert list(pacer.release_times(np.array([0.0, 1.0]), 0.0, 5.0)) == [5.0, 5.0]
 
 

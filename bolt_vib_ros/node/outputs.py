@@ -148,6 +148,7 @@ class Outputs:
         self.channels = channels
         self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
         self._encoders = None
+        self._work = (None, None)   # ((frame_id, inv_r), per-channel publishing work)
         self.published = 0          # samples since start
 
     def encoders(self, frame_id):
@@ -164,14 +165,18 @@ class Outputs:
         """
         if len(rows) == 0:
             return
-        work = [(e.encode, c.columns, tuple(inv_r if s else 1.0 for s in c.scaled), p.publish)
-                for e, c, p in zip(self.encoders(frame_id), self.channels, self._pubs)]
+        key, work = self._work
+        if key != (frame_id, inv_r):            # built once per frame_id and r_p
+            work = [(e.encode, tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))),
+                     p.publish)
+                    for e, c, p in zip(self.encoders(frame_id), self.channels, self._pubs)]
+            self._work = ((frame_id, inv_r), work)
         t_col = SAMPLE.t
         for row in rows:
             ns = start_ns + int(round(row[t_col] * 1e9))
             sec, nanosec = ns // _NS, ns % _NS
-            for encode, cols, scale, publish in work:
-                publish(encode(sec, nanosec, [row[i] * f for i, f in zip(cols, scale)]))
+            for encode, scaled, publish in work:
+                publish(encode(sec, nanosec, [row[i] * f for i, f in scaled]))
         self.published += len(rows)
 
 

@@ -7,13 +7,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Period in s (wall) of the simulation timer; the samples of a tick's chunk are published
-#: one by one over the next tick by :class:`bolt_vib_ros.node.releaser.Releaser`.
-TICK_PERIOD = 0.01
+#: Period in s (wall) of the simulation tick, run by the release thread
+#: (:class:`bolt_vib_ros.node.releaser.Releaser`), which publishes the samples of a tick's
+#: chunk one by one over the next tick. 5 ms: a chunk computes in about 1 ms, less than the
+#: release thread's sleep, so the tick costs the samples no gap.
+TICK_PERIOD = 0.005
+#: Period in s of the executor timer of the old way (``BoltSimNode(spread=False)``: a
+#: tick's samples published at once), kept for ``bolt_vib_ros.bench_node``.
+BURST_TICK_PERIOD = 0.01
 #: A tick runs at most the wall time since the previous tick plus this many tick periods
 #: (times the target factor): a lag left by a capped or late tick is caught up over the
 #: next ticks instead of in one burst, and ticks on time never fall behind.
 CATCH_UP_TICKS = 1.0
+#: Wall s a sample is released after one tick past its due time (see
+#: :meth:`Pacer.release_times`): the slack for a tick that starts or computes late. With
+#: none, the first sample of a chunk is due 1 / publish_rate after its tick, before the
+#: chunk is computed: each tick left a gap of its compute time.
+RELEASE_MARGIN = 0.005
 #: Target wall time in s of one chunk in as-fast-as-possible mode.
 FAST_CHUNK_WALL = 0.015
 #: Upper bound in s on the wall time of one chunk (kernel and publishing).
@@ -46,6 +56,8 @@ class Pacer:
 
     def __init__(self, tick_period=TICK_PERIOD, now=0.0, catch_up_ticks=CATCH_UP_TICKS):
         self.tick_period = float(tick_period)
+        #: Extra wall s of release latency beyond one tick.
+        self.release_margin = RELEASE_MARGIN
         self.catch_up_ticks = float(catch_up_ticks)
         #: Wall s per step (kernel and publishing), adapted from the measured ticks.
         self.step_cost = 1.0e-6
@@ -66,10 +78,10 @@ class Pacer:
 
     def release_times(self, sim_times, rtf, now):
         """Wall times in s at which messages of simulated times ``sim_times`` (s, array)
-        go out: one tick after they are due at the factor ``rtf``; ``now`` for all when
-        ``rtf`` is 0 (as fast as possible)."""
+        go out: one tick plus :attr:`release_margin` after they are due at the factor
+        ``rtf``; ``now`` for all when ``rtf`` is 0 (as fast as possible)."""
         if rtf > 0.0:
-            return self.wall_of(sim_times, rtf) + self.tick_period
+            return self.wall_of(sim_times, rtf) + self.tick_period + self.release_margin
         return np.full(len(sim_times), now)
 
     def due(self, now, sim_time, dt, rtf, quantum=1, waiting_for_input=False):
