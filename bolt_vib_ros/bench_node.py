@@ -2,6 +2,7 @@
 
     python -m bolt_vib_ros.bench_node                 # both ways, 10 s each
     python -m bolt_vib_ros.bench_node --seconds 20 --rtf 1 2 --json
+    python -m bolt_vib_ros.bench_node --seconds 10 --rtf 1 --repeat 3    # interleaved
 
 For each way of publishing the node runs as its own process (``python -m
 bolt_vib_ros.bench_node --serve``) at ``publish_rate`` 1000 Hz, and one listener process
@@ -10,14 +11,17 @@ per output topic (``--listen``) subscribes with ``rclpy.qos.qos_profile_sensor_d
 topic it prints the received fraction (unique stamps received / stamps the node published
 in the window, from the first to the last received stamp at 1 ms spacing) and the largest
 gap between arrivals (wall ms); and the node's CPU over the window in cores (utime + stime
-of its process).
+of its process). The window is common to the three listeners: it starts ``--warmup`` s
+after the last of them received its first message (a subscriber joining stalls the
+others' stream, see :func:`window`).
 
-* ``burst``: the old way, each 10 ms timer tick publishing its 10 samples per topic at
-  once (``BoltSimNode(spread=False)``);
-* ``spread``: the node's default, the same ticks with each sample published at its own
-  wall time by the release thread (:mod:`bolt_vib_ros.node.releaser`).
+* ``burst``: the old way, each 10 ms executor timer tick publishing its 10 samples per
+  topic at once (``BoltSimNode(spread=False)``);
+* ``spread``: the node's default, 5 ms ticks run by the release thread, which publishes
+  each sample at its own wall time (:mod:`bolt_vib_ros.node.releaser`).
 
-Both run in the same invocation, one after the other, on the same machine state. Figures
+Both run in the same invocation, one after the other (``--repeat``: alternating), on the
+same machine state. Figures
 are wall-clock measurements: on a loaded machine they are noisy (the listeners and the node
 share the cores); the load average is printed with them.
 """
@@ -29,6 +33,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
@@ -58,8 +63,9 @@ def serve(way, args):
                                                               spread=way == 'spread'))
 
 
-def listen(topic, seconds, warmup):
-    """Subscribe with sensor-data QoS; print one JSON line of figures (``--listen``)."""
+def listen(topic, seconds, out):
+    """Subscribe with sensor-data QoS for ``seconds`` after the first message; write the
+    arrivals ``[[wall s, stamp ns], ...]`` as JSON to the file ``out`` (``--listen``)."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -78,16 +84,25 @@ def listen(topic, seconds, warmup):
         rclpy.spin_once(node, timeout_sec=0.05)
         now = time.perf_counter()
         if deadline is None and got:
-            deadline = now + warmup + seconds
+            deadline = now + seconds
         if deadline is not None and now > deadline:
             break
-        if now - started > 60.0 + warmup + seconds:
+        if now - started > 60.0 + seconds:
             break
     node.destroy_node()
     rclpy.try_shutdown()
-    t0 = got[0][0] + warmup if got else 0.0
-    window = [(w, s) for w, s in got if w >= t0]
-    print(json.dumps(figures(window)), flush=True)
+    with open(out, 'w') as f:
+        json.dump(got, f)
+
+
+def window(arrivals, warmup, seconds):
+    """The common measuring window ``(start, end)`` (wall s) of several listeners: from
+    ``warmup`` s after the last of them received its first message, ``seconds`` long (cut
+    to the earliest last arrival). A subscriber joining stalls the node's publishing to
+    the others (a 0.34 s tick in a trace, ``scripts/release_trace.py``), so no window
+    starts before every listener is there."""
+    start = max(a[0][0] for a in arrivals) + warmup
+    return start, min(start + seconds, min(a[-1][0] for a in arrivals))
 
 
 def figures(window, period_ns=1_000_000):
@@ -120,17 +135,31 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
             line = node.stderr.readline()
             if not line and node.poll() is not None or time.monotonic() > deadline:
                 return dict(error=f'node did not start: {line}')
+        # Each listener records long enough to cover the others' start-up (up to 5 s).
+        tmp = tempfile.mkdtemp(prefix='bench_node_')
+        paths = [os.path.join(tmp, topic + '.json') for topic in TOPICS]
         listeners = [subprocess.Popen(
             [sys.executable, '-m', 'bolt_vib_ros.bench_node', '--listen', topic,
-             '--seconds', str(seconds), '--warmup', str(warmup)],
-            env=env, stdout=subprocess.PIPE, text=True) for topic in TOPICS]
-        time.sleep(warmup + 1.0)           # the listeners' start-up and warm-up
-        cpu0, w0 = _cpu_seconds(node.pid), time.perf_counter()
-        out = {}
-        for topic, proc in zip(TOPICS, listeners):
-            text, _ = proc.communicate(timeout=timeout + seconds)
-            out[topic] = json.loads(text.strip().splitlines()[-1])
-        out['node_cpu_cores'] = (_cpu_seconds(node.pid) - cpu0) / (time.perf_counter() - w0)
+             '--seconds', str(seconds + warmup + 5.0), '--out', path], env=env)
+            for topic, path in zip(TOPICS, paths)]
+        cpu = []                            # (wall s, node cpu s), every 0.1 s
+        while any(p.poll() is None for p in listeners):
+            cpu.append((time.perf_counter(), _cpu_seconds(node.pid)))
+            time.sleep(0.1)
+        arrivals = []
+        for path in paths:
+            with open(path) as f:
+                arrivals.append(json.load(f))
+            os.remove(path)
+        os.rmdir(tmp)
+        if not all(arrivals):
+            return dict(error='a listener received nothing')
+        start, end = window(arrivals, warmup, seconds)
+        out = {topic: figures([(w, st) for w, st in a if start <= w <= end])
+               for topic, a in zip(TOPICS, arrivals)}
+        (w0, c0), (w1, c1) = [min(cpu, key=lambda wc: abs(wc[0] - t)) for t in (start, end)]
+        out['node_cpu_cores'] = (c1 - c0) / max(w1 - w0, 1e-9)
+        out['window_s'] = end - start
         out['tick_period_s'] = TICK_PERIOD if way == 'spread' else BURST_TICK_PERIOD
         out['way'] = way
         out['rtf'] = rtf
@@ -147,12 +176,15 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
                 node.kill()
 
 
-def run(seconds=10.0, rtfs=(1.0,), warmup=2.0):
-    """Both ways at each factor: ``{'rtf1_burst': {...}, 'rtf1_spread': {...}, ...}``."""
+def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1):
+    """Both ways at each factor: ``{'rtf1_burst': {...}, 'rtf1_spread': {...}, ...}``
+    (with ``repeat`` > 1 the keys end in ``_1``, ``_2``, ...: the ways alternate)."""
     result = {'loadavg_start': os.getloadavg()}
     for rtf in rtfs:
-        for way in WAYS:
-            result[f'rtf{rtf:g}_{way}'] = measure(way, rtf, seconds, warmup)
+        for i in range(repeat):
+            for way in WAYS:
+                key = f'rtf{rtf:g}_{way}' + (f'_{i + 1}' if repeat > 1 else '')
+                result[key] = measure(way, rtf, seconds, warmup)
     result['loadavg_end'] = os.getloadavg()
     return result
 
@@ -162,17 +194,17 @@ def report(result):
     lines = [f'sim_node to sensor-QoS subscribers (best effort, keep last 5), publish_rate '
              f'1000 Hz; load average {result["loadavg_start"][0]:.2f} -> '
              f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus',
-             f'{"run":<16}{"tick ms":>8}{"node cpu":>10}  ' + '  '.join(
+             f'{"run":<18}{"tick ms":>8}{"node cpu":>10}  ' + '  '.join(
                  f'{t + " recv / max gap ms":>34}' for t in TOPICS)]
     for key, r in result.items():
         if not key.startswith('rtf'):
             continue
         if 'error' in r:
-            lines.append(f'{key:<16}{r["error"]}')
+            lines.append(f'{key:<18}{r["error"]}')
             continue
         cells = '  '.join(f'{r[t]["fraction"]:>26.2%} / {r[t]["max_gap_ms"]:5.1f}'
                           for t in TOPICS)
-        lines.append(f'{key:<16}{1e3 * r["tick_period_s"]:>8.0f}{r["node_cpu_cores"]:>10.3f}  '
+        lines.append(f'{key:<18}{1e3 * r["tick_period_s"]:>8.0f}{r["node_cpu_cores"]:>10.3f}  '
                      + cells)
     return lines
 
@@ -185,15 +217,19 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog='python -m bolt_vib_ros.bench_node',
                                  description=__doc__.split('\n\n')[0])
     ap.add_argument('--listen', help=argparse.SUPPRESS)
+    ap.add_argument('--out', help=argparse.SUPPRESS)
     ap.add_argument('--seconds', type=float, default=10.0, help='measured window per run, s')
-    ap.add_argument('--warmup', type=float, default=2.0, help='s dropped after the start')
+    ap.add_argument('--warmup', type=float, default=2.0,
+                    help='s dropped after the last listener received its first message')
     ap.add_argument('--rtf', type=float, nargs='+', default=[1.0], help='real-time factors')
+    ap.add_argument('--repeat', type=int, default=1,
+                    help='runs of each way per factor, alternating')
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
     args = ap.parse_args(argv[1:])
     if args.listen:
-        listen(args.listen, args.seconds, args.warmup)
+        listen(args.listen, args.seconds, args.out)
         return 0
-    result = run(args.seconds, args.rtf, args.warmup)
+    result = run(args.seconds, args.rtf, args.warmup, args.repeat)
     if args.json:
         print(json.dumps(result, indent=1))
     else:

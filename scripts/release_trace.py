@@ -68,6 +68,10 @@ def serve(way, path, args):
     trace = Trace()
     made = []
 
+    if 'TRACE_GRANULARITY' in os.environ:
+        from bolt_vib_ros.node import releaser
+        releaser.GRANULARITY = float(os.environ['TRACE_GRANULARITY'])
+
     def factory(**kw):
         tick = os.environ.get('TRACE_TICK')
         node = sim_node.BoltSimNode(spread=way != 'burst',

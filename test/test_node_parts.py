@@ -10,7 +10,8 @@ from rclpy.parameter import Parameter
 from bolt_vib_ros.node import launch_args
 from bolt_vib_ros.node.outputs import ClockGrid
 from bolt_vib_ros.node.pacer import RELEASE_MARGIN, TICK_PERIOD, Pacer
-from bolt_vib_ros.node.releaser import GRANULARITY, MAX_BATCH, Releaser, TickSchedule
+from bolt_vib_ros.node.releaser import (FRESH_WINDOW, GRANULARITY, MAX_BATCH, Releaser,
+                                        TickSchedule)
 from bolt_vib_ros.node.parameter_bridge import coerce
 from bolt_vib_ros.core.parameters import PARAMETERS
 from bolt_vib_ros.sim_node import BRIDGE, NODE_SPECS
@@ -143,13 +144,35 @@ def test_tick_schedule_stays_on_its_grid_and_skips_what_a_stall_missed():
 
 
 def test_a_stall_drains_in_bounded_batches():
+    """After 100 ms without a wake-up the backlog leaves in batches of at most what came due
+    within FRESH_WINDOW plus MAX_BATCH (not all 100 at once); after more than MAX_LATE, at
+    once."""
     items, _ = _release_thread(stall=(1.0, 0.1), compute=0.001)   # 100 ms not scheduled
     _, counts = np.unique(items[:, 4], return_counts=True)
-    assert counts.max() <= MAX_BATCH
+    assert counts.max() <= MAX_BATCH + FRESH_WINDOW * 1000 + 1, counts.max()
+    late = items[:, 3] - items[:, 1]
+    assert late[items[:, 1] > 1.15].max() <= GRANULARITY + 1e-9    # caught up within 50 ms
     items, _ = _release_thread(stall=(1.0, 0.5), compute=0.001)   # longer than MAX_LATE
     _, counts = np.unique(items[:, 4], return_counts=True)
-    assert counts.max() > MAX_BATCH                           # the backlog is not kept
+    assert counts.max() > 200                                 # the backlog is not kept
     assert counts.sum() >= 1980
+
+
+def test_a_slowed_thread_keeps_up():
+    """A loaded machine: the thread wakes every 11 ms only. Each wake-up publishes what came
+    due since the previous one, so the samples leave at most one wake-up late; with a fixed
+    budget of MAX_BATCH per wake-up they fell behind until MAX_LATE (0.27 s late for
+    seconds in a trace of the node, scripts/release_trace.py)."""
+    published = []
+    rel = Releaser(lambda tag, batch: published.extend((now, d) for d in batch), start=False)
+    for k in range(300):                    # chunks of 10 samples due 1 ms apart
+        rel.put(k * 0.01 + np.arange(1, 11) * 1e-3, list(k * 0.01 + np.arange(1, 11) * 1e-3))
+    now = 0.0
+    while rel.pending:
+        now += 0.011
+        rel.release_due(now)
+    late = np.array([p - d for p, d in published])
+    assert late.max() <= 0.011 + 1e-9, late.max()
 
 
 def test_rtf_above_one_publishes_about_r_samples_per_millisecond():

@@ -36,10 +36,16 @@ import numpy as np
 
 #: Shortest sleep in s of the release thread between publishing.
 GRANULARITY = 0.002
-#: Most items published at one wake-up while they are less than :data:`MAX_LATE` s late:
-#: after a stall (the process was not scheduled) the backlog drains at up to this many
-#: items per wake-up instead of in one burst.
+#: Most items published at one wake-up beyond those that came due since the previous one,
+#: while they are less than :data:`MAX_LATE` s late: after a stall (the process was not
+#: scheduled) the backlog drains at up to this many extra items per wake-up instead of in
+#: one burst.
 MAX_BATCH = 8
+#: Items that came due within this many s before a wake-up (and after the previous one)
+#: are published in any case: a thread slowed down (wake-ups 10-20 ms apart on a loaded
+#: machine) keeps up, instead of falling behind to :data:`MAX_LATE` (measured: 0.27 s
+#: late for seconds with a fixed budget of :data:`MAX_BATCH` per wake-up).
+FRESH_WINDOW = 0.02
 #: Items this late (s) are published at once, however many (a backlog never grows).
 MAX_LATE = 0.2
 #: Longest sleep in s of the thread (how soon it sees :meth:`Releaser.stop`).
@@ -70,6 +76,7 @@ class Releaser:
         self.errors = 0
         self.last_error = None
         self._tick = self._schedule = None
+        self._last_release = None
         if start:
             self.start()
 
@@ -88,14 +95,25 @@ class Releaser:
             return sum(len(b[1]) - b[3] for b in self._queue)
 
     def release_due(self, now):
-        """Publish the items due at ``now`` (at most :data:`MAX_BATCH` unless late).
+        """Publish the items due at ``now``: at most :data:`MAX_BATCH` more than came due
+        since the previous call (within :data:`FRESH_WINDOW` s), and those more than
+        :data:`MAX_LATE` s late.
 
         :returns: the wall time of the next due item, or ``None`` if the queue is empty.
         """
         with self._cond:
-            budget = MAX_BATCH
-            done = 0
             q = self._queue
+            since = now - FRESH_WINDOW
+            if self._last_release is not None:
+                since = max(since, self._last_release)
+            self._last_release = now
+            budget = MAX_BATCH
+            for dues, _, _, i in q:             # what came due since the previous call
+                k = bisect.bisect_right(dues, now, i)
+                budget += k - bisect.bisect_right(dues, since, i, k)
+                if k < len(dues):
+                    break
+            done = 0
             while q:
                 dues, items, tag, i = q[0]
                 k = bisect.bisect_right(dues, now, i)
