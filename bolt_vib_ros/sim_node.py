@@ -232,7 +232,8 @@ class BoltSimNode(LockedParameters, Node):
             return
         if tick.samples.shape[0]:
             ctx = (self.values['frame_id'], 1.0 / self.sim.params.r_p)
-            self._release(tick.samples[:, SAMPLE.t], tick.samples.tolist(), ctx, started)
+            self._release(tick.samples[:, SAMPLE.t], self.outputs.encode(
+                tick.samples.tolist(), self.start_stamp_ns, *ctx), 'samples', started)
         if self.values['publish_clock']:
             msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after,
                                   self.start_stamp_ns)
@@ -249,12 +250,13 @@ class BoltSimNode(LockedParameters, Node):
                 np.asarray(times), self.values['real_time_factor'], now), items, tag)
 
     def _publish_items(self, tag, items):
-        """Publish sample rows (``tag`` = (frame_id, 1 / r_p)) or Clock messages (None)."""
+        """Publish encoded samples (``tag`` 'samples', :meth:`Outputs.encode`) or Clock
+        messages (None)."""
         if tag is None:
             for msg in items:
                 self._pub_clock.publish(msg)
         else:
-            self.outputs.publish(items, self.start_stamp_ns, *tag)
+            self.outputs.send(items)
 
     def destroy_node(self):
         """Stop the release thread, then destroy the node."""

@@ -64,7 +64,6 @@ class Trace:
 
 def serve(way, path, args):
     from bolt_vib_ros import sim_node
-    from bolt_vib_ros.core.layouts import SAMPLE
     trace = Trace()
     made = []
 
@@ -99,7 +98,7 @@ def serve(way, path, args):
                 now = time.perf_counter()
                 if tag is not None:
                     for d, row in zip(dues, items):
-                        meta[row[SAMPLE.t]] = (float(d), now)
+                        meta[row[0]] = (float(d), now)
                 put(dues, items, tag)
 
             def traced_publish(tag, items):
@@ -108,8 +107,8 @@ def serve(way, path, args):
                 t1 = time.perf_counter()
                 if tag is not None:
                     for row in items:
-                        d, p = meta.pop(row[SAMPLE.t], (float('nan'), float('nan')))
-                        trace.pub.append((row[SAMPLE.t], d, p, t0, t1))
+                        d, p = meta.pop(row[0], (float('nan'), float('nan')))
+                        trace.pub.append((row[0], d, p, t0, t1))
             rel.put = traced_put
             rel._publish = traced_publish
         else:
@@ -121,7 +120,7 @@ def serve(way, path, args):
                 t1 = time.perf_counter()
                 if tag is not None:
                     for row in items:
-                        trace.pub.append((row[SAMPLE.t], t0, t0, t0, t1))
+                        trace.pub.append((row[0], t0, t0, t0, t1))
             node._publish_items = traced_items
         return node
     try:

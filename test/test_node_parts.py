@@ -106,12 +106,15 @@ def test_samples_are_queued_before_due_and_leave_on_time():
         assert np.allclose(due, t + TICK_PERIOD + RELEASE_MARGIN)
 
 
-def test_samples_leave_two_per_wake_up_at_1khz():
-    """At 1 kHz and real_time_factor 1 a wake-up publishes 2 samples per topic, at most 3 (the
-    old way: a tick's 10 at once), fewer than a keep-last-5 subscriber holds."""
-    items, calls = _release_thread(compute=0.001)
+def test_samples_leave_two_or_three_per_wake_up_at_1khz():
+    """At 1 kHz and real_time_factor 1 a wake-up publishes 1000 GRANULARITY (2.5) samples per
+    topic on average, at most 3 (the old way: a tick's 10 at once), fewer than a
+    keep-last-5 subscriber holds."""
+    items, calls = _release_thread(compute=0.0015)
     _, counts = np.unique(items[:, 4], return_counts=True)
-    assert counts.max() <= 3 and 1.8 < counts.mean() <= 2.01, (counts.max(), counts.mean())
+    mean = 1000 * GRANULARITY
+    assert counts.max() <= math.ceil(mean) and 0.9 * mean < counts.mean() <= 1.01 * mean, (
+        counts.max(), counts.mean())
 
 
 def test_ticks_add_no_wake_ups_of_their_own():

@@ -157,27 +157,40 @@ class Outputs:
             self._encoders = [Encoder(c, frame_id) for c in self.channels]
         return self._encoders
 
-    def publish(self, rows, start_ns, frame_id, inv_r):
-        """Publish every row (a sequence of floats in the SAMPLE layout) on every channel.
+    def encode(self, rows, start_ns, frame_id, inv_r):
+        """Serialize every row (a sequence of floats in the SAMPLE layout) for every channel.
 
         :param start_ns: node stamp (ns) of simulated time 0; each message is stamped
             ``start_ns + round(t * 1e9)``.
+        :returns: per row ``(t, [bytes per channel])``, for :meth:`send`. Encoding a chunk
+            at once, while it is computed, leaves only the publishing to each wake-up of
+            the release thread.
         """
-        if len(rows) == 0:
-            return
         key, work = self._work
         if key != (frame_id, inv_r):            # built once per frame_id and r_p
-            work = [(e.encode, tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))),
-                     p.publish)
-                    for e, c, p in zip(self.encoders(frame_id), self.channels, self._pubs)]
+            work = [(e.encode, tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))))
+                    for e, c in zip(self.encoders(frame_id), self.channels)]
             self._work = ((frame_id, inv_r), work)
         t_col = SAMPLE.t
+        out = []
         for row in rows:
             ns = start_ns + int(round(row[t_col] * 1e9))
             sec, nanosec = ns // _NS, ns % _NS
-            for encode, scaled, publish in work:
-                publish(encode(sec, nanosec, [row[i] * f for i, f in scaled]))
-        self.published += len(rows)
+            out.append((row[t_col], [encode(sec, nanosec, [row[i] * f for i, f in scaled])
+                                     for encode, scaled in work]))
+        return out
+
+    def send(self, encoded):
+        """Publish rows encoded by :meth:`encode`, each on every channel."""
+        pubs = [p.publish for p in self._pubs]
+        for _, msgs in encoded:
+            for publish, data in zip(pubs, msgs):
+                publish(data)
+        self.published += len(encoded)
+
+    def publish(self, rows, start_ns, frame_id, inv_r):
+        """:meth:`encode` and :meth:`send` at once."""
+        self.send(self.encode(rows, start_ns, frame_id, inv_r))
 
 
 class ClockGrid:

@@ -10,7 +10,9 @@ import numpy as np
 #: Period in s (wall) of the simulation tick, run by the release thread
 #: (:class:`bolt_vib_ros.node.releaser.Releaser`), which publishes the samples of a tick's
 #: chunk one by one over the next tick. 5 ms: a chunk computes in about 1 ms, less than the
-#: release thread's sleep, so the tick costs the samples no gap.
+#: release thread's sleep, so the tick costs the samples no gap; and the latency (one tick
+#: plus :data:`RELEASE_MARGIN`) stays 10 ms. (10 ms ticks, 15 ms latency, measured the
+#: same CPU within the noise, and fewer samples when resets re-anchor every few ms.)
 TICK_PERIOD = 0.005
 #: Period in s of the executor timer of the old way (``BoltSimNode(spread=False)``: a
 #: tick's samples published at once), kept for ``bolt_vib_ros.bench_node``.

@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 #: Shortest sleep in s of the release thread between publishing.
-GRANULARITY = 0.002
+GRANULARITY = 0.0025
 #: Most items published at one wake-up beyond those that came due since the previous one,
 #: while they are less than :data:`MAX_LATE` s late: after a stall (the process was not
 #: scheduled) the backlog drains at up to this many extra items per wake-up instead of in
