@@ -6,10 +6,11 @@ header-stamped in simulated time, ``clamp_force`` (WrenchStamped, force.z = F_c 
 ``bolt_twist`` (JointState), ``contact_forces`` (Vector3Stamped), ``/diagnostics`` and
 ``/clock``. With ``excitation = topic`` it follows ``base_accel`` samples.
 
-This module is the wiring; the parts live in :mod:`bolt_vib_ros.node`. One timer tick:
-the pacer says how many steps are due, the input follower (topic) or the sine gives the
-base over those steps, the core advances one chunk, the outputs publish its samples and
-the diagnostics window counts it.
+This module is the wiring; the parts live in :mod:`bolt_vib_ros.node`. One tick (on the
+release thread): the pacer says how many steps are due, the input follower (topic) or the
+sine gives the base over those steps, the core advances one chunk, the outputs encode its
+samples, the releaser publishes them at their wall times and the diagnostics window
+counts it.
 
 Run with ``ros2 run bolt_vib_ros sim_node`` or ``python -m bolt_vib_ros.sim_node``
 (``--help`` prints the parameters and topics).

@@ -72,9 +72,9 @@ def serve(way, path, args):
         releaser.GRANULARITY = float(os.environ['TRACE_GRANULARITY'])
 
     def factory(**kw):
-        tick = os.environ.get('TRACE_TICK')
-        node = sim_node.BoltSimNode(spread=way != 'burst',
-                                    tick_period=float(tick) if tick else None, **kw)
+        if os.environ.get('TRACE_TICK'):
+            kw['tick_period'] = float(os.environ['TRACE_TICK'])
+        node = sim_node.BoltSimNode(spread=way != 'burst', **kw)
         if 'TRACE_MARGIN' in os.environ:
             node.pacer.release_margin = float(os.environ['TRACE_MARGIN'])
         made.append(node)

@@ -12,11 +12,10 @@ time, :meth:`~bolt_vib_ros.node.pacer.Pacer.release_times`), so they leave one b
 due 1 / publish_rate after its tick, before the chunk is computed.
 
 The same thread runs the ticks (:meth:`Releaser.step`): with the tick on an executor timer
-the two threads took the GIL from each other (a release waited for the executor's Python,
-up to the 5 ms switch interval) and every tick cost an executor cycle; measured
-(``scripts/release_trace.py``), that left gaps of 5-20 ms between published samples. One
-thread does the node's steady work; the executor serves services, parameters and
-diagnostics.
+and a release one tick after due, chunks were computed after their first samples were
+due, and the two threads shared the GIL; measured (``scripts/release_trace.py``), 5-8
+times as many publishing calls more than 4 ms apart as now. One thread does the node's
+steady work; the executor serves services, parameters and diagnostics.
 
 The thread sleeps at least :data:`GRANULARITY` s between wake-ups: at real_time_factor r and
 publish_rate R it publishes about ``r R GRANULARITY`` samples per topic at once (2 at the
