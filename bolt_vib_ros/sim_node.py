@@ -242,8 +242,9 @@ class BoltSimNode(LockedParameters, Node):
         self.run.account(time.perf_counter() - started, tick.steps)
 
     def _release(self, times, items, tag, now):
-        """Hand messages to the releaser, each due at the wall time of its simulated time
-        (s) plus one tick; at once as fast as possible, or without releaser."""
+        """Hand messages to the releaser, each due one tick plus the release margin after
+        the wall time of its simulated time (s); at once as fast as possible, or without
+        releaser."""
         if self.releaser is None:
             self._publish_items(tag, items)
         else:
