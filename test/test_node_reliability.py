@@ -480,7 +480,10 @@ def test_reset_and_parameters_during_ticks_multithreaded(ros_context):
     assert np.isfinite(node.sim.state).all() and not node.diverged
     stamps = [stamp_ns(m.header.stamp) for m in got]
     forces = np.array([m.wrench.force.z for m in got])
-    assert len(stamps) > 500
+    # It kept streaming through the hammering: 736-921 samples in quiet runs, 313-494 with
+    # load 6 on 2 cores (about 1,300 resets in 3 s; each restarts the run); a node that
+    # stopped publishing after the first resets would give the 20 of the start.
+    assert len(stamps) > 200
     assert np.all(np.diff(stamps) > 0)                 # strictly increasing, never repeated
     assert np.isfinite(forces).all() and np.all(np.abs(forces) < 1e3)
 
