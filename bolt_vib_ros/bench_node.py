@@ -89,10 +89,11 @@ def listen(topic, seconds, out):
             break
         if now - started > 60.0 + seconds:
             break
+    with open(out + '.part', 'w') as f:     # before the teardown (which once hung)
+        json.dump(got, f)
+    os.replace(out + '.part', out)
     node.destroy_node()
     rclpy.try_shutdown()
-    with open(out, 'w') as f:
-        json.dump(got, f)
 
 
 def window(arrivals, warmup, seconds):
@@ -143,9 +144,12 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
              '--seconds', str(seconds + warmup + 5.0), '--out', path], env=env)
             for topic, path in zip(TOPICS, paths)]
         cpu = []                            # (wall s, node cpu s), every 0.1 s
-        while any(p.poll() is None for p in listeners):
+        while any(p.poll() is None and not os.path.exists(path)
+                  for p, path in zip(listeners, paths)):
             cpu.append((time.perf_counter(), _cpu_seconds(node.pid)))
             time.sleep(0.1)
+        if not all(os.path.exists(path) for path in paths):
+            return dict(error='a listener exited without its figures')
         arrivals = []
         for path in paths:
             with open(path) as f:
