@@ -21,36 +21,27 @@ import sys
 import threading
 import time
 
-import numpy as np
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticArray
-from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.base_input import DROP_REASONS
-from bolt_vib_ros.core.layouts import SAMPLE
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.node import diagnostics, process
 from bolt_vib_ros.node.changes import Change
 from bolt_vib_ros.node.input_follower import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  # noqa: F401
                                               InputFollower, parse_input)
 from bolt_vib_ros.node.interface import BRIDGE, NODE_SPECS, usage, validate  # noqa: F401
-from bolt_vib_ros.node.outputs import ClockGrid, Outputs, clock_messages, set_stamp
+from bolt_vib_ros.node.outputs import set_stamp
 from bolt_vib_ros.node.pacer import BURST_TICK_PERIOD, TICK_PERIOD, Pacer
-from bolt_vib_ros.node.releaser import Releaser
+from bolt_vib_ros.node.publishing import NO_EVENTS, Publishing
 from bolt_vib_ros.node.run import Run, decimation, warm
 from bolt_vib_ros.node.parameter_bridge import LockedParameters, locked
-from bolt_vib_ros.node.wire import (PUBLISH_QOS, SAMPLE_QOS, DrainedGroup, diagnostic_status,
-                                    drain, sensor_qos)
+from bolt_vib_ros.node.wire import PUBLISH_QOS, DrainedGroup, diagnostic_status, drain, sensor_qos
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
 INPUT_QOS = sensor_qos(INPUT_DEPTH)
-#: No QoS event handlers on the publishers: each is one more entity in every executor wait
-#: (rclpy builds the wait set in Python), and the node's reliable, volatile publishers are
-#: compatible with every subscriber but a transient-local one.
-_NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 
 
@@ -90,20 +81,14 @@ class BoltSimNode(LockedParameters, Node):
         #: Errors raised by the node's own code in a callback (logged with a traceback once).
         self.errors = diagnostics.InternalErrors(self.get_logger().error)
 
-        self.outputs = Outputs(functools.partial(self.create_publisher,
-                                                 event_callbacks=_NO_EVENTS), SAMPLE_QOS)
-        #: Publishes samples and /clock at their wall times and runs the ticks, on its own
-        #: thread (None: ticks on an executor timer, publishing at once).
-        self.releaser = Releaser(self._publish_items, start=False, on_error=functools.partial(
-            self.errors.record, 'publishing')) if spread else None
-        #: The input is drained by the tick only (never the executor) when the releaser
+        #: The sample topics, /clock and the release thread that runs the ticks.
+        self.publishing = Publishing(self, self.pacer, self.values['clock_rate'], spread,
+                                     functools.partial(self.errors.record, 'publishing'))
+        #: The input is drained by the tick only (never the executor) when the release
         #: thread ticks: one thread takes from the subscription, in order.
         self._input_group = DrainedGroup() if spread else None
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS,
-                                               event_callbacks=_NO_EVENTS)
-        self._pub_clock = self.create_publisher(Clock, '/clock', PUBLISH_QOS,
-                                                event_callbacks=_NO_EVENTS)
-        self.clock_grid = ClockGrid(self.values['clock_rate'])
+                                               event_callbacks=NO_EVENTS)
         #: Integration steps per published sample.
         self.decimation = decimation(self.values['publish_rate'], dt)
         if self.values['excitation'] == 'topic':
@@ -115,10 +100,7 @@ class BoltSimNode(LockedParameters, Node):
         self.add_on_set_parameters_callback(self.check_parameters)
         self.add_post_set_parameters_callback(self._post_set)
 
-        if self.releaser is None:
-            self._tick_timer = self.create_timer(tick_period, self._tick)
-        else:
-            self.releaser.start(self._tick, tick_period)
+        self.publishing.start(self, self._tick, tick_period)
         self._diag_timer = self._status_timer = None
         self._make_timers()
         self.get_logger().info(diagnostics.start_line(self.values, dt, self.decimation))
@@ -163,7 +145,7 @@ class BoltSimNode(LockedParameters, Node):
         if change.does('timers'):
             self._make_timers()
         if change.does('clock'):
-            self.clock_grid.set_rate(new['clock_rate'], self.sim.time)
+            self.publishing.clock_grid.set_rate(new['clock_rate'], self.sim.time)
         self.get_logger().info(change.log_line(diverged=was_diverged))
 
     def _make_timers(self):
@@ -231,39 +213,13 @@ class BoltSimNode(LockedParameters, Node):
             self.get_logger().error(diagnostics.divergence_line(
                 tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
             return
-        if tick.samples.shape[0]:
-            ctx = (self.values['frame_id'], 1.0 / self.sim.params.r_p)
-            self._release(tick.samples[:, SAMPLE.t], self.outputs.encode(
-                tick.samples.tolist(), self.start_stamp_ns, *ctx), 'samples', started)
-        if self.values['publish_clock']:
-            msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after,
-                                  self.start_stamp_ns)
-            self._release(np.full(len(msgs), tick.t_after), msgs, None, started)
+        self.publishing.send(tick, self.values, self.start_stamp_ns, self.sim.params.r_p,
+                             started)
         self.run.account(time.perf_counter() - started, tick.steps)
-
-    def _release(self, times, items, tag, now):
-        """Hand messages to the releaser, each due one tick plus the release margin after
-        the wall time of its simulated time (s); at once as fast as possible, or without
-        releaser."""
-        if self.releaser is None:
-            self._publish_items(tag, items)
-        else:
-            self.releaser.put(self.pacer.release_times(
-                np.asarray(times), self.values['real_time_factor'], now), items, tag)
-
-    def _publish_items(self, tag, items):
-        """Publish encoded samples (``tag`` 'samples', :meth:`Outputs.encode`) or Clock
-        messages (None)."""
-        if tag is None:
-            for msg in items:
-                self._pub_clock.publish(msg)
-        else:
-            self.outputs.send(items)
 
     def destroy_node(self):
         """Stop the release thread, then destroy the node."""
-        if self.releaser is not None:
-            self.releaser.stop()
+        self.publishing.stop()
         return super().destroy_node()
 
     # ------------------------------------------------------------------ services
@@ -288,8 +244,8 @@ class BoltSimNode(LockedParameters, Node):
     @locked
     def _on_pause(self, request, response):
         self.run.pause(bool(request.data), time.perf_counter(), self.input)
-        if self.paused and self.releaser is not None:
-            self.releaser.flush()           # what was integrated before the pause goes out
+        if self.paused:
+            self.publishing.flush()           # what was integrated before the pause goes out
         response.success = True
         response.message = 'paused' if self.paused else 'running'
         self.get_logger().info(f'simulation {response.message} at t = {self.sim.time:.6f} s')
@@ -303,7 +259,7 @@ class BoltSimNode(LockedParameters, Node):
             v = self.values
             level, message, pairs = diagnostics.report(self.run.snapshot(
                 time.perf_counter(), self.input, target_rtf=v['real_time_factor'],
-                samples_published=self.outputs.published, excitation=v['excitation'],
+                samples_published=self.publishing.outputs.published, excitation=v['excitation'],
                 internal_errors=self.errors.count, input_timeout=v['input_timeout']),
                 _INPUT_KEYS)
         return diagnostic_status(level, self.get_name(), message,

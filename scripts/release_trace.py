@@ -78,7 +78,7 @@ def serve(way, path, args):
         if 'TRACE_MARGIN' in os.environ:
             node.pacer.release_margin = float(os.environ['TRACE_MARGIN'])
         made.append(node)
-        rel = node.releaser
+        rel = node.publishing.releaser
         tick = node._tick
 
         def traced_tick():
@@ -87,7 +87,7 @@ def serve(way, path, args):
             trace.ticks.append((t0, time.perf_counter(), time.thread_time() - c0))
         # The timer holds the bound method: swap the callback of the timer.
         if rel is None or not hasattr(rel, 'set_tick'):      # ticks on the executor
-            node._tick_timer.callback = traced_tick
+            node.publishing.tick_timer.callback = traced_tick
         else:
             rel.set_tick(traced_tick, rel._schedule.period)
         if rel is not None:
@@ -112,7 +112,7 @@ def serve(way, path, args):
             rel.put = traced_put
             rel._publish = traced_publish
         else:
-            pub = node._publish_items
+            pub = node.publishing.publish_items
 
             def traced_items(tag, items):
                 t0 = time.perf_counter()
@@ -121,7 +121,7 @@ def serve(way, path, args):
                 if tag is not None:
                     for row in items:
                         trace.pub.append((row[0], t0, t0, t0, t1))
-            node._publish_items = traced_items
+            node.publishing.publish_items = traced_items
         return node
     try:
         return sim_node.main(args, node_factory=factory)

@@ -11,6 +11,8 @@
 * :mod:`.outputs`: one entry per output topic, and the ``/clock`` grid;
 * :mod:`.diagnostics`: the ``/diagnostics`` key-values as a declarative list, the log lines,
   the internal-error count, no ROS;
+* :mod:`.publishing`: the sample topics and ``/clock``, a tick's messages queued at their
+  release times;
 * :mod:`.releaser`: the thread that runs the ticks and publishes each sample at its own
   wall time;
 * :mod:`.process`: ``main()``'s signal handling and ``--help`` (also ``bolt_monitor``'s);
