@@ -68,10 +68,8 @@ def listen(topic, seconds, out):
     arrivals ``[[wall s, stamp ns], ...]`` as JSON to the file ``out`` (``--listen``)."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
-    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-    from sensor_msgs.msg import JointState
-    types = {'clamp_force': WrenchStamped, 'bolt_twist': JointState,
-             'contact_forces': Vector3Stamped}
+    from bolt_vib_ros.node.outputs import CHANNELS
+    types = {c.topic: c.msg_type for c in CHANNELS}
     rclpy.init()
     node = rclpy.create_node(f'bench_listen_{topic}')
     got = []

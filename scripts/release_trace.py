@@ -134,10 +134,8 @@ def serve(way, path, args):
 def listen(topic, seconds, path):
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
-    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-    from sensor_msgs.msg import JointState
-    types = {'clamp_force': WrenchStamped, 'bolt_twist': JointState,
-             'contact_forces': Vector3Stamped}
+    from bolt_vib_ros.node.outputs import CHANNELS
+    types = {c.topic: c.msg_type for c in CHANNELS}
     trace = Trace()
     rclpy.init()
     node = rclpy.create_node(f'trace_listen_{topic}')
