@@ -63,19 +63,27 @@ def serve(way, args):
                                                               spread=way == 'spread'))
 
 
-def listen(topic, seconds, out):
-    """Subscribe with sensor-data QoS for ``seconds`` after the first message; write the
-    arrivals ``[[wall s, stamp ns], ...]`` as JSON to the file ``out`` (``--listen``)."""
+def arrival_listener(name, topic):
+    """A node ``name`` subscribed to the output ``topic`` with sensor-data QoS, and the list
+    it appends ``(wall s, stamp ns)`` to per message (rclpy already initialised)."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from bolt_vib_ros.node.outputs import CHANNELS
     types = {c.topic: c.msg_type for c in CHANNELS}
-    rclpy.init()
-    node = rclpy.create_node(f'bench_listen_{topic}')
+    node = rclpy.create_node(name)
     got = []
     node.create_subscription(types[topic], topic, lambda m: got.append(
         (time.perf_counter(), m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)),
         qos_profile_sensor_data)
+    return node, got
+
+
+def listen(topic, seconds, out):
+    """Subscribe with sensor-data QoS for ``seconds`` after the first message; write the
+    arrivals ``[[wall s, stamp ns], ...]`` as JSON to the file ``out`` (``--listen``)."""
+    import rclpy
+    rclpy.init()
+    node, got = arrival_listener(f'bench_listen_{topic}', topic)
     deadline = None
     started = time.perf_counter()
     while rclpy.ok():

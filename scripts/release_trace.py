@@ -133,16 +133,10 @@ def serve(way, path, args):
 
 def listen(topic, seconds, path):
     import rclpy
-    from rclpy.qos import qos_profile_sensor_data
-    from bolt_vib_ros.node.outputs import CHANNELS
-    types = {c.topic: c.msg_type for c in CHANNELS}
+    from bolt_vib_ros.bench_node import arrival_listener
     trace = Trace()
     rclpy.init()
-    node = rclpy.create_node(f'trace_listen_{topic}')
-    got = []
-    node.create_subscription(types[topic], topic, lambda m: got.append(
-        (time.perf_counter(), m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)),
-        qos_profile_sensor_data)
+    node, got = arrival_listener(f'trace_listen_{topic}', topic)
     end = time.perf_counter() + seconds
     while rclpy.ok() and time.perf_counter() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
