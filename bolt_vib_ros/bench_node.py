@@ -3,6 +3,7 @@
     python -m bolt_vib_ros.bench_node                 # both ways, 10 s each
     python -m bolt_vib_ros.bench_node --seconds 20 --rtf 1 2 --json
     python -m bolt_vib_ros.bench_node --seconds 10 --rtf 1 --repeat 3    # interleaved
+    python -m bolt_vib_ros.bench_node --ways ideal spread burst --repeat 2
 
 For each way of publishing the node runs as its own process (``python -m
 bolt_vib_ros.bench_node --serve``) at ``publish_rate`` 1000 Hz, and one listener process
@@ -18,10 +19,16 @@ others' stream, see :func:`window`).
 * ``burst``: the old way, each 10 ms executor timer tick publishing its 10 samples per
   topic at once (``BoltSimNode(spread=False)``);
 * ``spread``: the node's default, 5 ms ticks run by the release thread, which publishes
-  each sample at its own wall time (:mod:`bolt_vib_ros.node.releaser`).
+  each sample at its own wall time (:mod:`bolt_vib_ros.node.releaser`);
+* ``ideal`` (``--ways ideal spread burst``): no simulation, a thread publishing each
+  sample at its own time, 1 ms apart (:func:`serve_ideal`): what its listeners miss and
+  their largest gaps are this machine's floor, whatever the node does.
 
-Both run in the same invocation, one after the other (``--repeat``: alternating), on the
-same machine state. Figures
+``--topics clamp_force`` listens to one topic only; ``--topics`` alone starts no listener
+and measures the node's CPU without subscribers.
+
+The ways run in the same invocation, one after the other (``--repeat``: alternating), on
+the same machine state. Figures
 are wall-clock measurements: on a loaded machine they are noisy (the listeners and the node
 share the cores); the load average is printed with them.
 """
@@ -38,6 +45,8 @@ import time
 
 TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
 WAYS = ('burst', 'spread')
+#: Every way ``--ways`` takes: also ``ideal``, the floor of this machine.
+ALL_WAYS = WAYS + ('ideal',)
 
 
 def _env():
@@ -59,8 +68,58 @@ def _cpu_seconds(pid):
 def serve(way, args):
     """Run sim_node publishing one way (the ``--serve`` role)."""
     from bolt_vib_ros import sim_node
+    if way == 'ideal':
+        return serve_ideal(args)
     return sim_node.main(args, node_factory=functools.partial(sim_node.BoltSimNode,
                                                               spread=way == 'spread'))
+
+
+def serve_ideal(args, rate=1000.0):
+    """The best a Python publisher can do here (the ``ideal`` way): no simulation, a thread
+    that sleeps until each sample's own due time (``1 / rate`` apart) and publishes it on
+    the three topics, the same serialized messages and QoS as sim_node. What its listeners
+    miss, and their largest gaps, are the machine's floor for this measurement: the
+    listener processes' and the publisher's scheduling, nothing of sim_node."""
+    import threading
+    import rclpy
+    from bolt_vib_ros.core.layouts import SAMPLE
+    from bolt_vib_ros.node.outputs import Outputs
+    from bolt_vib_ros.node.publishing import NO_EVENTS
+    from bolt_vib_ros.node.wire import SAMPLE_QOS
+    rclpy.init(args=args)
+    node = rclpy.create_node('bolt_sim')
+    outputs = Outputs(functools.partial(node.create_publisher, event_callbacks=NO_EVENTS),
+                      SAMPLE_QOS)
+    stop = threading.Event()
+    start_ns = node.get_clock().now().nanoseconds
+
+    def release():
+        row = [0.0] * len(SAMPLE)
+        t0, k = time.perf_counter(), 0
+        while not stop.is_set():
+            now = time.perf_counter()
+            due = []
+            while t0 + k / rate <= now:
+                row[SAMPLE.t] = k / rate
+                due.append(list(row))
+                k += 1
+            if due:
+                outputs.publish(due, start_ns, 'bolt', 1.0)
+            time.sleep(max(0.0, t0 + k / rate - time.perf_counter()))
+
+    thread = threading.Thread(target=release, daemon=True)
+    node.get_logger().info('bolt_sim started (ideal publisher)')
+    thread.start()
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        stop.set()
+        thread.join(timeout=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
 
 
 def arrival_listener(name, topic):
@@ -125,8 +184,9 @@ def figures(window, period_ns=1_000_000):
                 wall_s=walls[-1] - walls[0])
 
 
-def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
-    """Run the node one way and its listeners; return the figures (dict)."""
+def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS):
+    """Run the node one way and one listener per topic of ``topics``; return the figures
+    (dict)."""
     from bolt_vib_ros.node.pacer import BURST_TICK_PERIOD, TICK_PERIOD
     env = _env()
     node = subprocess.Popen(
@@ -142,13 +202,21 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
             line = node.stderr.readline()
             if not line and node.poll() is not None or time.monotonic() > deadline:
                 return dict(error=f'node did not start: {line}')
+        if not topics:                      # the node's CPU without any subscriber
+            time.sleep(warmup)
+            w0, c0 = time.perf_counter(), _cpu_seconds(node.pid)
+            time.sleep(seconds)
+            w1, c1 = time.perf_counter(), _cpu_seconds(node.pid)
+            return dict(node_cpu_cores=(c1 - c0) / (w1 - w0), window_s=w1 - w0, way=way,
+                        rtf=rtf, tick_period_s={'spread': TICK_PERIOD,
+                                                'burst': BURST_TICK_PERIOD}.get(way))
         # Each listener records long enough to cover the others' start-up (up to 5 s).
         tmp = tempfile.mkdtemp(prefix='bench_node_')
-        paths = [os.path.join(tmp, topic + '.json') for topic in TOPICS]
+        paths = [os.path.join(tmp, topic + '.json') for topic in topics]
         listeners = [subprocess.Popen(
             [sys.executable, '-m', 'bolt_vib_ros.bench_node', '--listen', topic,
              '--seconds', str(seconds + warmup + 5.0), '--out', path], env=env)
-            for topic, path in zip(TOPICS, paths)]
+            for topic, path in zip(topics, paths)]
         cpu = []                            # (wall s, node cpu s), every 0.1 s
         while any(p.poll() is None and not os.path.exists(path)
                   for p, path in zip(listeners, paths)):
@@ -166,11 +234,11 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
             return dict(error='a listener received nothing')
         start, end = window(arrivals, warmup, seconds)
         out = {topic: figures([(w, st) for w, st in a if start <= w <= end])
-               for topic, a in zip(TOPICS, arrivals)}
+               for topic, a in zip(topics, arrivals)}
         (w0, c0), (w1, c1) = [min(cpu, key=lambda wc: abs(wc[0] - t)) for t in (start, end)]
         out['node_cpu_cores'] = (c1 - c0) / max(w1 - w0, 1e-9)
         out['window_s'] = end - start
-        out['tick_period_s'] = TICK_PERIOD if way == 'spread' else BURST_TICK_PERIOD
+        out['tick_period_s'] = {'spread': TICK_PERIOD, 'burst': BURST_TICK_PERIOD}.get(way)
         out['way'] = way
         out['rtf'] = rtf
         return out
@@ -186,26 +254,27 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0):
                 node.kill()
 
 
-def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1):
+def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=WAYS):
     """Both ways at each factor: ``{'rtf1_burst': {...}, 'rtf1_spread': {...}, ...}``
     (with ``repeat`` > 1 the keys end in ``_1``, ``_2``, ...: the ways alternate)."""
     result = {'loadavg_start': os.getloadavg()}
     for rtf in rtfs:
         for i in range(repeat):
-            for way in WAYS:
+            for way in ways:
                 key = f'rtf{rtf:g}_{way}' + (f'_{i + 1}' if repeat > 1 else '')
-                result[key] = measure(way, rtf, seconds, warmup)
+                result[key] = measure(way, rtf, seconds, warmup, topics=topics)
     result['loadavg_end'] = os.getloadavg()
     return result
 
 
 def report(result):
     """The figures as text lines."""
+    topics = [t for t in TOPICS if any(t in r for k, r in result.items() if k.startswith('rtf'))]
     lines = [f'sim_node to sensor-QoS subscribers (best effort, keep last 5), publish_rate '
              f'1000 Hz; load average {result["loadavg_start"][0]:.2f} -> '
              f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus',
              f'{"run":<18}{"tick ms":>8}{"node cpu":>10}  ' + '  '.join(
-                 f'{t + " recv / max gap ms":>34}' for t in TOPICS)]
+                 f'{t + " recv / max gap ms":>34}' for t in topics)]
     for key, r in result.items():
         if not key.startswith('rtf'):
             continue
@@ -213,8 +282,9 @@ def report(result):
             lines.append(f'{key:<18}{r["error"]}')
             continue
         cells = '  '.join(f'{r[t]["fraction"]:>26.2%} / {r[t]["max_gap_ms"]:5.1f}'
-                          for t in TOPICS)
-        lines.append(f'{key:<18}{1e3 * r["tick_period_s"]:>8.0f}{r["node_cpu_cores"]:>10.3f}  '
+                          for t in topics)
+        tick = '-' if r['tick_period_s'] is None else f'{1e3 * r["tick_period_s"]:.0f}'
+        lines.append(f'{key:<18}{tick:>8}{r["node_cpu_cores"]:>10.3f}  '
                      + cells)
     return lines
 
@@ -234,12 +304,19 @@ def main(argv=None):
     ap.add_argument('--rtf', type=float, nargs='+', default=[1.0], help='real-time factors')
     ap.add_argument('--repeat', type=int, default=1,
                     help='runs of each way per factor, alternating')
+    ap.add_argument('--topics', nargs='*', choices=TOPICS, default=list(TOPICS),
+                    help='output topics to listen to, one listener process each (none: '
+                    'the node\'s CPU without subscribers)')
+    ap.add_argument('--ways', nargs='+', choices=ALL_WAYS, default=list(WAYS),
+                    help='ways of publishing to compare (ideal: a publisher without '
+                    'simulation, each sample at its own time: the floor of the machine)')
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
     args = ap.parse_args(argv[1:])
     if args.listen:
         listen(args.listen, args.seconds, args.out)
         return 0
-    result = run(args.seconds, args.rtf, args.warmup, args.repeat)
+    result = run(args.seconds, args.rtf, args.warmup, args.repeat, tuple(args.topics),
+                 tuple(args.ways))
     if args.json:
         print(json.dumps(result, indent=1))
     else:
