@@ -70,8 +70,57 @@ def serve(way, args):
     from bolt_vib_ros import sim_node
     if way == 'ideal':
         return serve_ideal(args)
+    for name, value in _constants(os.environ.get('BENCH_NODE_CONSTANTS', '')):
+        module, attr = name.split('.')
+        setattr(_CONSTANT_MODULES[module](), attr, value)
     return sim_node.main(args, node_factory=functools.partial(sim_node.BoltSimNode,
                                                               spread=way == 'spread'))
+
+
+def _sim_node():
+    from bolt_vib_ros import sim_node
+    return sim_node
+
+
+def _releaser():
+    from bolt_vib_ros.node import releaser
+    return releaser
+
+
+#: Modules whose numeric constants ``--constant`` may set in the serving node.
+_CONSTANT_MODULES = {'sim_node': _sim_node, 'releaser': _releaser}
+
+
+def _constants(text):
+    """``[(module.NAME, float)]`` of ``'sim_node.TICK_PERIOD=0.01;releaser.GRANULARITY=...'``.
+
+    :raises ValueError: for an unknown module or constant, or a value that is no number.
+    """
+    out = []
+    for item in filter(None, text.split(';')):
+        name, _, value = item.partition('=')
+        module, _, attr = name.partition('.')
+        if name == 'releaser.GRANULARITY':
+            raise ValueError(f'--constant {item!r}: the release period is the node\'s '
+                             f'parameter: --param release_period:={value}')
+        if module not in _CONSTANT_MODULES or not isinstance(
+                getattr(_CONSTANT_MODULES[module](), attr or '-', None), (int, float)):
+            raise ValueError(f'--constant {item!r}: not a numeric constant of '
+                             f'{sorted(_CONSTANT_MODULES)} (e.g. releaser.GRANULARITY=0.001)')
+        try:
+            out.append((name, float(value)))
+        except ValueError:
+            raise ValueError(f'--constant {item!r}: {value!r} is not a number') from None
+    return out
+
+
+def _tick_period(way):
+    """The way's tick period in s (``None``: no ticks), ``--constant`` included."""
+    from bolt_vib_ros.node.pacer import BURST_TICK_PERIOD, TICK_PERIOD
+    if way == 'spread':
+        return dict(_constants(os.environ.get('BENCH_NODE_CONSTANTS', ''))).get(
+            'sim_node.TICK_PERIOD', TICK_PERIOD)
+    return BURST_TICK_PERIOD if way == 'burst' else None
 
 
 def serve_ideal(args, rate=1000.0):
@@ -184,15 +233,18 @@ def figures(window, period_ns=1_000_000):
                 wall_s=walls[-1] - walls[0])
 
 
-def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS):
+def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
+            params=()):
     """Run the node one way and one listener per topic of ``topics``; return the figures
-    (dict)."""
-    from bolt_vib_ros.node.pacer import BURST_TICK_PERIOD, TICK_PERIOD
+    (dict). ``params``: more ``name:=value`` ROS parameters of sim_node (not of ``ideal``)."""
     env = _env()
+    if way != 'spread':
+        env.pop('BENCH_NODE_CONSTANTS', None)
     node = subprocess.Popen(
         [sys.executable, '-m', 'bolt_vib_ros.bench_node', '--serve', way,
          '--ros-args', '-p', f'real_time_factor:={rtf}', '-p', 'publish_rate:=1000.0',
-         '-p', 'status_period:=0.0'],
+         '-p', 'status_period:=0.0']
+        + [a for p in (params if way != 'ideal' else ()) for a in ('-p', p)],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     listeners = []
     try:
@@ -208,8 +260,7 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS)
             time.sleep(seconds)
             w1, c1 = time.perf_counter(), _cpu_seconds(node.pid)
             return dict(node_cpu_cores=(c1 - c0) / (w1 - w0), window_s=w1 - w0, way=way,
-                        rtf=rtf, tick_period_s={'spread': TICK_PERIOD,
-                                                'burst': BURST_TICK_PERIOD}.get(way))
+                        rtf=rtf, tick_period_s=_tick_period(way))
         # Each listener records long enough to cover the others' start-up (up to 5 s).
         tmp = tempfile.mkdtemp(prefix='bench_node_')
         paths = [os.path.join(tmp, topic + '.json') for topic in topics]
@@ -238,7 +289,7 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS)
         (w0, c0), (w1, c1) = [min(cpu, key=lambda wc: abs(wc[0] - t)) for t in (start, end)]
         out['node_cpu_cores'] = (c1 - c0) / max(w1 - w0, 1e-9)
         out['window_s'] = end - start
-        out['tick_period_s'] = {'spread': TICK_PERIOD, 'burst': BURST_TICK_PERIOD}.get(way)
+        out['tick_period_s'] = _tick_period(way)
         out['way'] = way
         out['rtf'] = rtf
         return out
@@ -254,7 +305,8 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS)
                 node.kill()
 
 
-def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=WAYS):
+def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=WAYS,
+        params=()):
     """Both ways at each factor: ``{'rtf1_burst': {...}, 'rtf1_spread': {...}, ...}``
     (with ``repeat`` > 1 the keys end in ``_1``, ``_2``, ...: the ways alternate)."""
     result = {'loadavg_start': os.getloadavg()}
@@ -262,7 +314,8 @@ def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=WAY
         for i in range(repeat):
             for way in ways:
                 key = f'rtf{rtf:g}_{way}' + (f'_{i + 1}' if repeat > 1 else '')
-                result[key] = measure(way, rtf, seconds, warmup, topics=topics)
+                result[key] = measure(way, rtf, seconds, warmup, topics=topics,
+                                      params=params)
     result['loadavg_end'] = os.getloadavg()
     return result
 
@@ -310,13 +363,26 @@ def main(argv=None):
     ap.add_argument('--ways', nargs='+', choices=ALL_WAYS, default=list(WAYS),
                     help='ways of publishing to compare (ideal: a publisher without '
                     'simulation, each sample at its own time: the floor of the machine)')
+    ap.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
+                    help='a ROS parameter of sim_node in both ways, e.g. '
+                    'release_period:=0.001; repeatable')
+    ap.add_argument('--constant', action='append', default=[], metavar='MODULE.NAME=VALUE',
+                    help='set a constant of sim_node or node.releaser in the spread way\'s '
+                    'node (an experiment, e.g. sim_node.TICK_PERIOD=0.01 or '
+                    'releaser.MAX_BATCH=4); repeatable')
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
     args = ap.parse_args(argv[1:])
     if args.listen:
         listen(args.listen, args.seconds, args.out)
         return 0
+    try:
+        _constants(';'.join(args.constant))
+    except ValueError as exc:
+        ap.error(str(exc))
+    if args.constant:
+        os.environ['BENCH_NODE_CONSTANTS'] = ';'.join(args.constant)
     result = run(args.seconds, args.rtf, args.warmup, args.repeat, tuple(args.topics),
-                 tuple(args.ways))
+                 tuple(args.ways), tuple(args.param))
     if args.json:
         print(json.dumps(result, indent=1))
     else:

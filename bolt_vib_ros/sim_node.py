@@ -83,7 +83,8 @@ class BoltSimNode(LockedParameters, Node):
 
         #: The sample topics, /clock and the release thread that runs the ticks.
         self.publishing = Publishing(self, self.pacer, self.values['clock_rate'], spread,
-                                     functools.partial(self.errors.record, 'publishing'))
+                                     functools.partial(self.errors.record, 'publishing'),
+                                     self.values['release_period'])
         #: The input is drained by the tick only (never the executor) when the release
         #: thread ticks: one thread takes from the subscription, in order.
         self._input_group = DrainedGroup() if spread else None
@@ -146,6 +147,8 @@ class BoltSimNode(LockedParameters, Node):
             self._make_timers()
         if change.does('clock'):
             self.publishing.clock_grid.set_rate(new['clock_rate'], self.sim.time)
+        if change.does('release'):
+            self.publishing.set_release_period(new['release_period'])
         self.get_logger().info(change.log_line(diverged=was_diverged))
 
     def _make_timers(self):

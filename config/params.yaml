@@ -29,6 +29,7 @@
     real_time_factor: 1.0
     publish_rate: 1000.0
     diagnostics_rate: 1.0
+    release_period: 0.0025
     publish_clock: true
     clock_rate: 100.0
     frame_id: bolt

@@ -103,6 +103,8 @@ def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
             ({'dt': 1.0e-5, 'frequency': 6000.0}, '1/20'),
             ({'excitation': 'noise'}, 'excitation'),
             ({'input_type': 'imu'}, 'read-only'),
+            ({'release_period': 0.02}, 'range'),
+            ({'release_period': 0.0}, 'range'),
             ({'accel_amplitude': 1000.0, 'dt': 5.0e-5}, 'stability'),   # atomic: none applied
         ]
         for change, word in cases:
@@ -147,3 +149,18 @@ def test_initial_motion_applies_from_the_next_reset(ros_context, capfd):
     finally:
         h.close()
     assert 'initial_motion applies from the next ~/reset' in capfd.readouterr().err
+
+
+def test_release_period_reaches_the_release_thread(ros_context):
+    """``release_period`` at start-up and changed while running is the release thread's
+    shortest sleep between wake-ups (its effect on the stream: test_node_parts)."""
+    h = Harness(ros_context, {'release_period': 0.005}, subscribe=False)
+    try:
+        releaser = h.node.publishing.releaser
+        assert releaser.granularity == 0.005
+        result = h.set_params(release_period=0.001)
+        assert result.successful, result.reason
+        assert releaser.granularity == 0.001
+        assert h.node.get_parameter('release_period').value == 0.001
+    finally:
+        h.close()

@@ -55,17 +55,18 @@ class _FakeClock:
 
 
 def _release_thread(rtf=1.0, seconds=2.0, compute=0.003, stall=None, margin=RELEASE_MARGIN,
-                    rate=1000.0):
+                    rate=1000.0, granularity=GRANULARITY, change=None):
     """The release thread's loop (``Releaser.step`` and the sleep to the wake-up it returns)
     on a fake clock. Each tick integrates up to its wall time, takes ``compute`` s of wall
     time and queues its samples at the pacer's release times, as the node does; ``stall`` =
-    (from, length) s: the thread is not scheduled then. Returns per item (sim time, due,
+    (from, length) s: the thread is not scheduled then; ``change`` = (at, granularity): the
+    release period changes then. Returns per item (sim time, due,
     queued, published, start of its wake-up) and the wall times of the publishing calls."""
     clock = _FakeClock()
     items, calls, wake = [], [], [0.0]
     rel = Releaser(lambda tag, batch: (calls.append(clock.now), items.extend(
         (t, due, queued, clock.now, wake[0]) for t, due, queued in batch)), clock=clock,
-        start=False)
+        start=False, granularity=granularity)
     pacer = Pacer(TICK_PERIOD, now=0.0)
     pacer.release_margin = margin
     sim = [0.0]
@@ -81,6 +82,8 @@ def _release_thread(rtf=1.0, seconds=2.0, compute=0.003, stall=None, margin=RELE
     rel.set_tick(tick, TICK_PERIOD)
     while clock.now < seconds:
         wake[0] = clock.now
+        if change is not None and clock.now >= change[0]:
+            rel.granularity = change[1]
         clock.now = max(clock.now, rel.step())
         if stall is not None and stall[0] <= clock.now < stall[0] + stall[1]:
             clock.now = stall[0] + stall[1]
@@ -115,6 +118,24 @@ def test_samples_leave_two_or_three_per_wake_up_at_1khz():
     mean = 1000 * GRANULARITY
     assert counts.max() <= math.ceil(mean) and 0.9 * mean < counts.mean() <= 1.01 * mean, (
         counts.max(), counts.mean())
+
+
+def test_release_period_sets_the_wake_ups_and_the_samples_per_wake_up():
+    """With a release period of 1 ms (the node's ``release_period``) a wake-up carries one
+    sample per topic at 1 kHz and wake-ups come 1 ms apart; 5 ms: 5 samples, 5 ms apart. A
+    change while running applies from the next sleep."""
+    for period, per_wake in ((0.001, 1.0), (0.005, 5.0)):
+        items, _ = _release_thread(compute=0.0005, granularity=period)
+        wakes, counts = np.unique(items[:, 4], return_counts=True)
+        assert counts.max() <= math.ceil(per_wake) + 1 and abs(
+            counts.mean() - per_wake) < 0.1 * per_wake, (period, counts.max(), counts.mean())
+        assert np.diff(wakes).min() >= period - 1e-9, (period, np.diff(wakes).min())
+        assert np.median(np.diff(wakes)) == pytest.approx(period, rel=0.05)
+    items, _ = _release_thread(compute=0.0005, granularity=0.005, change=(1.0, 0.001))
+    wakes = np.unique(items[:, 4])
+    gaps = np.diff(wakes)
+    assert np.median(gaps[wakes[1:] < 1.0]) == pytest.approx(0.005, rel=0.05)
+    assert np.median(gaps[wakes[:-1] > 1.01]) == pytest.approx(0.001, rel=0.05)
 
 
 def test_ticks_add_no_wake_ups_of_their_own():
@@ -351,11 +372,13 @@ def test_a_parameter_change_says_what_it_does():
         'dt': {'model', 'decimation'}, 'publish_rate': {'decimation'},
         'real_time_factor': {'reanchor'}, 'diagnostics_rate': {'timers'},
         'status_period': {'timers'}, 'clock_rate': {'clock'}, 'publish_clock': {'clock'},
-        'frame_id': set(), 'input_axis': set(), 'input_highpass': set()}
+        'frame_id': set(), 'input_axis': set(), 'input_highpass': set(),
+        'release_period': {'release'}}
     changed_to = {'preload': 30.0, 'k_t': 3.0e7, 'initial_motion': 'base', 'dt': 2.0e-6,
                   'publish_rate': 500.0, 'real_time_factor': 2.0, 'diagnostics_rate': 5.0,
                   'status_period': 1.0, 'clock_rate': 50.0, 'publish_clock': False,
-                  'frame_id': 'b2', 'input_axis': 'x', 'input_highpass': 1.0}
+                  'frame_id': 'b2', 'input_axis': 'x', 'input_highpass': 1.0,
+                  'release_period': 0.001}
     for name, want in expected.items():
         assert effects(_change(**{name: changed_to[name]})) == want, name
     assert effects(_change(excitation='topic')) == {'input start'}

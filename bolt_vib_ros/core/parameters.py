@@ -154,6 +154,10 @@ PARAMETER_TABLE = (
           group='node'),
     _spec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics', 0.1, 100.0,
           group='node'),
+    _spec('release_period', 0.0025, 's', 'shortest wall time between two publishing '
+          'wake-ups of the release thread (each sample leaves at its own time, those that '
+          'came due since the last wake-up together): shorter gives best-effort subscribers '
+          'smaller gaps for more CPU (docs/node.md, Pacing)', 0.0005, 0.01, group='node'),
     _spec('publish_clock', True, '', 'publish rosgraph_msgs/Clock on /clock in simulated time',
           group='node'),
     _spec('clock_rate', 100.0, 'Hz', 'rate (simulated time) of /clock messages', 1.0, 10000.0,

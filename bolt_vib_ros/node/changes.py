@@ -17,6 +17,7 @@ EFFECTS = {
     'reanchor': frozenset({'real_time_factor'}),          # the pacing restarts from now
     'timers': frozenset({'diagnostics_rate', 'status_period'}),   # made anew
     'clock': frozenset({'clock_rate', 'publish_clock'}),  # /clock grid from the current time
+    'release': frozenset({'release_period'}),             # the release thread's wake-ups
 }
 #: Appended to the log line when ``initial_motion`` changes without taking effect.
 INITIAL_MOTION_NOTE = ' (initial_motion applies from the next ~/reset or preload change)'

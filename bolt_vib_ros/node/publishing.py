@@ -32,9 +32,10 @@ class Publishing:
     :param clock_rate: ``/clock`` ticks per simulated second.
     :param spread: publish each message at its own wall time on the release thread.
     :param on_error: ``on_error()`` inside the ``except`` block of a failed publish.
+    :param release_period: shortest wall time in s between the release thread's wake-ups.
     """
 
-    def __init__(self, node, pacer, clock_rate, spread, on_error):
+    def __init__(self, node, pacer, clock_rate, spread, on_error, release_period=None):
         self.pacer = pacer
         self.outputs = Outputs(functools.partial(node.create_publisher,
                                                  event_callbacks=NO_EVENTS), SAMPLE_QOS)
@@ -42,8 +43,10 @@ class Publishing:
                                                 event_callbacks=NO_EVENTS)
         self.clock_grid = ClockGrid(clock_rate)
         #: The release thread (``None`` without spread).
-        self.releaser = Releaser(self.publish_items, start=False,
-                                 on_error=on_error) if spread else None
+        self.releaser = None
+        if spread:
+            self.releaser = Releaser(self.publish_items, start=False, on_error=on_error)
+            self.set_release_period(release_period)
         self.tick_timer = None
 
     def start(self, node, tick, period):
@@ -88,6 +91,12 @@ class Publishing:
                 self._pub_clock.publish(msg)
         else:
             self.outputs.send(items)
+
+    def set_release_period(self, seconds):
+        """Shortest wall time in s between the release thread's wake-ups (``None``: the
+        releaser's default); no effect without spread."""
+        if self.releaser is not None and seconds is not None:
+            self.releaser.granularity = float(seconds)
 
     def flush(self):
         """Publish what is queued now (a pause: what was integrated before it goes out)."""

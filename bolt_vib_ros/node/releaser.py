@@ -17,10 +17,11 @@ due, and the two threads shared the GIL; measured (``scripts/release_trace.py``)
 times as many publishing calls more than 4 ms apart as now. One thread does the node's
 steady work; the executor serves services, parameters and diagnostics.
 
-The thread sleeps at least :data:`GRANULARITY` s between wake-ups: at real_time_factor r and
-publish_rate R it publishes about ``r R GRANULARITY`` samples per topic at once (2 at the
-defaults), at most :data:`MAX_BATCH` unless they are more than :data:`MAX_LATE` s late.
-A tick runs at a release wake-up (up to :data:`GRANULARITY` s early), after its
+The thread sleeps at least :attr:`Releaser.granularity` s (the node's ``release_period``,
+default :data:`GRANULARITY`) between wake-ups: at real_time_factor r and publish_rate R it
+publishes about ``r R granularity`` samples per topic at once (2-3 at the defaults), at most
+:data:`MAX_BATCH` more unless they are more than :data:`MAX_LATE` s late.
+A tick runs at a release wake-up (up to one granularity early), after its
 publishing, so ticks add no wake-ups and no gap beyond their compute time (about 1 ms).
 
 No ROS here: the caller passes the publishing function.
@@ -33,7 +34,8 @@ import time
 
 import numpy as np
 
-#: Shortest sleep in s of the release thread between publishing.
+#: Default shortest sleep in s of the release thread between publishing (the default of
+#: sim_node's ``release_period``).
 GRANULARITY = 0.0025
 #: Most items published at one wake-up beyond those that came due since the previous one,
 #: while they are less than :data:`MAX_LATE` s late: after a stall (the process was not
@@ -59,9 +61,14 @@ class Releaser:
     :param start: start the thread now, publishing only (False: call :meth:`start`, or
         :meth:`release_due` / :meth:`step` yourself).
     :param on_error: called (inside the ``except`` block) when ``publish`` raises.
+    :param granularity: shortest wall time in s between wake-ups (:attr:`granularity`).
     """
 
-    def __init__(self, publish, clock=time.perf_counter, start=True, on_error=None):
+    def __init__(self, publish, clock=time.perf_counter, start=True, on_error=None,
+                 granularity=GRANULARITY):
+        #: Shortest wall time in s between two wake-ups of the thread; may be changed while
+        #: it runs (the next sleep uses the new value).
+        self.granularity = float(granularity)
         self._publish = publish
         self._clock = clock
         self._on_error = on_error
@@ -156,22 +163,23 @@ class Releaser:
 
     def step(self):
         """One wake-up of the thread: the items due (:meth:`release_due`), then the tick if
-        one is due before the next wake-up would be (it runs up to :data:`GRANULARITY` s
+        one is due before the next wake-up would be (it runs up to :attr:`granularity` s
         early, so ticks add no wake-ups of their own). Publishing before the tick, and
         counting the sleep from the start of the wake-up, keep the gap across a tick at
-        ``max(GRANULARITY, compute time)``.
+        ``max(granularity, compute time)``.
 
         :returns: the wall time (s) of the next wake-up: the next item due, but at least
-            :data:`GRANULARITY` s after the start of this one, and no later than the next
+            :attr:`granularity` s after the start of this one, and no later than the next
             tick.
         """
         start = self._clock()
+        granularity = self.granularity
         nxt = self._release()
         schedule = self._schedule
-        if schedule is not None and schedule.due(start + GRANULARITY):
+        if schedule is not None and schedule.due(start + granularity):
             self._tick()                        # the caller's: catches its own errors
             nxt = self.next_due()
-        wake = start + MAX_SLEEP if nxt is None else max(nxt, start + GRANULARITY)
+        wake = start + MAX_SLEEP if nxt is None else max(nxt, start + granularity)
         if schedule is not None:
             wake = min(wake, schedule.next)
         return wake
