@@ -267,3 +267,26 @@ def test_core_does_not_import_rclpy():
             'print(bad); sys.exit(1 if bad else 0)')
     proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize('method', ['hybrid', 'fixed'])
+def test_a_shorter_period_while_a_cycle_runs_starts_the_next_cycle_now(method):
+    """A frequency raised while a statistics cycle runs (a node's live change, 1 Hz ->
+    500 Hz after 0.3 s): the running cycle ends at the next step and the next ones are one
+    new period (2 ms) long. Before, the cycle start lagged 0.3 s behind and one cycle closed
+    per step until it caught up, writing past the chunk's cycle rows (heap corruption: the
+    node aborted in the parameter fuzzing test)."""
+    slow = BoltParameters(frequency=1.0, accel_amplitude=0.0)
+    sim = Simulator(slow, 1.0e-6, method=method)
+    first = sim.advance(300_000)
+    assert first.cycles.shape[0] == 0                   # 0.3 s of a 1 s cycle
+    sim.set_params(BoltParameters(frequency=500.0, accel_amplitude=0.0))
+    chunk = sim.advance(5_000, decimation=1_000)        # 5 ms
+    t_end = chunk.cycles[:, CYCLE.t_end]
+    assert chunk.cycles.shape[0] == 3, t_end            # at 0.300001, ~0.302, ~0.304 s
+    assert t_end[0] == pytest.approx(0.3, abs=2e-5)
+    assert np.diff(t_end) == pytest.approx([2e-3, 2e-3], abs=2e-5)
+    assert chunk.samples.shape[0] == 5
+    again = sim.advance(10_000)
+    assert np.diff(np.r_[t_end[-1], again.cycles[:, CYCLE.t_end]]) == pytest.approx(
+        np.full(5, 2e-3), abs=2e-5)

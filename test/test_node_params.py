@@ -164,3 +164,24 @@ def test_release_period_reaches_the_release_thread(ros_context):
         assert h.node.get_parameter('release_period').value == 0.001
     finally:
         h.close()
+
+
+def test_raising_the_frequency_while_running_keeps_the_node_publishing(ros_context):
+    """1 Hz for 0.2 s of a 1 s statistics cycle, then 500 Hz: the node goes on publishing
+    finite clamp forces and counting 2 ms cycles (before, the cycle start lagged and the
+    kernel wrote past its cycle rows: the process aborted)."""
+    h = Harness(ros_context, {'publish_clock': False, 'status_period': 0.0})
+    try:
+        assert h.set_params(frequency=1.0).successful
+        t_change = h.node.sim.time
+        assert h.spin_until(lambda: h.node.sim.time > t_change + 0.2, 8.0)
+        assert h.set_params(frequency=500.0).successful
+        cycles, t_fast = h.node.run.cycles, h.node.sim.time
+        assert h.spin_until(lambda: h.node.sim.time > t_fast + 0.2, 8.0)
+        # One cycle of 2 ms per 2 ms of simulated time (and the cycle that ended).
+        counted, elapsed = h.node.run.cycles - cycles, h.node.sim.time - t_fast
+        assert abs(counted - elapsed / 2e-3) <= 4, (counted, elapsed)
+        assert not h.node.diverged
+        assert np.isfinite([m.wrench.force.z for m in h.clamp[-100:]]).all()
+    finally:
+        h.close()

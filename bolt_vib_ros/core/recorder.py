@@ -111,7 +111,7 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux
     if clamp > cycle_acc[_A_MAX_CLAMP]:
         cycle_acc[_A_MAX_CLAMP] = clamp
 
-    if t >= state[_X_CYCLE_T0] + period - 0.5 * dt:
+    if t >= state[_X_CYCLE_T0] + period - 0.5 * dt and n_cycles < cycles.shape[0]:
         nn = cycle_acc[_A_N]
         row = cycles[n_cycles]
         row[Y_INDEX] = cycle_acc[_A_INDEX]
@@ -132,10 +132,16 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux
         cycle_acc[_A_INDEX] += 1.0
         reset_accumulators(cycle_acc)
         state[_X_CYCLE_T0] += period
+        if t >= state[_X_CYCLE_T0] + period - 0.5 * dt:
+            # More than a period behind (the period was shortened while a cycle ran, e.g.
+            # a frequency change of a running node): the next cycle starts now instead of
+            # closing one cycle per step until it caught up (which also overran the
+            # caller's capacity of n_steps dt / period + 2 rows).
+            state[_X_CYCLE_T0] = t
 
     if decimation > 0:
         counters[_K_DECIM] += u
-        if counters[_K_DECIM] >= decimation - _DECIM_SLACK:
+        if counters[_K_DECIM] >= decimation - _DECIM_SLACK and n_samples < samples.shape[0]:
             counters[_K_DECIM] = 0.0
             row = samples[n_samples]
             row[S_T] = t
