@@ -252,7 +252,7 @@ FLOAT_RANGES = {
     'real_time_factor': (0.0, 1000.0, False), 'publish_rate': (1.0, 1e5, False),
     'diagnostics_rate': (0.1, 100.0, False), 'clock_rate': (1.0, 1e4, False),
     'input_timeout': (0.001, 3600.0, False), 'input_highpass': (0.01, 1000.0, False),
-    'status_period': (0.0, 3600.0, False),
+    'status_period': (0.0, 3600.0, False), 'release_period': (0.0005, 0.01, False),
 }
 CHOICES = {'deflection_model': ('paper', 'frozen'), 'thread_slip_coefficient': ('mu_t', 'mu_ts'),
            'initial_motion': ('rest', 'base'), 'excitation': ('sine', 'topic'),

@@ -79,7 +79,10 @@ class ParameterSpec:
             value <= self.low if self.low_open else value < self.low)
         too_high = self.high is not None and value > self.high
         if too_low or too_high:
-            return f'{self.name} = {value:g} is outside the allowed range {self.range_text()}'
+            shown = f'{value:g}'
+            if float(shown) != value:       # 0.0004999999999999999 is not "0.0005"
+                shown = repr(value)
+            return f'{self.name} = {shown} is outside the allowed range {self.range_text()}'
         return None
 
 
