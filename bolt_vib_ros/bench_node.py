@@ -131,6 +131,7 @@ def serve_ideal(args, rate=1000.0):
     listener processes' and the publisher's scheduling, nothing of sim_node."""
     import threading
     import rclpy
+    from rclpy.executors import ExternalShutdownException
     from bolt_vib_ros.core.layouts import SAMPLE
     from bolt_vib_ros.node.outputs import Outputs
     from bolt_vib_ros.node.publishing import NO_EVENTS
@@ -161,8 +162,8 @@ def serve_ideal(args, rate=1000.0):
     thread.start()
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass                                # SIGINT from measure(): stop
     finally:
         stop.set()
         thread.join(timeout=1.0)
