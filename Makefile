@@ -25,7 +25,7 @@ endif
 PARAMS ?= config/params.yaml
 ARGS ?=
 
-.PHONY: help venv run test test-slow bench soak colcon clean
+.PHONY: help venv run test test-slow test-bounds bench soak colcon clean
 
 help:
 	@echo 'make run    - set up .venv (first time) and run sim_node with $(PARAMS) until Ctrl-C'
@@ -51,6 +51,11 @@ test: $(STAMP)
 
 test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow $(ARGS)
+
+# The suite with numba's bounds checks on (an index past an array raises IndexError instead
+# of corrupting memory), compiled into a cache of its own so the normal one stays unchecked.
+test-bounds: $(STAMP)
+	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=$(CURDIR)/.numba-boundscheck $(PY) -m pytest -q $(ARGS)
 
 bench: $(STAMP)
 	$(PY) -m bolt_vib_ros.bench $(ARGS)
