@@ -34,9 +34,11 @@ import time
 
 import numpy as np
 
-#: Default shortest sleep in s of the release thread between publishing (the default of
-#: sim_node's ``release_period``).
-GRANULARITY = 0.0025
+from bolt_vib_ros.core.parameters import PARAMETERS
+
+#: Default shortest sleep in s of the release thread between publishing: the default of
+#: sim_node's ``release_period``.
+GRANULARITY = PARAMETERS['release_period'].default
 #: Most items published at one wake-up beyond those that came due since the previous one,
 #: while they are less than :data:`MAX_LATE` s late: after a stall (the process was not
 #: scheduled) the backlog drains at up to this many extra items per wake-up instead of in
