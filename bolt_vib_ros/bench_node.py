@@ -92,9 +92,11 @@ _CONSTANT_MODULES = {'sim_node': _sim_node, 'releaser': _releaser}
 
 
 def _constants(text):
-    """``[(module.NAME, float)]`` of ``'sim_node.TICK_PERIOD=0.01;releaser.GRANULARITY=...'``.
+    """``[(module.NAME, value)]`` of ``'sim_node.TICK_PERIOD=0.01;releaser.MAX_BATCH=4'``,
+    each value of the constant's own type (int or float).
 
-    :raises ValueError: for an unknown module or constant, or a value that is no number.
+    :raises ValueError: for an unknown module or constant, or a value that is no number
+        of that type.
     """
     out = []
     for item in filter(None, text.split(';')):
@@ -103,14 +105,16 @@ def _constants(text):
         if name == 'releaser.GRANULARITY':
             raise ValueError(f'--constant {item!r}: the release period is the node\'s '
                              f'parameter: --param release_period:={value}')
-        if module not in _CONSTANT_MODULES or not isinstance(
-                getattr(_CONSTANT_MODULES[module](), attr or '-', None), (int, float)):
+        current = (getattr(_CONSTANT_MODULES[module](), attr or '-', None)
+                   if module in _CONSTANT_MODULES else None)
+        if type(current) not in (int, float):
             raise ValueError(f'--constant {item!r}: not a numeric constant of '
-                             f'{sorted(_CONSTANT_MODULES)} (e.g. releaser.GRANULARITY=0.001)')
+                             f'{sorted(_CONSTANT_MODULES)} (e.g. releaser.MAX_BATCH=4)')
         try:
-            out.append((name, float(value)))
+            out.append((name, type(current)(value)))
         except ValueError:
-            raise ValueError(f'--constant {item!r}: {value!r} is not a number') from None
+            raise ValueError(f'--constant {item!r}: {value!r} is not a number of type '
+                             f'{type(current).__name__}') from None
     return out
 
 
@@ -128,7 +132,8 @@ def serve_ideal(args, rate=1000.0):
     that sleeps until each sample's own due time (``1 / rate`` apart) and publishes it on
     the three topics, the same serialized messages and QoS as sim_node. What its listeners
     miss, and their largest gaps, are the machine's floor for this measurement: the
-    listener processes' and the publisher's scheduling, nothing of sim_node."""
+    listener processes' and the publisher's scheduling, nothing of sim_node. It publishes
+    at 1000 samples per wall second whatever ``--rtf`` says."""
     import threading
     import rclpy
     from rclpy.executors import ExternalShutdownException

@@ -67,16 +67,14 @@ def serve(way, path, args):
     trace = Trace()
     made = []
 
-    if 'TRACE_GRANULARITY' in os.environ:
-        from bolt_vib_ros.node import releaser
-        releaser.GRANULARITY = float(os.environ['TRACE_GRANULARITY'])
-
     def factory(**kw):
         if os.environ.get('TRACE_TICK'):
             kw['tick_period'] = float(os.environ['TRACE_TICK'])
         node = sim_node.BoltSimNode(spread=way != 'burst', **kw)
         if 'TRACE_MARGIN' in os.environ:
             node.pacer.release_margin = float(os.environ['TRACE_MARGIN'])
+        if 'TRACE_GRANULARITY' in os.environ:       # the node's release_period
+            node.publishing.set_release_period(float(os.environ['TRACE_GRANULARITY']))
         made.append(node)
         rel = node.publishing.releaser
         tick = node._tick

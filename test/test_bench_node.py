@@ -53,10 +53,14 @@ def test_constants_parse_and_refuse_with_a_reason():
     assert bench_node._constants('sim_node.TICK_PERIOD=0.01;releaser.MAX_BATCH=4') == [
         ('sim_node.TICK_PERIOD', 0.01), ('releaser.MAX_BATCH', 4.0)]
     assert bench_node._constants('') == []
+    # Each value of its constant's type: an int stays an int (a float MAX_BATCH would
+    # be a slice index the release thread cannot use).
+    assert type(bench_node._constants('releaser.MAX_BATCH=4')[0][1]) is int
     for bad, why in (('releaser.NOPE=1', 'not a numeric constant'),
                      ('os.sep=1', 'not a numeric constant'),
                      ('releaser.Releaser=1', 'not a numeric constant'),
                      ('releaser.MAX_BATCH=fast', "'fast' is not a number"),
+                     ('releaser.MAX_BATCH=4.5', "'4.5' is not a number of type int"),
                      ('releaser.GRANULARITY=1e-3', 'release_period:=1e-3')):
         with pytest.raises(ValueError, match=why):
             bench_node._constants(bad)
