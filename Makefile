@@ -61,7 +61,7 @@ bench: $(STAMP)
 	$(PY) -m bolt_vib_ros.bench $(ARGS)
 
 soak: $(STAMP)
-	$(PY) -m bolt_vib_ros.soak $(ARGS)
+	$(PY) -m bolt_vib_ros.bench.soak $(ARGS)
 
 colcon: $(STAMP)
 	rm -rf /tmp/bolt_vib_ros_ws && mkdir -p /tmp/bolt_vib_ros_ws/src
@@ -95,10 +95,10 @@ ci-studies: $(STAMP)
 
 run-monitored: $(STAMP)
 	@echo "bolts and monitors on ROS_DOMAIN_ID=$(ROS_DOMAIN_ID), discovery $(ROS_AUTOMATIC_DISCOVERY_RANGE) (ARGS='--bolts bolt_1,bolt_2 --preloads 45,20' for more)"
-	$(PY) -m bolt_vib_ros.monitor_run $(ARGS)
+	$(PY) -m bolt_vib_ros.monitor.run $(ARGS)
 
 bench-monitor: $(STAMP)
-	$(PY) -m bolt_vib_ros.monitor_bench $(ARGS)
+	$(PY) -m bolt_vib_ros.bench.monitor $(ARGS)
 # ---- dashboard (issue 12): the bolt and its live dashboard together
 DASHBOARD_PORT ?= 8080
 .PHONY: dashboard

@@ -28,7 +28,7 @@ try:
 except ImportError:             # before Jazzy
     from launch_ros.actions import PushRosNamespace as PushROSNamespace
 
-from bolt_vib_ros.monitor_launch import monitored_bolts
+from bolt_vib_ros.ros.monitor_launch import monitored_bolts
 
 ARGUMENTS = (
     ('bolts', 'bolt_1', 'bolt namespaces separated by commas'),

@@ -17,7 +17,7 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
-from bolt_vib_ros.node.launch_args import MAIN_PARAMETERS, UNSET, multi_bolt_nodes
+from bolt_vib_ros.ros.launch_plan import MAIN_PARAMETERS, UNSET, multi_bolt_nodes
 
 
 def _nodes(context):

@@ -3,7 +3,7 @@
 Usage: python scripts/compare_results.py BEFORE AFTER {table1,levels}
 
 BEFORE and AFTER each hold the folders ``<preset>_fixed`` and ``<preset>_hybrid`` written by
-``python -m bolt_vib_ros.study --preset <preset> --method {fixed,hybrid} --no-check-dt
+``python -m bolt_vib_ros.study.cli --preset <preset> --method {fixed,hybrid} --no-check-dt
 --out <folder>`` (``results.csv`` in each). Prints one row per load case: the paper's steady
 clamp force (Table 1 only), the fixed step before and after, the hybrid before and the
 default (hybrid) after, and their differences in N.
@@ -13,7 +13,7 @@ import argparse
 import csv
 import os
 
-from bolt_vib_ros.study import TABLE1_PAPER
+from bolt_vib_ros.study.cli import TABLE1_PAPER
 
 
 def load(folder):

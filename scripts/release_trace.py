@@ -3,7 +3,7 @@
     python scripts/release_trace.py --seconds 10 [--rtf 1] [--way spread] [--json out.json]
 
 Runs the node (``--serve``) and one sensor-QoS listener per topic (``--listen``) as
-processes, as ``bolt_vib_ros.bench_node`` does, with the node instrumented: for every
+processes, as ``bolt_vib_ros.bench.node`` does, with the node instrumented: for every
 released sample its due wall time, the wall time its chunk was computed (queued) and the
 wall time it was published; every tick's start and end; every garbage collection (gc
 callbacks). The listeners record each arrival's wall time. All wall times are
@@ -63,7 +63,7 @@ class Trace:
 
 
 def serve(way, path, args):
-    from bolt_vib_ros import sim_node
+    from bolt_vib_ros.sim import node as sim_node
     trace = Trace()
     made = []
 
@@ -131,7 +131,7 @@ def serve(way, path, args):
 
 def listen(topic, seconds, path):
     import rclpy
-    from bolt_vib_ros.bench_node import arrival_listener
+    from bolt_vib_ros.bench.node import arrival_listener
     trace = Trace()
     rclpy.init()
     node, got = arrival_listener(f'trace_listen_{topic}', topic)

@@ -14,7 +14,7 @@ difference between consecutive steps among the rows that settle.
 import argparse
 import time
 
-from bolt_vib_ros.study import TABLE1_PAPER, run_study
+from bolt_vib_ros.study.cli import TABLE1_PAPER, run_study
 
 
 def main():

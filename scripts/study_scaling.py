@@ -21,7 +21,7 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from bolt_vib_ros import study  # noqa: E402
-from bolt_vib_ros.study_run import read_results  # noqa: E402
+from bolt_vib_ros.study.execute import read_results  # noqa: E402
 
 
 def main(argv=None):

@@ -1,6 +1,9 @@
 """Shared fixtures: loopback-only discovery, a private rclpy.Context per test, bounded spins."""
 
 import os
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -60,3 +63,27 @@ def ros_context():
         yield context
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def start(args, log, ready, timeout=90.0):
+    """Start ``python -m args`` with stderr to ``log`` and wait for ``ready`` in it."""
+    with open(log, 'w') as fh:
+        proc = subprocess.Popen([sys.executable, '-m'] + args, cwd=REPO, env=subprocess_env(),
+                                stdout=subprocess.PIPE, stderr=fh, text=True)
+    if not wait_for_text(log, ready, proc, timeout):
+        stop(proc)
+        pytest.fail(f'{args[0]} did not start: {open(log).read()}')
+    return proc
+
+
+def stop(proc, sig=signal.SIGINT, timeout=5.0):
+    """Signal ``proc`` and return ``(exit code, stdout)``; kill it if it hangs."""
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+        pytest.fail(f'{proc.args} did not exit within {timeout} s of {sig!r}')
+    return proc.returncode, out

@@ -28,7 +28,7 @@ class Harness:
     """
 
     def __init__(self, context, params=None, name='bolt_sim', subscribe=True):
-        from bolt_vib_ros.sim_node import BoltSimNode
+        from bolt_vib_ros.sim.node import BoltSimNode
         overrides = [Parameter(k, value=v) for k, v in (params or {}).items()]
         self.probe = rclpy.create_node('probe', context=context)
         self.clamp, self.twist, self.contact, self.diag, self.clock = [], [], [], [], []

@@ -4,12 +4,12 @@ numba's ``cache=True`` invalidates a cached function only when the file that def
 changes, not when a function it calls (in another file) does: a kernel in ``methods.py``
 would keep an old ``model.bolt_forces`` inlined. So the project's kernels are cached in a
 directory named after a hash of every source file that defines or feeds a kernel (the
-``.py`` files of ``bolt_vib_ros.core`` and ``bolt_vib_ros/base_input.py``): any edit
+``.py`` files of ``bolt_vib_ros.core``, where every kernel lives): any edit
 compiles afresh and a released install loads its own cache.
 
 The location applies to the project's kernels only: :func:`install` puts a cache locator in
-front of numba's own that answers for functions defined in files of the ``bolt_vib_ros``
-package and declines every other function, so a user's kernels keep numba's default
+front of numba's own that answers for functions defined in files of ``bolt_vib_ros.core``
+and declines every other function, so a user's kernels keep numba's default
 location and ``numba.config.CACHE_DIR`` is never changed. The base directory is
 ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bolt_vib_ros``
 (``~/.cache/bolt_vib_ros``). Directories ``core-<hash>`` of other builds are pruned when
@@ -29,14 +29,12 @@ STALE_DAYS = 14.0
 #: At most this many build caches are kept (the most recently used).
 KEEP = 8
 
-_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 _CORE_DIR = os.path.dirname(os.path.abspath(__file__))
 
 
 def _kernel_sources():
     names = sorted(n for n in os.listdir(_CORE_DIR) if n.endswith('.py'))
-    return [os.path.join(_CORE_DIR, n) for n in names] + [
-        os.path.join(_PACKAGE_DIR, 'base_input.py')]
+    return [os.path.join(_CORE_DIR, n) for n in names]
 
 
 def source_hash():
@@ -65,9 +63,9 @@ def cache_dir():
 
 
 def is_project_file(path):
-    """Whether ``path`` is a source file of the ``bolt_vib_ros`` package."""
+    """Whether ``path`` is a source file of ``bolt_vib_ros.core`` (where the kernels are)."""
     try:
-        return os.path.commonpath([os.path.abspath(path), _PACKAGE_DIR]) == _PACKAGE_DIR
+        return os.path.commonpath([os.path.abspath(path), _CORE_DIR]) == _CORE_DIR
     except ValueError:     # different drives
         return False
 

@@ -1,6 +1,6 @@
 """Entry point of the dashboard: the node in the main thread, the web server beside it.
 
-Run through :func:`bolt_vib_ros.node.process.run`, as sim_node and the monitor are: its
+Run through :func:`bolt_vib_ros.ros.process.run`, as sim_node and the monitor are: its
 signal handling only sets a flag, so the executor loop ends, :meth:`DashboardNode.destroy_node`
 closes the sockets and the server thread, and the context is shut down in order.
 """
@@ -9,7 +9,7 @@ import sys
 
 from bolt_vib_ros.core.parameters import ParameterError
 from bolt_vib_ros.dashboard.node import BRIDGE, CONTROLLED, NODE_NAME, DashboardNode
-from bolt_vib_ros.node import process
+from bolt_vib_ros.ros import process
 
 
 def serving_node(context=None, **kwargs):
@@ -43,7 +43,7 @@ def usage():
 
 
 def main(args=None, node_factory=serving_node):
-    """Entry point of ``dashboard`` (see :func:`bolt_vib_ros.node.process.run`): Ctrl-C and
+    """Entry point of ``dashboard`` (see :func:`bolt_vib_ros.ros.process.run`): Ctrl-C and
     SIGTERM exit 0, also repeated; invalid parameters or a busy port exit 2; ``--help``."""
     return process.run(node_factory, args, NODE_NAME, usage)
 

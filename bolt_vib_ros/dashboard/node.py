@@ -28,9 +28,9 @@ from std_srvs.srv import SetBool, Trigger
 from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
 from bolt_vib_ros.dashboard.decimate import minmax
 from bolt_vib_ros.dashboard.server import DashboardServer
-from bolt_vib_ros.node.changes import change_text
-from bolt_vib_ros.node.parameter_bridge import LockedParameters, ParameterBridge, locked
-from bolt_vib_ros.node.wire import DrainedGroup, drain, sensor_qos
+from bolt_vib_ros.sim.changes import change_text
+from bolt_vib_ros.ros.params import LockedParameters, ParameterBridge, locked
+from bolt_vib_ros.ros.wire import DrainedGroup, drain, sensor_qos
 
 NODE_NAME = 'bolt_dashboard'
 

@@ -1,0 +1,1 @@
+"""Benchmarks: measuring tools, apart from the product (they print figures; tests never time)."""

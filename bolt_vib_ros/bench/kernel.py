@@ -1,0 +1,614 @@
+"""Speed benchmark of the bolt model: kernel, comparison integrators, node, start-up.
+
+Usage::
+
+    python -m bolt_vib_ros.bench.kernel             # full table (a few minutes)
+    python -m bolt_vib_ros.bench.kernel --smoke     # kernel and comparison rows only (< 60 s)
+    python -m bolt_vib_ros.bench.kernel --json      # one JSON object with the same figures
+    python -m bolt_vib_ros.bench.kernel --accuracy  # Table 1 quick rows: methods vs fixed dt = 1e-6
+    python -m bolt_vib_ros.bench.kernel --ensemble  # sensitive rows, pre-load perturbed by 1e-9
+    python -m bolt_vib_ros.bench.kernel --baseline /tmp/before   # + another checkout's kernels
+
+Every figure is the median of ``--repeats`` runs. Every kernel row runs the node's load
+case (its default pre-load, 750 m/s^2, a sample per 1 ms of simulated time); speeds are in
+grid steps of simulated time (1e-6 s) per wall second whatever the method, and the steps a
+method took (accepted, rejected, located) are per 2 ms cycle in their own columns, from
+the kernel's counters. "rtf" is the real-time factor, simulated seconds per wall second;
+"x default" is the rtf relative to the default method. SciPy is compared over the same
+span from the same state, with the end clamp-force error of each against a fine fixed step.
+The node rows: warm start, rtf and CPU of a node subprocess, and the sensor-QoS reception of
+both publishing ways side by side (``bolt_vib_ros.bench.node``). See
+docs/speed.md.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from bolt_vib_ros.core.layouts import COUNTER, STATE
+from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
+from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
+from bolt_vib_ros.core.simulate import (
+    DEFAULT_ATOL, DEFAULT_COARSE, DEFAULT_DT, DEFAULT_HOLD, DEFAULT_METHOD, DEFAULT_REFINE,
+    DEFAULT_RTOL, Simulator, simulate)
+from bolt_vib_ros.core.methods import LOCATE
+from bolt_vib_ros.core.model import R_BAND
+
+#: Table 1 rows that settle within 5,000 cycles (750 m/s^2).
+QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
+
+TARGETS = {
+    'kernel_rtf': 25.0,            # >= 25x real time at Table-1 accuracy
+    'node_cpu_fraction_rtf1': 0.15,  # <= 15 % of one core at rtf 1
+    'node_fast_vs_kernel': 0.80,   # as fast as possible >= 80 % of the kernel
+    'warm_start_s': 3.0,           # <= 3 s to the first clamp_force sample
+}
+
+
+def _median(values):
+    return float(statistics.median(values))
+
+
+#: The load case of every kernel row and of the node rows (the node's defaults): the same
+#: pre-load, level and output decimation, so that kernel and node figures compare.
+BENCH_PRELOAD = PARAMETERS['preload'].default
+BENCH_DECIMATION_HZ = PARAMETERS['publish_rate'].default
+
+_COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_between',
+           'error_rejected', 'switches_located')
+
+
+def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, rtol=DEFAULT_RTOL,
+                  atol=DEFAULT_ATOL, warm_cycles=50, coarse=DEFAULT_COARSE,
+                  rate_hz=BENCH_DECIMATION_HZ, refine=DEFAULT_REFINE, hold=DEFAULT_HOLD):
+    """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures.
+
+    Speeds are in grid steps of ``dt`` of simulated time per wall second, for every method;
+    the steps the method actually took (accepted, rejected, located) are per 2 ms cycle in
+    their own fields, from the kernel's counters (``layouts.COUNTER``).
+    """
+    params = BoltParameters(preload=preload)
+    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, coarse=coarse,
+                    refine=refine, hold=hold)
+    steps_per_cycle = int(round(params.period / dt))
+    decimation = max(1, int(round(1.0 / (rate_hz * dt))))
+    sim.advance(10)   # compile / load the cache
+    walls, counts = [], []
+    for _ in range(repeats):
+        sim.reset(0.0)
+        sim.advance(warm_cycles * steps_per_cycle, decimation)
+        before = np.array([sim.counters[COUNTER.index(k)] for k in _COUNTS])
+        n = cycles * steps_per_cycle
+        started = time.perf_counter()
+        sim.advance(n, decimation)
+        walls.append(time.perf_counter() - started)
+        counts.append(np.array([sim.counters[COUNTER.index(k)] for k in _COUNTS]) - before)
+    wall = _median(walls)
+    n = cycles * steps_per_cycle
+    per_cycle = dict(zip(_COUNTS, np.median(counts, axis=0) / cycles))
+    tries = per_cycle['coarse_accepted'] + per_cycle['coarse_rejected'] + per_cycle[
+        'coarse_rejected_between']
+    sim_time = cycles * params.period
+    return dict(us_per_step=1e6 * wall / n, steps_per_s=n / wall, rtf=sim_time / wall,
+                sim_time_s=sim_time, grid_steps=n, method=method, dt=dt, coarse=coarse,
+                preload=preload, decimation=decimation,
+                per_cycle=per_cycle,
+                coarse_smooth_fraction=(per_cycle['coarse_accepted'] / tries) if tries else None)
+
+
+_BASELINE_CODE = """
+import json, statistics, sys, time
+sys.path.insert(0, sys.argv[1])
+from bolt_vib_ros.core import BoltParameters, Simulator
+method, dt, cycles, repeats, preload, decimation = (sys.argv[2], float(sys.argv[3]),
+    int(sys.argv[4]), int(sys.argv[5]), float(sys.argv[6]), int(sys.argv[7]))
+params = BoltParameters(preload=preload)
+sim = Simulator(params, dt, method=method)
+spc = int(round(params.period / dt))
+sim.advance(10)
+walls = []
+for _ in range(repeats):
+    sim.reset(0.0)
+    sim.advance(50 * spc, decimation)
+    t = time.perf_counter()
+    sim.advance(cycles * spc, decimation)
+    walls.append(time.perf_counter() - t)
+print(json.dumps(dict(wall=statistics.median(walls), sim_time_s=cycles * params.period,
+                      grid_steps=cycles * spc)))
+"""
+
+
+def baseline_figure(path, method, dt, cycles, repeats, preload=BENCH_PRELOAD,
+                    rate_hz=BENCH_DECIMATION_HZ):
+    """The same kernel row for another checkout of the package (``path``: its top folder,
+    e.g. a ``git worktree`` of an older commit), in a subprocess with its own numba cache,
+    through the public API only; for before/after figures measured in one bench run."""
+    decimation = max(1, int(round(1.0 / (rate_hz * dt))))
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        args = [sys.executable, '-c', _BASELINE_CODE, path, method, repr(dt), str(cycles),
+                '1', repr(preload), str(decimation)]
+        subprocess.run(args, env=env, capture_output=True, text=True, check=True)  # compile
+        args[-3] = str(repeats)
+        r = subprocess.run(args, env=env, capture_output=True, text=True, check=True)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    wall = out['wall']
+    return dict(us_per_step=1e6 * wall / out['grid_steps'],
+                steps_per_s=out['grid_steps'] / wall, rtf=out['sim_time_s'] / wall,
+                sim_time_s=out['sim_time_s'], grid_steps=out['grid_steps'], method=method,
+                dt=dt, preload=preload, decimation=decimation, per_cycle={},
+                coarse_smooth_fraction=None, baseline=path)
+
+
+def _warm_state(cycles=20, preload=BENCH_PRELOAD):
+    """State (t, s) of the bench's load case after ``cycles`` cycles of the fixed kernel."""
+    sim = Simulator(BoltParameters(preload=preload), DEFAULT_DT, method='fixed')
+    sim.advance(int(round(cycles * sim.params.period / sim.dt)))
+    return sim.time, np.array(sim.state[:6])
+
+
+def _end_clamp(params, t, y):
+    """Clamp force in N at state ``y`` and time ``t`` (eq 9)."""
+    sim = Simulator(params, DEFAULT_DT, method='fixed')
+    sim.state[:6] = y
+    sim.state[STATE.t] = t
+    return sim.clamp_force()
+
+
+def _run_span(params, method, dt, t0, y0, span):
+    sim = Simulator(params, dt, method=method)
+    sim.state[:6] = y0
+    sim.state[STATE.t] = t0
+    sim.state[STATE.cycle_t0] = t0
+    sim.state[STATE.k1_valid] = 0.0
+    n = int(round(span / dt))
+    started = time.perf_counter()
+    sim.advance(n)
+    return time.perf_counter() - started, np.array(sim.state[:6])
+
+
+def span_figures(cycles, repeats, solvers=(('RK45', 1e-3, 1e-7), ('RK45', 1e-5, 1e-9),
+                                           ('DOP853', 1e-5, 1e-9))):
+    """The default method, the fixed step and SciPy over the same span from the same state.
+
+    From the state after 20 cycles, each integrates ``cycles`` cycles; the error is the end
+    clamp force against the fixed step at dt = 2.5e-7 s, so SciPy's speed is read at the
+    accuracy the project's methods reach, over the same simulated span.
+    """
+    from scipy.integrate import solve_ivp
+    params = BoltParameters(preload=BENCH_PRELOAD)
+    t0, y0 = _warm_state()
+    span = cycles * params.period
+    _, ref = _run_span(params, 'fixed', 2.5e-7, t0, y0, span)
+    ref_clamp = _end_clamp(params, t0 + span, ref)
+    rows = {}
+    for name, method, dt in (('default', DEFAULT_METHOD, DEFAULT_DT),
+                             ('fixed_dt_1e-6', 'fixed', 1e-6)):
+        _run_span(params, method, dt, t0, y0, 2 * dt * 64)   # compile
+        walls, end = [], None
+        for _ in range(repeats):
+            wall, end = _run_span(params, method, dt, t0, y0, span)
+            walls.append(wall)
+        wall = _median(walls)
+        rows[name] = dict(rtf=span / wall, sim_time_s=span, grid_steps=span / DEFAULT_DT,
+                          steps_per_s=span / DEFAULT_DT / wall,
+                          clamp_error_N=abs(_end_clamp(params, t0 + span, end) - ref_clamp))
+    f = bolt_rhs(params, jitted=True)
+    f(t0, y0)
+    for solver, rtol, atol in solvers:
+        walls = []
+        for _ in range(repeats):
+            started = time.perf_counter()
+            sol = solve_ivp(f, (t0, t0 + span), y0, method=solver, rtol=rtol, atol=atol)
+            walls.append(time.perf_counter() - started)
+        wall = _median(walls)
+        end = sol.y[:, -1]
+        rows[f'scipy_{solver}_rtol{rtol:g}'] = dict(
+            rtf=span / wall, sim_time_s=span, grid_steps=span / DEFAULT_DT,
+            steps_per_s=span / DEFAULT_DT / wall, solver_steps=int(sol.t.size - 1),
+            clamp_error_N=abs(_end_clamp(params, t0 + span, end) - ref_clamp),
+            rtol=rtol, atol=atol)
+    return rows
+
+
+def python_figure(n_steps, repeats, dt=DEFAULT_DT):
+    """Pure-Python fixed-step RK5 (core/reference.py) for ``n_steps`` steps."""
+    f = bolt_rhs(BoltParameters(preload=BENCH_PRELOAD))
+    t0, y0 = _warm_state()
+    walls = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        rk_solve(f, t0, y0, dt, n_steps)
+        walls.append(time.perf_counter() - started)
+    wall = _median(walls)
+    return dict(us_per_step=1e6 * wall / n_steps, steps_per_s=n_steps / wall,
+                rtf=n_steps * dt / wall, sim_time_s=n_steps * dt, steps=n_steps)
+
+
+def jit_figures(repeats):
+    """Cold (empty NUMBA_CACHE_DIR) and warm import + first chunk, in subprocesses."""
+    code = ('import time; t = time.perf_counter(); '
+            'from bolt_vib_ros.core import Simulator; '
+            f'Simulator(method={DEFAULT_METHOD!r}).advance(10); '
+            'print(time.perf_counter() - t)')
+    cold, warm = [], []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            for out in (cold, warm):
+                r = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                                   text=True, check=True)
+                out.append(float(r.stdout.strip().splitlines()[-1]))
+    return dict(cold_compile_s=_median(cold), warm_load_s=_median(warm))
+
+
+def _cpu_seconds(pid):
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    tick = os.sysconf('SC_CLK_TCK')
+    return (int(fields[11]) + int(fields[12])) / tick
+
+
+def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
+    """Run the node as a subprocess and probe it over rclpy (see the module docstring)."""
+    try:
+        import importlib.util
+        if importlib.util.find_spec('bolt_vib_ros.sim.node') is None:
+            return dict(available=False, reason='node not available (no bolt_vib_ros.sim.node)')
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import WrenchStamped
+        from rclpy.qos import qos_profile_sensor_data
+    except ImportError as exc:
+        return dict(available=False, reason=f'node not available ({exc})')
+    rclpy.init()
+    probe = rclpy.create_node('bolt_vib_bench_probe')
+    seen = dict(first=None, rtf=[])
+    probe.create_subscription(
+        WrenchStamped, 'clamp_force',
+        lambda m: seen.__setitem__('first', seen['first'] or time.perf_counter()),
+        qos_profile_sensor_data)
+
+    def on_diag(msg):
+        for st in msg.status:
+            for kv in st.values:
+                if kv.key == 'real_time_factor':
+                    try:
+                        seen['rtf'].append((time.perf_counter(), float(kv.value)))
+                    except ValueError:
+                        pass
+
+    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+
+    def run(rtf, want_cpu):
+        drain = time.perf_counter() + 1.0   # drop messages of a previous node
+        while time.perf_counter() < drain:
+            rclpy.spin_once(probe, timeout_sec=0.05)
+        seen['first'] = None
+        seen['rtf'] = []
+        started = time.perf_counter()
+        proc = subprocess.Popen(
+            [sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args', '-p',
+             f'real_time_factor:={rtf}'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        try:
+            while seen['first'] is None and time.perf_counter() - started < timeout:
+                rclpy.spin_once(probe, timeout_sec=0.05)
+                if proc.poll() is not None:
+                    err = proc.stderr.read().decode(errors='replace')[-300:]
+                    return dict(error=f'node exited: {err}')
+            if seen['first'] is None:
+                return dict(error='no clamp_force sample within timeout')
+            first = seen['first'] - started
+            t_end = time.perf_counter() + settle
+            while time.perf_counter() < t_end:
+                rclpy.spin_once(probe, timeout_sec=0.05)
+            cpu0, w0 = _cpu_seconds(proc.pid), time.perf_counter()
+            t_end = w0 + window
+            while time.perf_counter() < t_end:
+                rclpy.spin_once(probe, timeout_sec=0.05)
+            cpu = (_cpu_seconds(proc.pid) - cpu0) / (time.perf_counter() - w0)
+            rtfs = [v for t, v in seen['rtf'] if t >= w0]
+            return dict(first_sample_s=first, cpu_fraction=cpu,
+                        achieved_rtf=_median(rtfs) if rtfs else float('nan'))
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+    out = dict(available=True)
+    try:
+        fast = [run(0.0, False) for _ in range(repeats)]
+        rt1 = [run(1.0, True) for _ in range(repeats)]
+    finally:
+        probe.destroy_node()
+        rclpy.shutdown()
+    for name, runs in (('fast', fast), ('rtf1', rt1)):
+        bad = [r['error'] for r in runs if 'error' in r]
+        if bad:
+            out[name] = dict(error=bad[0])
+            continue
+        out[name] = {k: _median([r[k] for r in runs]) for k in runs[0]}
+    return out
+
+
+def accuracy_table(methods, cycles=5000):
+    """Steady clamp force of the quick Table 1 rows by each method and the reference."""
+    rows = []
+    for preload in QUICK_ROWS:
+        params = BoltParameters(preload=preload)
+        ref = simulate(params, cycles=cycles, dt=1e-6, method='fixed', stop_when_settled=True)
+        row = dict(preload=preload, reference=ref.steady.clamp_force,
+                   reference_settled=ref.steady.settled, reference_wall_s=ref.wall_time)
+        for name, kw in methods:
+            r = simulate(params, cycles=cycles, stop_when_settled=True, **kw)
+            row[name] = r.steady.clamp_force
+            row[name + '_diff'] = r.steady.clamp_force - ref.steady.clamp_force
+            row[name + '_settled'] = r.steady.settled
+            row[name + '_wall_s'] = r.wall_time
+        rows.append(row)
+        print(f'  {preload:5.1f} N  ref {ref.steady.clamp_force:8.3f}  '
+              + '  '.join(f'{n} {row[n]:8.3f} ({row[n + "_diff"]:+.3f})' for n, _ in methods),
+              file=sys.stderr, flush=True)
+    return rows
+
+
+#: The ensemble's rows (pre-load N, level m/s^2, dt s): the sensitive Table 1 rows and the
+#: levels rows that move most (docs/speed.md).
+ENSEMBLE_ROWS = ((17.0, 750.0, 1e-6), (20.0, 750.0, 1e-6), (25.0, 750.0, 1e-6),
+                 (30.0, 750.0, 1e-6), (20.0, 750.0, 5e-7), (20.0, 1000.0, 5e-7))
+#: Relative perturbations of the pre-load (a change of the steady force of ~1e-8 N).
+ENSEMBLE_EPS = (0.0, 1e-9, -1e-9, 2e-9, -2e-9, 3e-9, -3e-9, 4e-9)
+ENSEMBLE_METHODS = (('fixed', dict(method='fixed')), ('default', dict()),
+                    ('hybrid_8', dict(method='hybrid', coarse=8, refine=0)))
+
+
+def _ensemble_run(task):
+    (preload, level, dt), eps, kw = task
+    r = simulate(BoltParameters(preload=preload * (1.0 + eps), accel_amplitude=level), dt=dt,
+                 cycles=40000, stop_when_settled=True, **kw)
+    return r.steady.clamp_force
+
+
+def ensemble_table(workers=2):
+    """Steady clamp force of each method on ``ENSEMBLE_ROWS`` with the pre-load perturbed
+    by ``ENSEMBLE_EPS``: how far the fixed reference itself moves under a perturbation of
+    1e-9, and whether a method's mean stays on the reference's mean."""
+    from multiprocessing import Pool
+    tasks = [(row, eps, kw) for row in ENSEMBLE_ROWS for _, kw in ENSEMBLE_METHODS
+             for eps in ENSEMBLE_EPS]
+    with Pool(workers) as pool:
+        values = pool.map(_ensemble_run, tasks, chunksize=1)
+    out, i = [], 0
+    for row in ENSEMBLE_ROWS:
+        entry = dict(preload=row[0], level=row[1], dt=row[2])
+        for name, _ in ENSEMBLE_METHODS:
+            entry[name] = values[i:i + len(ENSEMBLE_EPS)]
+            i += len(ENSEMBLE_EPS)
+        out.append(entry)
+    return out
+
+
+def _print_ensemble(rows):
+    names = [n for n, _ in ENSEMBLE_METHODS]
+    print(f'pre-load perturbed by {", ".join(f"{e:g}" for e in ENSEMBLE_EPS)} (relative); '
+          'steady clamp force in N, mean +- sd (min..max)')
+    print('| row | ' + ' | '.join(names) + ' | '
+          + ' | '.join(f'{n} - fixed (means)' for n in names[1:]) + ' |')
+    print('|---' * (2 * len(names)) + '|')
+    for r in rows:
+        cells = [f'{statistics.mean(r[n]):.3f} +- {statistics.stdev(r[n]):.3f} '
+                 f'({min(r[n]):.3f}..{max(r[n]):.3f})' for n in names]
+        ref = statistics.mean(r['fixed'])
+        diffs = [f'{statistics.mean(r[n]) - ref:+.3f}' for n in names[1:]]
+        print(f'| {r["preload"]:g} N, {r["level"]:g} m/s^2, dt {r["dt"]:g} | '
+              + ' | '.join(cells + diffs) + ' |')
+
+
+def _node_rows(repeats, qos_seconds=10.0):
+    """Node figures: warm start, rtf and CPU (:func:`node_figures`), and what sensor-QoS
+    subscribers receive, the burst way and the spread way in the same run
+    (:func:`bolt_vib_ros.bench.node.run`)."""
+    out = node_figures(repeats)
+    if out.get('available'):
+        from bolt_vib_ros.bench import node as bench_node
+        out['sensor_qos'] = bench_node.run(seconds=qos_seconds, rtfs=(1.0, 2.0))
+    return out
+
+
+def _print_kernels(kernels):
+    print(f'{"integrator":<22s} {"us/grid step":>12s} {"grid steps/s":>12s} {"rtf":>8s} '
+          f'{"x default":>9s} {"window s":>8s} {"steps/cycle":>11s} {"coarse ok":>9s} '
+          f'{"coarse rej":>10s} {"rej betw.":>9s} {"err rej":>8s} {"located":>8s} '
+          f'{"smooth":>6s}')
+    for name, k in kernels.items():
+        pc = k.get('per_cycle') or {}
+
+        def col(key, width):
+            v = pc.get(key)
+            return f'{v:{width}.1f}' if v is not None else f'{"-":>{width}s}'
+
+        smooth = k.get('coarse_smooth_fraction')
+        print(f'{name:<22s} {k["us_per_step"]:12.4f} {k["steps_per_s"]:12.3g} {k["rtf"]:8.3g} '
+              f'{k["x_kernel"]:9.3g} {k["sim_time_s"]:8.3g} {col("accepted", 11)} '
+              f'{col("coarse_accepted", 9)} {col("coarse_rejected", 10)} '
+              f'{col("coarse_rejected_between", 9)} {col("error_rejected", 8)} '
+              f'{col("switches_located", 8)} '
+              + (f'{smooth:6.1%}' if smooth is not None else f'{"-":>6s}'))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--smoke', action='store_true', help='short run, no node, no JIT rows')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--accuracy', action='store_true',
+                    help='compare methods with the fixed dt = 1e-6 reference on the quick rows')
+    ap.add_argument('--repeats', type=int, default=None)
+    ap.add_argument('--cycles', type=int, default=None, help='kernel window in cycles')
+    ap.add_argument('--rtol', type=float, default=DEFAULT_RTOL)
+    ap.add_argument('--atol', type=float, default=DEFAULT_ATOL)
+    ap.add_argument('--no-node', action='store_true')
+    ap.add_argument('--ensemble', action='store_true',
+                    help='the sensitive rows with the pre-load perturbed by 1e-9: fixed, '
+                         'default and the old default (about 10 min on 2 workers)')
+    ap.add_argument('--workers', type=int, default=2, help='processes for --ensemble')
+    ap.add_argument('--baseline', metavar='PATH', default=None,
+                    help='also time the fixed and hybrid kernels of another checkout '
+                         '(e.g. git worktree add /tmp/before <commit>) in the same run')
+    args = ap.parse_args(argv)
+    repeats = args.repeats or (1 if args.smoke else 3)
+    cycles = args.cycles or (20 if args.smoke else 200)
+    load = os.getloadavg()
+    result = dict(loadavg=load, cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
+                  default_dt=DEFAULT_DT, repeats=repeats, targets=TARGETS,
+                  preload=BENCH_PRELOAD, output_rate_hz=BENCH_DECIMATION_HZ)
+
+    if args.ensemble:
+        rows = ensemble_table(args.workers)
+        if args.json:
+            print(json.dumps(dict(result, ensemble=rows), indent=1))
+        else:
+            print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}')
+            _print_ensemble(rows)
+        return 0
+
+    if args.accuracy:
+        methods = [('hybrid_8', dict(method='hybrid', coarse=8, refine=0)),
+                   ('hybrid_4', dict(method='hybrid', coarse=4, refine=0)),
+                   ('hybrid_16', dict(method='hybrid', coarse=16, refine=0)),
+                   ('hybrid_8_refine2', dict(method='hybrid', coarse=8, refine=2)),
+                   ('hybrid_16_refine1', dict(method='hybrid', coarse=16, refine=1)),
+                   ('hybrid_16_locate', dict(method='hybrid', coarse=16, refine=LOCATE)),
+                   ('hybrid_8_locate_band', dict(method='hybrid', coarse=8, refine=LOCATE,
+                                                 hold=R_BAND)),
+                   ('hybrid_8_band', dict(method='hybrid', coarse=8, refine=0, hold=R_BAND)),
+                   ('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
+                   ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
+        methods.insert(0, ('default', dict()))
+        rows = accuracy_table(methods)
+        result['accuracy'] = rows
+        if args.json:
+            print(json.dumps(result, indent=1))
+            return 0
+        names = [n for n, _ in methods]
+        print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; reference: fixed '
+              f'dt = 1e-6 s; default {DEFAULT_METHOD} coarse {DEFAULT_COARSE}; adaptive rtol '
+              f'{args.rtol:g}, atol {args.atol:g}')
+        print('preload_N  reference_N  ' + '  '.join(f'{n:>12s}  {"diff":>7s}' for n in names)
+              + '  settled')
+        for r in rows:
+            print(f'{r["preload"]:9.1f}  {r["reference"]:11.3f}  '
+                  + '  '.join(f'{r[n]:12.3f}  {r[n + "_diff"]:+7.3f}' for n in names)
+                  + '  ' + ''.join('y' if r[k] else 'n' for k in
+                                   ['reference_settled'] + [n + '_settled' for n in names]))
+        worst = {n: max(abs(r[n + '_diff']) for r in rows) for n in names}
+        print('worst |diff| N: ' + ', '.join(f'{n} {v:.3f}' for n, v in worst.items())
+              + ' (criterion 0.05 N)')
+        return 0
+
+    kernels = {}
+    kernels['default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
+    kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
+    kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
+    kernels['hybrid_8'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8, refine=0)
+    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4, refine=0)
+    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+                                         refine=0)
+    kernels['hybrid_8_refine2'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
+                                                refine=2)
+    kernels['hybrid_16_refine1'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+                                                 refine=1)
+    kernels['hybrid_12_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=12,
+                                                refine=LOCATE)
+    kernels['hybrid_16_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
+                                                refine=LOCATE)
+    kernels['hybrid_19_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=19,
+                                                refine=LOCATE)
+    kernels['hybrid_8_locate_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
+                                                    refine=LOCATE, hold=R_BAND)
+    kernels['hybrid_8_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
+                                             refine=0, hold=R_BAND)
+    kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
+                                        atol=args.atol)
+    if args.baseline:
+        for method in ('fixed', 'hybrid'):
+            kernels[f'baseline_{method}'] = baseline_figure(args.baseline, method, 1e-6,
+                                                            cycles, repeats)
+        kernels['again_default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
+        kernels['again_fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
+    kernels['python_rk5'] = python_figure(200 if args.smoke else 1000, repeats)
+    base = kernels['default']['rtf']
+    for k in kernels.values():
+        k['x_kernel'] = k['rtf'] / base
+    result['kernels'] = kernels
+    span_cycles = 1 if args.smoke else 5
+    result['span'] = span_figures(span_cycles, repeats)
+    for k in result['span'].values():
+        k['x_kernel'] = k['rtf'] / result['span']['default']['rtf']
+    if args.smoke or args.no_node:
+        result['node'] = dict(available=False, reason='skipped (--smoke/--no-node)')
+    else:
+        result['node'] = _node_rows(repeats)
+        if result['node'].get('available') and 'achieved_rtf' in result['node'].get('fast', {}):
+            result['node']['fast_vs_kernel'] = result['node']['fast']['achieved_rtf'] / base
+    if not args.smoke:
+        result['jit'] = jit_figures(1 if repeats < 3 else 2)
+    result['loadavg_end'] = os.getloadavg()
+
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    print(f'bolt_vib_ros bench: default method {DEFAULT_METHOD} (coarse {DEFAULT_COARSE}), '
+          f'dt {DEFAULT_DT:g} s, {BENCH_PRELOAD:g} N, 750 m/s^2, a sample every '
+          f'{1.0 / BENCH_DECIMATION_HZ:g} s, {cycles} cycles after 50, {repeats} repeats '
+          f'(median), load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} -> '
+          f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus')
+    print('speeds in grid steps of 1e-6 s of simulated time (fixed_dt_4e-6: of 4e-6 s); '
+          'steps/cycle = steps the method took per 2 ms cycle')
+    _print_kernels(kernels)
+    print(f'target: kernel >= {TARGETS["kernel_rtf"]:g}x real time at Table-1 accuracy: '
+          f'default {base:.2f}x')
+    print(f'same span ({span_cycles} cycles from the state after 20), end clamp force error '
+          'against fixed dt = 2.5e-7 s:')
+    for name, k in result['span'].items():
+        extra = f', {k["solver_steps"]} solver steps' if 'solver_steps' in k else ''
+        print(f'  {name:<24s} rtf {k["rtf"]:9.3g} ({k["x_kernel"]:.3g} x default), clamp '
+              f'error {k["clamp_error_N"]:.2e} N{extra}')
+    node = result['node']
+    if not node.get('available'):
+        print(node['reason'])
+    else:
+        fast, rt1 = node.get('fast', {}), node.get('rtf1', {})
+        if 'error' in fast:
+            print(f'node as fast as possible: {fast["error"]}')
+        else:
+            print(f'node as fast as possible: achieved rtf {fast["achieved_rtf"]:.2f} '
+                  f'({node["fast_vs_kernel"]:.0%} of the kernel, target >= '
+                  f'{TARGETS["node_fast_vs_kernel"]:.0%}), cpu {fast["cpu_fraction"]:.0%}')
+        if 'error' in rt1:
+            print(f'node at rtf 1: {rt1["error"]}')
+        else:
+            print(f'node at rtf 1: achieved rtf {rt1["achieved_rtf"]:.3f}, cpu '
+                  f'{rt1["cpu_fraction"]:.1%} of one core (target <= '
+                  f'{TARGETS["node_cpu_fraction_rtf1"]:.0%}), warm start to first clamp_force '
+                  f'{rt1["first_sample_s"]:.2f} s (target <= {TARGETS["warm_start_s"]:g} s)')
+        if 'sensor_qos' in node:
+            from bolt_vib_ros.bench import node as bench_node
+            print('\n'.join(bench_node.report(node['sensor_qos'])))
+    if 'jit' in result:
+        print(f'JIT: cold cache import + compile {result["jit"]["cold_compile_s"]:.1f} s, '
+              f'warm cache {result["jit"]["warm_load_s"]:.2f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,519 @@
+"""Loosening monitor logic without ROS: windows, reference, trend, verdict, stream health.
+
+The ``bolt_monitor`` node (:mod:`bolt_vib_ros.monitor.node`) feeds every clamp-force sample of its
+input topic into a :class:`MonitorCore` and publishes what it returns; nothing here imports
+rclpy, so the arithmetic is tested on synthetic series (``test/test_monitor_core.py``).
+
+Time is the samples' own header stamp (integer ns), never their arrival time, so a verdict
+does not depend on the real-time factor of the source or on playback speed. Times inside the
+core are seconds since the first accepted stamp after the last restart (``origin``).
+
+* **Windows.** Stamp time is cut into consecutive windows of ``window`` s aligned to the
+  origin: window ``k`` holds the samples with ``k W <= t < (k + 1) W``. A window is complete
+  when a sample at or after its end arrives; empty windows (a gap in the stream) are skipped.
+  Per window: sample count ``n``, mean ``F_k`` (N), spread (population standard deviation, N),
+  mean stamp time ``t_k`` (s), largest stamp gap (s).
+* **Reference** ``F_ref`` (N): the ``reference`` parameter, or, when it is 0, the mean of the
+  first complete window that starts at least ``settle_time`` s after the origin.
+* **Change**: ``F_k - F_ref`` in N and ``100 (F_k - F_ref) / F_ref`` in %.
+* **Trend** ``b`` (N/s): ordinary least-squares slope of ``F_k`` against ``t_k`` over the
+  last ``trend_windows`` complete windows, with its standard error
+  ``s_b = sqrt(sum r_k^2 / (m - 2) / sum (t_k - t_mean)^2)`` (``m`` windows, ``r_k`` the
+  residuals; needs ``m >= 3``).
+* **Projected time to the alarm threshold** ``F_alarm = F_ref (1 - error_loss_pct / 100)``:
+  with a loosening trend (``b < 0``) the fitted line ``a + b t`` crosses ``F_alarm`` at
+  ``t_x = (F_alarm - a) / b``; reported as ``t_x - t_last`` (s after the last sample of the
+  latest window, 0 once the window mean is below the threshold), with the first-order
+  uncertainty ``(t_x - t_k) s_b / |b|``. Infinite when the trend is not loosening.
+* **Verdict** after every complete window: ERROR when the loss ``-change %`` reaches
+  ``error_loss_pct``; WARN when it reaches ``warn_loss_pct``, when the gain reaches
+  ``tighten_warn_pct``, when a significant loosening trend (``b + trend_sigma s_b < 0``)
+  projects the alarm threshold within ``horizon`` s, or when the window had bad input or a
+  gap longer than ``max_gap``, or (checked at any time) when samples arrive but none was
+  accepted for ``stale_timeout`` s; OK otherwise. STALE (checked at any time against the
+  arrival clock the caller passes) when no sample arrived for ``stale_timeout`` s, or none yet.
+* **Bad input**, counted by reason and never used: non-finite values, stamps not after the
+  newest accepted one (``backwards``, ``duplicate``), unset stamps (0 s 0 ns), and samples
+  the caller marks as ``wrong_field`` (the watched component is exactly 0 while another one
+  is not: the source fills a different field). :data:`RESYNC_SAMPLES` consecutive
+  backwards samples in order among themselves mean the source restarted its clock (a bag
+  played again): the history is dropped and the monitor starts over from them (``restarts``).
+"""
+
+from collections import deque
+from dataclasses import dataclass, fields
+import math
+
+from bolt_vib_ros.core.parameters import ParameterError, ParameterSpec
+
+#: Levels, equal to diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR, STALE.
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
+#: Force/torque components of a geometry_msgs/Wrench the clamp force may be read from.
+COMPONENTS = ('force.x', 'force.y', 'force.z', 'torque.x', 'torque.y', 'torque.z')
+#: Reasons a sample is rejected (keys ``rejected_<reason>`` of the diagnostics).
+REJECT_REASONS = ('non_finite', 'backwards', 'duplicate', 'unstamped', 'wrong_field')
+#: Consecutive backwards samples, increasing among themselves, that mean a restarted source.
+RESYNC_SAMPLES = 20
+#: Complete windows kept (for the trend and the summary); the trend uses the last few.
+HISTORY = 1000
+
+
+def _spec(*args, **kwargs):
+    return ParameterSpec(*args, group='monitor', **kwargs)
+
+
+#: The monitor node's parameters: name, default, unit, description, range (one table).
+MONITOR_PARAMETER_TABLE = (
+    _spec('topic', 'clamp_force', '', 'geometry_msgs/WrenchStamped topic to watch (relative '
+          'names follow the node namespace); a change restarts the monitor'),
+    _spec('component', 'force.z', '', 'wrench component that is the clamp force; a change '
+          'restarts the monitor', choices=COMPONENTS),
+    _spec('window', 0.5, 's', 'length of one averaging window in stamp time', 0.001, 3600.0),
+    _spec('trend_windows', 10, '', 'number of latest complete windows in the least-squares '
+          'trend', 3, HISTORY),
+    _spec('reference', 0.0, 'N', 'reference clamp force; 0 takes the mean of the first '
+          'settled window (see settle_time)', 0.0, 1.0e7),
+    _spec('settle_time', 0.5, 's', 'stamp time after the first sample before the window '
+          'that becomes the reference may start (skips the start-up transient)', 0.0, 1.0e5),
+    _spec('warn_loss_pct', 10.0, '%', 'loss of clamp force against the reference that '
+          'raises WARN', 0.0, 100.0, low_open=True),
+    _spec('error_loss_pct', 30.0, '%', 'loss of clamp force against the reference that '
+          'raises ERROR; also the alarm threshold of time_to_alarm', 0.0, 100.0, low_open=True),
+    _spec('tighten_warn_pct', 20.0, '%', 'gain of clamp force against the reference that '
+          'raises WARN (vibration can tighten a joint, paper Table 1)', 0.0, 1000.0,
+          low_open=True),
+    _spec('horizon', 60.0, 's', 'WARN when a significant loosening trend reaches the alarm '
+          'threshold within this time (stamp time); 0 disables', 0.0, 1.0e7),
+    _spec('trend_sigma', 2.0, '', 'standard errors by which the trend must be below 0 to '
+          'count as loosening for the horizon warning', 0.0, 100.0),
+    _spec('max_gap', 0.1, 's', 'stamp gap between consecutive samples counted as a gap (and '
+          'a WARN)', 0.0, 3600.0, low_open=True),
+    _spec('stale_timeout', 2.0, 's', 'wall time without any sample after which the status '
+          'is STALE', 0.01, 3600.0),
+    _spec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics; a level change '
+          'is published at once', 0.1, 100.0),
+)
+MONITOR_PARAMETERS = {spec.name: spec for spec in MONITOR_PARAMETER_TABLE}
+
+
+@dataclass(frozen=True)
+class MonitorSettings:
+    """Validated monitor settings (the fields of :data:`MONITOR_PARAMETER_TABLE`)."""
+
+    topic: str = 'clamp_force'
+    component: str = 'force.z'
+    window: float = 0.5
+    trend_windows: int = 10
+    reference: float = 0.0
+    settle_time: float = 0.5
+    warn_loss_pct: float = 10.0
+    error_loss_pct: float = 30.0
+    tighten_warn_pct: float = 20.0
+    horizon: float = 60.0
+    trend_sigma: float = 2.0
+    max_gap: float = 0.1
+    stale_timeout: float = 2.0
+    diagnostics_rate: float = 1.0
+
+    @classmethod
+    def from_values(cls, values):
+        """Validate a complete ``{name: value}`` set.
+
+        :raises ParameterError: naming the offending parameter and why.
+        """
+        for spec in MONITOR_PARAMETER_TABLE:
+            reason = spec.check(values[spec.name])
+            if reason is not None:
+                raise ParameterError(reason)
+        if type(values['trend_windows']) is not int:
+            raise ParameterError(f"trend_windows must be an integer, got "
+                                 f"{values['trend_windows']!r}")
+        if not values['topic'].strip():
+            raise ParameterError('topic must not be empty')
+        if values['warn_loss_pct'] >= values['error_loss_pct']:
+            raise ParameterError(
+                f"warn_loss_pct ({values['warn_loss_pct']:g} %) must be below error_loss_pct "
+                f"({values['error_loss_pct']:g} %)")
+        return cls(**{f.name: values[f.name] for f in fields(cls)})
+
+
+@dataclass(frozen=True)
+class Window:
+    """One complete window of accepted samples (times in s since the origin)."""
+
+    start: float
+    n: int
+    mean: float
+    spread: float
+    t_mean: float
+    t_first: float
+    t_last: float
+    last_stamp_ns: int
+    largest_gap: float
+    gaps: int
+    rejected: int
+
+
+@dataclass(frozen=True)
+class Trend:
+    """Least-squares line ``F = intercept + slope t`` over ``windows`` windows."""
+
+    slope: float
+    stderr: float
+    intercept: float
+    windows: int
+
+
+def fit_trend(times, means):
+    """Ordinary least-squares slope of ``means`` (N) against ``times`` (s).
+
+    :returns: :class:`Trend` with slope in N/s and its standard error (``nan`` for fewer
+        than 3 points or coincident times).
+    """
+    m = len(times)
+    if m < 2:
+        return Trend(math.nan, math.nan, math.nan, m)
+    t_bar = math.fsum(times) / m
+    f_bar = math.fsum(means) / m
+    sxx = math.fsum((t - t_bar) ** 2 for t in times)
+    if sxx <= 0.0:
+        return Trend(math.nan, math.nan, math.nan, m)
+    slope = math.fsum((t - t_bar) * (f - f_bar) for t, f in zip(times, means)) / sxx
+    intercept = f_bar - slope * t_bar
+    if m < 3:
+        return Trend(slope, math.nan, intercept, m)
+    ssr = math.fsum((f - intercept - slope * t) ** 2 for t, f in zip(times, means))
+    return Trend(slope, math.sqrt(ssr / (m - 2) / sxx), intercept, m)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What the monitor says after a window (or when the input is stale).
+
+    :ivar level: :data:`OK`, :data:`WARN`, :data:`ERROR` or :data:`STALE`.
+    :ivar message: one line.
+    :ivar values: ``[(key, text)]`` with the unit in the key.
+    :ivar stamp_ns: stamp of the newest accepted sample (0 if none).
+    """
+
+    level: int
+    message: str
+    values: tuple
+    stamp_ns: int
+    window: Window = None
+    reference: float = math.nan
+    change: float = math.nan
+    change_pct: float = math.nan
+    trend: Trend = None
+    time_to_alarm: float = math.inf
+
+
+def _fmt(value, spec='.6g'):
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return 'n/a'
+    if isinstance(value, float) and math.isinf(value):
+        return 'inf' if value > 0 else '-inf'
+    return format(value, spec)
+
+
+class MonitorCore:
+    """Windowed clamp-force statistics and the verdict (see the module docstring).
+
+    :param settings: :class:`MonitorSettings`.
+    """
+
+    def __init__(self, settings):
+        self.settings = settings
+        self.rejected = {reason: 0 for reason in REJECT_REASONS}
+        self.accepted = 0
+        self.restarts = 0
+        self.gaps = 0
+        self.last_arrival = None
+        self.last_accepted_arrival = None
+        self.windows = deque(maxlen=HISTORY)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self):
+        """Forget the reference, the windows and the stamp history (counters are kept)."""
+        self.origin_ns = None
+        self.last_stamp_ns = None
+        self.windows.clear()
+        self.reference = self.settings.reference if self.settings.reference > 0 else None
+        self.reference_source = 'parameter' if self.reference is not None else 'pending'
+        self.verdict = None
+        self._open = None
+        self._backwards_run = []
+
+    def configure(self, settings):
+        """Apply new settings; the history is kept unless topic, component or window change."""
+        old = self.settings
+        self.settings = settings
+        restart = (settings.topic != old.topic or settings.component != old.component
+                   or settings.window != old.window)
+        if restart:
+            self.reset()
+            return True
+        if settings.reference != old.reference:
+            self.reference = settings.reference if settings.reference > 0 else None
+            self.reference_source = 'parameter' if self.reference is not None else 'pending'
+            if self.reference is None:
+                self._take_reference_from_history()
+        if self.windows:
+            self.verdict = self._judge()
+        return False
+
+    def _take_reference_from_history(self):
+        for w in self.windows:
+            if w.start >= self.settings.settle_time - 1e-12:
+                self.reference = w.mean
+                self.reference_source = 'first settled window'
+                return
+
+    # ------------------------------------------------------------------ input
+
+    def push(self, stamp_ns, value, arrival, wrong_field=False):
+        """Take one sample.
+
+        :param stamp_ns: header stamp in integer ns.
+        :param value: clamp force in N.
+        :param arrival: arrival time in s of the caller's monotonic clock (for STALE only).
+        :param wrong_field: the caller found the value in another field (see module doc).
+        :returns: a :class:`Verdict` if the sample completed a window, else ``None``; the
+            rejection is counted in :attr:`rejected`.
+        """
+        self.last_arrival = arrival
+        if wrong_field:
+            return self._reject('wrong_field')
+        if not math.isfinite(value):
+            return self._reject('non_finite')
+        if stamp_ns <= 0:
+            return self._reject('unstamped')
+        last = self.last_stamp_ns
+        if last is not None and stamp_ns <= last:
+            if stamp_ns == last:
+                self._backwards_run = []
+                return self._reject('duplicate')
+            self._reject('backwards')
+            run = self._backwards_run
+            if run and stamp_ns <= run[-1][0]:
+                run.clear()
+            run.append((stamp_ns, value))
+            if len(run) < RESYNC_SAMPLES:
+                return None
+            self.restarts += 1
+            replay = list(run)
+            self.reset()
+            self.last_accepted_arrival = arrival
+            verdict = None
+            for s, v in replay:
+                verdict = self._accept(s, v) or verdict
+            return verdict
+        self._backwards_run = []
+        self.last_accepted_arrival = arrival
+        return self._accept(stamp_ns, value)
+
+    def _reject(self, reason):
+        self.rejected[reason] += 1
+        if self._open is not None:
+            self._open['rejected'] += 1
+        return None
+
+    def _accept(self, stamp_ns, value):
+        self.accepted += 1
+        if self.origin_ns is None:
+            self.origin_ns = stamp_ns
+        t = (stamp_ns - self.origin_ns) * 1e-9
+        gap = 0.0 if self.last_stamp_ns is None else (stamp_ns - self.last_stamp_ns) * 1e-9
+        self.last_stamp_ns = stamp_ns
+        index = math.floor(t / self.settings.window + 1e-9)
+        verdict = None
+        w = self._open
+        if w is not None and index != w['index']:
+            verdict = self._close()
+            w = None
+        if w is None:
+            w = self._open = {'index': index, 'n': 0, 'shift': value, 'sum': 0.0,
+                              'sumsq': 0.0, 'sum_t': 0.0, 'gap': 0.0, 'gaps': 0,
+                              'rejected': 0, 't_first': t, 't_last': t, 'stamp': stamp_ns}
+        d = value - w['shift']
+        w['n'] += 1
+        w['sum'] += d
+        w['sumsq'] += d * d
+        w['sum_t'] += t
+        w['t_last'] = t
+        w['stamp'] = stamp_ns
+        if gap > w['gap']:
+            w['gap'] = gap
+        if gap > self.settings.max_gap:
+            w['gaps'] += 1
+            self.gaps += 1
+        return verdict
+
+    def _close(self):
+        o = self._open
+        self._open = None
+        n = o['n']
+        mean_d = o['sum'] / n
+        var = max(o['sumsq'] / n - mean_d * mean_d, 0.0)
+        w = Window(start=o['index'] * self.settings.window, n=n, mean=o['shift'] + mean_d,
+                   spread=math.sqrt(var), t_mean=o['sum_t'] / n, t_first=o['t_first'],
+                   t_last=o['t_last'],
+                   last_stamp_ns=o['stamp'], largest_gap=o['gap'], gaps=o['gaps'],
+                   rejected=o['rejected'])
+        self.windows.append(w)
+        if self.reference is None and w.start >= self.settings.settle_time - 1e-12:
+            self.reference = w.mean
+            self.reference_source = 'first settled window'
+        self.verdict = self._judge()
+        return self.verdict
+
+    # ------------------------------------------------------------------ verdict
+
+    def trend(self):
+        """:class:`Trend` over the last ``trend_windows`` complete windows."""
+        recent = list(self.windows)[-self.settings.trend_windows:]
+        return fit_trend([w.t_mean for w in recent], [w.mean for w in recent])
+
+    def _judge(self):
+        s = self.settings
+        w = self.windows[-1]
+        ref = self.reference
+        trend = self.trend()
+        change = change_pct = math.nan
+        alarm = time_to_alarm = math.nan
+        tta_err = math.nan
+        level = OK
+        problems = []
+        if ref is not None:
+            change = w.mean - ref
+            change_pct = 100.0 * change / ref
+            alarm = ref * (1.0 - s.error_loss_pct / 100.0)
+            time_to_alarm, tta_err = self._time_to_alarm(w, trend, alarm)
+            loss = -change_pct
+            if loss >= s.error_loss_pct:
+                level = ERROR
+                problems.append(f'loosened: {w.mean:.3f} N, {change_pct:+.1f} % against '
+                                f'{ref:.3f} N (ERROR at -{s.error_loss_pct:g} %)')
+            elif loss >= s.warn_loss_pct:
+                level = WARN
+                problems.append(f'loosening: {w.mean:.3f} N, {change_pct:+.1f} % against '
+                                f'{ref:.3f} N (WARN at -{s.warn_loss_pct:g} %)')
+            elif change_pct >= s.tighten_warn_pct:
+                level = WARN
+                problems.append(f'tightened: {w.mean:.3f} N, {change_pct:+.1f} % against '
+                                f'{ref:.3f} N (WARN at +{s.tighten_warn_pct:g} %)')
+            significant = (math.isfinite(trend.stderr)
+                           and trend.slope + s.trend_sigma * trend.stderr < 0.0)
+            if (level < ERROR and significant and s.horizon > 0
+                    and 0.0 < time_to_alarm < s.horizon):
+                level = max(level, WARN)
+                problems.append(f'loosening trend {trend.slope:+.4g} N/s: alarm threshold '
+                                f'{alarm:.3f} N in {time_to_alarm:.1f} s (horizon '
+                                f'{s.horizon:g} s)')
+        bad = []
+        if w.rejected:
+            bad.append(f'{w.rejected} bad samples')
+        if w.gaps:
+            bad.append(f'{w.gaps} gaps over {s.max_gap:g} s (largest {w.largest_gap:.3f} s)')
+        if bad:
+            level = max(level, WARN)
+            problems.append('input: ' + ', '.join(bad))
+        if problems:
+            message = '; '.join(problems)
+        elif ref is None:
+            message = (f'collecting: {w.mean:.3f} N, reference after {s.settle_time:g} s of '
+                       'stamp time')
+        else:
+            message = (f'OK: {w.mean:.3f} N, {change_pct:+.1f} % against {ref:.3f} N, trend '
+                       f'{_fmt(trend.slope, "+.3g")} N/s')
+        span = w.t_last - w.t_first
+        rate = (w.n - 1) / span if w.n > 1 and span > 0 else math.nan
+        values = (
+            ('mean_clamp_force_N', _fmt(w.mean)),
+            ('spread_N', _fmt(w.spread)),
+            ('reference_N', _fmt(ref)),
+            ('reference_source', self.reference_source),
+            ('change_N', _fmt(change)),
+            ('change_percent', _fmt(change_pct, '.4g')),
+            ('trend_N_per_s', _fmt(trend.slope)),
+            ('trend_uncertainty_N_per_s', _fmt(trend.stderr)),
+            ('trend_windows', str(trend.windows)),
+            ('alarm_threshold_N', _fmt(alarm)),
+            ('time_to_alarm_s', _fmt(time_to_alarm)),
+            ('time_to_alarm_uncertainty_s', _fmt(tta_err)),
+            ('window_s', _fmt(s.window)),
+            ('window_start_s', _fmt(w.start)),
+            ('window_samples', str(w.n)),
+            ('sample_rate_Hz', _fmt(rate)),
+            ('largest_gap_s', _fmt(w.largest_gap)),
+        )
+        return Verdict(level=level, message=message, values=values,
+                       stamp_ns=w.last_stamp_ns, window=w, reference=math.nan if ref is None
+                       else ref, change=change, change_pct=change_pct, trend=trend,
+                       time_to_alarm=time_to_alarm)
+
+    def _time_to_alarm(self, w, trend, alarm):
+        """Seconds after the window's last sample until the trend line reaches ``alarm``."""
+        if w.mean <= alarm:
+            return 0.0, 0.0
+        b = trend.slope
+        if not math.isfinite(b) or b >= 0.0:
+            return math.inf, math.nan
+        t_cross = (alarm - trend.intercept) / b
+        tta = max(t_cross - w.t_last, 0.0)
+        err = abs(t_cross - w.t_mean) * trend.stderr / abs(b)
+        return tta, err
+
+    def counter_values(self):
+        """Totals since start: gaps, accepted and rejected samples by reason, restarts."""
+        return ((('gaps', str(self.gaps)), ('samples_accepted', str(self.accepted)))
+                + tuple((f'rejected_{r}', str(c)) for r, c in self.rejected.items())
+                + (('restarts', str(self.restarts)),))
+
+    def status(self, now):
+        """The current :class:`Verdict`, or a STALE one.
+
+        :param now: the caller's monotonic clock in s (the clock of ``push(arrival=...)``).
+        """
+        s = self.settings
+        if self.last_arrival is None:
+            return Verdict(STALE, f'no input yet on {s.topic}', self.counter_values(), 0)
+        age = now - self.last_arrival
+        if age > s.stale_timeout:
+            return Verdict(STALE, f'stale: no sample for {age:.1f} s (timeout '
+                           f'{s.stale_timeout:g} s)',
+                           (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
+                           self.last_stamp_ns or 0)
+        bad = sum(self.rejected.values())
+        good = self.last_accepted_arrival
+        if bad and (good is None or now - good > s.stale_timeout):
+            since = 'since start' if good is None else f'for {now - good:.1f} s'
+            counts = ', '.join(f'{n} {r}' for r, n in self.rejected.items() if n)
+            hint = ('; the clamp force is in another field: set component'
+                    if self.rejected['wrong_field'] else '')
+            return Verdict(WARN, f'input arrives but no sample accepted {since} (rejected so '
+                           f'far: {counts}){hint}',
+                           (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
+                           self.last_stamp_ns or 0)
+        if self.verdict is None:
+            return Verdict(OK, f'collecting: first window not complete ({self.accepted} '
+                           f'samples, {bad} rejected)',
+                           (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
+                           self.last_stamp_ns or 0)
+        v = self.verdict
+        return Verdict(v.level, v.message,
+                       (('input_age_s', _fmt(age, '.3f')),) + v.values + self.counter_values(),
+                       v.stamp_ns, v.window, v.reference, v.change, v.change_pct, v.trend,
+                       v.time_to_alarm)
+
+
+def parameter_markdown():
+    """The parameter table as Markdown (docs/monitor.md holds it; a test compares)."""
+    lines = ['| name | default | unit | allowed | description |', '|---|---|---|---|---|']
+    for s in MONITOR_PARAMETER_TABLE:
+        lines.append(f'| `{s.name}` | `{s.default!r}` | {s.unit} | {s.range_text()} | '
+                     f'{s.description} |')
+    return '\n'.join(lines)

@@ -1,0 +1,250 @@
+"""ROS 2 node ``bolt_monitor``: watches a clamp-force stream and raises the alarm.
+
+Interface reference: ``docs/monitor.md``. The node subscribes to a
+geometry_msgs/WrenchStamped topic (``clamp_force``, sensor-data QoS), feeds the
+chosen component of every sample to :class:`bolt_vib_ros.monitor.core.MonitorCore`
+(windows in stamp time, reference, change, least-squares trend, projected time to
+the alarm threshold, stream health) and publishes
+
+* ``/diagnostics``: one status ``bolt_monitor: <watched topic>``, hardware_id the
+  watched topic, level OK / WARN / ERROR / STALE, at ``diagnostics_rate`` and at
+  once on a level change (which is also logged, once);
+* ``~/summary`` (geometry_msgs/Vector3Stamped, one per window, stamped with the
+  window's last input stamp): x = mean clamp force (N), y = trend (N/s),
+  z = change against the reference (%).
+
+Service ``~/reset`` (std_srvs/Trigger) forgets the reference and the history.
+Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor.node``.
+"""
+
+import dataclasses
+import struct
+import sys
+import threading
+import time
+
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from std_srvs.srv import Trigger
+
+from bolt_vib_ros.monitor.core import (
+    COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, OK, MonitorCore, MonitorSettings)
+from bolt_vib_ros.ros import process
+from bolt_vib_ros.sim.changes import change_text
+from bolt_vib_ros.ros.params import LockedParameters, ParameterBridge, locked
+from bolt_vib_ros.ros.wire import (PUBLISH_QOS, diagnostic_status, drain, read_header,
+                                    sensor_qos)
+
+#: Default node name.
+NODE_NAME = 'bolt_monitor'
+#: Depth of the best-effort input subscription (1 s at 1 kHz).
+INPUT_DEPTH = 1000
+INPUT_QOS = sensor_qos(INPUT_DEPTH)
+
+_WRENCH = struct.Struct('<6d')        # force.x, .y, .z, torque.x, .y, .z
+
+
+def parse_wrench(data):
+    """Stamp (ns), frame_id and the 6 wrench components of one serialized WrenchStamped.
+
+    Read straight from little-endian CDR (XCDR1: doubles 8-byte aligned, XCDR2: 4-byte),
+    as sim_node does for base_accel; anything else goes through ``deserialize_message``.
+    """
+    try:
+        header = read_header(data)
+        if header is not None:
+            stamp_ns, frame, off, _ = header
+            return stamp_ns, frame.decode('utf-8', 'replace'), _WRENCH.unpack_from(data, off)
+    except struct.error:
+        pass
+    msg = deserialize_message(data, WrenchStamped)
+    f, tq = msg.wrench.force, msg.wrench.torque
+    stamp = msg.header.stamp
+    return (stamp.sec * 1_000_000_000 + stamp.nanosec, msg.header.frame_id,
+            (f.x, f.y, f.z, tq.x, tq.y, tq.z))
+
+
+def _stamp(ns):
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+#: Declares, coerces and validates the monitor's parameters (the one table).
+BRIDGE = ParameterBridge(MONITOR_PARAMETER_TABLE, MonitorSettings.from_values)
+
+
+# ---------------------------------------------------------------------- node
+
+class BoltMonitorNode(LockedParameters, Node):
+    """The loosening monitor (see the module docstring and ``docs/monitor.md``)."""
+
+    def __init__(self, node_name=NODE_NAME, **kwargs):
+        self._lock = threading.RLock()
+        super().__init__(node_name, **kwargs)
+        settings = BRIDGE.validate(BRIDGE.declare(self))
+        self.core = MonitorCore(settings)
+        self._frame_id = ''
+        self._published_level = None
+        self._sub = None
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
+        self._pub_summary = self.create_publisher(Vector3Stamped, '~/summary', PUBLISH_QOS)
+        self._subscribe()
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
+        self.add_on_set_parameters_callback(self.check_parameters)
+        self.add_post_set_parameters_callback(self._post_set)
+        self._timer = None
+        self._make_timer()
+        s = settings
+        self.get_logger().info(
+            f'bolt_monitor started: watching {self.watched_topic} ({s.component}), windows '
+            f'{s.window:g} s, trend over {s.trend_windows} windows, reference '
+            + (f'{s.reference:g} N' if s.reference > 0 else 'first settled window')
+            + f'; WARN at -{s.warn_loss_pct:g} % or +{s.tighten_warn_pct:g} %'
+            + (f' or alarm within {s.horizon:g} s' if s.horizon > 0 else '')
+            + f', ERROR at -{s.error_loss_pct:g} %, STALE after '
+            f'{s.stale_timeout:g} s')
+
+    @property
+    def watched_topic(self):
+        """The fully resolved name of the watched topic."""
+        return self._sub.topic_name
+
+    @property
+    def status_name(self):
+        return f'{NODE_NAME}: {self.watched_topic}'
+
+    # ------------------------------------------------------------------ parameters
+
+    @locked
+    def check_parameters(self, parameters):
+        """The on-set callback: validate a change; nothing is applied here."""
+        return BRIDGE.on_set(dataclasses.asdict(self.core.settings), parameters)
+
+    @locked
+    def _post_set(self, parameters):
+        """Apply an accepted change (rclpy calls this after storing the values)."""
+        old = self.core.settings
+        values, changed = BRIDGE.changed_values(dataclasses.asdict(old), parameters)
+        if not changed:
+            return
+        new = BRIDGE.validate(values)
+        restarted = self.core.configure(new)
+        if new.topic != old.topic:
+            self.destroy_subscription(self._sub)
+            self._subscribe()
+        if new.diagnostics_rate != old.diagnostics_rate:
+            self._make_timer()
+        self.get_logger().info(
+            change_text(dataclasses.asdict(old), dataclasses.asdict(new), changed)
+            + ('; history and reference restarted' if restarted else ''))
+
+    # ------------------------------------------------------------------ input
+
+    def _subscribe(self):
+        self._sub = self.create_subscription(WrenchStamped, self.core.settings.topic,
+                                             self._on_input, INPUT_QOS, raw=True)
+
+    @locked
+    def _on_input(self, data):
+        """Take this message and every other one queued (one per wait cycle is too slow)."""
+        self._take(data)
+        drain(self._sub, self._take, INPUT_DEPTH)
+
+    def _take(self, data):
+        stamp_ns, frame, wrench = parse_wrench(data)
+        k = COMPONENTS.index(self.core.settings.component)
+        value = wrench[k]
+        wrong = value == 0.0 and any(wrench[i] != 0.0 for i in range(6) if i != k)
+        verdict = self.core.push(stamp_ns, value, time.monotonic(), wrong_field=wrong)
+        self._frame_id = frame
+        if verdict is not None:
+            self._publish_summary(verdict)
+            if verdict.level != self._published_level:
+                self._publish_diagnostics()
+
+    # ------------------------------------------------------------------ outputs
+
+    def _publish_summary(self, verdict):
+        msg = Vector3Stamped()
+        msg.header.stamp = _stamp(verdict.stamp_ns)
+        msg.header.frame_id = self._frame_id
+        msg.vector.x = verdict.window.mean
+        msg.vector.y = verdict.trend.slope
+        msg.vector.z = verdict.change_pct
+        self._pub_summary.publish(msg)
+
+    def diagnostics_status(self):
+        """DiagnosticStatus of the current verdict (STALE if the input stopped)."""
+        v = self.core.status(time.monotonic())
+        s = self.core.settings
+        return v, diagnostic_status(
+            v.level, self.status_name, v.message, self.watched_topic,
+            [('topic', self.watched_topic), ('component', s.component), *v.values])
+
+    @locked
+    def _publish_diagnostics(self):
+        verdict, status = self.diagnostics_status()
+        msg = DiagnosticArray()
+        msg.header.stamp = (_stamp(verdict.stamp_ns) if verdict.stamp_ns
+                            else self.get_clock().now().to_msg())
+        msg.header.frame_id = self._frame_id
+        msg.status = [status]
+        self._pub_diag.publish(msg)
+        if verdict.level != self._published_level:
+            self._published_level = verdict.level
+            stamp = f' (stamp {verdict.stamp_ns * 1e-9:.3f} s)' if verdict.stamp_ns else ''
+            line = f'{self.watched_topic}: {LEVEL_NAMES[verdict.level]}{stamp}: {verdict.message}'
+            # One call site per severity (rclpy refuses a second severity at one site).
+            log = self.get_logger()
+            if verdict.level == OK:
+                log.info(line)
+            elif verdict.level == ERROR:
+                log.error(line)
+            else:
+                log.warning(line)
+
+    def _make_timer(self):
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._timer = self.create_timer(1.0 / self.core.settings.diagnostics_rate,
+                                        self._publish_diagnostics)
+
+    # ------------------------------------------------------------------ services
+
+    @locked
+    def _on_reset(self, request, response):
+        self.core.reset()
+        response.success = True
+        response.message = (f'{self.watched_topic}: reference and history forgotten; reference '
+                            'from ' + ('the parameter' if self.core.reference is not None
+                                       else 'the next settled window'))
+        self.get_logger().info(response.message)
+        return response
+
+
+def usage():
+    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
+    return process.usage('monitor', 'bolt_vib_ros.monitor.node', [
+        'The loosening monitor: windowed mean, change against a reference, least-squares',
+        'trend and projected time to the alarm threshold of a clamp-force stream.'], [
+        'subscribed (sensor-data QoS): topic (parameter, default clamp_force)  '
+        'geometry_msgs/WrenchStamped, N',
+        'published: /diagnostics  diagnostic_msgs/DiagnosticArray: one status '
+        "'bolt_monitor: <watched topic>', level OK / WARN / ERROR / STALE",
+        '           ~/summary     geometry_msgs/Vector3Stamped per window: x mean clamp force '
+        '(N), y trend (N/s), z change (%)',
+        'services: ~/reset (std_srvs/Trigger)'], BRIDGE,
+        'docs/monitor.md of bolt_vib_ros (interface, parameters, diagnostics keys).')
+
+
+def main(args=None, node_factory=BoltMonitorNode):
+    """Entry point of ``monitor`` (see :func:`bolt_vib_ros.ros.process.run`): Ctrl-C and
+    SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
+    return process.run(node_factory, args, NODE_NAME, usage)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""Run virtual bolts and their monitors in one process, without ``ros2 launch``.
+
+``python -m bolt_vib_ros.monitor.run --bolts bolt_1,bolt_2 --preloads 45,20`` (``make
+run-monitored``) starts, per namespace, the nodes that ``launch/monitored.launch.py`` starts
+(the same plan, :func:`bolt_vib_ros.ros.monitor_launch.monitored_bolts`), all spun by one
+executor, until Ctrl-C. Arguments after ``--ros-args`` go to rclpy.
+"""
+
+import argparse
+import functools
+import sys
+
+from rclpy.parameter import Parameter
+
+from bolt_vib_ros.monitor.node import BoltMonitorNode
+from bolt_vib_ros.ros.monitor_launch import monitored_bolts
+from bolt_vib_ros.ros import process
+from bolt_vib_ros.sim.node import BoltSimNode
+
+
+def build_nodes(plan, context=None):
+    """Create the nodes of ``plan`` (see :func:`monitored_bolts`): ``[sim, monitor, ...]``."""
+    nodes = []
+    try:
+        for bolt in plan:
+            ns = bolt['namespace']
+            nodes.append(BoltSimNode('bolt_sim', namespace=ns, context=context,
+                                     parameter_overrides=[Parameter(k, value=v)
+                                                          for k, v in bolt['sim'].items()]))
+            nodes.append(BoltMonitorNode(namespace=ns, context=context,
+                                         parameter_overrides=[Parameter(k, value=v) for k, v
+                                                              in bolt['monitor'].items()]))
+    except Exception:
+        for node in nodes:
+            node.destroy_node()
+        raise
+    return nodes
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.monitor.run',
+                                     description=__doc__.split('\n')[0])
+    parser.add_argument('--bolts', default='bolt_1', help='namespaces separated by commas')
+    parser.add_argument('--preloads', default='', help='N: one for all or one per bolt')
+    parser.add_argument('--accel-amplitudes', default='',
+                        help='m/s^2: one for all or one per bolt')
+    parser.add_argument('--real-time-factor', default='', help='of every bolt (default 1)')
+    return parser.parse_args(argv)
+
+
+def main(argv=None):
+    """Entry point (exit 0 on Ctrl-C and SIGTERM, also repeated; 2 on invalid arguments or
+    parameters; see :func:`bolt_vib_ros.ros.process.run`)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    ros_args = []
+    if '--ros-args' in argv:
+        i = argv.index('--ros-args')
+        argv, ros_args = argv[:i], argv[i:]
+    args = parse_args(argv)
+    try:
+        plan = monitored_bolts(args.bolts, args.preloads, args.accel_amplitudes,
+                               args.real_time_factor)
+    except ValueError as exc:
+        print(f'monitor_run: {exc}', file=sys.stderr)
+        return 2
+    return process.run(functools.partial(build_nodes, plan), ['monitor_run'] + ros_args,
+                       'monitor_run')
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,175 @@
+"""``record``: the bolt's topics into an MCAP file in the rosbag2 layout.
+
+    ros2 run bolt_vib_ros record --output run.mcap [--topics T ...] [--duration S]
+    python -m bolt_vib_ros.record.cli --output run.mcap --namespace bolt1 --clock
+
+Subscribes (reliable, volatile, keep last 10000: 10 s of a 1 kHz topic) to ``clamp_force``,
+``bolt_twist``, ``contact_forces`` and ``/diagnostics`` (``/clock`` with ``--clock``) and
+writes each message as it came from DDS (CDR, receive time as log time, send time as publish
+time) through :class:`bolt_vib_ros.record.mcap.McapRos2Writer`. Ctrl-C, SIGTERM or the end of
+``--duration`` close the file (summary written: a complete, valid MCAP) and print the count
+per topic. Exit codes: 0 done, 2 bad arguments or output path.
+"""
+
+import argparse
+import importlib
+import os
+import sys
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+
+from bolt_vib_ros.ros.process import StopFlag
+from bolt_vib_ros.record.mcap import TOPIC_TYPES, McapRos2Writer, resolve
+
+NODE_NAME = 'bolt_record'
+#: Topics recorded by default (relative ones under ``--namespace``).
+DEFAULT_TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces', '/diagnostics')
+#: Subscription depth: 10 s of a 1 kHz topic may wait in the queue without a loss.
+DEPTH = 10000
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+#: Seconds to wait for an unknown topic to appear on the graph (to learn its type).
+DISCOVERY_TIMEOUT = 5.0
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(
+        prog='record', description='Record the bolt\'s topics into an MCAP file (rosbag2 '
+        'layout: ros2msg schemas, CDR, receive and publish times).')
+    parser.add_argument('--output', '-o', required=True, help='output .mcap file')
+    parser.add_argument('--topics', nargs='+', default=list(DEFAULT_TOPICS), metavar='TOPIC',
+                        help='topics to record, relative ones under --namespace (default: '
+                        + ' '.join(DEFAULT_TOPICS) + ')')
+    parser.add_argument('--clock', action='store_true', help='also record /clock')
+    parser.add_argument('--namespace', default='', help='namespace of the bolt (default: none)')
+    parser.add_argument('--duration', type=float, default=None, metavar='S',
+                        help='stop after S seconds of wall time (default: until Ctrl-C)')
+    parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd')
+    args = parser.parse_args(argv)
+    if args.duration is not None and not args.duration > 0:
+        parser.error(f'--duration must be > 0 s, got {args.duration:g}')
+    out_dir = os.path.dirname(os.path.abspath(args.output))
+    if not os.path.isdir(out_dir):
+        parser.error(f'--output: directory {out_dir} does not exist')
+    if args.clock and '/clock' not in args.topics:
+        args.topics.append('/clock')
+    return args
+
+
+class Recorder:
+    """Subscriptions of one node writing into one :class:`McapRos2Writer`.
+
+    :param node: the rclpy node to subscribe with.
+    :param writer: the open MCAP writer.
+    :param topics: ``{fully qualified topic: ROS type name}``.
+    """
+
+    def __init__(self, node, writer, topics):
+        self.writer = writer
+        self.subscriptions = []
+        for topic, typename in topics.items():
+            writer.add_topic(topic, typename)
+            self.subscriptions.append(node.create_subscription(
+                message_class(typename), topic, self._callback(topic), RECORD_QOS, raw=True))
+
+    def _callback(self, topic):
+        write = self.writer.write_raw
+
+        def on_message(data, info):
+            received = info.get('received_timestamp') or time.time_ns()
+            write(topic, data, received, info.get('source_timestamp') or received)
+        return on_message
+
+
+def message_class(typename):
+    """The Python message class of ``pkg/msg/Name``."""
+    package, _, name = typename.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def discover_types(node, topics, timeout=DISCOVERY_TIMEOUT):
+    """``{topic: type}`` for topics not in :data:`TOPIC_TYPES`, from the ROS graph.
+
+    :raises LookupError: naming the topics that did not appear within ``timeout`` s.
+    """
+    found = {}
+    deadline = time.monotonic() + timeout
+    while True:
+        for name, types in node.get_topic_names_and_types():
+            if name in topics and types:
+                found[name] = types[0]
+        missing = [t for t in topics if t not in found]
+        if not missing or time.monotonic() > deadline:
+            break
+        time.sleep(0.1)
+    if missing:
+        raise LookupError(f'no publisher of {", ".join(missing)} within {timeout:g} s: '
+                          'type unknown (the bolt\'s own topics need no publisher)')
+    return found
+
+
+def main(args=None):
+    """Entry point of ``record`` (Ctrl-C and SIGTERM close the file and exit 0).
+
+    Signals are handled as in :func:`bolt_vib_ros.ros.process.run`: a signal only sets a
+    flag and wakes the executor, so a second one during shutdown cannot interrupt it.
+    """
+    argv = sys.argv if args is None else args
+    opts = parse_args(remove_ros_args(argv)[1:])
+    context = rclpy.Context()
+    rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    executor = SingleThreadedExecutor(context=context)
+    stop = StopFlag(executor.wake)
+    stop.install()
+    log = rclpy.logging.get_logger(NODE_NAME)
+    node = writer = None
+    code = 0
+    started = time.monotonic()
+    try:
+        node = rclpy.create_node(NODE_NAME, context=context)
+        executor.add_node(node)
+        topics = {}
+        unknown = []
+        for t in opts.topics:
+            name = resolve(t, opts.namespace)
+            if t in TOPIC_TYPES:
+                topics[name] = TOPIC_TYPES[t]
+            else:
+                unknown.append(name)
+        if unknown:
+            topics.update(discover_types(node, unknown))
+        writer = McapRos2Writer(opts.output, compression=opts.compression)
+        Recorder(node, writer, topics)
+        log.info(f'recording {", ".join(topics)} into {opts.output}'
+                 + (f' for {opts.duration:g} s' if opts.duration else ' until Ctrl-C'))
+        while not stop.set and not (
+                opts.duration and time.monotonic() - started >= opts.duration):
+            executor.spin_once(timeout_sec=0.1 if not opts.duration else min(
+                0.1, max(0.0, opts.duration - (time.monotonic() - started))))
+    except (LookupError, OSError) as exc:
+        log.fatal(str(exc))
+        code = 2
+    finally:
+        stop.ignore_further()
+        if writer is not None:
+            writer.close()
+            total = sum(writer.counts.values())
+            lines = ', '.join(f'{t} {n}' for t, n in writer.counts.items())
+            print(f'wrote {total} messages to {opts.output} in '
+                  f'{time.monotonic() - started:.1f} s: {lines}', flush=True)
+        if node is not None:
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

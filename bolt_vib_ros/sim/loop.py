@@ -1,0 +1,251 @@
+"""Publishes each sample at its own wall time instead of in the burst of its chunk, and
+runs the simulation ticks, on one thread.
+
+The simulation runs in chunks of one tick (:data:`~bolt_vib_ros.sim.pacer.TICK_PERIOD`,
+5 ms of wall time): publishing a chunk's samples at once gives a subscriber with
+sensor-data QoS (best effort, keep last 5) bursts it cannot hold (a third lost with the old
+10 ms executor timer). The releaser keeps the chunk's samples in a queue and its thread
+publishes each at ``wall_of(t) + tick + margin`` (the pacer's mapping of simulated to wall
+time, :meth:`~bolt_vib_ros.sim.pacer.Pacer.release_times`), so they leave one by one,
+1 / publish_rate apart in wall time (at real_time_factor 1), with a constant latency of
+10 ms. The margin (5 ms) is the slack of a tick: without it the first sample of a chunk is
+due 1 / publish_rate after its tick, before the chunk is computed.
+
+The same thread runs the ticks (:meth:`Releaser.step`): with the tick on an executor timer
+and a release one tick after due, chunks were computed after their first samples were
+due, and the two threads shared the GIL; measured (``scripts/release_trace.py``), 5-8
+times as many publishing calls more than 4 ms apart as now. One thread does the node's
+steady work; the executor serves services, parameters and diagnostics.
+
+The thread sleeps at least :attr:`Releaser.granularity` s (the node's ``release_period``,
+default :data:`GRANULARITY`) between wake-ups: at real_time_factor r and publish_rate R it
+publishes about ``r R granularity`` samples per topic at once (2-3 at the defaults), at most
+:data:`MAX_BATCH` more unless they are more than :data:`MAX_LATE` s late.
+A tick runs at a release wake-up (up to one granularity early), after its
+publishing, so ticks add no wake-ups and no gap beyond their compute time (about 1 ms).
+
+No ROS here: the caller passes the publishing function.
+"""
+
+import bisect
+import collections
+import threading
+import time
+
+import numpy as np
+
+from bolt_vib_ros.core.parameters import PARAMETERS
+
+#: Default shortest sleep in s of the release thread between publishing: the default of
+#: sim_node's ``release_period``.
+GRANULARITY = PARAMETERS['release_period'].default
+#: Most items published at one wake-up beyond those that came due since the previous one,
+#: while they are less than :data:`MAX_LATE` s late: after a stall (the process was not
+#: scheduled) the backlog drains at up to this many extra items per wake-up instead of in
+#: one burst.
+MAX_BATCH = 8
+#: Items that came due within this many s before a wake-up (and after the previous one)
+#: are published in any case: a thread slowed down (wake-ups 10-20 ms apart on a loaded
+#: machine) keeps up, instead of falling behind to :data:`MAX_LATE` (measured: 0.27 s
+#: late for seconds with a fixed budget of :data:`MAX_BATCH` per wake-up).
+FRESH_WINDOW = 0.02
+#: Items this late (s) are published at once, however many (a backlog never grows).
+MAX_LATE = 0.2
+#: Longest sleep in s of the thread (how soon it sees :meth:`Releaser.stop`).
+MAX_SLEEP = 0.01
+
+
+class Releaser:
+    """A queue of batches (due wall times, items, tag) and the thread that publishes them.
+
+    :param publish: ``publish(tag, items)`` publishes a slice of one batch's items, in order.
+    :param clock: wall clock in s (``time.perf_counter``).
+    :param start: start the thread now, publishing only (False: call :meth:`start`, or
+        :meth:`release_due` / :meth:`step` yourself).
+    :param on_error: called (inside the ``except`` block) when ``publish`` raises.
+    :param granularity: shortest wall time in s between wake-ups (:attr:`granularity`).
+    """
+
+    def __init__(self, publish, clock=time.perf_counter, start=True, on_error=None,
+                 granularity=GRANULARITY):
+        #: Shortest wall time in s between two wake-ups of the thread; may be changed while
+        #: it runs (the next sleep uses the new value).
+        self.granularity = float(granularity)
+        self._publish = publish
+        self._clock = clock
+        self._on_error = on_error
+        self._queue = collections.deque()       # [dues (list), items, tag, next index]
+        self._cond = threading.Condition()
+        self._stopped = False
+        self._thread = None
+        #: Largest number of items published at one wake-up, since start.
+        self.max_batch = 0
+        #: Errors raised by ``publish`` (the last one kept in :attr:`last_error`).
+        self.errors = 0
+        self.last_error = None
+        self._tick = self._schedule = None
+        self._last_release = None
+        if start:
+            self.start()
+
+    def put(self, dues, items, tag=None):
+        """Queue ``items`` to be published at the wall times ``dues`` (s, non-decreasing)."""
+        if len(items) == 0:
+            return
+        with self._cond:
+            self._queue.append([np.asarray(dues, dtype=float).tolist(), items, tag, 0])
+            self._cond.notify()
+
+    @property
+    def pending(self):
+        """Items queued and not yet published."""
+        with self._cond:
+            return sum(len(b[1]) - b[3] for b in self._queue)
+
+    def release_due(self, now):
+        """Publish the items due at ``now``: at most :data:`MAX_BATCH` more than came due
+        since the previous call (within :data:`FRESH_WINDOW` s), and those more than
+        :data:`MAX_LATE` s late.
+
+        :returns: the wall time of the next due item, or ``None`` if the queue is empty.
+        """
+        with self._cond:
+            q = self._queue
+            since = now - FRESH_WINDOW
+            if self._last_release is not None:
+                since = max(since, self._last_release)
+            self._last_release = now
+            budget = MAX_BATCH
+            for dues, _, _, i in q:             # what came due since the previous call
+                k = bisect.bisect_right(dues, now, i)
+                budget += k - bisect.bisect_right(dues, since, i, k)
+                if k < len(dues):
+                    break
+            done = 0
+            while q:
+                dues, items, tag, i = q[0]
+                k = bisect.bisect_right(dues, now, i)
+                if k - i > budget:
+                    k = max(i + budget, bisect.bisect_right(dues, now - MAX_LATE, i))
+                if k > i:
+                    self._publish(tag, items[i:k])
+                    done += k - i
+                    budget -= k - i
+                if k < len(items):
+                    q[0][3] = k
+                    break
+                q.popleft()
+                if budget <= 0:
+                    break
+            self.max_batch = max(self.max_batch, done)
+            if not q:
+                return None
+            return q[0][0][q[0][3]]
+
+    def flush(self):
+        """Publish everything queued now (pause, shutdown)."""
+        with self._cond:
+            while self._queue:
+                dues, items, tag, i = self._queue.popleft()
+                self._publish(tag, items[i:])
+
+    def set_tick(self, tick, tick_period):
+        """Have :meth:`step` call ``tick()`` every ``tick_period`` s (wall), from now."""
+        self._tick = tick
+        self._schedule = TickSchedule(tick_period, self._clock()) if tick else None
+
+    def start(self, tick=None, tick_period=None):
+        """Start the thread; with ``tick``, it also calls ``tick()`` every ``tick_period`` s
+        (wall), the chunk computation that queues the items (:meth:`put`), so one thread
+        does the node's steady work and the executor thread stays idle."""
+        self.set_tick(tick, tick_period)
+        self._thread = threading.Thread(target=self._run, name='bolt_sim releaser',
+                                        daemon=True)
+        self._thread.start()
+
+    def step(self):
+        """One wake-up of the thread: the items due (:meth:`release_due`), then the tick if
+        one is due before the next wake-up would be (it runs up to :attr:`granularity` s
+        early, so ticks add no wake-ups of their own). Publishing before the tick, and
+        counting the sleep from the start of the wake-up, keep the gap across a tick at
+        ``max(granularity, compute time)``.
+
+        :returns: the wall time (s) of the next wake-up: the next item due, but at least
+            :attr:`granularity` s after the start of this one, and no later than the next
+            tick.
+        """
+        start = self._clock()
+        granularity = self.granularity
+        nxt = self._release()
+        schedule = self._schedule
+        if schedule is not None and schedule.due(start + granularity):
+            self._tick()                        # the caller's: catches its own errors
+            nxt = self.next_due()
+        wake = start + MAX_SLEEP if nxt is None else max(nxt, start + granularity)
+        if schedule is not None:
+            wake = min(wake, schedule.next)
+        return wake
+
+    def next_due(self):
+        """Wall time in s of the next item due, ``None`` if none is queued."""
+        with self._cond:
+            if not self._queue:
+                return None
+            dues, _, _, i = self._queue[0]
+            return dues[i]
+
+    def _release(self):
+        try:
+            return self.release_due(self._clock())
+        except Exception as exc:    # counted, and surfaced by the caller's on_error
+            self.errors += 1
+            self.last_error = exc
+            with self._cond:
+                self._queue.clear()
+            if self._on_error is not None:
+                self._on_error()
+            return None
+
+    def _run(self):
+        while True:
+            if self._schedule is None:
+                with self._cond:
+                    while not self._queue and not self._stopped:
+                        self._cond.wait()
+            if self._stopped:
+                return
+            wait = self.step() - self._clock()
+            if wait > 0.0:
+                time.sleep(min(wait, MAX_SLEEP))
+
+    def stop(self):
+        """Stop the thread (what is still queued is dropped); waits for a tick in progress."""
+        with self._cond:
+            self._stopped = True
+            self._queue.clear()
+            self._cond.notify()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+
+
+class TickSchedule:
+    """Tick times on the grid ``start + k period`` (wall s); a late tick skips the grid
+    points it missed (the pacer catches the simulation up, not the tick count).
+
+    :param period: wall s between ticks.
+    :param start: wall time of the first tick.
+    """
+
+    def __init__(self, period, start):
+        self.period = float(period)
+        #: Wall time of the next tick.
+        self.next = float(start)
+
+    def due(self, now):
+        """Whether a tick is due at ``now`` (then the next one is scheduled)."""
+        if now < self.next:
+            return False
+        self.next += self.period
+        if self.next <= now:
+            self.next += self.period * (int((now - self.next) / self.period) + 1)
+        return True

@@ -1,0 +1,122 @@
+"""Wall clock against simulated time: how many integration steps one timer tick runs.
+
+No ROS: times are passed in (``time.perf_counter()`` in the node, a fake clock in tests).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Period in s (wall) of the simulation tick, run by the release thread
+#: (:class:`bolt_vib_ros.sim.loop.Releaser`), which publishes the samples of a tick's
+#: chunk one by one over the next tick. 5 ms: a chunk computes in about 1 ms, less than the
+#: release thread's sleep, so the tick costs the samples no gap; and the latency (one tick
+#: plus :data:`RELEASE_MARGIN`) stays 10 ms. (10 ms ticks, 15 ms latency, measured the
+#: same CPU within the noise, and fewer samples when resets re-anchor every few ms.)
+TICK_PERIOD = 0.005
+#: Period in s of the executor timer of the old way (``BoltSimNode(spread=False)``: a
+#: tick's samples published at once), kept for ``bolt_vib_ros.bench.node``.
+BURST_TICK_PERIOD = 0.01
+#: A tick runs at most the wall time since the previous tick plus this many tick periods
+#: (times the target factor): a lag left by a capped or late tick is caught up over the
+#: next ticks instead of in one burst, and ticks on time never fall behind.
+CATCH_UP_TICKS = 1.0
+#: Wall s a sample is released after one tick past its due time (see
+#: :meth:`Pacer.release_times`): the slack for a tick that starts or computes late. With
+#: none, the first sample of a chunk is due 1 / publish_rate after its tick, before the
+#: chunk is computed: each tick left a gap of its compute time.
+RELEASE_MARGIN = 0.005
+#: Target wall time in s of one chunk in as-fast-as-possible mode.
+FAST_CHUNK_WALL = 0.015
+#: Upper bound in s on the wall time of one chunk (kernel and publishing).
+MAX_CHUNK_WALL = 0.02
+#: Simulated lag (in wall seconds at the target factor) after which pacing gives up
+#: catching up and re-anchors (counted as ``pacing_resyncs``).
+MAX_LAG_WALL = 0.5
+
+
+@dataclass
+class Due:
+    """What one tick should do.
+
+    :ivar steps: steps to integrate (a multiple of the step quantum; 0: nothing).
+    :ivar behind: the tick could not run all that was due (cap, or a re-anchor).
+    :ivar resynced: the lag was given up and the pacing re-anchored.
+    """
+
+    steps: int
+    behind: bool = False
+    resynced: bool = False
+
+
+class Pacer:
+    """Paces the integration against the wall clock at a target real-time factor.
+
+    :param tick_period: wall period in s of the caller's timer.
+    :param now: wall time in s of the start.
+    """
+
+    def __init__(self, tick_period=TICK_PERIOD, now=0.0, catch_up_ticks=CATCH_UP_TICKS):
+        self.tick_period = float(tick_period)
+        #: Extra wall s of release latency beyond one tick.
+        self.release_margin = RELEASE_MARGIN
+        self.catch_up_ticks = float(catch_up_ticks)
+        #: Wall s per step (kernel and publishing), adapted from the measured ticks.
+        self.step_cost = 1.0e-6
+        self.anchor_wall = now
+        self.anchor_sim = 0.0
+        self.last_tick = now
+        #: Times the lag was given up, since start.
+        self.resyncs = 0
+
+    def reanchor(self, now, sim_time):
+        """Make ``sim_time`` correspond to the wall time ``now`` (pause, waiting, changes)."""
+        self.anchor_wall = now
+        self.anchor_sim = sim_time
+
+    def wall_of(self, sim_time, rtf):
+        """Wall time in s at which ``sim_time`` is due at the factor ``rtf`` (> 0)."""
+        return self.anchor_wall + (sim_time - self.anchor_sim) / rtf
+
+    def release_times(self, sim_times, rtf, now):
+        """Wall times in s at which messages of simulated times ``sim_times`` (s, array)
+        go out: one tick plus :attr:`release_margin` after they are due at the factor
+        ``rtf``; ``now`` for all when ``rtf`` is 0 (as fast as possible)."""
+        if rtf > 0.0:
+            return self.wall_of(sim_times, rtf) + self.tick_period + self.release_margin
+        return np.full(len(sim_times), now)
+
+    def due(self, now, sim_time, dt, rtf, quantum=1, waiting_for_input=False):
+        """Steps due at wall time ``now``.
+
+        :param rtf: target real-time factor; 0 means as fast as possible.
+        :param quantum: the steps are rounded down to a multiple of it.
+        :param waiting_for_input: the lag is the wait for input samples (not counted as a
+            resync).
+        """
+        behind = resynced = False
+        elapsed = max(0.0, now - self.last_tick)
+        self.last_tick = now
+        if rtf > 0.0:
+            lag = self.anchor_sim + (now - self.anchor_wall) * rtf - sim_time
+            if lag > MAX_LAG_WALL * rtf:
+                if not waiting_for_input:
+                    self.resyncs += 1
+                    resynced = behind = True
+                self.reanchor(now, sim_time)
+                lag = min(lag, self.tick_period * rtf)
+            n_steps = int(lag / dt)
+            cap = min(int(MAX_CHUNK_WALL / self.step_cost),
+                      int((elapsed + self.catch_up_ticks * self.tick_period) * rtf / dt))
+            if n_steps > cap:
+                n_steps = cap
+                behind = True
+        else:
+            n_steps = max(quantum, int(FAST_CHUNK_WALL / self.step_cost))
+        n_steps -= n_steps % quantum
+        return Due(max(0, n_steps), behind, resynced)
+
+    def account(self, spent, steps):
+        """Learn the cost per step from a tick that took ``spent`` s for ``steps`` steps."""
+        if steps > 0:
+            self.step_cost = 0.8 * self.step_cost + 0.2 * (spent / steps)

@@ -1,0 +1,263 @@
+"""The run of the virtual bolt: the simulator advanced in chunks the pacer says are due.
+
+No ROS: :class:`Run` owns the :class:`~bolt_vib_ros.core.simulate.Simulator`, the
+:class:`~bolt_vib_ros.sim.pacer.Pacer` and the diagnostics window, and the run state
+(paused, diverged, cycle count, last sample). The caller passes wall times, the target
+real-time factor, the decimation and the input follower (or ``None`` for the sine), and
+gets back a :class:`Tick` of plain values to publish.
+"""
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from bolt_vib_ros.core.base_input import BaseInput
+from bolt_vib_ros.core.layouts import CYCLE
+from bolt_vib_ros.core.simulate import Simulator
+from bolt_vib_ros.sim import diagnostics
+
+
+def warm(model, dt, highpass):
+    """Compile or load the jitted kernels (sine and topic base) before any timer exists."""
+    sim = Simulator(model, dt)
+    sim.advance(10, 1)
+    base = BaseInput(highpass)
+    for i in range(6):
+        base.push(i * 1e-4, 0.0, 0.0)
+    sim.advance(10, 1, base.fill(0.0, dt, 10))
+
+
+def decimation(publish_rate, dt):
+    """Integration steps per published sample: ``publish_rate`` (Hz of simulated time) on
+    the grid of ``dt`` (s), at least 1."""
+    return max(1, int(round(1.0 / (publish_rate * dt))))
+
+
+def shift_assembly(sim, dw, dv):
+    """Translate bolt and component rigidly by a base jump (dw m, dv m/s).
+
+    The model depends only on relative positions and velocities, so this keeps every
+    contact and friction state while the base jumps.
+    """
+    if dw == 0.0 and dv == 0.0:
+        return
+    sb, cb = math.sin(sim.params.beta), math.cos(sim.params.beta)
+    s = sim.state
+    s[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
+
+
+@dataclass
+class Tick:
+    """What one tick integrated.
+
+    :ivar t_before: simulated time in s before the chunk.
+    :ivar t_after: simulated time in s after it.
+    :ivar samples: the chunk's samples (SAMPLE layout rows; none if it diverged).
+    :ivar steps: integration steps run.
+    :ivar diverged: the integration diverged in this chunk.
+    """
+
+    t_before: float
+    t_after: float
+    samples: np.ndarray
+    steps: int
+    diverged: bool = False
+
+
+class Run:
+    """The simulator stepped against the wall clock, and what the diagnostics count of it.
+
+    :param sim: the simulator (its ``time``, ``params``, ``dt``, ``counters``).
+    :param pacer: the pacer of the caller's timer.
+    :param now: wall time in s (``time.perf_counter()``).
+    """
+
+    def __init__(self, sim, pacer, now):
+        self.sim = sim
+        self.pacer = pacer
+        self.paused = False
+        self.diverged = False
+        #: Statistics cycles completed and the mean clamp force (N) of the latest one.
+        self.cycles = 0
+        self.last_cycle_mean = float('nan')
+        #: Last sample of the latest chunk (SAMPLE layout), ``None`` before the first.
+        self.last_sample = None
+        self._input_limited = False
+        self._status_mark = None
+        self.window = None
+        self.new_window(now)
+
+    def new_window(self, now):
+        """Start a new diagnostics window at wall time ``now``; return the old one."""
+        old = self.window
+        self.window = diagnostics.Window(now, self.sim.time, self.sim.counters)
+        return old
+
+    def base_now(self, follower=None):
+        """Base displacement (m) and velocity (m/s) now: the follower's, or the sine's."""
+        if follower is not None:
+            return follower.base_now
+        w, wd, _ = self.sim.base_motion(self.sim.time)
+        return w, wd
+
+    def snapshot(self, now, follower=None, **node_values):
+        """The diagnostics :class:`~bolt_vib_ros.sim.diagnostics.Snapshot` of the window
+        up to wall time ``now`` (run values, the follower's window, and the node's
+        ``node_values``); a new window starts, for the follower too."""
+        sim, p = self.sim, self.sim.params
+        snap = diagnostics.Snapshot(
+            now=now, window=self.new_window(now), sim_time=sim.time,
+            counters=sim.counters.copy(), row=self.last_sample, r_p=p.r_p, cycles=self.cycles,
+            last_cycle_mean=self.last_cycle_mean, pacing_resyncs=self.pacer.resyncs,
+            dt=sim.dt, preload=p.preload, accel_amplitude=p.accel_amplitude,
+            frequency=p.frequency, paused=self.paused, diverged=self.diverged,
+            input=follower, input_window=follower.take_window() if follower else {},
+            **node_values)
+        return snap
+
+    def status_line(self, now, target_rtf, follower=None):
+        """The periodic status log line at wall time ``now`` (the factor achieved since
+        the previous line)."""
+        sim, rtf = self.sim, self.achieved_rtf(now)
+        return diagnostics.status_line(
+            sim.time, self.last_sample, sim.params.r_p, rtf, target_rtf, self.paused,
+            self.diverged, follower.state if follower is not None else None)
+
+    def achieved_rtf(self, now):
+        """Real-time factor achieved since the previous call (``None`` at the first)."""
+        last, self._status_mark = self._status_mark, (now, self.sim.time)
+        if last is None:
+            return None
+        return (self.sim.time - last[1]) / max(now - last[0], 1e-9)
+
+    def apply(self, change, model, dt, before, follower, now):
+        """Apply an accepted parameter change (a :class:`~bolt_vib_ros.sim.changes.Change`)
+        at wall time ``now``.
+
+        :param model: the validated BoltParameters of ``change.new``; ``dt`` its step.
+        :param before: base ``(w, wd)`` (m, m/s) before the change.
+        :param follower: the input follower after the change (``None``: the sine).
+        :returns: whether the run restarted from the pre-load (a change while diverged).
+        """
+        if change.does('model'):
+            self.sim.set_params(model, dt)
+        restarted = self.diverged
+        if restarted:
+            self.reset(now, *self.base_now(follower))
+        else:
+            self.follow_base(change.names, before, self.base_now(follower))
+        if change.does('reanchor'):
+            self.pacer.reanchor(now, self.sim.time)
+        if follower is not None:
+            follower.update(change.new)
+        return restarted
+
+    def follow_base(self, changed, before, after):
+        """Keep the state consistent with the base after a parameter change.
+
+        :param changed: names of the changed parameters.
+        :param before: base ``(w, wd)`` (m, m/s) before the change; ``after``: after it.
+        A new pre-load re-tightens at the new base; otherwise the assembly moves with a
+        base jump (a new amplitude, frequency or excitation source), so the relative
+        state stays continuous.
+        """
+        if 'preload' in changed:
+            self.retighten(*after)
+        else:
+            self.shift((after[0] - before[0], after[1] - before[1]))
+
+    def take_input(self, follower, data, start_ns, now):
+        """Offer one raw base_accel message to ``follower`` (ignored while paused or
+        diverged; ``start_ns``: node stamp of simulated time 0) and move the assembly
+        with the base jump it returns."""
+        self.shift(follower.take(data, start_ns, self.sim.time, now,
+                                 blocked=self.paused or self.diverged))
+
+    def pause(self, paused, now, follower=None):
+        """Hold or resume the simulation at wall time ``now``.
+
+        Pausing ends the follower's open segment (the base is held still, input is
+        ignored until resumed); resuming re-anchors the pacing, so no lag is caught up.
+        """
+        self.paused = paused
+        if not paused:
+            self.pacer.reanchor(now, self.sim.time)
+        elif follower is not None and follower.base.live:
+            follower.end_segment()
+
+    def shift(self, jump):
+        """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""
+        if jump is not None:
+            shift_assembly(self.sim, *jump)
+
+    def retighten(self, w, wd):
+        """Back to the pre-load at base position ``w`` (m; and velocity ``wd`` m/s for
+        ``initial_motion`` 'base')."""
+        self.sim.retighten(w)
+        if self.sim.params.initial_motion == 'base':
+            shift_assembly(self.sim, 0.0, wd - self.sim.state[5])
+
+    def reset(self, now, w, wd):
+        """Restart from the pre-loaded state at base ``(w, wd)``; clears divergence."""
+        self.sim.reset()
+        self.retighten(w, wd)
+        self.diverged = False
+        self.cycles = 0
+        self.last_cycle_mean = float('nan')
+        self.last_sample = None
+        self.new_window(now)
+        self.pacer.reanchor(now, self.sim.time)
+
+    def tick(self, now, rtf, decimation, follower=None):
+        """Advance the chunk due at wall time ``now``; ``None`` if nothing ran.
+
+        :param rtf: target real-time factor (0: as fast as possible).
+        :param decimation: steps per published sample.
+        :param follower: the :class:`~bolt_vib_ros.sim.input.InputFollower`
+            giving the base, or ``None`` for the sine.
+        """
+        sim, win = self.sim, self.window
+        if self.paused or self.diverged:
+            win.paused = True
+            self.pacer.reanchor(now, sim.time)
+            return None
+        due = self.pacer.due(now, sim.time, sim.dt, rtf, sim.step_quantum,
+                             waiting_for_input=self._input_limited)
+        win.behind |= due.behind
+        n_steps, base = due.steps, None
+        if n_steps <= 0:
+            return None
+        if follower is not None:
+            n_steps, base, jump = follower.steps(n_steps, sim.time, sim.dt, sim.step_quantum,
+                                                 now)
+            self.shift(jump)
+            self._input_limited = n_steps < due.steps
+            win.input_limited |= self._input_limited
+            if n_steps <= 0:
+                if not follower.base.live:
+                    self.pacer.reanchor(now, sim.time)
+                return None
+        t_before = sim.time
+        k0 = time.perf_counter()
+        chunk = sim.advance(n_steps, decimation, base)
+        win.kernel_wall += time.perf_counter() - k0
+        win.steps += chunk.steps
+        if chunk.cycles.shape[0]:
+            self.cycles += chunk.cycles.shape[0]
+            self.last_cycle_mean = float(chunk.cycles[-1, CYCLE.mean_clamp_force])
+        if chunk.diverged:
+            self.diverged = win.diverged = True
+            if follower is not None and follower.base.live:
+                follower.end_segment()      # input is ignored until recovery
+            return Tick(t_before, sim.time, chunk.samples[:0], chunk.steps, diverged=True)
+        if chunk.samples.shape[0]:
+            self.last_sample = chunk.samples[-1].copy()
+            win.samples += chunk.samples.shape[0]
+        return Tick(t_before, sim.time, chunk.samples, chunk.steps)
+
+    def account(self, spent, steps):
+        """A tick took ``spent`` wall s for ``steps`` steps (pacing and diagnostics)."""
+        self.window.chunk_wall_max = max(self.window.chunk_wall_max, spent)
+        self.pacer.account(spent, steps)

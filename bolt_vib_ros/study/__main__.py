@@ -1,0 +1,7 @@
+"""``python -m bolt_vib_ros.study``: the study command."""
+
+import sys
+
+from bolt_vib_ros.study.cli import main
+
+sys.exit(main())

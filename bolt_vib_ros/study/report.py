@@ -1,0 +1,384 @@
+"""Tables, figures and checks of a study's results (rows of results.csv).
+
+The paper's numbers used here (Table 1 and the text of sections 4-5 of Basava &
+Hess) are only the references a result is compared with; the study computes its
+own numbers.
+"""
+
+import math
+import os
+
+import numpy as np
+
+#: Table 1 of the paper (750 m/s^2, 500 Hz): pre-load N -> (steady clamp force N,
+#: +- N, change %, cycles to steady).
+TABLE1_PAPER = {
+    12.0: (21.014, 0.068, 75.1, 15050),
+    15.0: (22.525, 0.075, 50.3, 12500),
+    17.0: (23.490, 0.030, 38.2, 1700),
+    20.0: (25.009, 0.007, 25.1, 2000),
+    25.0: (27.479, 0.031, 11.0, 2050),
+    30.0: (29.975, 0.025, 0.0, 0),
+    35.0: (34.760, 0.520, -0.7, 150),
+    40.0: (39.640, 0.000, -1.0, 200),
+    45.0: (42.135, 0.005, -6.4, 1850),
+    55.0: (47.135, 0.005, -14.4, 6800),
+    75.0: (57.135, 0.005, -23.9, 15500),
+    100.0: (69.633, 0.004, -30.4, 26650),
+}
+#: Tolerance of the Table 1 check, N (with the sign of the change right).
+TABLE1_TOL = 0.2
+#: Rows this transcription is known to miss (README, "Table 1"; docs/notes.md).
+TABLE1_KNOWN_MISSES = (12.0, 15.0)
+#: Rows that must be within the tolerance for the check to pass.
+TABLE1_MIN_HITS = 10
+
+_FLOAT_COLUMNS = ('steady_clamp_force_N', 'plusminus_N', 'change_pct', 'time_to_steady_s',
+                  'final_clamp_force_N', 'half_dt_clamp_force_N', 'half_dt_diff_N', 'wall_s',
+                  'contact_thread_final', 'contact_head_final', 'slip_thread_final',
+                  'slip_head_final')
+_INT_COLUMNS = ('case', 'sample', 'cycles_to_steady', 'cycles')
+_BOOL_COLUMNS = ('settled', 'half_dt_settled', 'converged')
+
+
+def typed(row, param_types):
+    """Convert one results.csv row (text) to Python values.
+
+    :param param_types: ``{name: type}`` of the parameter columns.
+    """
+    out = dict(row)
+    for c in _FLOAT_COLUMNS:
+        out[c] = float(row[c]) if row.get(c) not in (None, '') else float('nan')
+    for c in _INT_COLUMNS:
+        out[c] = int(row[c]) if row.get(c) not in (None, '') else -1
+    for c in _BOOL_COLUMNS:
+        out[c] = row.get(c) == 'true'
+    for name, kind in param_types.items():
+        text = row[name]
+        out[name] = (text == 'true' if kind is bool else kind(text))
+    return out
+
+
+def _fmt_value(v):
+    return f'{v:g}' if isinstance(v, float) else str(v)
+
+
+def results_table(rows, names):
+    """Markdown table of the rows, with the swept/varied parameter columns ``names``."""
+    head = ['case'] + list(names) + ['status', 'F_ss (N)', '+- (N)', 'change %',
+                                     'cycles to steady', 'cycles run', 'F_end (N)',
+                                     'dt/2 - dt (N)', 'converged']
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---:|' * (len(head) - 1) + ':---:|']
+    for r in rows:
+        cells = [str(r['case'])] + [_fmt_value(r[n]) for n in names] + [r['status']]
+        if r['status'] == 'ok':
+            cells += [f"{r['steady_clamp_force_N']:.3f}", f"{r['plusminus_N']:.3f}",
+                      f"{r['change_pct']:+.1f}", str(r['cycles_to_steady']), str(r['cycles']),
+                      f"{r['final_clamp_force_N']:.3f}",
+                      ('' if math.isnan(r['half_dt_diff_N'])
+                       else f"{r['half_dt_diff_N']:+.3f}"),
+                      'yes' if r['converged'] else 'no']
+        else:
+            cells += ['', '', '', '', str(r['cycles']), '', '', 'no']
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def _table1_rows(rows):
+    """Rows that are Table 1 cases: a listed pre-load, every other model parameter at the
+    paper's value (750 m/s^2, 500 Hz, section 3), any dt, no Monte Carlo draw."""
+    from bolt_vib_ros.core import PARAMETERS
+    paper = {s.name: s.default for s in PARAMETERS.values()
+             if s.group == 'model' and s.name != 'preload'}
+    out = []
+    for r in rows:
+        if (r.get('preload') in TABLE1_PAPER and r['sample'] < 0
+                and all(r.get(n) == v for n, v in paper.items())):
+            out.append(r)
+    return out
+
+
+def comparison_table(rows):
+    """Markdown table of the paper's Table 1 against this study's rows at 750 m/s^2, 500 Hz.
+
+    :returns: (text, hits, count); a hit is within :data:`TABLE1_TOL` with the sign right.
+    """
+    lines = ['| P (N) | paper F_ss (N) | this F_ss (N) | diff (N) | paper % | this % | '
+             'paper cycles | this cycles | dt/2 - dt (N) | converged | within 0.2 N |',
+             '|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|:---:|']
+    hits = count = 0
+    for r in _table1_rows(rows):
+        paper = TABLE1_PAPER[r['preload']]
+        count += 1
+        if r['status'] != 'ok':
+            lines.append(f"| {r['preload']:g} | {paper[0]:.3f} +- {paper[1]:.3f} | "
+                         f"{r['status']} | | {paper[2]:+.1f} | | {paper[3]} | | | no | no |")
+            continue
+        ok = table1_hit(r)
+        hits += ok
+        known = ' (known miss)' if not ok and r['preload'] in TABLE1_KNOWN_MISSES else ''
+        lines.append(
+            f"| {r['preload']:g} | {paper[0]:.3f} +- {paper[1]:.3f} | "
+            f"{r['steady_clamp_force_N']:.3f} +- {r['plusminus_N']:.3f} | "
+            f"{r['steady_clamp_force_N'] - paper[0]:+.3f} | {paper[2]:+.1f} | "
+            f"{r['change_pct']:+.1f} | {paper[3]} | {r['cycles_to_steady']} | "
+            + ('' if math.isnan(r['half_dt_diff_N']) else f"{r['half_dt_diff_N']:+.3f}")
+            + f" | {'yes' if r['converged'] else 'no'} | {'yes' if ok else 'no'}{known} |")
+    lines.append('')
+    lines.append(f'{hits} of {count} rows within {TABLE1_TOL:g} N of the paper with the sign '
+                 'of change right.')
+    return '\n'.join(lines), hits, count
+
+
+def table1_hit(row):
+    """Whether a 750 m/s^2 row is within :data:`TABLE1_TOL` of Table 1 with the sign right."""
+    paper = TABLE1_PAPER[row['preload']]
+    return bool(row['status'] == 'ok'
+                and abs(row['steady_clamp_force_N'] - paper[0]) <= TABLE1_TOL
+                and np.sign(row['change_pct']) * np.sign(paper[2]) >= 0)
+
+
+def check_table1(rows):
+    """The CI check of the Table 1 preset: (passed, list of lines).
+
+    Passes when all 12 rows ran, at least :data:`TABLE1_MIN_HITS` are within
+    :data:`TABLE1_TOL` of the paper with the sign right, and every miss is one of
+    :data:`TABLE1_KNOWN_MISSES`.
+    """
+    t1 = {r['preload']: r for r in _table1_rows(rows)}
+    lines = []
+    passed = True
+    missing = sorted(set(TABLE1_PAPER) - set(t1))
+    if missing:
+        passed = False
+        lines.append('missing rows: ' + ', '.join(f'{p:g} N' for p in missing))
+    hits = [p for p, r in sorted(t1.items()) if table1_hit(r)]
+    misses = [p for p in sorted(t1) if p not in hits]
+    unexpected = [p for p in misses if p not in TABLE1_KNOWN_MISSES]
+    lines.append(f'{len(hits)} of {len(TABLE1_PAPER)} rows within {TABLE1_TOL:g} N of Table 1 '
+                 f'with the sign of change right (need {TABLE1_MIN_HITS})')
+    for p in misses:
+        r = t1[p]
+        kind = 'known miss' if p in TABLE1_KNOWN_MISSES else 'UNEXPECTED miss'
+        got = (f"{r['steady_clamp_force_N']:.3f} N" if r['status'] == 'ok'
+               else r['status'])
+        lines.append(f'{p:g} N: {kind}: {got} against the paper\'s {TABLE1_PAPER[p][0]:.3f} N')
+    if len(hits) < TABLE1_MIN_HITS or unexpected:
+        passed = False
+    return passed, lines
+
+
+def check_levels(rows):
+    """The CI check of the levels preset: (passed, list of lines).
+
+    The paper withholds its level results; its text says "as the pre-load
+    decreases and/or the vibration level increases, first loosening and then
+    tightening" (section 5). Passes when every level ran and, in order of level,
+    the signs of the change go from loosening to tightening once (both present,
+    no loosening above a tightening level).
+    """
+    ok = sorted((r for r in rows if r['sample'] < 0), key=lambda r: r['accel_amplitude'])
+    lines = []
+    bad = [r for r in ok if r['status'] != 'ok']
+    for r in bad:
+        lines.append(f"{r['accel_amplitude']:g} m/s^2: {r['status']}: {r['error']}")
+    signs = [np.sign(r['change_pct']) for r in ok if r['status'] == 'ok']
+    text = ' '.join(f"{r['accel_amplitude']:g}:{'-' if r['change_pct'] < 0 else '+'}"
+                    for r in ok if r['status'] == 'ok')
+    first_up = next((i for i, s in enumerate(signs) if s > 0), None)
+    pattern = (first_up is not None and first_up > 0
+               and all(s > 0 for s in signs[first_up:]))
+    lines.append(f'signs of the change by level (m/s^2): {text}')
+    lines.append('first loosening, then tightening as the level increases: '
+                 + ('yes' if pattern else 'NO'))
+    conv = sum(r['converged'] for r in ok)
+    lines.append(f'{conv} of {len(ok)} levels converged (dt against dt/2 within the tolerance)')
+    return (not bad and pattern), lines
+
+
+# --- Monte Carlo ----------------------------------------------------------------------------
+
+PERCENTILES = (5, 25, 50, 75, 95)
+
+
+def montecarlo_summary(rows, varied):
+    """Distribution of the steady clamp force and its rank correlation with each input.
+
+    :param rows: rows of one grid point (typed).
+    :param varied: names of the varied parameters.
+    :returns: dict with ``n``, ``n_ok``, ``percentiles`` ({p: N}), ``mean``, ``sd``,
+        ``min``, ``max`` and ``spearman`` ({name: (rho, p-value)}).
+    """
+    from scipy.stats import spearmanr
+    good = [r for r in rows if r['status'] == 'ok' and math.isfinite(r['steady_clamp_force_N'])]
+    f = np.array([r['steady_clamp_force_N'] for r in good])
+    out = dict(n=len(rows), n_ok=len(good), n_converged=sum(r['converged'] for r in good))
+    if f.size == 0:
+        return out
+    out.update(percentiles={p: float(np.percentile(f, p)) for p in PERCENTILES},
+               mean=float(f.mean()), sd=float(f.std(ddof=1)) if f.size > 1 else 0.0,
+               min=float(f.min()), max=float(f.max()), spearman={})
+    for name in varied:
+        x = np.array([r[name] for r in good])
+        if f.size > 2 and np.ptp(x) > 0 and np.ptp(f) > 0:
+            rho, pval = spearmanr(x, f)
+            out['spearman'][name] = (float(rho), float(pval))
+        else:
+            out['spearman'][name] = (float('nan'), float('nan'))
+    return out
+
+
+def montecarlo_text(summary, title):
+    """Markdown text of :func:`montecarlo_summary`."""
+    lines = [f'### {title}', '',
+             f"{summary['n']} samples, {summary['n_ok']} ran to a steady state, "
+             f"{summary['n_converged']} converged (dt against dt/2)."]
+    if 'percentiles' not in summary:
+        return '\n'.join(lines)
+    pct = summary['percentiles']
+    lines += ['', '| steady clamp force | N |', '|---|---:|']
+    lines += [f'| {p}th percentile | {v:.3f} |' for p, v in pct.items()]
+    lines += [f"| mean | {summary['mean']:.3f} |", f"| standard deviation | {summary['sd']:.3f} |",
+              f"| min / max | {summary['min']:.3f} / {summary['max']:.3f} |", '',
+              '| input | Spearman rank correlation with F_ss | p-value |', '|---|---:|---:|']
+    order = sorted(summary['spearman'].items(),
+                   key=lambda kv: -abs(kv[1][0]) if math.isfinite(kv[1][0]) else 0)
+    lines += [f'| {name} | {rho:+.3f} | {p:.2g} |' for name, (rho, p) in order]
+    return '\n'.join(lines)
+
+
+# --- figures --------------------------------------------------------------------------------
+
+def _plt():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _colours(n):
+    plt = _plt()
+    if n <= 10:
+        return [plt.get_cmap('tab10')(i) for i in range(n)]
+    cmap = plt.get_cmap('turbo')
+    return [cmap(0.05 + 0.9 * i / max(n - 1, 1)) for i in range(n)]
+
+
+def _label(row, names, units):
+    parts = []
+    for n in names:
+        v = row[n]
+        unit = units.get(n, '')
+        parts.append(f'{n} = {_fmt_value(v)}' + (f' {unit}' if unit else ''))
+    return ', '.join(parts) or f"case {row['case']}"
+
+
+def plot_cycles(rows, series, names, units, path, title):
+    """Per-cycle mean clamp force against simulated time, one colour per case.
+
+    Up to 12 curves per panel with a legend; with both signs of change and more than
+    6 cases, loosening and tightening get a panel each.
+
+    :param series: ``{case id: (t_end array s, mean clamp force array N)}``.
+    """
+    plt = _plt()
+    runs = [r for r in rows if r['id'] in series]
+    if not runs:
+        return False
+    loos = [r for r in runs if r['status'] == 'ok' and r['change_pct'] < 0]
+    tight = [r for r in runs if r not in loos]
+    if len(runs) > 6 and loos and tight:
+        panels = [(tight, 'tightening or steady'), (loos, 'loosening')]
+    else:
+        panels = [(runs, '')]
+    # One colour per case, the same in every panel.
+    colour_of = dict(zip((r['id'] for r in runs), _colours(len(runs))))
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 3.6 * len(panels)), squeeze=False)
+    for ax, (group, what) in zip(axes[:, 0], panels):
+        for r in group:
+            t, f = series[r['id']]
+            ax.plot(t, f, color=colour_of[r['id']], linewidth=1.2,
+                    label=_label(r, names, units))
+        ax.set_title(title + (f': {what}' if what else ''), fontsize=10)
+        ax.set_xlabel('simulated time t (s)')
+        ax.set_ylabel('clamp force F_c, cycle mean (N)')
+        ax.grid(alpha=0.3)
+        if len(group) <= 12:
+            ax.legend(fontsize=7, ncol=2 if len(group) > 6 else 1, loc='best')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
+def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
+    """Steady clamp force against one swept parameter (one line per value of ``other``).
+
+    Filled markers: converged (dt and dt/2 agree); open: not converged; error bars:
+    the +- of the final window; crosses: the dt/2 result.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    groups = {}
+    for r in rows:
+        if r['status'] == 'ok':
+            key = tuple(r[o] for o in other)
+            groups.setdefault(key, []).append(r)
+    colours = _colours(max(len(groups), 1))
+    for colour, (key, group) in zip(colours, sorted(groups.items(), key=lambda kv: str(kv[0]))):
+        group.sort(key=lambda r: r[name])
+        x = np.array([r[name] for r in group], dtype=float)
+        f = np.array([r['steady_clamp_force_N'] for r in group])
+        pm = np.array([r['plusminus_N'] for r in group])
+        conv = np.array([r['converged'] for r in group])
+        lab = ', '.join(f'{o} = {_fmt_value(v)} {units.get(o, "")}'.rstrip()
+                        for o, v in zip(other, key)) or None
+        ax.errorbar(x, f, yerr=pm, color=colour, linewidth=1.2, capsize=2, label=lab)
+        ax.plot(x[conv], f[conv], 'o', color=colour)
+        ax.plot(x[~conv], f[~conv], 'o', mfc='white', color=colour)
+        half = np.array([r['half_dt_clamp_force_N'] for r in group])
+        if np.isfinite(half).any():
+            ax.plot(x, half, 'x', color=colour, markersize=5)
+    if log:
+        ax.set_xscale('log')
+    ax.set_xlabel(f'{name} ({unit})' if unit else name)
+    ax.set_ylabel('steady clamp force F_ss (N)')
+    ax.set_title(title + '\n(filled: converged, open: not, x: dt/2 run)', fontsize=9)
+    ax.grid(alpha=0.3)
+    if len(groups) > 1 and len(groups) <= 12:
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_histogram(rows, path, title):
+    """Histogram of the steady clamp force over the Monte Carlo samples."""
+    plt = _plt()
+    f = np.array([r['steady_clamp_force_N'] for r in rows if r['status'] == 'ok'])
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    if f.size:
+        bins = max(5, min(40, int(np.sqrt(f.size)) * 2))
+        ax.hist(f, bins=bins, color='tab:blue', edgecolor='white')
+        for p, style in ((5, ':'), (50, '-'), (95, ':')):
+            ax.axvline(np.percentile(f, p), color='tab:red', linestyle=style,
+                       label=f'{p}th percentile')
+        ax.legend(fontsize=8)
+    ax.set_xlabel('steady clamp force F_ss (N)')
+    ax.set_ylabel('samples')
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def read_series(out_dir, row):
+    """(t_end s, mean clamp force N) of a row's dt run, or ``None``."""
+    from bolt_vib_ros.study.execute import CYCLE_COLUMNS, read_run, run_file
+    path = run_file(out_dir, row['id'], row['dt'])
+    if not os.path.exists(path):
+        return None
+    res = read_run(path)
+    s = res['series']
+    return s[:, CYCLE_COLUMNS.index('t_end')], s[:, CYCLE_COLUMNS.index('mean_clamp_force')]
