@@ -1,2 +1,2 @@
-"""Studies: grids and Monte Carlo of the core's runs (:mod:`.spec`), on Dask (:mod:`.execute`),
-their files and report; the command in :mod:`.cli`."""
+"""Studies of the core's runs: grids and Monte Carlo (:mod:`.spec`) on Dask (:mod:`.execute`),
+their files (:mod:`.files`) and report (:mod:`.report`); the command in :mod:`.cli`."""

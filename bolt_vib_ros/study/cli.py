@@ -1,38 +1,7 @@
-"""Studies of the bolt model: Table 1, the vibration levels, any grid, Monte Carlo, on Dask.
+"""The study command: ``python -m bolt_vib_ros.study`` (console script ``study``).
 
-Usage::
-
-    python -m bolt_vib_ros.study.cli --preset table1 --out results/table1
-    python -m bolt_vib_ros.study.cli --preset levels --out results/levels
-    python -m bolt_vib_ros.study.cli --preloads 17,20 --sweep v_min=1e-5:1e-3:3:log --out r/vmin
-    python -m bolt_vib_ros.study.cli --set preload=20 --samples 100 --seed 1 \\
-        --vary mu_t='normal(0.2,0.02)' --vary k_t='uniform(2.5e7,3.1e7)' --out r/mc
-    python -m bolt_vib_ros.study.cli --resume r/mc          # continue an interrupted study
-    python -m bolt_vib_ros.study.cli ... --scheduler tcp://HOST:8786   # an existing Dask cluster
-
-Every case runs at ``dt`` and, unless ``--no-check-dt``, again at ``dt / 2``; a
-case is ``converged`` when both runs settled (:mod:`bolt_vib_ros.core.steady`)
-and their steady clamp forces agree within ``--converged-tol`` (0.1 N). Runs
-stop once settled unless ``--no-early-stop``. Output folder:
-
-``results.csv``
-    one row per case, appended as each case finishes: status (``ok``,
-    ``diverged``, ``error``, ``invalid``), error, the steady state, the dt/2
-    result, wall time, and every parameter value the case used.
-``cycles/<case id>_dt<dt>.csv``
-    per-cycle values of each run (first line: its metadata as JSON).
-``study.json``
-    the command, every base parameter value, the sweeps and distributions, the
-    Dask workers' start costs and the throughput.
-``mcap/<case id>.mcap`` (``--mcap HZ``)
-    the run at ``dt`` as the node's topics (clamp_force, bolt_twist, contact_forces),
-    sampled at HZ of simulated time and stamped in simulated time, in the rosbag2 MCAP
-    layout: scrub through it in Foxglove like a live run (docs/recording.md).
-``clamp_force.png``, ``steady_vs_<name>.png`` (one swept parameter),
-``histogram.png`` and ``montecarlo.md`` (Monte Carlo), ``comparison.md``
-(rows at Table 1's 750 m/s^2 and 500 Hz).
-
-Option grammar: :mod:`bolt_vib_ros.study.spec`; execution: :mod:`bolt_vib_ros.study.execute`.
+Parses the options (reference: docs/study.md), builds the cases (:mod:`.spec`), runs them
+on Dask (:mod:`.execute`), writes study.json and prints the report (:mod:`.report`).
 """
 
 import argparse
@@ -44,26 +13,12 @@ import sys
 
 from bolt_vib_ros.core import PARAMETERS
 from bolt_vib_ros.core.simulate import DEFAULT_DT, DEFAULT_METHOD, METHODS
-from bolt_vib_ros.study import report
-from bolt_vib_ros.study import execute as study_run
+from bolt_vib_ros.study import execute, report
+from bolt_vib_ros.study.files import STATUSES, typed
+from bolt_vib_ros.study.report import TABLE1_PAPER  # noqa: F401 - scripts import it from here
 from bolt_vib_ros.study.spec import (
-    STUDY_NAMES, SpecError, Sweep, build_cases, parse_set, parse_sweep, parse_value,
+    PRESETS, STUDY_NAMES, SpecError, build_cases, parse_set, parse_sweep, parse_value,
     parse_vary)
-
-TABLE1_PAPER = report.TABLE1_PAPER
-
-#: Presets: base values, sweeps, cycles and dt of the paper's two studies.
-PRESETS = {
-    'table1': dict(set={'accel_amplitude': 750.0, 'frequency': 500.0},
-                   sweeps=[Sweep('preload', sorted(TABLE1_PAPER))], cycles=40000,
-                   dt=DEFAULT_DT),
-    # The level sweep needs dt = 5e-7 s: at 10 and 600 m/s^2, dt = 1e-6 s disagrees with
-    # dt/2 by 10 N and 0.2 N (README, "The vibration-level study").
-    'levels': dict(set={'preload': 20.0, 'frequency': 500.0},
-                   sweeps=[Sweep('accel_amplitude', [10.0, 80.0, 100.0, 250.0, 500.0, 600.0,
-                                                     750.0, 1000.0, 2000.0])],
-                   cycles=40000, dt=5.0e-7),
-}
 
 #: Options that only say how to run (allowed beside --resume).
 EXECUTION_OPTIONS = ('workers', 'scheduler', 'in_process', 'progress', 'progress_interval',
@@ -72,7 +27,7 @@ EXECUTION_OPTIONS = ('workers', 'scheduler', 'in_process', 'progress', 'progress
 
 def build_parser():
     parser = argparse.ArgumentParser(
-        prog='python -m bolt_vib_ros.study.cli',
+        prog='python -m bolt_vib_ros.study',
         description='Studies of the Basava-Hess bolt model: the paper\'s Table 1 and level '
                     'sweep, any parameter grid, Monte Carlo; cases run on Dask distributed. '
                     'Parameters: ' + ', '.join(STUDY_NAMES) + ' (units and ranges: '
@@ -133,8 +88,20 @@ def build_parser():
     return parser
 
 
+class UsageError(SystemExit):
+    """Bad input: the message (naming the option) is on stderr, the exit status 2."""
+
+    def __init__(self, message):
+        super().__init__(2)
+        self.message = message
+
+    def __str__(self):
+        return f'error: {self.message}'
+
+
 def _fail(message):
-    raise SystemExit(f'error: {message}')
+    print(f'error: {message}', file=sys.stderr)
+    raise UsageError(message)
 
 
 def resolve(args):
@@ -168,7 +135,7 @@ def resolve(args):
         sweeps = [s for s in preset.get('sweeps', []) if s.name not in own] + sweeps
         base = {k: v for k, v in base.items() if k not in own}
         base.update(user_set)
-        if 'dt' not in base and 'dt' not in names and 'dt' not in own:
+        if 'dt' not in own:
             base['dt'] = preset.get('dt', DEFAULT_DT)
     except SpecError as exc:
         _fail(str(exc))
@@ -198,18 +165,11 @@ def _resume_args(argv, args, parser):
     with open(path) as fh:
         saved = json.load(fh)['argv']
     new = parser.parse_args(saved)
-    for k in EXECUTION_OPTIONS:
-        if k == 'resume':
-            continue
+    for k in EXECUTION_OPTIONS:     # --resume DIR among them
         if getattr(args, k) != defaults[k]:
             setattr(new, k, getattr(args, k))
     new.out = args.resume
-    new.resume = args.resume
     return new, saved
-
-
-def _units():
-    return {n: PARAMETERS[n].unit for n in STUDY_NAMES}
 
 
 def _git_commit():
@@ -248,7 +208,6 @@ def main(argv=None):
     if not args.resume and os.path.exists(os.path.join(out, 'results.csv')):
         _fail(f'{out} already holds a study (results.csv); use --resume {out} to continue '
               'it or another --out')
-    units = _units()
     swept = [s.name for s in sweeps]
     varied = [d.name for d in dists]
     meta = dict(
@@ -258,146 +217,84 @@ def main(argv=None):
         converged_tol_N=args.converged_tol,
         base={n: cases[0]['dt'] if n == 'dt' else cases[0]['params'][n]
               for n in STUDY_NAMES if n not in swept and n not in varied},
-        units=units, sweeps={s.name: s.values for s in sweeps},
+        units={n: PARAMETERS[n].unit for n in STUDY_NAMES},
+        sweeps={s.name: s.values for s in sweeps},
         distributions={d.name: d.text() for d in dists}, samples=args.samples,
         seed=args.seed, cases=len(cases))
     meta_path = os.path.join(out, 'study.json')
     if args.resume and os.path.exists(meta_path):
         with open(meta_path) as fh:
             meta = dict(json.load(fh), resumed=meta['started'])
-    with open(meta_path, 'w') as fh:
-        json.dump(meta, fh, indent=1)
-    n_runs = len(cases) * (1 if args.no_check_dt else 2)
+    _write_json(meta_path, meta)
     what = ' x '.join(f'{len(s.values)} {s.name}' for s in sweeps) or 'one point'
     if dists:
         what += f' x {args.samples} samples of ' + ', '.join(d.name for d in dists)
     print(f"study: {len(cases)} case(s) ({what}), method {args.method}, "
           f"{'dt and dt/2' if not args.no_check_dt else 'dt only'}, up to {cycles} cycles, "
-          f'{n_runs} runs; output {out}', flush=True)
-    progress = 'off' if args.quiet else args.progress
-    param_names = STUDY_NAMES
+          f'{len(cases) * (1 if args.no_check_dt else 2)} runs; output {out}', flush=True)
     try:
-        res = study_run.execute(cases, out, args.converged_tol, param_names,
-                                scheduler=args.scheduler, workers=args.workers,
-                                in_process=args.in_process, progress_mode=progress,
-                                progress_interval=args.progress_interval,
-                                mcap_rate=args.mcap)
+        res = execute.execute(cases, out, args.converged_tol, STUDY_NAMES,
+                              scheduler=args.scheduler, workers=args.workers,
+                              in_process=args.in_process,
+                              progress_mode='off' if args.quiet else args.progress,
+                              progress_interval=args.progress_interval, mcap_rate=args.mcap)
     except (OSError, ValueError) as exc:
         _fail(f'{type(exc).__name__}: {exc}')
     except KeyboardInterrupt:
         print(f'\nstudy: interrupted while starting; continue with --resume {out}', flush=True)
         return 130
-    types = {n: type(PARAMETERS[n].default) for n in param_names}
-    rows = [report.typed(r, types) for r in res['rows']]
-    wall = res['wall']
-    throughput = res['simulated'] / wall if wall > 0 else float('nan')
+    types = {n: type(PARAMETERS[n].default) for n in STUDY_NAMES}
+    rows = [typed(r, types) for r in res['rows']]
+    wall, simulated = res['wall'], res['simulated']
     busy = wall - res['startup']
-    throughput_busy = res['simulated'] / busy if busy > 0 else float('nan')
-    n_workers = len(res['workers'])
-    session = dict(wall_s=wall, simulated_s=res['simulated'], runs=res['runs'],
-                throughput_sim_s_per_wall_s=throughput, startup_s=res['startup'],
-                throughput_after_startup=throughput_busy, client_write_s=res['write_s'],
-                skipped_cases=res['skipped'],
-                reused_runs=res['reused_runs'], workers=list(res['workers'].values()),
-                dashboard=res['dashboard'], interrupted=res['interrupted'])
+    session = dict(wall_s=wall, simulated_s=simulated, runs=res['runs'],
+                   throughput_sim_s_per_wall_s=simulated / wall if wall > 0 else float('nan'),
+                   startup_s=res['startup'],
+                   throughput_after_startup=simulated / busy if busy > 0 else float('nan'),
+                   client_write_s=res['write_s'], skipped_cases=res['skipped'],
+                   reused_runs=res['reused_runs'], workers=list(res['workers'].values()),
+                   dashboard=res['dashboard'], interrupted=res['interrupted'])
     # The first session's figures stay at the top level; every session is listed.
     meta.setdefault('sessions', []).append(session)
     if res['runs'] or 'wall_s' not in meta:
         meta.update(session)
-    with open(meta_path, 'w') as fh:
-        json.dump(meta, fh, indent=1)
+    _write_json(meta_path, meta)
+    where = os.path.join(out, 'results.csv')
     if res['interrupted']:
-        print(f'\nstudy: interrupted; {len(rows)} of {len(cases)} cases are in '
-              f'{os.path.join(out, "results.csv")}; continue with --resume {out}', flush=True)
+        print(f'\nstudy: interrupted; {len(rows)} of {len(cases)} cases are in {where}; '
+              f'continue with --resume {out}', flush=True)
         return 130
-    names = swept + varied
     print()
-    print(report.results_table(rows, names))
+    print(report.results_table(rows, swept + varied))
     if not args.no_plot:
-        _figures(rows, out, swept, sweeps, varied, units)
-    table, hits, count = report.comparison_table(rows)
+        report.figures(rows, out, sweeps, varied, meta['units'])
+    table, _, count = report.comparison_table(rows)
     if count:
         with open(os.path.join(out, 'comparison.md'), 'w') as fh:
             fh.write(table + '\n')
         print()
         print(table)
     if dists:
-        _montecarlo(rows, out, swept, dists, args.no_plot)
-    status = {s: sum(r['status'] == s for r in rows) for s in study_run.STATUSES}
+        print()
+        print(report.montecarlo(rows, out, swept, dists, args.no_plot))
+    status = {s: sum(r['status'] == s for r in rows) for s in STATUSES}
     print(f"\nstatus: {', '.join(f'{v} {k}' for k, v in status.items() if v)}; "
           f"{sum(r['converged'] for r in rows)} of {len(rows)} converged")
-    where = os.path.join(out, 'results.csv')
     if res['runs']:
-        print(f"wall time {wall:.1f} s for {res['simulated']:.1f} s simulated over "
-              f"{res['runs']} runs on {n_workers} worker(s): {throughput:.2f} simulated s per "
-              f"wall s ({throughput_busy:.2f} after the {res['startup']:.1f} s cluster start)"
+        print(f"wall time {wall:.1f} s for {simulated:.1f} s simulated over {res['runs']} runs "
+              f"on {len(res['workers'])} worker(s): {session['throughput_sim_s_per_wall_s']:.2f}"
+              f" simulated s per wall s ({session['throughput_after_startup']:.2f} after the "
+              f"{res['startup']:.1f} s cluster start)"
               + (f"; {res['skipped']} case(s) kept from before" if res['skipped'] else '')
               + f'; results in {where}')
     else:
         print(f'nothing to run: all {len(rows)} cases were finished before; results in {where}')
-    if args.check:
-        return _check(args.preset, rows)
-    return 0
+    return report.check(args.preset, rows) if args.check else 0
 
 
-def _figures(rows, out, swept, sweeps, varied, units):
-    series = {}
-    shown = [r for r in rows if r['status'] in ('ok', 'diverged')]
-    if len(shown) <= 24:
-        for r in shown:
-            s = report.read_series(out, r)
-            if s is not None and s[0].size:
-                series[r['id']] = s
-        report.plot_cycles(shown, series, swept + varied, units,
-                           os.path.join(out, 'clamp_force.png'), 'Clamp force')
-    for sw in sweeps:
-        if len(sw.values) < 2 or not isinstance(sw.values[0], float):
-            continue
-        other = [s for s in swept if s != sw.name]
-        if all(len(s.values) == 1 for s in sweeps if s.name != sw.name) or len(sweeps) <= 2:
-            report.plot_vs_parameter(rows, sw.name, units[sw.name], sw.log, other, units,
-                                     os.path.join(out, f'steady_vs_{sw.name}.png'),
-                                     f'Steady clamp force against {sw.name}')
-
-
-def _montecarlo(rows, out, swept, dists, no_plot):
-    varied = [d.name for d in dists]
-    inputs = ', '.join(f'{d.name} {d.text()}' for d in dists)
-    groups = {}
-    for r in rows:
-        groups.setdefault(tuple(r[s] for s in swept), []).append(r)
-    texts = []
-    for key, group in sorted(groups.items(), key=lambda kv: str(kv[0])):
-        where = ', '.join(f'{s} = {report._fmt_value(v)}' for s, v in zip(swept, key))
-        summary = report.montecarlo_summary(group, varied)
-        texts.append(report.montecarlo_text(summary, 'Monte Carlo' + (f' at {where}'
-                                                                       if where else '')))
-        if not no_plot:
-            suffix = ('_' + '_'.join(f'{s}{report._fmt_value(v)}' for s, v in zip(swept, key))
-                      if swept else '')
-            report.plot_histogram(group, os.path.join(out, f'histogram{suffix}.png'),
-                                  f'Steady clamp force, {len(group)} samples'
-                                  + (f' at {where}' if where else '') + f'\n{inputs}')
-    text = '\n\n'.join(texts)
-    with open(os.path.join(out, 'montecarlo.md'), 'w') as fh:
-        fh.write(text + '\n')
-    print()
-    print(text)
-
-
-def _check(preset, rows):
-    if preset == 'table1':
-        passed, lines = report.check_table1(rows)
-    elif preset == 'levels':
-        passed, lines = report.check_levels(rows)
-    else:
-        print('check: --check needs --preset table1 or levels')
-        return 1
-    print(f'\ncheck ({preset}):')
-    for line in lines:
-        print('  ' + line)
-    print('check: ' + ('PASSED' if passed else 'FAILED'))
-    return 0 if passed else 1
+def _write_json(path, meta):
+    with open(path, 'w') as fh:
+        json.dump(meta, fh, indent=1)
 
 
 if __name__ == '__main__':

@@ -1,14 +1,15 @@
-"""Tables, figures and checks of a study's results (rows of results.csv).
+"""Tables, figures and checks of a study's results (typed rows of results.csv).
 
-The paper's numbers used here (Table 1 and the text of sections 4-5 of Basava &
-Hess) are only the references a result is compared with; the study computes its
-own numbers.
+The paper's numbers here (Table 1, the text of sections 4-5 of Basava & Hess) are only the
+references the results are compared with.
 """
 
 import math
 import os
 
 import numpy as np
+
+from bolt_vib_ros.study.files import read_series
 
 #: Table 1 of the paper (750 m/s^2, 500 Hz): pre-load N -> (steady clamp force N,
 #: +- N, change %, cycles to steady).
@@ -33,33 +34,8 @@ TABLE1_KNOWN_MISSES = (12.0, 15.0)
 #: Rows that must be within the tolerance for the check to pass.
 TABLE1_MIN_HITS = 10
 
-_FLOAT_COLUMNS = ('steady_clamp_force_N', 'plusminus_N', 'change_pct', 'time_to_steady_s',
-                  'final_clamp_force_N', 'half_dt_clamp_force_N', 'half_dt_diff_N', 'wall_s',
-                  'contact_thread_final', 'contact_head_final', 'slip_thread_final',
-                  'slip_head_final')
-_INT_COLUMNS = ('case', 'sample', 'cycles_to_steady', 'cycles')
-_BOOL_COLUMNS = ('settled', 'half_dt_settled', 'converged')
-
-
-def typed(row, param_types):
-    """Convert one results.csv row (text) to Python values.
-
-    :param param_types: ``{name: type}`` of the parameter columns.
-    """
-    out = dict(row)
-    for c in _FLOAT_COLUMNS:
-        out[c] = float(row[c]) if row.get(c) not in (None, '') else float('nan')
-    for c in _INT_COLUMNS:
-        out[c] = int(row[c]) if row.get(c) not in (None, '') else -1
-    for c in _BOOL_COLUMNS:
-        out[c] = row.get(c) == 'true'
-    for name, kind in param_types.items():
-        text = row[name]
-        out[name] = (text == 'true' if kind is bool else kind(text))
-    return out
-
-
-def _fmt_value(v):
+def fmt_value(v):
+    """A parameter value as text: numbers ``%g``."""
     return f'{v:g}' if isinstance(v, float) else str(v)
 
 
@@ -70,7 +46,7 @@ def results_table(rows, names):
                                      'dt/2 - dt (N)', 'converged']
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---:|' * (len(head) - 1) + ':---:|']
     for r in rows:
-        cells = [str(r['case'])] + [_fmt_value(r[n]) for n in names] + [r['status']]
+        cells = [str(r['case'])] + [fmt_value(r[n]) for n in names] + [r['status']]
         if r['status'] == 'ok':
             cells += [f"{r['steady_clamp_force_N']:.3f}", f"{r['plusminus_N']:.3f}",
                       f"{r['change_pct']:+.1f}", str(r['cycles_to_steady']), str(r['cycles']),
@@ -90,12 +66,8 @@ def _table1_rows(rows):
     from bolt_vib_ros.core import PARAMETERS
     paper = {s.name: s.default for s in PARAMETERS.values()
              if s.group == 'model' and s.name != 'preload'}
-    out = []
-    for r in rows:
-        if (r.get('preload') in TABLE1_PAPER and r['sample'] < 0
-                and all(r.get(n) == v for n, v in paper.items())):
-            out.append(r)
-    return out
+    return [r for r in rows if r.get('preload') in TABLE1_PAPER and r['sample'] < 0
+            and all(r.get(n) == v for n, v in paper.items())]
 
 
 def comparison_table(rows):
@@ -139,18 +111,12 @@ def table1_hit(row):
 
 
 def check_table1(rows):
-    """The CI check of the Table 1 preset: (passed, list of lines).
-
-    Passes when all 12 rows ran, at least :data:`TABLE1_MIN_HITS` are within
-    :data:`TABLE1_TOL` of the paper with the sign right, and every miss is one of
-    :data:`TABLE1_KNOWN_MISSES`.
-    """
+    """The CI check of the Table 1 preset, (passed, lines): all 12 rows ran, at least
+    :data:`TABLE1_MIN_HITS` are hits (:func:`table1_hit`), every miss a known one."""
     t1 = {r['preload']: r for r in _table1_rows(rows)}
     lines = []
-    passed = True
     missing = sorted(set(TABLE1_PAPER) - set(t1))
     if missing:
-        passed = False
         lines.append('missing rows: ' + ', '.join(f'{p:g} N' for p in missing))
     hits = [p for p, r in sorted(t1.items()) if table1_hit(r)]
     misses = [p for p in sorted(t1) if p not in hits]
@@ -163,20 +129,13 @@ def check_table1(rows):
         got = (f"{r['steady_clamp_force_N']:.3f} N" if r['status'] == 'ok'
                else r['status'])
         lines.append(f'{p:g} N: {kind}: {got} against the paper\'s {TABLE1_PAPER[p][0]:.3f} N')
-    if len(hits) < TABLE1_MIN_HITS or unexpected:
-        passed = False
-    return passed, lines
+    return not missing and len(hits) >= TABLE1_MIN_HITS and not unexpected, lines
 
 
 def check_levels(rows):
-    """The CI check of the levels preset: (passed, list of lines).
-
-    The paper withholds its level results; its text says "as the pre-load
-    decreases and/or the vibration level increases, first loosening and then
-    tightening" (section 5). Passes when every level ran and, in order of level,
-    the signs of the change go from loosening to tightening once (both present,
-    no loosening above a tightening level).
-    """
+    """The CI check of the levels preset, (passed, lines): every level ran and, in order of
+    level, the change goes from loosening to tightening once, as the paper's section 5 says
+    ("first loosening and then tightening"; it withholds its level results)."""
     ok = sorted((r for r in rows if r['sample'] < 0), key=lambda r: r['accel_amplitude'])
     lines = []
     bad = [r for r in ok if r['status'] != 'ok']
@@ -202,13 +161,9 @@ PERCENTILES = (5, 25, 50, 75, 95)
 
 
 def montecarlo_summary(rows, varied):
-    """Distribution of the steady clamp force and its rank correlation with each input.
-
-    :param rows: rows of one grid point (typed).
-    :param varied: names of the varied parameters.
-    :returns: dict with ``n``, ``n_ok``, ``percentiles`` ({p: N}), ``mean``, ``sd``,
-        ``min``, ``max`` and ``spearman`` ({name: (rho, p-value)}).
-    """
+    """The steady clamp force over one grid point's rows and its rank correlation with each
+    varied input: ``n``, ``n_ok``, ``percentiles`` ({p: N}), ``mean``, ``sd``, ``min``, ``max``
+    and ``spearman`` ({name: (rho, p-value)})."""
     from scipy.stats import spearmanr
     good = [r for r in rows if r['status'] == 'ok' and math.isfinite(r['steady_clamp_force_N'])]
     f = np.array([r['steady_clamp_force_N'] for r in good])
@@ -220,11 +175,9 @@ def montecarlo_summary(rows, varied):
                min=float(f.min()), max=float(f.max()), spearman={})
     for name in varied:
         x = np.array([r[name] for r in good])
-        if f.size > 2 and np.ptp(x) > 0 and np.ptp(f) > 0:
-            rho, pval = spearmanr(x, f)
-            out['spearman'][name] = (float(rho), float(pval))
-        else:
-            out['spearman'][name] = (float('nan'), float('nan'))
+        rho, pval = (spearmanr(x, f) if f.size > 2 and np.ptp(x) > 0 and np.ptp(f) > 0
+                     else (float('nan'), float('nan')))
+        out['spearman'][name] = (float(rho), float(pval))
     return out
 
 
@@ -264,13 +217,16 @@ def _colours(n):
     return [cmap(0.05 + 0.9 * i / max(n - 1, 1)) for i in range(n)]
 
 
-def _label(row, names, units):
-    parts = []
-    for n in names:
-        v = row[n]
-        unit = units.get(n, '')
-        parts.append(f'{n} = {_fmt_value(v)}' + (f' {unit}' if unit else ''))
-    return ', '.join(parts) or f"case {row['case']}"
+def _label(values, units):
+    """``name = value unit, ...`` of ``values`` (a dict)."""
+    return ', '.join(f'{n} = {fmt_value(v)} {units.get(n, "")}'.rstrip()
+                     for n, v in values.items())
+
+
+def _save(plt, fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
 
 
 def plot_cycles(rows, series, names, units, path, title):
@@ -298,16 +254,14 @@ def plot_cycles(rows, series, names, units, path, title):
         for r in group:
             t, f = series[r['id']]
             ax.plot(t, f, color=colour_of[r['id']], linewidth=1.2,
-                    label=_label(r, names, units))
+                    label=_label({n: r[n] for n in names}, units) or f"case {r['case']}")
         ax.set_title(title + (f': {what}' if what else ''), fontsize=10)
         ax.set_xlabel('simulated time t (s)')
         ax.set_ylabel('clamp force F_c, cycle mean (N)')
         ax.grid(alpha=0.3)
         if len(group) <= 12:
             ax.legend(fontsize=7, ncol=2 if len(group) > 6 else 1, loc='best')
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save(plt, fig, path)
     return True
 
 
@@ -331,9 +285,8 @@ def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
         f = np.array([r['steady_clamp_force_N'] for r in group])
         pm = np.array([r['plusminus_N'] for r in group])
         conv = np.array([r['converged'] for r in group])
-        lab = ', '.join(f'{o} = {_fmt_value(v)} {units.get(o, "")}'.rstrip()
-                        for o, v in zip(other, key)) or None
-        ax.errorbar(x, f, yerr=pm, color=colour, linewidth=1.2, capsize=2, label=lab)
+        ax.errorbar(x, f, yerr=pm, color=colour, linewidth=1.2, capsize=2,
+                    label=_label(dict(zip(other, key)), units) or None)
         ax.plot(x[conv], f[conv], 'o', color=colour)
         ax.plot(x[~conv], f[~conv], 'o', mfc='white', color=colour)
         half = np.array([r['half_dt_clamp_force_N'] for r in group])
@@ -347,9 +300,7 @@ def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
     ax.grid(alpha=0.3)
     if len(groups) > 1 and len(groups) <= 12:
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def plot_histogram(rows, path, title):
@@ -368,17 +319,61 @@ def plot_histogram(rows, path, title):
     ax.set_ylabel('samples')
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
-def read_series(out_dir, row):
-    """(t_end s, mean clamp force N) of a row's dt run, or ``None``."""
-    from bolt_vib_ros.study.execute import CYCLE_COLUMNS, read_run, run_file
-    path = run_file(out_dir, row['id'], row['dt'])
-    if not os.path.exists(path):
-        return None
-    res = read_run(path)
-    s = res['series']
-    return s[:, CYCLE_COLUMNS.index('t_end')], s[:, CYCLE_COLUMNS.index('mean_clamp_force')]
+def figures(rows, out, sweeps, varied, units):
+    """clamp_force.png (up to 24 cases) and steady_vs_<name>.png for each swept number."""
+    swept = [s.name for s in sweeps]
+    shown = [r for r in rows if r['status'] in ('ok', 'diverged')]
+    if len(shown) <= 24:
+        series = {}
+        for r in shown:
+            s = read_series(out, r)
+            if s is not None and s[0].size:
+                series[r['id']] = s
+        plot_cycles(shown, series, swept + varied, units, os.path.join(out, 'clamp_force.png'),
+                    'Clamp force')
+    for sw in sweeps:
+        if len(sw.values) < 2 or not isinstance(sw.values[0], float):
+            continue
+        if all(len(s.values) == 1 for s in sweeps if s.name != sw.name) or len(sweeps) <= 2:
+            plot_vs_parameter(rows, sw.name, units[sw.name], sw.log,
+                              [s for s in swept if s != sw.name], units,
+                              os.path.join(out, f'steady_vs_{sw.name}.png'),
+                              f'Steady clamp force against {sw.name}')
+
+
+def montecarlo(rows, out, swept, dists, no_plot):
+    """montecarlo.md (and histogram*.png) per grid point; returns the text."""
+    varied = [d.name for d in dists]
+    inputs = ', '.join(f'{d.name} {d.text()}' for d in dists)
+    groups = {}
+    for r in rows:
+        groups.setdefault(tuple(r[s] for s in swept), []).append(r)
+    texts = []
+    for key, group in sorted(groups.items(), key=lambda kv: str(kv[0])):
+        where = ', '.join(f'{s} = {fmt_value(v)}' for s, v in zip(swept, key))
+        at = f' at {where}' if where else ''
+        texts.append(montecarlo_text(montecarlo_summary(group, varied), 'Monte Carlo' + at))
+        if not no_plot:
+            suffix = ''.join(f'_{s}{fmt_value(v)}' for s, v in zip(swept, key))
+            plot_histogram(group, os.path.join(out, f'histogram{suffix}.png'),
+                           f'Steady clamp force, {len(group)} samples{at}\n{inputs}')
+    text = '\n\n'.join(texts)
+    with open(os.path.join(out, 'montecarlo.md'), 'w') as fh:
+        fh.write(text + '\n')
+    return text
+
+
+def check(preset, rows):
+    """Print the preset's check against the paper; the exit status (0 passed, 1 not)."""
+    if preset not in ('table1', 'levels'):
+        print('check: --check needs --preset table1 or levels')
+        return 1
+    passed, lines = (check_table1 if preset == 'table1' else check_levels)(rows)
+    print(f'\ncheck ({preset}):')
+    for line in lines:
+        print('  ' + line)
+    print('check: ' + ('PASSED' if passed else 'FAILED'))
+    return 0 if passed else 1

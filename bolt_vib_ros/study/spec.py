@@ -1,24 +1,9 @@
-"""What a study runs: parameter values, grids and Monte Carlo draws, turned into cases.
-
-Pure Python (no Dask, no plotting). A *case* is one complete set of model
-parameter values (every field of :class:`~bolt_vib_ros.core.BoltParameters`)
-plus the run settings (``dt`` in s, maximum cycles, method, early stop, dt/2
-check); each case is integrated at ``dt`` and, with the check on, again at
-``dt / 2``. The grammar of the command-line options:
-
-``--set NAME=VALUE``
-    one value for any parameter of the core's table (``core/parameters.py``);
-    numbers in the table's SI unit, booleans ``true``/``false``, text one of the
-    table's choices.
-``--sweep NAME=v1,v2,...`` | ``NAME=start:stop:num`` | ``NAME=start:stop:num:log``
-    a list, ``num`` linearly spaced values, or ``num`` logarithmically
-    (geometrically) spaced values; several sweeps form the cartesian product.
-``--vary NAME=normal(mean,sd)`` | ``uniform(lo,hi)`` | ``lognormal(median,s)``
-    Monte Carlo distributions (``lognormal``: ``median * exp(s Z)`` with ``Z``
-    standard normal), drawn ``--samples`` times with ``--seed``; the same
-    draws are used at every grid point.
+"""What a study runs: values, sweeps and Monte Carlo draws of the model's parameters, expanded
+into cases (every model parameter plus dt, cycles, method, early stop, dt/2 check). Pure Python;
+the option grammar is in docs/study.md, "Options".
 """
 
+import dataclasses
 import difflib
 import hashlib
 import json
@@ -28,6 +13,8 @@ import re
 import numpy as np
 
 from bolt_vib_ros.core import BoltParameters, PARAMETERS, ParameterError
+from bolt_vib_ros.core.simulate import DEFAULT_DT
+from bolt_vib_ros.study.report import TABLE1_PAPER, fmt_value
 
 #: Parameters a case is made of: the model's and the integration step ``dt``.
 MODEL_NAMES = tuple(s.name for s in PARAMETERS.values() if s.group == 'model')
@@ -76,6 +63,10 @@ def parse_value(name, text, option='--set'):
         except ValueError:
             raise SpecError(f'{option}: {name} must be a number in '
                             f'{spec.unit or "1 (dimensionless)"}, got {text!r}') from None
+    return _checked(spec, value, option)
+
+
+def _checked(spec, value, option):
     reason = spec.check(value)
     if reason is not None:
         raise SpecError(f'{option}: {reason}')
@@ -101,20 +92,17 @@ def parse_set(items):
     return values
 
 
+@dataclasses.dataclass
 class Sweep:
     """One swept parameter: its name, its values and whether they are log-spaced."""
 
-    def __init__(self, name, values, log=False):
-        self.name = name
-        self.values = list(values)
-        self.log = log
-
-    def __repr__(self):
-        return f'Sweep({self.name!r}, {self.values!r}, log={self.log})'
+    name: str
+    values: list
+    log: bool = False
 
 
 def parse_sweep(text):
-    """Parse one ``--sweep`` argument (see the module docstring) into a :class:`Sweep`."""
+    """Parse one ``--sweep`` argument (``v1,v2,...``, ``start:stop:num[:log]``)."""
     name, rest = _split_assignment(text, '--sweep')
     spec = _spec_of(name, '--sweep')
     if ':' in rest:
@@ -138,12 +126,7 @@ def parse_sweep(text):
             values = np.geomspace(start, stop, num)
         else:
             values = np.linspace(start, stop, num)
-        values = [float(v) for v in values]
-        for v in values:
-            reason = spec.check(v)
-            if reason is not None:
-                raise SpecError(f'--sweep: {reason}')
-        return Sweep(name, values, log)
+        return Sweep(name, [_checked(spec, float(v), '--sweep') for v in values], log)
     values = [parse_value(name, v, '--sweep') for v in rest.split(',') if v.strip()]
     if not values:
         raise SpecError(f'--sweep: {name} has no values')
@@ -155,19 +138,16 @@ def parse_sweep(text):
 _DIST = re.compile(r'^\s*(normal|uniform|lognormal)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$')
 
 
+@dataclasses.dataclass
 class Distribution:
-    """A Monte Carlo distribution of one parameter.
+    """A Monte Carlo distribution of parameter ``name``: ``kind`` ``'normal'`` (a, b = mean,
+    sd), ``'uniform'`` (a, b = lo, hi) or ``'lognormal'`` (``a * exp(b Z)``, Z standard
+    normal)."""
 
-    :ivar name: parameter name.
-    :ivar kind: ``'normal'`` (a, b = mean, sd), ``'uniform'`` (a, b = lo, hi) or
-        ``'lognormal'`` (a, b = median, s: ``median * exp(s Z)``).
-    """
-
-    def __init__(self, name, kind, a, b):
-        self.name = name
-        self.kind = kind
-        self.a = a
-        self.b = b
+    name: str
+    kind: str
+    a: float
+    b: float
 
     def draw(self, rng, n):
         """``n`` draws (float64 array) from ``rng`` (a numpy Generator)."""
@@ -205,10 +185,21 @@ def parse_vary(text):
     if kind == 'lognormal' and (a <= 0 or b <= 0):
         raise SpecError(f'--vary: {name}: lognormal needs median > 0 and s > 0')
     for v in ((a, b) if kind == 'uniform' else (a,)):
-        reason = spec.check(v)
-        if reason is not None:
-            raise SpecError(f'--vary: {reason}')
+        _checked(spec, v, '--vary')
     return Distribution(name, kind, a, b)
+
+
+#: The paper's two studies: base values, sweeps, cycles and dt (the levels' dt: docs/study.md,
+#: "Presets").
+PRESETS = {
+    'table1': dict(set={'accel_amplitude': 750.0, 'frequency': 500.0},
+                   sweeps=[Sweep('preload', sorted(TABLE1_PAPER))], cycles=40000,
+                   dt=DEFAULT_DT),
+    'levels': dict(set={'preload': 20.0, 'frequency': 500.0},
+                   sweeps=[Sweep('accel_amplitude', [10.0, 80.0, 100.0, 250.0, 500.0, 600.0,
+                                                     750.0, 1000.0, 2000.0])],
+                   cycles=40000, dt=5.0e-7),
+}
 
 
 def case_id(case):
@@ -220,19 +211,14 @@ def case_id(case):
 
 def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=5000,
                 method='hybrid', early_stop=True, check_dt=True):
-    """Expand the base values, the sweeps and the Monte Carlo draws into cases.
+    """Expand the base values (the rest: the table's defaults), the sweeps (cartesian
+    product, first outermost) and the same ``samples`` Monte Carlo draws at every grid point.
 
-    :param base: ``{name: value}`` for any of :data:`STUDY_NAMES` (the rest: the
-        table's defaults).
-    :param sweeps: :class:`Sweep` list (cartesian product, first sweep outermost).
-    :param distributions: :class:`Distribution` list; with ``samples`` > 0 every
-        grid point gets the same ``samples`` draws.
-    :returns: list of case dicts with keys ``index``, ``id``, ``params`` (every
-        model parameter), ``dt``, ``cycles``, ``method``, ``early_stop``, ``check_dt``,
-        ``swept`` and ``varied`` (``{name: value}``), ``sample`` (-1 without Monte
-        Carlo) and ``invalid`` (``None`` or the reason the values are not usable).
-    :raises SpecError: if a grid point (no random draw involved) is not a valid
-        parameter set, naming the values.
+    :returns: case dicts: ``index``, ``id``, ``params`` (every model parameter), ``dt``,
+        ``cycles``, ``method``, ``early_stop``, ``check_dt``, ``swept`` and ``varied``
+        (``{name: value}``), ``sample`` (-1 without Monte Carlo), ``invalid`` (``None`` or
+        why a draw is not usable).
+    :raises SpecError: a grid point (no draw involved) is not a valid parameter set.
     """
     names = [s.name for s in sweeps] + [d.name for d in distributions]
     for name in names:
@@ -265,8 +251,7 @@ def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=500
                         invalid=None)
             case['invalid'] = validate_case(case)
             if case['invalid'] is not None and not varied:
-                where = ', '.join(f'{n} = {v:g}' if isinstance(v, float) else f'{n} = {v}'
-                                  for n, v in point.items())
+                where = ', '.join(f'{n} = {fmt_value(v)}' for n, v in point.items())
                 raise SpecError(case['invalid'] + (f' (at {where})' if where else ''))
             case['id'] = case_id(case)
             case['index'] = len(cases)

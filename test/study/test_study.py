@@ -81,7 +81,7 @@ def test_20N_row_tightens_to_the_paper_value(tmp_path, capsys):
 def test_bad_arguments_name_the_parameter(tmp_path, argv, message):
     with pytest.raises(SystemExit) as info:
         study.main(argv + ['--out', str(tmp_path / 'x'), '--quiet'])
-    assert message in str(info.value)
+    assert info.value.code == 2 and message in str(info.value)
     assert not (tmp_path / 'x' / 'results.csv').exists()
 
 

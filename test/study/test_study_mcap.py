@@ -54,7 +54,7 @@ def test_mcap_of_a_study_run(tmp_path):
         k = next(i for i, e in enumerate(ends) if t <= e + 1e-12)
         near = [cycles[j] for j in (k, k + 1) if j < len(cycles)]
         f = m.wrench.force.z
-        # The cycle file keeps 9 significant digits (study_run.format_series): a sample
+        # The cycle file keeps 9 significant digits (files.format_series): a sample
         # that is its cycle's extreme may lie 5e-9 relative outside the rounded value.
         assert any(c['min_clamp_force'] * (1 - 1e-8) <= f <= c['max_clamp_force'] * (1 + 1e-8)
                    for c in near), (t, f, near)
@@ -66,4 +66,4 @@ def test_mcap_of_a_study_run(tmp_path):
 def test_mcap_rate_must_be_a_rate(tmp_path):
     with pytest.raises(SystemExit) as exc:
         study.main(['--preloads', '20', '--mcap', '-5', '--out', str(tmp_path / 'o')])
-    assert '--mcap must be a sample rate' in str(exc.value.code)
+    assert exc.value.code == 2 and '--mcap must be a sample rate' in str(exc.value)

@@ -218,7 +218,7 @@ def test_docs_column_table_matches_the_csv():
     """docs/study.md lists the results.csv columns in the order the study writes them."""
     import os
     import re
-    from bolt_vib_ros.study.execute import CYCLE_COLUMNS, RESULT_COLUMNS
+    from bolt_vib_ros.study.files import CYCLE_COLUMNS, RESULT_COLUMNS
     from bolt_vib_ros.core import CYCLE
     here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     with open(os.path.join(here, 'docs', 'study.md')) as fh:
@@ -232,7 +232,7 @@ def test_docs_column_table_matches_the_csv():
 
 
 def test_final_window_means_use_the_detectors_window():
-    from bolt_vib_ros.study.execute import CYCLE_COLUMNS, final_window_means
+    from bolt_vib_ros.study.files import CYCLE_COLUMNS, final_window_means
     col = CYCLE_COLUMNS.index('contact_head')
     s = np.zeros((1500, len(CYCLE_COLUMNS)))
     s[-500:, col] = 1.0          # window max(500, 1500 // 10) = 500 cycles

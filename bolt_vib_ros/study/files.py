@@ -1,0 +1,246 @@
+"""A study's files: ``results.csv`` (a row per case), ``cycles/<id>_dt<dt>.csv`` (a run's
+per-cycle values), ``mcap/<id>.mcap``; written as results arrive, read back by --resume and
+the report. Columns and units: docs/study.md, "What it writes".
+"""
+
+import csv
+import io
+import json
+import math
+import os
+
+import numpy as np
+
+#: Per-cycle columns written for every run (names of :data:`bolt_vib_ros.core.CYCLE`).
+CYCLE_COLUMNS = ('cycle', 't_end', 'mean_clamp_force', 'min_clamp_force', 'max_clamp_force',
+                 'mean_x', 'contact_thread', 'contact_head', 'contact_base', 'stick_thread',
+                 'slip_thread', 'stick_head', 'slip_head')
+
+#: Case statuses; ``error`` (a run raised or its worker was lost) is retried by --resume.
+STATUSES = ('ok', 'diverged', 'error', 'invalid')
+FINAL_STATUSES = ('ok', 'diverged', 'invalid')
+
+#: Result columns of results.csv, followed by one column per study parameter.
+RESULT_COLUMNS = ('case', 'id', 'status', 'error', 'sample', 'steady_clamp_force_N',
+                  'plusminus_N', 'change_pct', 'cycles_to_steady', 'time_to_steady_s',
+                  'settled', 'cycles', 'final_clamp_force_N', 'half_dt_clamp_force_N',
+                  'half_dt_diff_N', 'half_dt_settled', 'converged', 'contact_thread_final',
+                  'contact_head_final', 'slip_thread_final', 'slip_head_final', 'wall_s')
+_INT_COLUMNS = ('case', 'sample', 'cycles_to_steady', 'cycles')
+_BOOL_COLUMNS = ('settled', 'half_dt_settled', 'converged')
+_TEXT_COLUMNS = ('id', 'status', 'error')
+
+#: Per-cycle fractions averaged over the final window into the row (``<name>_final``).
+FINAL_FRACTIONS = ('contact_thread', 'contact_head', 'slip_thread', 'slip_head')
+
+
+def final_window_means(series):
+    """Means of :data:`FINAL_FRACTIONS` over the steady-state detector's final window, the
+    last max(500, n / 10) cycles of a run's (n, len(CYCLE_COLUMNS)) per-cycle values."""
+    n = series.shape[0]
+    if n == 0:
+        return {name: float('nan') for name in FINAL_FRACTIONS}
+    tail = series[n - min(max(500, n // 10), n):]
+    return {name: float(tail[:, CYCLE_COLUMNS.index(name)].mean()) for name in FINAL_FRACTIONS}
+
+
+def format_series(series):
+    """CSV text (no header) of a run's per-cycle values, 9 significant digits."""
+    if not series.size:
+        return ''
+    buf = io.StringIO()
+    np.savetxt(buf, series, fmt='%.9g', delimiter=',')
+    return buf.getvalue()
+
+
+def _atomic_write(path, text):
+    with open(path + '.tmp', 'w') as fh:
+        fh.write(text)
+    os.replace(path + '.tmp', path)
+
+
+def run_file(out_dir, case_id, dt):
+    return os.path.join(out_dir, 'cycles', f'{case_id}_dt{dt:g}.csv')
+
+
+def write_run(out_dir, res):
+    """Write one run (a :func:`~bolt_vib_ros.study.execute.run_one` result): its metadata as
+    a JSON line, the header, its per-cycle text."""
+    meta = {k: res.get(k) for k in ('case', 'role', 'dt', 'status', 'error', 'steady',
+                                    'cycles', 'final_clamp_force', 'final', 'wall', 'host',
+                                    'pid')}
+    os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
+    _atomic_write(run_file(out_dir, res['case'], res['dt']),
+                  '# ' + json.dumps(meta) + '\n' + ','.join(CYCLE_COLUMNS) + '\n'
+                  + res['body'])
+
+
+def read_run(path):
+    """A file of :func:`write_run` as its metadata dict plus ``series`` (an array)."""
+    with open(path) as fh:
+        first = fh.readline()
+        if not first.startswith('# '):
+            raise ValueError(f'{path}: not a study run file')
+        res = json.loads(first[2:])
+        fh.readline()
+        body = fh.read()
+    series = (np.loadtxt(io.StringIO(body), delimiter=',', ndmin=2) if body.strip()
+              else np.zeros((0, len(CYCLE_COLUMNS))))
+    res['series'] = series.reshape(-1, len(CYCLE_COLUMNS))
+    return res
+
+
+def saved_runs(out_dir, case, log):
+    """The runs of ``case`` already on disk (``{role: result}``, errors left out) and the
+    ``(role, dt)`` pairs still to run: what --resume re-uses."""
+    have, todo = {}, []
+    for role, dt in [('dt', case['dt'])] + ([('dt/2', case['dt'] / 2.0)]
+                                             if case['check_dt'] else []):
+        path = run_file(out_dir, case['id'], dt)
+        if os.path.exists(path):
+            try:
+                res = read_run(path)
+            except (ValueError, OSError) as exc:     # json.JSONDecodeError is a ValueError
+                log(f'study: re-running {path}: {exc}')
+            else:
+                if res['status'] != 'error':
+                    have[role] = res
+                    continue
+        todo.append((role, dt))
+    return have, todo
+
+
+def write_mcap(out_dir, task, samples):
+    """Write a run's samples as the node's topics to ``mcap/<case id>.mcap`` (nothing when
+    ``samples`` is empty)."""
+    if samples is None or not len(samples):
+        return
+    from bolt_vib_ros.core import BoltParameters
+    from bolt_vib_ros.record.mcap import write_samples
+    os.makedirs(os.path.join(out_dir, 'mcap'), exist_ok=True)
+    path = os.path.join(out_dir, 'mcap', f"{task['case']}.mcap")
+    write_samples(path + '.tmp', samples, BoltParameters(**task['params']))
+    os.replace(path + '.tmp', path)
+
+
+def _fmt(value):
+    """CSV text of a value: floats exact (repr), NaN and None empty, booleans lower case."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float):
+        return '' if math.isnan(value) else repr(value)
+    return '' if value is None else str(value)
+
+
+class ResultsWriter:
+    """Append one row per finished case to ``results.csv`` (flushed at once)."""
+
+    def __init__(self, path, columns):
+        self.columns = tuple(columns)
+        new = not os.path.exists(path) or os.path.getsize(path) == 0
+        self._fh = open(path, 'a', newline='')
+        self._writer = csv.writer(self._fh)
+        if new:
+            self._writer.writerow(self.columns)
+            self._fh.flush()
+
+    def write(self, row):
+        self._writer.writerow([_fmt(row.get(c)) for c in self.columns])
+        self._fh.flush()
+
+    def close(self):
+        self._fh.close()
+
+
+def read_results(path):
+    """Rows of an existing results.csv as dicts of text (``[]`` if there is none)."""
+    if not os.path.exists(path):
+        return []
+    with open(path, newline='') as fh:
+        return list(csv.DictReader(fh))
+
+
+def rewrite_results(path, columns, rows):
+    """Rewrite results.csv with one row per case id (the last one given), in case order;
+    returns those rows as text."""
+    text = {row['id']: {c: _fmt(row.get(c)) for c in columns} for row in rows}
+    ordered = sorted(text.values(), key=lambda r: int(r['case']))
+    buf = io.StringIO()
+    csv.writer(buf).writerows([columns] + [[row[c] for c in columns] for row in ordered])
+    _atomic_write(path, buf.getvalue())
+    return ordered
+
+
+def typed(row, param_types):
+    """One results.csv row (text) as Python values; ``param_types``: ``{name: type}`` of the
+    parameter columns."""
+    out = dict(row)
+    for c in RESULT_COLUMNS:
+        text = row.get(c)
+        if c in _BOOL_COLUMNS:
+            out[c] = text == 'true'
+        elif c in _INT_COLUMNS:
+            out[c] = int(text) if text not in (None, '') else -1
+        elif c not in _TEXT_COLUMNS:
+            out[c] = float(text) if text not in (None, '') else float('nan')
+    for name, kind in param_types.items():
+        out[name] = row[name] == 'true' if kind is bool else kind(row[name])
+    return out
+
+
+def read_series(out_dir, row):
+    """(t_end s, mean clamp force N) of a row's dt run, or ``None``."""
+    path = run_file(out_dir, row['id'], row['dt'])
+    if not os.path.exists(path):
+        return None
+    s = read_run(path)['series']
+    return s[:, CYCLE_COLUMNS.index('t_end')], s[:, CYCLE_COLUMNS.index('mean_clamp_force')]
+
+
+def case_row(case, runs, tol, param_names):
+    """A case's results.csv row (a dict keyed by the columns) from its runs.
+
+    :param runs: ``{'dt': result, 'dt/2': result}`` (``dt/2`` only with the check).
+    :param tol: N; the two steady clamp forces must agree within it for ``converged``.
+    """
+    nan = float('nan')
+    row = dict(case=case['index'], id=case['id'], status='ok', error='', sample=case['sample'],
+               steady_clamp_force_N=nan, plusminus_N=nan, change_pct=nan, cycles_to_steady=-1,
+               time_to_steady_s=nan, settled=False, cycles=0, final_clamp_force_N=nan,
+               half_dt_clamp_force_N=nan, half_dt_diff_N=nan, half_dt_settled=False,
+               converged=False, wall_s=0.0,
+               **{name + '_final': nan for name in FINAL_FRACTIONS})
+    for name in param_names:
+        row[name] = case['dt'] if name == 'dt' else case['params'][name]
+    if case['invalid'] is not None:
+        row.update(status='invalid', error=case['invalid'])
+        return row
+    main = runs['dt']
+    row['wall_s'] = sum(r['wall'] for r in runs.values())
+    row['cycles'] = main['cycles']
+    row['final_clamp_force_N'] = main['final_clamp_force']
+    for name, value in (main.get('final') or {}).items():
+        row[name + '_final'] = value
+    errors = [f"{role}: {r['error']}" for role, r in runs.items() if r['status'] == 'error']
+    if errors:
+        row.update(status='error', error='; '.join(errors))
+        return row
+    if main['status'] == 'diverged':
+        row.update(status='diverged', error=main['error'])
+        return row
+    st = main['steady']
+    row.update(steady_clamp_force_N=st['clamp_force'], plusminus_N=st['plusminus'],
+               change_pct=st['change_pct'], cycles_to_steady=st['cycles_to_steady'],
+               time_to_steady_s=st['time_to_steady'], settled=bool(st['settled']))
+    half = runs.get('dt/2')
+    if half is not None:
+        if half['status'] == 'diverged':
+            row['error'] = 'dt/2 run diverged'
+        else:
+            hst = half['steady']
+            row['half_dt_clamp_force_N'] = hst['clamp_force']
+            row['half_dt_diff_N'] = hst['clamp_force'] - st['clamp_force']
+            row['half_dt_settled'] = bool(hst['settled'])
+            row['converged'] = bool(st['settled'] and hst['settled']
+                                    and abs(row['half_dt_diff_N']) <= tol)
+    return row
