@@ -21,8 +21,13 @@ from bolt_vib_ros.study.spec import (
     parse_vary)
 
 #: Options that only say how to run (allowed beside --resume).
-EXECUTION_OPTIONS = ('workers', 'scheduler', 'in_process', 'progress', 'progress_interval',
-                     'quiet', 'no_plot', 'resume', 'check')
+EXECUTION_OPTIONS = ('workers', 'scheduler', 'tls_ca_file', 'tls_cert', 'tls_key',
+                     'in_process', 'progress', 'progress_interval', 'quiet', 'no_plot', 'resume',
+                     'check')
+#: The client's TLS files: option, ``Security`` field, Dask config key.
+TLS_FILES = (('--tls-ca-file', 'tls_ca_file', 'distributed.comm.tls.ca-file'),
+             ('--tls-cert', 'tls_client_cert', 'distributed.comm.tls.client.cert'),
+             ('--tls-key', 'tls_client_key', 'distributed.comm.tls.client.key'))
 
 
 def build_parser():
@@ -68,8 +73,17 @@ def build_parser():
                      'study.json gives the cases); finished cases are skipped')
     how.add_argument('--workers', '--jobs', type=int, default=None,
                      help='local Dask worker processes (default: one per core)')
-    how.add_argument('--scheduler', metavar='tcp://HOST:PORT',
-                     help='run on an existing Dask cluster instead of a local one')
+    how.add_argument('--scheduler', metavar='ADDRESS',
+                     help='run on an existing Dask cluster instead of a local one: '
+                          'tcp://HOST:PORT, or tls://HOST:PORT with the --tls-* files (or '
+                          'those of the Dask config, distributed.comm.tls)')
+    how.add_argument('--tls-ca-file', metavar='PEM',
+                     help='tls://: the CA certificate that signed the scheduler\'s')
+    how.add_argument('--tls-cert', metavar='PEM',
+                     help='tls://: this client\'s certificate, signed by a CA the scheduler '
+                          'trusts')
+    how.add_argument('--tls-key', metavar='PEM',
+                     help='tls://: its private key (default: in the --tls-cert file)')
     how.add_argument('--in-process', action='store_true',
                      help='local workers as threads of this process (debugging)')
     how.add_argument('--progress', choices=('auto', 'bar', 'lines', 'off'), default='auto',
@@ -172,6 +186,40 @@ def _resume_args(argv, args, parser):
     return new, saved
 
 
+def tls_security(args):
+    """The ``distributed.security.Security`` of a ``--scheduler tls://`` (None otherwise): the
+    --tls-* files, else the Dask config's; checked (readable, usable) before anything runs."""
+    given = {field: getattr(args, option[2:].replace('-', '_'))
+             for option, field, _ in TLS_FILES}
+    given = {field: path for field, path in given.items() if path is not None}
+    if not (args.scheduler or '').startswith('tls://'):
+        if given:
+            _fail('--tls-ca-file, --tls-cert and --tls-key are for --scheduler tls://HOST:PORT'
+                  f', not {args.scheduler or "the local cluster"}')
+        return None
+    from distributed.security import Security
+    security = Security(require_encryption=True, **given)
+    for option, field, key in TLS_FILES:
+        value = getattr(security, field)
+        if value is None and field != 'tls_client_key':
+            _fail(f'--scheduler {args.scheduler}: TLS needs {option} (or {key} in the Dask '
+                  'config)')
+        if value is None or value.lstrip().startswith('-----BEGIN'):    # PEM text in config
+            continue
+        try:
+            with open(value, 'rb'):
+                pass
+        except OSError as exc:
+            _fail(f"{option if field in given else key} {value}: cannot read it "
+                  f'({exc.strerror})')
+    try:
+        security.get_connection_args('client')
+    except (OSError, ValueError) as exc:         # ssl.SSLError is an OSError
+        _fail(f'--scheduler {args.scheduler}: the TLS files are not a PEM certificate and its '
+              f'key (--tls-key when the key is not in --tls-cert): {exc}')
+    return security
+
+
 def _git_commit():
     """Commit of the checkout the package runs from (``+dirty`` with local edits), or None."""
     here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -198,6 +246,7 @@ def main(argv=None):
     if args.resume:
         args, saved_argv = _resume_args(argv, args, parser)
     base, sweeps, dists, cycles = resolve(args)
+    security = tls_security(args)
     try:
         cases = build_cases(base, sweeps, dists, args.samples, args.seed, cycles, args.method,
                             not args.no_early_stop, not args.no_check_dt)
@@ -234,8 +283,8 @@ def main(argv=None):
           f'{len(cases) * (1 if args.no_check_dt else 2)} runs; output {out}', flush=True)
     try:
         res = execute.execute(cases, out, args.converged_tol, STUDY_NAMES,
-                              scheduler=args.scheduler, workers=args.workers,
-                              in_process=args.in_process,
+                              scheduler=args.scheduler, security=security,
+                              workers=args.workers, in_process=args.in_process,
                               progress_mode='off' if args.quiet else args.progress,
                               progress_interval=args.progress_interval, mcap_rate=args.mcap)
     except (OSError, ValueError) as exc:

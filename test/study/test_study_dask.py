@@ -1,7 +1,8 @@
 """The study on Dask: an external scheduler gives the same numbers as the local cluster,
 failed cases are recorded and re-run by --resume, Ctrl-C keeps what was done.
 
-Everything listens on 127.0.0.1 only.
+Everything listens on 127.0.0.1 only (``dask scheduler --no-dashboard`` still serves HTTP on
+0.0.0.0:8787 unless given ``--dashboard-address``).
 """
 
 import csv
@@ -55,11 +56,12 @@ def test_scheduler_and_worker_on_loopback_give_the_local_results(tmp_path):
     logs = open(tmp_path / 'dask.log', 'w')
     scheduler = subprocess.Popen(
         [os.path.join(BIN, 'dask'), 'scheduler', '--host', '127.0.0.1', '--port', str(port),
-         '--no-dashboard'], stdout=logs, stderr=subprocess.STDOUT, env=_env(), cwd=REPO)
+         '--no-dashboard', '--dashboard-address', '127.0.0.1:0'], stdout=logs,
+        stderr=subprocess.STDOUT, env=_env(), cwd=REPO)
     worker = subprocess.Popen(
         [os.path.join(BIN, 'dask'), 'worker', address, '--host', '127.0.0.1', '--nworkers', '1',
-         '--nthreads', '1', '--no-dashboard'], stdout=logs, stderr=subprocess.STDOUT,
-        env=_env(), cwd=REPO)
+         '--nthreads', '1', '--no-dashboard', '--dashboard-address', '127.0.0.1:0'],
+        stdout=logs, stderr=subprocess.STDOUT, env=_env(), cwd=REPO)
     try:
         remote = tmp_path / 'remote'
         assert study.main(['--preloads', '20,45', '--scheduler', address, '--out', str(remote)]
