@@ -20,8 +20,8 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from bolt_vib_ros import study  # noqa: E402
-from bolt_vib_ros.study.execute import read_results  # noqa: E402
+from bolt_vib_ros.study import cli as study  # noqa: E402
+from bolt_vib_ros.study.files import read_results  # noqa: E402
 
 
 def main(argv=None):
