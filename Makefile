@@ -61,7 +61,7 @@ bench: $(STAMP)
 	$(PY) -m bolt_vib_ros.bench $(ARGS)
 
 soak: $(STAMP)
-	$(PY) -m bolt_vib_ros.bench.soak $(ARGS)
+	$(PY) -m bolt_vib_ros.bench soak $(ARGS)
 
 colcon: $(STAMP)
 	rm -rf /tmp/bolt_vib_ros_ws && mkdir -p /tmp/bolt_vib_ros_ws/src
@@ -98,7 +98,7 @@ run-monitored: $(STAMP)
 	$(PY) -m bolt_vib_ros.monitor.run $(ARGS)
 
 bench-monitor: $(STAMP)
-	$(PY) -m bolt_vib_ros.bench.monitor $(ARGS)
+	$(PY) -m bolt_vib_ros.bench monitor $(ARGS)
 # ---- dashboard (issue 12): the bolt and its live dashboard together
 DASHBOARD_PORT ?= 8080
 .PHONY: dashboard

@@ -30,7 +30,7 @@ setup(
         'console_scripts': [
             'sim_node = bolt_vib_ros.sim.node:main',
             'study = bolt_vib_ros.study.cli:main',
-            'bench = bolt_vib_ros.bench.kernel:main',
+            'bench = bolt_vib_ros.bench:main',
             'monitor = bolt_vib_ros.monitor.node:main',
             'dashboard = bolt_vib_ros.dashboard.app:main',
             'record = bolt_vib_ros.record.cli:main',

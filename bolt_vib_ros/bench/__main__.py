@@ -1,7 +1,7 @@
-"""``python -m bolt_vib_ros.bench``: the benchmarks."""
+"""``python -m bolt_vib_ros.bench [COMMAND] ...``: the benchmarks (see the package)."""
 
 import sys
 
-from bolt_vib_ros.bench.kernel import main
+from bolt_vib_ros.bench import main
 
 sys.exit(main())

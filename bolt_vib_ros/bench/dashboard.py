@@ -1,6 +1,6 @@
-"""Load figures of the dashboard: ``python -m bolt_vib_ros.dashboard --bench``.
+"""Load figures of the dashboard: ``bench dashboard``.
 
-    python -m bolt_vib_ros.dashboard --bench [--seconds 20] [--screenshot docs/img/dashboard.png]
+    bench dashboard [--seconds 20] [--screenshot docs/img/dashboard.png]
 
 Starts ``sim_node`` (defaults: 1 kHz, real_time_factor 1) as a process and measures, from
 this process, for ``--seconds`` s each:
@@ -19,39 +19,26 @@ import argparse
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
 import threading
 import time
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from bolt_vib_ros.bench._proc import (POSITIVE, REPO, BenchError, Session, cpu_seconds, number,
+                                      stop)
+
 PERIOD_NS = 1_000_000
-_TICKS = os.sysconf('SC_CLK_TCK')
 CHROMIUM = '/usr/bin/chromium'
 CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
                  '--no-first-run', '--disable-background-networking',
                  '--disable-component-update', '--disable-sync']
 
 
-def cpu_seconds(pid):
-    with open(f'/proc/{pid}/stat') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / _TICKS
-
-
-def _env():
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['PYTHONPATH'] = REPO + (os.pathsep + env['PYTHONPATH'] if env.get('PYTHONPATH') else '')
-    return env
-
-
 def _start(args, log_path, ready, timeout=90.0):
     log = open(log_path, 'w')
-    proc = subprocess.Popen([sys.executable, '-m'] + args, cwd=REPO, env=_env(),
-                            stdout=subprocess.DEVNULL, stderr=log)
+    proc = subprocess.Popen([sys.executable, '-m'] + args, cwd=REPO, stdout=subprocess.DEVNULL,
+                            stderr=log)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         text = open(log_path).read()
@@ -60,39 +47,24 @@ def _start(args, log_path, ready, timeout=90.0):
         if proc.poll() is not None:
             break
         time.sleep(0.1)
-    proc.kill()
-    raise SystemExit(f'{args[0]} did not start: {open(log_path).read()}')
-
-
-def _stop(proc):
-    proc.send_signal(signal.SIGINT)
-    try:
-        return proc.wait(timeout=5.0)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        return proc.wait()
+    stop(proc)
+    raise BenchError(f'{args[0]} did not start: {open(log_path).read()}')
 
 
 class Probe:
     """Best-effort clamp_force stamps and the bolt's diagnostics real-time factor."""
 
-    def __init__(self):
-        import rclpy
+    def __init__(self, session):
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import WrenchStamped
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import qos_profile_sensor_data
-        rclpy.init()
-        self.node = rclpy.create_node('dashboard_bench')
+        node = session.node('dashboard_bench')
         self.lock = threading.Lock()
         self.stamps, self.rtf = [], []
-        self.node.create_subscription(WrenchStamped, 'clamp_force', self._on_clamp,
-                                      qos_profile_sensor_data)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        node.create_subscription(WrenchStamped, 'clamp_force', self._on_clamp,
+                                 qos_profile_sensor_data)
+        node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
+        session.spin_in_thread()
 
     def _on_clamp(self, msg):
         with self.lock:
@@ -110,12 +82,6 @@ class Probe:
             stamps, rtf = self.stamps, self.rtf
             self.stamps, self.rtf = [], []
         return stamps, rtf
-
-    def close(self):
-        import rclpy
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def measure(probe, seconds, pids):
@@ -151,45 +117,61 @@ def _shrink(path, colors=64):
     small.save(path, optimize=True)
 
 
+def _png(path):
+    """``--screenshot``: a .png file in a folder that exists."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not path.endswith('.png') or not os.path.isdir(folder):
+        raise argparse.ArgumentTypeError(f'{path}: must be a .png file in a folder that exists')
+    return path
+
+
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.dashboard --bench',
-                                     description=__doc__.split('\n')[0])
-    parser.add_argument('--seconds', type=float, default=20.0, help='length of each phase')
-    parser.add_argument('--screenshot', default=None, help='save the page as this PNG')
-    parser.add_argument('--port', type=int, default=0)
+    """``bench dashboard``: see the module docstring; bad arguments exit 2."""
+    parser = argparse.ArgumentParser(prog='bench dashboard', description=__doc__.split('\n')[0])
+    parser.add_argument('--seconds', type=POSITIVE, default=20.0,
+                        help='length of each phase, s (> 0)')
+    parser.add_argument('--screenshot', type=_png, default=None,
+                        help='save the page as this PNG')
+    parser.add_argument('--port', type=number(int, 0, 65535), default=0,
+                        help='port of the dashboard, in [0, 65535] (0: any free one)')
     opts = parser.parse_args(argv)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    if not os.path.exists(CHROMIUM):
+        parser.error(f'{CHROMIUM} not found: the page is opened in headless Chromium')
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as exc:
+        parser.error(f'the page is opened with playwright: {exc}')
     tmp = tempfile.mkdtemp(prefix='dashboard-bench-')
     load0 = os.getloadavg()
-    sim, _ = _start(['bolt_vib_ros.sim.node'], os.path.join(tmp, 'sim.log'), 'bolt_sim started')
-    probe = Probe()
-    dash = None
+    procs = {}
     try:
-        time.sleep(2.0)                               # discovery, pacing settles
-        alone = measure(probe, opts.seconds, {'node': sim.pid})
-        dash, text = _start(['bolt_vib_ros.dashboard', '--ros-args', '-p',
-                             f'port:={opts.port}'], os.path.join(tmp, 'dash.log'),
-                            'dashboard of')
-        url = re.search(r'at (http://\S+)', text).group(1)
-        from playwright.sync_api import sync_playwright
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch_persistent_context(
-                os.path.join(tmp, 'profile'), executable_path=CHROMIUM, headless=True,
-                args=CHROMIUM_ARGS, viewport={'width': 1100, 'height': 1000})
-            page = browser.new_page()
-            page.goto(url)
-            page.wait_for_function(
-                "document.getElementById('clamp-force').dataset.stampNs !== ''", timeout=20000)
-            time.sleep(2.0)
-            shown = measure(probe, opts.seconds, {'node': sim.pid, 'dashboard': dash.pid})
-            if opts.screenshot:
-                page.screenshot(path=opts.screenshot)
-                _shrink(opts.screenshot)
-            browser.close()
+        with Session() as session:
+            probe = Probe(session)
+            sim, _ = procs['sim.log'] = _start(['bolt_vib_ros.sim.node'],
+                                               os.path.join(tmp, 'sim.log'), 'bolt_sim started')
+            time.sleep(2.0)                               # discovery, pacing settles
+            alone = measure(probe, opts.seconds, {'node': sim.pid})
+            dash, text = procs['dash.log'] = _start(
+                ['bolt_vib_ros.dashboard', '--ros-args', '-p', f'port:={opts.port}'],
+                os.path.join(tmp, 'dash.log'), 'dashboard of')
+            url = re.search(r'at (http://\S+)', text).group(1)
+            with sync_playwright() as pw:
+                browser = pw.chromium.launch_persistent_context(
+                    os.path.join(tmp, 'profile'), executable_path=CHROMIUM, headless=True,
+                    args=CHROMIUM_ARGS, viewport={'width': 1100, 'height': 1000})
+                page = browser.new_page()
+                page.goto(url)
+                page.wait_for_function("document.getElementById('clamp-force')"
+                                       ".dataset.stampNs !== ''", timeout=20000)
+                time.sleep(2.0)
+                shown = measure(probe, opts.seconds, {'node': sim.pid, 'dashboard': dash.pid})
+                if opts.screenshot:
+                    page.screenshot(path=opts.screenshot)
+                    _shrink(opts.screenshot)
+                browser.close()
     finally:
-        probe.close()
-        codes = [_stop(p) for p in (dash, sim) if p is not None]
-        for name, code in zip(('dash.log', 'sim.log'), codes):
+        codes = [stop(proc, timeout=5.0) for proc, _ in reversed(procs.values())]
+        for name, code in zip(reversed(procs), codes):
             if code != 0:
                 print(f'{name} (exit {code}):\n' + open(os.path.join(tmp, name)).read()[-3000:])
         shutil.rmtree(tmp, ignore_errors=True)
@@ -205,7 +187,3 @@ def main(argv=None):
     if opts.screenshot:
         print(f'screenshot: {opts.screenshot}')
     return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -1,13 +1,13 @@
 """Speed benchmark of the bolt model: kernel, comparison integrators, node, start-up.
 
-Usage::
+Usage (``bench`` is the console script, or ``python -m bolt_vib_ros.bench``)::
 
-    python -m bolt_vib_ros.bench.kernel             # full table (a few minutes)
-    python -m bolt_vib_ros.bench.kernel --smoke     # kernel and comparison rows only (< 60 s)
-    python -m bolt_vib_ros.bench.kernel --json      # one JSON object with the same figures
-    python -m bolt_vib_ros.bench.kernel --accuracy  # Table 1 quick rows: methods vs fixed dt = 1e-6
-    python -m bolt_vib_ros.bench.kernel --ensemble  # sensitive rows, pre-load perturbed by 1e-9
-    python -m bolt_vib_ros.bench.kernel --baseline /tmp/before   # + another checkout's kernels
+    bench [kernel]             # full table (a few minutes)
+    bench --smoke              # kernel and comparison rows only (< 60 s)
+    bench --json               # one JSON object with the same figures
+    bench --accuracy           # Table 1 quick rows: methods vs fixed dt = 1e-6
+    bench --ensemble           # sensitive rows, pre-load perturbed by 1e-9
+    bench --baseline /tmp/before   # + another checkout's kernels
 
 Every figure is the median of ``--repeats`` runs. Every kernel row runs the node's load
 case (its default pre-load, 750 m/s^2, a sample per 1 ms of simulated time); speeds are in
@@ -16,14 +16,15 @@ method took (accepted, rejected, located) are per 2 ms cycle in their own column
 the kernel's counters. "rtf" is the real-time factor, simulated seconds per wall second;
 "x default" is the rtf relative to the default method. SciPy is compared over the same
 span from the same state, with the end clamp-force error of each against a fine fixed step.
-The node rows: warm start, rtf and CPU of a node subprocess, and the sensor-QoS reception of
-both publishing ways side by side (``bolt_vib_ros.bench.node``). See
-docs/speed.md.
+The node rows: warm start, rtf and CPU of a node subprocess, and its sensor-QoS reception
+(``bench node``). See docs/speed.md.
 """
 
 import argparse
+import functools
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -32,6 +33,7 @@ import time
 
 import numpy as np
 
+from bolt_vib_ros.bench._proc import COUNT, POSITIVE, Session, cpu_seconds, stop
 from bolt_vib_ros.core.layouts import COUNTER, STATE
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
@@ -249,27 +251,20 @@ def jit_figures(repeats):
     return dict(cold_compile_s=_median(cold), warm_load_s=_median(warm))
 
 
-def _cpu_seconds(pid):
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    tick = os.sysconf('SC_CLK_TCK')
-    return (int(fields[11]) + int(fields[12])) / tick
-
-
 def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
     """Run the node as a subprocess and probe it over rclpy (see the module docstring)."""
     try:
         import importlib.util
         if importlib.util.find_spec('bolt_vib_ros.sim.node') is None:
             return dict(available=False, reason='node not available (no bolt_vib_ros.sim.node)')
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import WrenchStamped
         from rclpy.qos import qos_profile_sensor_data
     except ImportError as exc:
         return dict(available=False, reason=f'node not available ({exc})')
-    rclpy.init()
-    probe = rclpy.create_node('bolt_vib_bench_probe')
+    session = Session()
+    probe = session.node('bolt_vib_bench_probe')
+    spin = functools.partial(session.executor.spin_once, timeout_sec=0.05)
     seen = dict(first=None, rtf=[])
     probe.create_subscription(
         WrenchStamped, 'clamp_force',
@@ -290,7 +285,7 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
     def run(rtf, want_cpu):
         drain = time.perf_counter() + 1.0   # drop messages of a previous node
         while time.perf_counter() < drain:
-            rclpy.spin_once(probe, timeout_sec=0.05)
+            spin()
         seen['first'] = None
         seen['rtf'] = []
         started = time.perf_counter()
@@ -299,7 +294,7 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
              f'real_time_factor:={rtf}'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         try:
             while seen['first'] is None and time.perf_counter() - started < timeout:
-                rclpy.spin_once(probe, timeout_sec=0.05)
+                spin()
                 if proc.poll() is not None:
                     err = proc.stderr.read().decode(errors='replace')[-300:]
                     return dict(error=f'node exited: {err}')
@@ -308,30 +303,24 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
             first = seen['first'] - started
             t_end = time.perf_counter() + settle
             while time.perf_counter() < t_end:
-                rclpy.spin_once(probe, timeout_sec=0.05)
-            cpu0, w0 = _cpu_seconds(proc.pid), time.perf_counter()
+                spin()
+            cpu0, w0 = cpu_seconds(proc.pid), time.perf_counter()
             t_end = w0 + window
             while time.perf_counter() < t_end:
-                rclpy.spin_once(probe, timeout_sec=0.05)
-            cpu = (_cpu_seconds(proc.pid) - cpu0) / (time.perf_counter() - w0)
+                spin()
+            cpu = (cpu_seconds(proc.pid) - cpu0) / (time.perf_counter() - w0)
             rtfs = [v for t, v in seen['rtf'] if t >= w0]
             return dict(first_sample_s=first, cpu_fraction=cpu,
                         achieved_rtf=_median(rtfs) if rtfs else float('nan'))
         finally:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            stop(proc, signal.SIGTERM)
 
     out = dict(available=True)
     try:
         fast = [run(0.0, False) for _ in range(repeats)]
         rt1 = [run(1.0, True) for _ in range(repeats)]
     finally:
-        probe.destroy_node()
-        rclpy.shutdown()
+        session.close()
     for name, runs in (('fast', fast), ('rtf1', rt1)):
         bad = [r['error'] for r in runs if 'error' in r]
         if bad:
@@ -416,8 +405,7 @@ def _print_ensemble(rows):
 
 def _node_rows(repeats, qos_seconds=10.0):
     """Node figures: warm start, rtf and CPU (:func:`node_figures`), and what sensor-QoS
-    subscribers receive, the burst way and the spread way in the same run
-    (:func:`bolt_vib_ros.bench.node.run`)."""
+    subscribers receive (:func:`bolt_vib_ros.bench.node.run`)."""
     out = node_figures(repeats)
     if out.get('available'):
         from bolt_vib_ros.bench import node as bench_node
@@ -446,22 +434,32 @@ def _print_kernels(kernels):
               + (f'{smooth:6.1%}' if smooth is not None else f'{"-":>6s}'))
 
 
+def _checkout(path):
+    """``--baseline``: the top folder of a checkout (it holds ``bolt_vib_ros/core``)."""
+    if not os.path.isdir(os.path.join(path, 'bolt_vib_ros', 'core')):
+        raise argparse.ArgumentTypeError(f'{path} is no checkout of the package (no '
+                                         'bolt_vib_ros/core in it)')
+    return os.path.abspath(path)
+
+
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap = argparse.ArgumentParser(prog='bench [kernel]', description=__doc__.split('\n')[0])
     ap.add_argument('--smoke', action='store_true', help='short run, no node, no JIT rows')
     ap.add_argument('--json', action='store_true', help='print one JSON object')
     ap.add_argument('--accuracy', action='store_true',
                     help='compare methods with the fixed dt = 1e-6 reference on the quick rows')
-    ap.add_argument('--repeats', type=int, default=None)
-    ap.add_argument('--cycles', type=int, default=None, help='kernel window in cycles')
-    ap.add_argument('--rtol', type=float, default=DEFAULT_RTOL)
-    ap.add_argument('--atol', type=float, default=DEFAULT_ATOL)
+    ap.add_argument('--repeats', type=COUNT, default=None,
+                    help='runs per figure, >= 1 (default 3, --smoke 1)')
+    ap.add_argument('--cycles', type=COUNT, default=None,
+                    help='kernel window in cycles, >= 1 (default 200, --smoke 20)')
+    ap.add_argument('--rtol', type=POSITIVE, default=DEFAULT_RTOL)
+    ap.add_argument('--atol', type=POSITIVE, default=DEFAULT_ATOL)
     ap.add_argument('--no-node', action='store_true')
     ap.add_argument('--ensemble', action='store_true',
                     help='the sensitive rows with the pre-load perturbed by 1e-9: fixed, '
                          'default and the old default (about 10 min on 2 workers)')
-    ap.add_argument('--workers', type=int, default=2, help='processes for --ensemble')
-    ap.add_argument('--baseline', metavar='PATH', default=None,
+    ap.add_argument('--workers', type=COUNT, default=2, help='processes for --ensemble, >= 1')
+    ap.add_argument('--baseline', metavar='PATH', default=None, type=_checkout,
                     help='also time the fixed and hybrid kernels of another checkout '
                          '(e.g. git worktree add /tmp/before <commit>) in the same run')
     args = ap.parse_args(argv)
@@ -608,7 +606,3 @@ def main(argv=None):
         print(f'JIT: cold cache import + compile {result["jit"]["cold_compile_s"]:.1f} s, '
               f'warm cache {result["jit"]["warm_load_s"]:.2f} s')
     return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """Figures of the loosening monitor: how fast it flags a loosening bolt, and its CPU use.
 
-``python -m bolt_vib_ros.bench.monitor`` (``make bench-monitor``) prints two parts:
+``bench monitor`` (``make bench-monitor``) prints two parts:
 
 * ``flag``: the virtual bolt at 20 N and 100 m/s^2 (it loosens towards about half) and the
   monitor with its default thresholds, in one executor at ``real_time_factor`` 0. Printed:
@@ -19,13 +19,11 @@ the load average is printed with them.
 import argparse
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
 
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -33,15 +31,12 @@ from rclpy.serialization import deserialize_message
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 
+from bolt_vib_ros.bench._proc import POSITIVE, REPO, Session, cpu_seconds, load, stop
+
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                  reliability=ReliabilityPolicy.RELIABLE)
 LEVELS = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
           DiagnosticStatus.ERROR: 'ERROR', DiagnosticStatus.STALE: 'STALE'}
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def _load():
-    return ' '.join(f'{x:.2f}' for x in os.getloadavg())
 
 
 def _spin_until(executor, predicate, timeout):
@@ -53,16 +48,20 @@ def _spin_until(executor, predicate, timeout):
 
 def flag(timeout):
     """Run the 20 N, 100 m/s^2 case to ERROR and print when the monitor flagged it."""
+    with Session() as session:
+        return _flag(session, timeout)
+
+
+def _flag(session, timeout):
     from bolt_vib_ros.monitor.node import BoltMonitorNode
     from bolt_vib_ros.sim.node import BoltSimNode
-    ctx = Context()
-    rclpy.init(context=ctx)
-    sim = BoltSimNode('bolt_sim', context=ctx, parameter_overrides=[
+    ctx, executor = session.context, session.executor
+    sim = session.add(BoltSimNode('bolt_sim', context=ctx, parameter_overrides=[
         Parameter('preload', value=20.0), Parameter('accel_amplitude', value=100.0),
-        Parameter('real_time_factor', value=0.0), Parameter('status_period', value=0.0)])
-    mon = BoltMonitorNode(context=ctx, parameter_overrides=[
-        Parameter('reference', value=20.0), Parameter('diagnostics_rate', value=5.0)])
-    probe = rclpy.create_node('bench_probe', context=ctx)
+        Parameter('real_time_factor', value=0.0), Parameter('status_period', value=0.0)]))
+    session.add(BoltMonitorNode(context=ctx, parameter_overrides=[
+        Parameter('reference', value=20.0), Parameter('diagnostics_rate', value=5.0)]))
+    probe = session.node('bench_probe')
     statuses, raw = [], []
     t0 = sim.start_stamp_ns * 1e-9
 
@@ -73,78 +72,68 @@ def flag(timeout):
                 statuses.append((stamp - t0, st))
     probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
     probe.create_subscription(WrenchStamped, 'clamp_force', raw.append, QOS, raw=True)
-    executor = SingleThreadedExecutor(context=ctx)
-    for node in (sim, mon, probe):
-        executor.add_node(node)
     started = time.monotonic()
     print(f'flag: 20 N at 100 m/s^2, monitor defaults (reference 20 N, WARN -10 % or alarm '
-          f'within 60 s, ERROR -30 %), rtf 0; load average {_load()}', flush=True)
+          f'within 60 s, ERROR -30 %), rtf 0; load average {load()}', flush=True)
 
     def first(level, word=''):
         return next(((t, st) for t, st in statuses if st.level == level
                      and word in st.message), None)
-    try:
-        ok = _spin_until(executor, lambda: first(DiagnosticStatus.ERROR) is not None, timeout)
-        wall = time.monotonic() - started
-        if not ok:
-            print(f'  no ERROR within {timeout:g} s wall')
-            return 1
-        warn = first(DiagnosticStatus.WARN)
-        loss = first(DiagnosticStatus.WARN, 'loosening:')
-        error = first(DiagnosticStatus.ERROR)
-        # The probe takes one message per executor cycle and lags behind: let it catch up.
-        sim.set_parameters([Parameter('real_time_factor', value=1.0)])
-        stamp_end = t0 + error[0] + 0.2
+    ok = _spin_until(executor, lambda: first(DiagnosticStatus.ERROR) is not None, timeout)
+    wall = time.monotonic() - started
+    if not ok:
+        print(f'  no ERROR within {timeout:g} s wall')
+        return 1
+    warn = first(DiagnosticStatus.WARN)
+    loss = first(DiagnosticStatus.WARN, 'loosening:')
+    error = first(DiagnosticStatus.ERROR)
+    # The probe takes one message per executor cycle and lags behind: let it catch up.
+    sim.set_parameters([Parameter('real_time_factor', value=1.0)])
+    stamp_end = t0 + error[0] + 0.2
 
-        def caught_up():
-            if not raw:
-                return False
-            h = deserialize_message(raw[-1], WrenchStamped).header.stamp
-            return h.sec + h.nanosec * 1e-9 > stamp_end
-        _spin_until(executor, caught_up, 60.0)
-        samples = [deserialize_message(d, WrenchStamped) for d in raw]
-        crossing = math.nan
-        # The recorded stream: first 0.1 s bin whose mean clamp force is below 14 N.
-        bins = {}
-        for m in samples:
-            t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - t0
-            bins.setdefault(int(t // 0.1), []).append(m.wrench.force.z)
-        for b in sorted(bins):
-            if sum(bins[b]) / len(bins[b]) < 14.0:
-                crossing = (b + 0.5) * 0.1
-                break
-        tta = float({v.key: v.value for v in warn[1].values}['time_to_alarm_s'])
-        print(f'  first WARN   at {warn[0]:6.2f} s simulated: {warn[1].message}')
-        if loss is not None:
-            print(f'  loss WARN    at {loss[0]:6.2f} s simulated: {loss[1].message}')
-        print(f'  first ERROR  at {error[0]:6.2f} s simulated: {error[1].message}')
-        print(f'  projected crossing of 14 N at the first WARN: {warn[0] + tta:.2f} s; recorded '
-              f'stream crosses at {crossing:.2f} s (error {warn[0] + tta - crossing:+.2f} s)')
-        print(f'  {wall:.1f} s wall for {error[0]:.1f} s simulated; load average {_load()}')
-        return 0
-    finally:
-        executor.shutdown()
-        for node in (sim, mon, probe):
-            node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-
-
-def _cpu_seconds(pid):
-    with open(f'/proc/{pid}/stat') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    def caught_up():
+        if not raw:
+            return False
+        h = deserialize_message(raw[-1], WrenchStamped).header.stamp
+        return h.sec + h.nanosec * 1e-9 > stamp_end
+    _spin_until(executor, caught_up, 60.0)
+    samples = [deserialize_message(d, WrenchStamped) for d in raw]
+    crossing = math.nan
+    # The recorded stream: first 0.1 s bin whose mean clamp force is below 14 N.
+    bins = {}
+    for m in samples:
+        t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - t0
+        bins.setdefault(int(t // 0.1), []).append(m.wrench.force.z)
+    for b in sorted(bins):
+        if sum(bins[b]) / len(bins[b]) < 14.0:
+            crossing = (b + 0.5) * 0.1
+            break
+    tta = float({v.key: v.value for v in warn[1].values}['time_to_alarm_s'])
+    print(f'  first WARN   at {warn[0]:6.2f} s simulated: {warn[1].message}')
+    if loss is not None:
+        print(f'  loss WARN    at {loss[0]:6.2f} s simulated: {loss[1].message}')
+    print(f'  first ERROR  at {error[0]:6.2f} s simulated: {error[1].message}')
+    print(f'  projected crossing of 14 N at the first WARN: {warn[0] + tta:.2f} s; recorded '
+          f'stream crosses at {crossing:.2f} s (error {warn[0] + tta - crossing:+.2f} s)')
+    print(f'  {wall:.1f} s wall for {error[0]:.1f} s simulated; load average {load()}')
+    return 0
 
 
 def cpu(rate, seconds, idle_seconds):
     """Feed a separate monitor process at ``rate`` Hz and print its CPU use."""
-    env = dict(os.environ, PYTHONPATH=REPO + os.pathsep + os.environ.get('PYTHONPATH', ''))
     proc = subprocess.Popen([sys.executable, '-m', 'bolt_vib_ros.monitor.node', '--ros-args',
                              '-r', '__node:=bolt_monitor', '-p', 'topic:=bench_clamp_force',
                              '-p', 'diagnostics_rate:=1.0', '--log-level', 'warn'],
-                            env=env, cwd=REPO, stdout=subprocess.DEVNULL)
-    ctx = Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node('monitor_bench', context=ctx)
+                            cwd=REPO, stdout=subprocess.DEVNULL)
+    try:
+        with Session() as session:
+            return _cpu(session, proc, rate, seconds, idle_seconds)
+    finally:
+        stop(proc, signal.SIGTERM)
+
+
+def _cpu(session, proc, rate, seconds, idle_seconds):
+    node, executor = session.node('monitor_bench'), session.executor
     pub = node.create_publisher(WrenchStamped, 'bench_clamp_force', QOS)
     last = {}
 
@@ -154,72 +143,61 @@ def cpu(rate, seconds, idle_seconds):
                 last.update({v.key: v.value for v in st.values})
                 last['level'] = LEVELS[st.level]
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
-    try:
-        if not _spin_until(executor, lambda: pub.get_subscription_count() > 0, 60.0):
-            print('cpu: the monitor process did not subscribe within 60 s')
-            return 1
-        _spin_until(executor, lambda: False, 1.0)          # start-up done
-        c0, w0 = _cpu_seconds(proc.pid), time.monotonic()
-        _spin_until(executor, lambda: False, idle_seconds)
-        idle = (_cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
-        msg = WrenchStamped()
-        msg.header.frame_id = 'bench'
-        sent = 0
-        stamp0 = time.time_ns()
-        period = 0.01
-        batch = max(1, int(round(rate * period)))
+    if not _spin_until(executor, lambda: pub.get_subscription_count() > 0, 60.0):
+        print('cpu: the monitor process did not subscribe within 60 s')
+        return 1
+    _spin_until(executor, lambda: False, 1.0)          # start-up done
+    c0, w0 = cpu_seconds(proc.pid), time.monotonic()
+    _spin_until(executor, lambda: False, idle_seconds)
+    idle = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
+    msg = WrenchStamped()
+    msg.header.frame_id = 'bench'
+    sent = 0
+    stamp0 = time.time_ns()
+    period = 0.01
+    batch = max(1, int(round(rate * period)))
 
-        def publish():
-            nonlocal sent
-            for _ in range(batch):
-                ns = stamp0 + int(sent * 1e9 / rate)
-                t = sent / rate
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-                msg.wrench.force.z = 20.0 - 0.01 * t + 0.05 * math.sin(2 * math.pi * 37 * t)
-                pub.publish(msg)
-                sent += 1
-        timer = node.create_timer(period, publish)
-        _spin_until(executor, lambda: False, 3.0)          # warm-up at full rate
-        c1, w1, s1 = _cpu_seconds(proc.pid), time.monotonic(), sent
-        _spin_until(executor, lambda: False, seconds)
-        busy = (_cpu_seconds(proc.pid) - c1) / (time.monotonic() - w1)
-        achieved = (sent - s1) / (time.monotonic() - w1)
-        node.destroy_timer(timer)
-        _spin_until(executor, lambda: int(last.get('samples_accepted', 0)) >= sent, 5.0)
-        accepted = int(last.get('samples_accepted', 0))
-        print(f'cpu: monitor process ({sys.executable} -m bolt_vib_ros.monitor.node), '
-              f'load average {_load()}, {os.cpu_count()} cpus')
-        print(f'  idle                 : {100 * idle:5.1f} % of one core over {idle_seconds:g} s')
-        print(f'  input {achieved:6.0f} Hz      : {100 * busy:5.1f} % of one core over '
-              f'{seconds:g} s')
-        print(f'  samples sent {sent}, accepted {accepted} (lost {sent - accepted}), monitor '
-              f"sample_rate_Hz {last.get('sample_rate_Hz', 'n/a')}, level "
-              f"{last.get('level', 'n/a')}")
-        return 0
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    def publish():
+        nonlocal sent
+        for _ in range(batch):
+            ns = stamp0 + int(sent * 1e9 / rate)
+            t = sent / rate
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            msg.wrench.force.z = 20.0 - 0.01 * t + 0.05 * math.sin(2 * math.pi * 37 * t)
+            pub.publish(msg)
+            sent += 1
+    timer = node.create_timer(period, publish)
+    _spin_until(executor, lambda: False, 3.0)          # warm-up at full rate
+    c1, w1, s1 = cpu_seconds(proc.pid), time.monotonic(), sent
+    _spin_until(executor, lambda: False, seconds)
+    busy = (cpu_seconds(proc.pid) - c1) / (time.monotonic() - w1)
+    achieved = (sent - s1) / (time.monotonic() - w1)
+    node.destroy_timer(timer)
+    _spin_until(executor, lambda: int(last.get('samples_accepted', 0)) >= sent, 5.0)
+    accepted = int(last.get('samples_accepted', 0))
+    print(f'cpu: monitor process ({sys.executable} -m bolt_vib_ros.monitor.node), '
+          f'load average {load()}, {os.cpu_count()} cpus')
+    print(f'  idle                 : {100 * idle:5.1f} % of one core over {idle_seconds:g} s')
+    print(f'  input {achieved:6.0f} Hz      : {100 * busy:5.1f} % of one core over '
+          f'{seconds:g} s')
+    print(f'  samples sent {sent}, accepted {accepted} (lost {sent - accepted}), monitor '
+          f"sample_rate_Hz {last.get('sample_rate_Hz', 'n/a')}, level "
+          f"{last.get('level', 'n/a')}")
+    return 0
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.bench.monitor',
-                                     description=__doc__.split('\n')[0])
+    """``bench monitor``: see the module docstring; bad arguments exit 2."""
+    parser = argparse.ArgumentParser(prog='bench monitor', description=__doc__.split('\n')[0])
     parser.add_argument('--part', choices=('all', 'flag', 'cpu'), default='all')
-    parser.add_argument('--rate', type=float, default=1000.0, help='input rate in Hz (cpu)')
-    parser.add_argument('--seconds', type=float, default=20.0,
-                        help='wall seconds of the CPU measurement under input')
-    parser.add_argument('--idle-seconds', type=float, default=5.0)
-    parser.add_argument('--timeout', type=float, default=300.0,
-                        help='wall seconds allowed for the flag run')
+    parser.add_argument('--rate', type=POSITIVE, default=1000.0,
+                        help='input rate in Hz (cpu), > 0')
+    parser.add_argument('--seconds', type=POSITIVE, default=20.0,
+                        help='wall seconds of the CPU measurement under input, > 0')
+    parser.add_argument('--idle-seconds', type=POSITIVE, default=5.0,
+                        help='wall seconds of the idle CPU measurement, > 0')
+    parser.add_argument('--timeout', type=POSITIVE, default=300.0,
+                        help='wall seconds allowed for the flag run, > 0')
     args = parser.parse_args(argv)
     code = 0
     if args.part in ('all', 'flag'):
@@ -227,7 +205,3 @@ def main(argv=None):
     if args.part in ('all', 'cpu'):
         code |= cpu(args.rate, args.seconds, args.idle_seconds)
     return code
-
-
-if __name__ == '__main__':
-    sys.exit(main())

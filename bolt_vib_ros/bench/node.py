@@ -1,80 +1,54 @@
-"""What a sensor-QoS subscriber receives from sim_node, and the node's CPU, old way vs new.
+"""What a sensor-QoS subscriber receives from sim_node, and the node's CPU (``bench node``).
 
-    python -m bolt_vib_ros.bench.node                 # both ways, 10 s each
-    python -m bolt_vib_ros.bench.node --seconds 20 --rtf 1 2 --json
-    python -m bolt_vib_ros.bench.node --seconds 10 --rtf 1 --repeat 3    # interleaved
-    python -m bolt_vib_ros.bench.node --ways ideal spread burst --repeat 2
+    bench node                                  # the node, 10 s at rtf 1
+    bench node --seconds 20 --rtf 1 2 --json
+    bench node --seconds 10 --rtf 1 --repeat 3 --ways ideal node    # interleaved
 
-For each way of publishing the node runs as its own process (``python -m
-bolt_vib_ros.bench.node --serve``) at ``publish_rate`` 1000 Hz, and one listener process
-per output topic (``--listen``) subscribes with ``rclpy.qos.qos_profile_sensor_data``
-(best effort, keep last 5: what ``ros2 topic echo`` / ``hz`` and most plotters use). Per
-topic it prints the received fraction (unique stamps received / stamps the node published
-in the window, from the first to the last received stamp at 1 ms spacing) and the largest
-gap between arrivals (wall ms); and the node's CPU over the window in cores (utime + stime
-of its process). The window is common to the three listeners: it starts ``--warmup`` s
-after the last of them received its first message (a subscriber joining stalls the
-others' stream, see :func:`window`).
+Each way runs as its own process (``bench node --serve WAY``) at ``publish_rate`` 1000 Hz,
+and one listener process per output topic (``--listen``) subscribes with
+``rclpy.qos.qos_profile_sensor_data`` (best effort, keep last 5: what ``ros2 topic echo`` /
+``hz`` and most plotters use). Per topic it prints the received fraction (unique stamps
+received / stamps published in the window, from the first to the last received stamp at
+1 ms spacing) and the largest gap between arrivals (wall ms); and the node's CPU over the
+window in cores. The window is common to the listeners: it starts ``--warmup`` s after the
+last of them received its first message (a subscriber joining stalls the others' stream,
+see :func:`window`). The ways:
 
-* ``burst``: the old way, each 10 ms executor timer tick publishing its 10 samples per
-  topic at once (``BoltSimNode(spread=False)``);
-* ``spread``: the node's default, 5 ms ticks run by the release thread, which publishes
-  each sample at its own wall time (:mod:`bolt_vib_ros.sim.loop`);
-* ``ideal`` (``--ways ideal spread burst``): no simulation, a thread publishing each
-  sample at its own time, 1 ms apart (:func:`serve_ideal`): what its listeners miss and
-  their largest gaps are this machine's floor, whatever the node does.
+* ``node``: sim_node as it ships (the release thread publishes each sample at its own wall
+  time, :mod:`bolt_vib_ros.sim.loop`);
+* ``ideal``: no simulation, a thread publishing each sample at its own time, 1 ms apart
+  (:func:`serve_ideal`): what its listeners miss is this machine's floor.
 
-``--topics clamp_force`` listens to one topic only; ``--topics`` alone starts no listener
-and measures the node's CPU without subscribers.
-
-The ways run in the same invocation, one after the other (``--repeat``: alternating), on
-the same machine state. Figures
-are wall-clock measurements: on a loaded machine they are noisy (the listeners and the node
-share the cores); the load average is printed with them.
+The old way (a tick's samples published at once) is gone; its figures are in docs/speed.md.
+``--topics`` alone starts no listener and measures the node's CPU without subscribers.
+Wall-clock figures: noisy on a loaded machine; the load average is printed with them.
 """
 
 import argparse
-import functools
 import json
 import os
-import signal
 import subprocess
 import sys
 import tempfile
 import time
 
+from bolt_vib_ros.bench._proc import (COUNT, NON_NEGATIVE, POSITIVE, Session, cpu_seconds,
+                                      loopback_env, number, stop)
+
 TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
-WAYS = ('burst', 'spread')
-#: Every way ``--ways`` takes: also ``ideal``, the floor of this machine.
-ALL_WAYS = WAYS + ('ideal',)
-
-
-def _env():
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    env['PYTHONPATH'] = repo + (os.pathsep + env['PYTHONPATH'] if env.get('PYTHONPATH')
-                                else '')
-    return env
-
-
-def _cpu_seconds(pid):
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+#: Every way ``--ways`` takes.
+WAYS = ('node', 'ideal')
 
 
 def serve(way, args):
-    """Run sim_node publishing one way (the ``--serve`` role)."""
-    from bolt_vib_ros.sim import node as sim_node
+    """Run sim_node (``node``) or the ideal publisher (the ``--serve`` role)."""
     if way == 'ideal':
         return serve_ideal(args)
+    from bolt_vib_ros.sim import node as sim_node
     for name, value in _constants(os.environ.get('BENCH_NODE_CONSTANTS', '')):
         module, attr = name.split('.')
         setattr(_CONSTANT_MODULES[module](), attr, value)
-    return sim_node.main(args, node_factory=functools.partial(sim_node.BoltSimNode,
-                                                              spread=way == 'spread'))
+    return sim_node.main(args)
 
 
 def _sim_node():
@@ -120,11 +94,11 @@ def _constants(text):
 
 def _tick_period(way):
     """The way's tick period in s (``None``: no ticks), ``--constant`` included."""
-    from bolt_vib_ros.sim.pacer import BURST_TICK_PERIOD, TICK_PERIOD
-    if way == 'spread':
-        return dict(_constants(os.environ.get('BENCH_NODE_CONSTANTS', ''))).get(
-            'sim_node.TICK_PERIOD', TICK_PERIOD)
-    return BURST_TICK_PERIOD if way == 'burst' else None
+    from bolt_vib_ros.sim.pacer import TICK_PERIOD
+    if way != 'node':
+        return None
+    return dict(_constants(os.environ.get('BENCH_NODE_CONSTANTS', ''))).get(
+        'sim_node.TICK_PERIOD', TICK_PERIOD)
 
 
 def serve_ideal(args, rate=1000.0):
@@ -133,58 +107,57 @@ def serve_ideal(args, rate=1000.0):
     the three topics, the same serialized messages and QoS as sim_node. What its listeners
     miss, and their largest gaps, are the machine's floor for this measurement: the
     listener processes' and the publisher's scheduling, nothing of sim_node. It publishes
-    at 1000 samples per wall second whatever ``--rtf`` says."""
+    at 1000 samples per wall second whatever ``--rtf`` says. Run and stopped as the nodes
+    are (:func:`bolt_vib_ros.ros.process.run`)."""
+    import functools
     import threading
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
     from bolt_vib_ros.core.layouts import SAMPLE
+    from bolt_vib_ros.ros import process
+    from bolt_vib_ros.ros.wire import SAMPLE_QOS
     from bolt_vib_ros.sim.outputs import Outputs
     from bolt_vib_ros.sim.publishing import NO_EVENTS
-    from bolt_vib_ros.ros.wire import SAMPLE_QOS
-    rclpy.init(args=args)
-    node = rclpy.create_node('bolt_sim')
-    outputs = Outputs(functools.partial(node.create_publisher, event_callbacks=NO_EVENTS),
-                      SAMPLE_QOS)
-    stop = threading.Event()
-    start_ns = node.get_clock().now().nanoseconds
 
-    def release():
-        row = [0.0] * len(SAMPLE)
-        t0, k = time.perf_counter(), 0
-        while not stop.is_set():
-            now = time.perf_counter()
-            due = []
-            while t0 + k / rate <= now:
-                row[SAMPLE.t] = k / rate
-                due.append(list(row))
-                k += 1
-            if due:
-                outputs.publish(due, start_ns, 'bolt', 1.0)
-            time.sleep(max(0.0, t0 + k / rate - time.perf_counter()))
+    class Ideal(Node):
+        def __init__(self, context):
+            super().__init__('bolt_sim', context=context)
+            self.outputs = Outputs(functools.partial(self.create_publisher,
+                                                     event_callbacks=NO_EVENTS), SAMPLE_QOS)
+            self.stop = threading.Event()
+            self.start_ns = self.get_clock().now().nanoseconds
+            self.thread = threading.Thread(target=self.release, daemon=True)
+            self.get_logger().info('bolt_sim started (ideal publisher)')
+            self.thread.start()
 
-    thread = threading.Thread(target=release, daemon=True)
-    node.get_logger().info('bolt_sim started (ideal publisher)')
-    thread.start()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass                                # SIGINT from measure(): stop
-    finally:
-        stop.set()
-        thread.join(timeout=1.0)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        def release(self):
+            row = [0.0] * len(SAMPLE)
+            t0, k = time.perf_counter(), 0
+            while not self.stop.is_set():
+                now, due = time.perf_counter(), []
+                while t0 + k / rate <= now:
+                    row[SAMPLE.t] = k / rate
+                    due.append(list(row))
+                    k += 1
+                if due:
+                    self.outputs.publish(due, self.start_ns, 'bolt', 1.0)
+                time.sleep(max(0.0, t0 + k / rate - time.perf_counter()))
+
+        def destroy_node(self):
+            self.stop.set()
+            self.thread.join(timeout=1.0)
+            super().destroy_node()
+
+    return process.run(Ideal, args, 'bolt_sim')
 
 
-def arrival_listener(name, topic):
+def arrival_listener(name, topic, context=None):
     """A node ``name`` subscribed to the output ``topic`` with sensor-data QoS, and the list
     it appends ``(wall s, stamp ns)`` to per message (rclpy already initialised)."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from bolt_vib_ros.sim.outputs import CHANNELS
     types = {c.topic: c.msg_type for c in CHANNELS}
-    node = rclpy.create_node(name)
+    node = rclpy.create_node(name, context=context)
     got = []
     node.create_subscription(types[topic], topic, lambda m: got.append(
         (time.perf_counter(), m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)),
@@ -195,25 +168,21 @@ def arrival_listener(name, topic):
 def listen(topic, seconds, out):
     """Subscribe with sensor-data QoS for ``seconds`` after the first message; write the
     arrivals ``[[wall s, stamp ns], ...]`` as JSON to the file ``out`` (``--listen``)."""
-    import rclpy
-    rclpy.init()
-    node, got = arrival_listener(f'bench_listen_{topic}', topic)
-    deadline = None
-    started = time.perf_counter()
-    while rclpy.ok():
-        rclpy.spin_once(node, timeout_sec=0.05)
-        now = time.perf_counter()
-        if deadline is None and got:
-            deadline = now + seconds
-        if deadline is not None and now > deadline:
-            break
-        if now - started > 60.0 + seconds:
-            break
-    with open(out + '.part', 'w') as f:     # before the teardown (which once hung)
-        json.dump(got, f)
-    os.replace(out + '.part', out)
-    node.destroy_node()
-    rclpy.try_shutdown()
+    with Session() as session:
+        node, got = arrival_listener(f'bench_listen_{topic}', topic, session.context)
+        session.add(node)
+        deadline = None
+        started = time.perf_counter()
+        while session.context.ok():
+            session.executor.spin_once(timeout_sec=0.05)
+            now = time.perf_counter()
+            if deadline is None and got:
+                deadline = now + seconds
+            if deadline is not None and now > deadline or now - started > 60.0 + seconds:
+                break
+        with open(out + '.part', 'w') as f:     # before the teardown (which once hung)
+            json.dump(got, f)
+        os.replace(out + '.part', out)
 
 
 def window(arrivals, warmup, seconds):
@@ -243,11 +212,11 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
             params=()):
     """Run the node one way and one listener per topic of ``topics``; return the figures
     (dict). ``params``: more ``name:=value`` ROS parameters of sim_node (not of ``ideal``)."""
-    env = _env()
-    if way != 'spread':
+    env = loopback_env()
+    if way != 'node':
         env.pop('BENCH_NODE_CONSTANTS', None)
     node = subprocess.Popen(
-        [sys.executable, '-m', 'bolt_vib_ros.bench.node', '--serve', way,
+        [sys.executable, '-m', 'bolt_vib_ros.bench', 'node', '--serve', way,
          '--ros-args', '-p', f'real_time_factor:={rtf}', '-p', 'publish_rate:=1000.0',
          '-p', 'status_period:=0.0']
         + [a for p in (params if way != 'ideal' else ()) for a in ('-p', p)],
@@ -262,22 +231,22 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
                 return dict(error=f'node did not start: {line}')
         if not topics:                      # the node's CPU without any subscriber
             time.sleep(warmup)
-            w0, c0 = time.perf_counter(), _cpu_seconds(node.pid)
+            w0, c0 = time.perf_counter(), cpu_seconds(node.pid)
             time.sleep(seconds)
-            w1, c1 = time.perf_counter(), _cpu_seconds(node.pid)
+            w1, c1 = time.perf_counter(), cpu_seconds(node.pid)
             return dict(node_cpu_cores=(c1 - c0) / (w1 - w0), window_s=w1 - w0, way=way,
                         rtf=rtf, tick_period_s=_tick_period(way))
         # Each listener records long enough to cover the others' start-up (up to 5 s).
         tmp = tempfile.mkdtemp(prefix='bench_node_')
         paths = [os.path.join(tmp, topic + '.json') for topic in topics]
         listeners = [subprocess.Popen(
-            [sys.executable, '-m', 'bolt_vib_ros.bench.node', '--listen', topic,
+            [sys.executable, '-m', 'bolt_vib_ros.bench', 'node', '--listen', topic,
              '--seconds', str(seconds + warmup + 5.0), '--out', path], env=env)
             for topic, path in zip(topics, paths)]
         cpu = []                            # (wall s, node cpu s), every 0.1 s
         while any(p.poll() is None and not os.path.exists(path)
                   for p, path in zip(listeners, paths)):
-            cpu.append((time.perf_counter(), _cpu_seconds(node.pid)))
+            cpu.append((time.perf_counter(), cpu_seconds(node.pid)))
             time.sleep(0.1)
         if not all(os.path.exists(path) for path in paths):
             return dict(error='a listener exited without its figures')
@@ -303,17 +272,12 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
         for proc in listeners:
             if proc.poll() is None:
                 proc.kill()
-        if node.poll() is None:
-            node.send_signal(signal.SIGINT)
-            try:
-                node.wait(timeout=10.0)
-            except subprocess.TimeoutExpired:
-                node.kill()
+        stop(node)
 
 
-def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=WAYS,
+def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=('node',),
         params=()):
-    """Both ways at each factor: ``{'rtf1_burst': {...}, 'rtf1_spread': {...}, ...}``
+    """Each way at each factor: ``{'rtf1_node': {...}, 'rtf1_ideal': {...}, ...}``
     (with ``repeat`` > 1 the keys end in ``_1``, ``_2``, ...: the ways alternate)."""
     result = {'loadavg_start': os.getloadavg()}
     for rtf in rtfs:
@@ -348,36 +312,45 @@ def report(result):
     return lines
 
 
+def _param(text):
+    """``--param``: ``NAME:=VALUE`` (sim_node checks the value when it starts)."""
+    name, sep, _ = text.partition(':=')
+    if not (sep and name.isidentifier()):
+        raise argparse.ArgumentTypeError(f'{text!r} is not NAME:=VALUE')
+    return text
+
+
 def main(argv=None):
-    argv = sys.argv if argv is None else argv
-    if '--serve' in argv:
-        i = argv.index('--serve')
-        return serve(argv[i + 1], [argv[0]] + argv[i + 2:])
-    ap = argparse.ArgumentParser(prog='python -m bolt_vib_ros.bench.node',
-                                 description=__doc__.split('\n\n')[0])
+    """``bench node``: see the module docstring; bad arguments exit 2."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ['--serve']:
+        return serve(argv[1], [sys.argv[0]] + argv[2:])
+    ap = argparse.ArgumentParser(prog='bench node', description=__doc__.split('\n\n')[0])
     ap.add_argument('--listen', help=argparse.SUPPRESS)
     ap.add_argument('--out', help=argparse.SUPPRESS)
-    ap.add_argument('--seconds', type=float, default=10.0, help='measured window per run, s')
-    ap.add_argument('--warmup', type=float, default=2.0,
+    ap.add_argument('--seconds', type=POSITIVE, default=10.0,
+                    help='measured window per run, s (> 0)')
+    ap.add_argument('--warmup', type=NON_NEGATIVE, default=2.0,
                     help='s dropped after the last listener received its first message')
-    ap.add_argument('--rtf', type=float, nargs='+', default=[1.0], help='real-time factors')
-    ap.add_argument('--repeat', type=int, default=1,
-                    help='runs of each way per factor, alternating')
+    ap.add_argument('--rtf', type=number(float, 0.0, 1000.0), nargs='+', default=[1.0],
+                    help='real-time factors, each in [0, 1000] (0: as fast as possible)')
+    ap.add_argument('--repeat', type=COUNT, default=1,
+                    help='runs of each way per factor, alternating, >= 1')
     ap.add_argument('--topics', nargs='*', choices=TOPICS, default=list(TOPICS),
                     help='output topics to listen to, one listener process each (none: '
                     'the node\'s CPU without subscribers)')
-    ap.add_argument('--ways', nargs='+', choices=ALL_WAYS, default=list(WAYS),
+    ap.add_argument('--ways', nargs='+', choices=WAYS, default=['node'],
                     help='ways of publishing to compare (ideal: a publisher without '
                     'simulation, each sample at its own time: the floor of the machine)')
     ap.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
-                    help='a ROS parameter of sim_node in both ways, e.g. '
+                    type=_param, help='a ROS parameter of sim_node, e.g. '
                     'release_period:=0.001; repeatable')
     ap.add_argument('--constant', action='append', default=[], metavar='MODULE.NAME=VALUE',
-                    help='set a constant of sim_node or node.releaser in the spread way\'s '
-                    'node (an experiment, e.g. sim_node.TICK_PERIOD=0.01 or '
+                    help='set a constant of sim_node or sim.loop in the node way\'s '
+                    'process (an experiment, e.g. sim_node.TICK_PERIOD=0.01 or '
                     'releaser.MAX_BATCH=4); repeatable')
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
-    args = ap.parse_args(argv[1:])
+    args = ap.parse_args(argv)
     if args.listen:
         listen(args.listen, args.seconds, args.out)
         return 0
@@ -389,12 +362,5 @@ def main(argv=None):
         os.environ['BENCH_NODE_CONSTANTS'] = ';'.join(args.constant)
     result = run(args.seconds, args.rtf, args.warmup, args.repeat, tuple(args.topics),
                  tuple(args.ways), tuple(args.param))
-    if args.json:
-        print(json.dumps(result, indent=1))
-    else:
-        print('\n'.join(report(result)))
+    print(json.dumps(result, indent=1) if args.json else '\n'.join(report(result)))
     return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())

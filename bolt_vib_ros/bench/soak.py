@@ -1,14 +1,14 @@
 """Load and soak runs of sim_node, measured from outside (``make soak``).
 
-    python -m bolt_vib_ros.bench.soak                       # 60 s load run, then 600 s soak
-    python -m bolt_vib_ros.bench.soak --quick               # 10 s load run only (smoke test)
-    python -m bolt_vib_ros.bench.soak --load-seconds 60 --soak-seconds 600 --input-rate 10000
+    bench soak                       # 60 s load run, then 600 s soak
+    bench soak --quick               # 10 s load run only (smoke test)
+    bench soak --load-seconds 60 --soak-seconds 600 --input-rate 10000
 
 Each phase starts three processes on loopback discovery, in one ROS domain:
 
 * the node under test, ``python -m bolt_vib_ros.sim.node`` with ``excitation: topic``
   (or ``sine`` with ``--input-rate 0``), ``publish_rate`` 1000 Hz, ``real_time_factor`` 1;
-* an input publisher (this module with ``--role publisher``): a 750 m/s^2, 500 Hz
+* an input publisher (``bench soak --role publisher``): a 750 m/s^2, 500 Hz
   sine on ``base_accel`` at ``--input-rate`` Hz, stamped on its clock, published in
   batches every 2 ms;
 * this process as the probe: reliable subscriptions of depth 10000 on
@@ -36,33 +36,15 @@ import signal
 import statistics
 import subprocess
 import sys
-import threading
 import time
+
+from bolt_vib_ros.bench._proc import (NON_NEGATIVE, POSITIVE, BenchError, Session, cpu_seconds,
+                                      folder, load, loopback_env, number, stop)
 
 #: Pass criteria.
 RTF_TOLERANCE = 0.02
 DRIFT_LIMIT = 1.0e-3
 RSS_GROWTH_LIMIT_MB = 5.0
-
-_PAGE = os.sysconf('SC_PAGE_SIZE')
-_TICKS = os.sysconf('SC_CLK_TCK')
-
-
-def _loopback_env():
-    """Discovery on loopback only, one domain for all processes of the run."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))   # safe range 0-101
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    path = os.environ.get('PYTHONPATH', '')
-    if repo not in path.split(os.pathsep):
-        os.environ['PYTHONPATH'] = repo + (os.pathsep + path if path else '')
-    return dict(os.environ)
-
-
-def _cpu_seconds(pid):
-    with open(f'/proc/{pid}/stat') as fh:
-        fields = fh.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / _TICKS     # utime + stime
 
 
 def _rss_mb(pid):
@@ -77,83 +59,72 @@ def _rss_mb(pid):
 
 def run_publisher(rate, seconds, amplitude=750.0, frequency=500.0):
     """Publish a base_accel sine at ``rate`` Hz for ``seconds`` s (until SIGINT/SIGTERM)."""
-    import rclpy
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import AccelStamped
-    from rclpy.executors import ExternalShutdownException
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from bolt_vib_ros.ros.process import StopFlag
 
-    rclpy.init()
-    node = rclpy.create_node('soak_input')
-    pub = node.create_publisher(AccelStamped, 'base_accel', QoSProfile(
-        depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
-    clock = node.get_clock()
-    t0 = clock.now().nanoseconds
-    state = {'k': 0}
-    msg = AccelStamped()
-    msg.header.frame_id = 'base'
-    omega = 2.0 * math.pi * frequency
-    end = t0 + int(seconds * 1e9)
+    with Session() as session:
+        node = session.node('soak_input')
+        pub = node.create_publisher(AccelStamped, 'base_accel', QoSProfile(
+            depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
+        clock = node.get_clock()
+        t0 = clock.now().nanoseconds
+        state = {'k': 0}
+        msg = AccelStamped()
+        msg.header.frame_id = 'base'
+        omega = 2.0 * math.pi * frequency
+        end = t0 + int(seconds * 1e9)
+        flag = StopFlag(session.executor.wake)
+        flag.install()
 
-    def publish_due():
-        now = clock.now().nanoseconds
-        k = state['k']
-        while True:
-            stamp = t0 + int(round(k * 1e9 / rate))
-            if stamp > now or stamp > end:
-                break
-            msg.header.stamp = Time(sec=stamp // 1_000_000_000, nanosec=stamp % 1_000_000_000)
-            msg.accel.linear.z = -amplitude * math.sin(omega * k / rate)
-            pub.publish(msg)
-            k += 1
-        state['k'] = k
-        if now > end:
-            raise SystemExit
+        def publish_due():
+            now = clock.now().nanoseconds
+            k = state['k']
+            while True:
+                stamp = t0 + int(round(k * 1e9 / rate))
+                if stamp > now or stamp > end:
+                    break
+                msg.header.stamp = Time(sec=stamp // 1_000_000_000,
+                                        nanosec=stamp % 1_000_000_000)
+                msg.accel.linear.z = -amplitude * math.sin(omega * k / rate)
+                pub.publish(msg)
+                k += 1
+            state['k'] = k
+            if now > end:
+                flag(None, None)
 
-    node.create_timer(0.002, publish_due)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException, SystemExit):
-        pass
-    finally:
+        node.create_timer(0.002, publish_due)
+        while not flag.set:
+            session.executor.spin_once(timeout_sec=0.1)
+        flag.ignore_further()
         print(f'published {state["k"]}', flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
     return 0
 
 
 # ---------------------------------------------------------------------- probe
 
 class Probe:
-    """Reliable deep-queue subscriber of the node's outputs, in its own executor thread."""
+    """Reliable deep-queue subscriber of the node's outputs, spun by the session's thread."""
 
     TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
 
-    def __init__(self):
-        import rclpy
+    def __init__(self, session):
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
 
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('soak_probe', context=self.context)
+        node = session.node('soak_probe')
         qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
         self.stamps = {t: [] for t in self.TOPICS}
         self.arrival = []           # (wall time.time(), stamp ns) of clamp_force
         self.diag = []
         for topic, kind in zip(self.TOPICS, (WrenchStamped, JointState, Vector3Stamped)):
-            self.node.create_subscription(kind, topic, self._collector(topic), qos)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics',
-                                      lambda m: self.diag.append(m.status[0]), qos)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
+            node.create_subscription(kind, topic, self._collector(topic), qos)
+        node.create_subscription(DiagnosticArray, '/diagnostics',
+                                 lambda m: self.diag.append(m.status[0]), qos)
+        session.spin_in_thread()
 
     def _collector(self, topic):
         stamps = self.stamps[topic]
@@ -166,18 +137,6 @@ class Probe:
             if arrival is not None:
                 arrival.append((time.time(), ns))
         return callback
-
-    def _spin(self):
-        while not self._stop:
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self):
-        import rclpy
-        self._stop = True
-        self.thread.join(timeout=5.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 def stamp_figures(stamps, period_ns):
@@ -202,92 +161,85 @@ def stamp_figures(stamps, period_ns):
 # ---------------------------------------------------------------------- one phase
 
 def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
-    env = _loopback_env()
+    """Run one phase (node, input publisher, probe) and return its figures (dict)."""
+    env = loopback_env()
     node_log = os.path.join(log_dir, f'soak_{name}_node.log')
     params = ['-p', f'publish_rate:={float(publish_rate)}', '-p', 'real_time_factor:=1.0',
               '-p', 'status_period:=0.0', '-p', 'diagnostics_rate:=1.0']
     if input_rate > 0:
         params += ['-p', 'excitation:=topic']
-    probe = Probe()
-    fh = open(node_log, 'w')
-    node = subprocess.Popen([sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args']
-                            + params, env=env, stdout=fh, stderr=subprocess.STDOUT)
-    publisher = None
     samples = []                     # (wall, node cpu s, node rss MB)
     result = {'phase': name, 'seconds': seconds, 'input_rate': input_rate,
               'publish_rate': publish_rate}
-    try:
-        deadline = time.monotonic() + 120.0
-        while not probe.diag and time.monotonic() < deadline and node.poll() is None:
-            time.sleep(0.1)
-        if not probe.diag:
-            raise RuntimeError(f'node did not come up, see {node_log}')
-        if input_rate > 0:
-            publisher = subprocess.Popen(
-                [sys.executable, '-m', 'bolt_vib_ros.bench.soak', '--role', 'publisher',
-                 '--input-rate', str(input_rate), '--seconds', str(seconds + warmup + 5.0)],
-                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        t_start = time.monotonic()
-        pub_cpu0 = None
-        rss_start = None
-        cpu_start = None
-        while time.monotonic() - t_start < seconds + warmup:
-            time.sleep(1.0)
-            now = time.monotonic()
-            samples.append((now, _cpu_seconds(node.pid), _rss_mb(node.pid)))
-            if publisher is not None and pub_cpu0 is None and now - t_start >= warmup:
-                pub_cpu0 = (now, _cpu_seconds(publisher.pid))
-            if rss_start is None and now - t_start >= warmup:
-                rss_start = samples[-1][2]
-                cpu_start = samples[-1]
-                probe_cpu_start = (now, time.process_time())
-            if node.poll() is not None:
-                raise RuntimeError(f'node exited early ({node.returncode}), see {node_log}')
-        end = samples[-1]
-        probe_cpu = (time.process_time() - probe_cpu_start[1]) / (end[0] - probe_cpu_start[0])
-        if publisher is not None:
-            pub_cpu = (_cpu_seconds(publisher.pid) - pub_cpu0[1]) / (end[0] - pub_cpu0[0])
-            publisher.send_signal(signal.SIGINT)
-            out, _ = publisher.communicate(timeout=10.0)
-            result['input_published'] = int(out.split('published')[-1].split()[0]) \
-                if 'published' in out else None
-            result['publisher_cpu'] = pub_cpu
-        time.sleep(0.2)
-        last = probe.diag[-1]
-        result['diagnostics'] = {kv.key: kv.value for kv in last.values}
-        result['diagnostics_level'] = int.from_bytes(last.level, 'little') \
-            if isinstance(last.level, bytes) else int(last.level)
-        node.send_signal(signal.SIGINT)
-        t_sig = time.monotonic()
+    publisher = None
+    with open(node_log, 'w') as fh, Session() as session:
+        probe = Probe(session)
+        node = subprocess.Popen([sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args']
+                                + params, env=env, stdout=fh, stderr=subprocess.STDOUT)
         try:
-            result['node_exit'] = node.wait(timeout=10.0)
-        except subprocess.TimeoutExpired:
-            node.kill()
-            result['node_exit'] = 'killed'
-        result['node_exit_seconds'] = time.monotonic() - t_sig
-        time.sleep(1.0)              # let the probe drain its queues
-        result['node_cpu'] = (end[1] - cpu_start[1]) / (end[0] - cpu_start[0])
-        result['probe_cpu'] = probe_cpu
-        result['rss_first'] = samples[0][2]
-        result['rss_start'] = rss_start
-        result['rss_end'] = end[2]
-        result['rss_max'] = max(s[2] for s in samples)
-        result['rss_growth'] = end[2] - rss_start
-    finally:
-        for proc in (publisher, node):
-            if proc is not None and proc.poll() is None:
-                proc.kill()
-                proc.wait()
-        probe.close()
-        fh.close()
+            deadline = time.monotonic() + 120.0
+            while not probe.diag and time.monotonic() < deadline and node.poll() is None:
+                time.sleep(0.1)
+            if not probe.diag:
+                raise BenchError(f'node did not come up, see {node_log}')
+            if input_rate > 0:
+                publisher = subprocess.Popen(
+                    [sys.executable, '-m', 'bolt_vib_ros.bench', 'soak', '--role', 'publisher',
+                     '--input-rate', str(input_rate), '--seconds',
+                     str(seconds + warmup + 5.0)],
+                    env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            t_start = time.monotonic()
+            pub_cpu0 = rss_start = cpu_start = None
+            while time.monotonic() - t_start < seconds + warmup:
+                time.sleep(1.0)
+                now = time.monotonic()
+                samples.append((now, cpu_seconds(node.pid), _rss_mb(node.pid)))
+                if publisher is not None and pub_cpu0 is None and now - t_start >= warmup:
+                    pub_cpu0 = (now, cpu_seconds(publisher.pid))
+                if rss_start is None and now - t_start >= warmup:
+                    rss_start = samples[-1][2]
+                    cpu_start = samples[-1]
+                    probe_cpu_start = (now, time.process_time())
+                if node.poll() is not None:
+                    raise BenchError(f'node exited early ({node.returncode}), see {node_log}')
+            end = samples[-1]
+            result['probe_cpu'] = ((time.process_time() - probe_cpu_start[1])
+                                   / (end[0] - probe_cpu_start[0]))
+            if publisher is not None:
+                result['publisher_cpu'] = ((cpu_seconds(publisher.pid) - pub_cpu0[1])
+                                           / (end[0] - pub_cpu0[0]))
+                publisher.send_signal(signal.SIGINT)
+                out, _ = publisher.communicate(timeout=10.0)
+                result['input_published'] = (int(out.split('published')[-1].split()[0])
+                                             if 'published' in out else None)
+            time.sleep(0.2)
+            last = probe.diag[-1]
+            result['diagnostics'] = {kv.key: kv.value for kv in last.values}
+            result['diagnostics_level'] = (int.from_bytes(last.level, 'little')
+                                           if isinstance(last.level, bytes) else int(last.level))
+            t_sig = time.monotonic()
+            result['node_exit'] = stop(node)
+            result['node_exit_seconds'] = time.monotonic() - t_sig
+            time.sleep(1.0)              # let the probe drain its queues
+        finally:
+            for proc in (publisher, node):
+                if proc is not None:
+                    stop(proc, signal.SIGKILL)
+    result['node_cpu'] = (end[1] - cpu_start[1]) / (end[0] - cpu_start[0])
+    result['rss_first'] = samples[0][2]
+    result['rss_start'] = rss_start
+    result['rss_end'] = end[2]
+    result['rss_max'] = max(s[2] for s in samples)
+    result['rss_growth'] = end[2] - rss_start
     with open(node_log, errors='replace') as fh:
         result['node_traceback'] = 'Traceback' in fh.read()
 
     period = int(round(1e9 / publish_rate))
     result['streams'] = {t: stamp_figures(probe.stamps[t], period) for t in Probe.TOPICS}
-    arrival = probe.arrival
-    t_first = arrival[0][0]
-    window = [a for a in arrival if a[0] >= t_first + warmup]
+    t_first = probe.arrival[0][0]
+    window = [a for a in probe.arrival if a[0] >= t_first + warmup]
+    if len(window) < 2:
+        raise BenchError(f'too few clamp_force samples after the warm-up, see {node_log}')
     wall = window[-1][0] - window[0][0]
     sim = (window[-1][1] - window[0][1]) * 1e-9
     result['rtf'] = sim / wall
@@ -351,29 +303,38 @@ def report(r, soak):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--load-seconds', type=float, default=60.0)
-    ap.add_argument('--soak-seconds', type=float, default=600.0,
-                    help='0 skips the soak phase')
-    ap.add_argument('--input-rate', type=float, default=10000.0,
-                    help='base_accel rate in Hz; 0 runs the internal sine')
-    ap.add_argument('--publish-rate', type=float, default=1000.0)
-    ap.add_argument('--warmup', type=float, default=5.0,
-                    help='s excluded from the start of each phase')
+    """``bench soak``: see the module docstring; exit 0 PASS, 1 FAIL, 2 bad arguments."""
+    ap = argparse.ArgumentParser(prog='bench soak', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--load-seconds', type=NON_NEGATIVE, default=60.0,
+                    help='length of the load phase, s (>= 0; 0 skips it)')
+    ap.add_argument('--soak-seconds', type=NON_NEGATIVE, default=600.0,
+                    help='length of the soak phase, s (>= 0; 0 skips it)')
+    ap.add_argument('--input-rate', type=number(float, 0.0, 100000.0), default=10000.0,
+                    help='base_accel rate in Hz, in [0, 100000]; 0 runs the internal sine')
+    ap.add_argument('--publish-rate', type=number(float, 1.0, 100000.0), default=1000.0,
+                    help='the node\'s publish_rate in Hz, in [1, 100000]')
+    ap.add_argument('--warmup', type=NON_NEGATIVE, default=5.0,
+                    help='s excluded from the start of each phase (>= 0)')
     ap.add_argument('--quick', action='store_true', help='10 s load run, no soak')
-    ap.add_argument('--log-dir', default='/tmp')
+    ap.add_argument('--log-dir', type=folder, default='/tmp',
+                    help='folder of the node logs (created if missing)')
     ap.add_argument('--role', choices=('probe', 'publisher'), default='probe',
                     help=argparse.SUPPRESS)
-    ap.add_argument('--seconds', type=float, default=60.0, help=argparse.SUPPRESS)
+    ap.add_argument('--seconds', type=POSITIVE, default=60.0, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    _loopback_env()
     if args.role == 'publisher':
         return run_publisher(args.input_rate, args.seconds)
     if args.quick:
         args.load_seconds, args.soak_seconds = 10.0, 0.0
+    for option, value in (('--load-seconds', args.load_seconds),
+                          ('--soak-seconds', args.soak_seconds)):
+        if 0 < value < 2:
+            ap.error(f'{option} must be 0 (skip) or >= 2 s, got {value:g}')
+    if not (args.load_seconds or args.soak_seconds):
+        ap.error('--load-seconds and --soak-seconds are both 0: nothing to run')
     print(f"soak: ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}, discovery "
           f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}, {os.cpu_count()} cores, load "
-          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+          f'{load()}', flush=True)
     ok = True
     if args.load_seconds > 0:
         r = run_phase('load', args.load_seconds, args.input_rate, args.publish_rate,
@@ -385,7 +346,3 @@ def main(argv=None):
         ok = report(r, soak=True) and ok
     print('soak: ' + ('PASS' if ok else 'FAIL'), flush=True)
     return 0 if ok else 1
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -8,7 +8,9 @@ Subscribes (reliable, volatile, keep last 10000: 10 s of a 1 kHz topic) to ``cla
 writes each message as it came from DDS (CDR, receive time as log time, send time as publish
 time) through :class:`bolt_vib_ros.record.mcap.McapRos2Writer`. Ctrl-C, SIGTERM or the end of
 ``--duration`` close the file (summary written: a complete, valid MCAP) and print the count
-per topic. Exit codes: 0 done, 2 bad arguments or output path.
+per topic. A topic without a publisher after a few seconds is named in a warning, one that
+got nothing in the summary. Exit codes: 0 done, 1 ``--require`` and a topic got nothing,
+2 bad arguments or output path.
 """
 
 import argparse
@@ -36,6 +38,8 @@ RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
                         durability=DurabilityPolicy.VOLATILE)
 #: Seconds to wait for an unknown topic to appear on the graph (to learn its type).
 DISCOVERY_TIMEOUT = 5.0
+#: Seconds after the start at which topics without a publisher are named in a warning.
+SILENT_AFTER = 3.0
 
 
 def parse_args(argv):
@@ -51,6 +55,8 @@ def parse_args(argv):
     parser.add_argument('--duration', type=float, default=None, metavar='S',
                         help='stop after S seconds of wall time (default: until Ctrl-C)')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd')
+    parser.add_argument('--require', action='store_true',
+                        help='exit 1 if a topic got no message (for scripts)')
     args = parser.parse_args(argv)
     if args.duration is not None and not args.duration > 0:
         parser.error(f'--duration must be > 0 s, got {args.duration:g}')
@@ -148,8 +154,15 @@ def main(args=None):
         Recorder(node, writer, topics)
         log.info(f'recording {", ".join(topics)} into {opts.output}'
                  + (f' for {opts.duration:g} s' if opts.duration else ' until Ctrl-C'))
+        warned = False
         while not stop.set and not (
                 opts.duration and time.monotonic() - started >= opts.duration):
+            if not warned and time.monotonic() - started >= SILENT_AFTER:
+                warned = True
+                silent = [t for t in topics if node.count_publishers(t) == 0]
+                if silent:
+                    log.warn(f'no publisher of {", ".join(silent)} after {SILENT_AFTER:g} s '
+                             '(is the bolt running, in this ROS_DOMAIN_ID and namespace?)')
             executor.spin_once(timeout_sec=0.1 if not opts.duration else min(
                 0.1, max(0.0, opts.duration - (time.monotonic() - started))))
     except (LookupError, OSError) as exc:
@@ -163,6 +176,10 @@ def main(args=None):
             lines = ', '.join(f'{t} {n}' for t, n in writer.counts.items())
             print(f'wrote {total} messages to {opts.output} in '
                   f'{time.monotonic() - started:.1f} s: {lines}', flush=True)
+            empty = [t for t, n in writer.counts.items() if n == 0]
+            if empty:
+                print(f'nothing received on {", ".join(empty)}', flush=True)
+                code = code or (1 if opts.require else 0)
         if node is not None:
             executor.remove_node(node)
             node.destroy_node()

@@ -1,4 +1,4 @@
-"""bench_node's figures (hand-made arrivals) and its ``ideal`` publisher, the floor it
+"""``bench node``'s figures (hand-made arrivals) and its ``ideal`` publisher, the floor it
 measures sim_node against (issue 9): stamps on the 1 ms grid, at the wall rate."""
 
 import json
@@ -36,7 +36,7 @@ def test_ideal_publisher_stamps_one_ms_apart_at_the_wall_rate():
     """Through the bench itself: the ideal way's listener sees stamps 1 ms apart (the
     expected count over the window is its wall length in ms) and receives most of them."""
     out = subprocess.run(
-        [sys.executable, '-m', 'bolt_vib_ros.bench.node', '--ways', 'ideal', '--seconds',
+        [sys.executable, '-m', 'bolt_vib_ros.bench', 'node', '--ways', 'ideal', '--seconds',
          '2', '--warmup', '0.5', '--topics', 'clamp_force', '--json'],
         env=subprocess_env(), capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
@@ -68,8 +68,7 @@ def test_constants_parse_and_refuse_with_a_reason():
 
 def test_tick_period_column_follows_a_constant(monkeypatch):
     monkeypatch.setenv('BENCH_NODE_CONSTANTS', 'sim_node.TICK_PERIOD=0.02')
-    assert bench_node._tick_period('spread') == 0.02
-    assert bench_node._tick_period('burst') == 0.01
+    assert bench_node._tick_period('node') == 0.02
     assert bench_node._tick_period('ideal') is None
     monkeypatch.delenv('BENCH_NODE_CONSTANTS')
-    assert bench_node._tick_period('spread') == 0.005
+    assert bench_node._tick_period('node') == 0.005

@@ -2,7 +2,7 @@
 
 Complements test_node_topic_input (NaN / duplicate / out-of-order drops, stale input),
 test_node_params (rejected values) and test_node_divergence (sine divergence). The long
-load and soak runs are ``python -m bolt_vib_ros.bench.soak`` (``make soak``); a 10 s version is
+load and soak runs are ``bench soak`` (``make soak``); a 10 s version is
 ``test_soak_quick`` (slow).
 """
 
@@ -561,7 +561,7 @@ def test_soak_quick():
     or duplicated, clean exit); the real-time factor is a benchmark figure of
     ``make soak``, not a test.
     """
-    proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.bench.soak', '--quick'],
+    proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.bench', 'soak', '--quick'],
                           cwd=REPO, env=_env(), capture_output=True, text=True, timeout=120)
     out = proc.stdout + proc.stderr
     assert 'PASS  no lost/duplicated samples' in out, out

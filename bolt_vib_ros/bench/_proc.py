@@ -1,0 +1,139 @@
+"""What every bench shares: the loopback environment, the CPU of a process, stopping a child,
+validated arguments and an rclpy session that always shuts down in order."""
+
+import argparse
+import os
+import signal
+import subprocess
+import threading
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+class BenchError(RuntimeError):
+    """A bench could not measure (a node did not start, ...): printed without a traceback."""
+
+
+def loopback_env():
+    """Set and return the environment of the bench and its children: discovery on loopback
+    only, the ``ROS_DOMAIN_ID`` given (else one from the pid, safe range 1-101), the
+    repository on ``PYTHONPATH``."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))
+    path = os.environ.get('PYTHONPATH', '')
+    if REPO not in path.split(os.pathsep):
+        os.environ['PYTHONPATH'] = REPO + (os.pathsep + path if path else '')
+    return dict(os.environ)
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of process ``pid`` in s (``/proc/<pid>/stat``)."""
+    with open(f'/proc/{pid}/stat') as fh:
+        fields = fh.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def load():
+    """The load average as text."""
+    return ' '.join(f'{x:.2f}' for x in os.getloadavg())
+
+
+def stop(proc, sig=signal.SIGINT, timeout=10.0):
+    """Signal a child (if it still runs), wait for it, kill it if it hangs; its exit code."""
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        return proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return proc.wait()
+
+
+def number(kind, low, high=None, low_open=False):
+    """An argparse ``type=``: a ``kind`` (int or float) in ``[low, high]`` (``(low, high]``
+    with ``low_open``); else a message with the allowed range (argparse: exit 2)."""
+    below = (lambda v: v <= low) if low_open else (lambda v: v < low)
+    bound = (('> ' if low_open else '>= ') + f'{low:g}' if high is None else
+             f'in {"(" if low_open else "["}{low:g}, {high:g}]')
+
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r} is not a number of type '
+                                             f'{kind.__name__} ({bound})') from None
+        if value != value or below(value) or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f'{text} is out of range: must be {bound}')
+        return value
+    return parse
+
+
+POSITIVE = number(float, 0.0, low_open=True)
+NON_NEGATIVE = number(float, 0.0)
+COUNT = number(int, 1)
+
+
+def folder(text):
+    """An argparse ``type=``: a folder, created if missing; refused when it cannot be
+    created or written."""
+    try:
+        os.makedirs(text, exist_ok=True)
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f'cannot create {text}: {exc.strerror}') from None
+    if not os.access(text, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f'{text} is not writable')
+    return text
+
+
+class Session:
+    """A fresh rclpy context with one executor (optionally spun by a thread) and its nodes.
+
+    :meth:`close` (``with Session() as s:`` calls it, also on an exception) stops and joins
+    the thread, then destroys the nodes, the executor and the context, in that order: a
+    Python error ends as a Python error, never in a C++ ``terminate``. No rclpy signal
+    handler: Ctrl-C is a ``KeyboardInterrupt`` that reaches the same ``close``.
+    """
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes, self._thread, self._stop = [], None, threading.Event()
+
+    def add(self, node):
+        """Spin ``node`` (made with ``context=self.context``) in the executor; ``node``."""
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def node(self, name):
+        import rclpy
+        return self.add(rclpy.create_node(name, context=self.context))
+
+    def spin_in_thread(self):
+        def spin():
+            while not self._stop.is_set():
+                self.executor.spin_once(timeout_sec=0.05)
+        self._thread = threading.Thread(target=spin, daemon=True)
+        self._thread.start()
+
+    def close(self):
+        import rclpy
+        self._stop.set()
+        if self._thread is not None:
+            self.executor.wake()
+            self._thread.join(timeout=5.0)
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
