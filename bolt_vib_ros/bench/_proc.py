@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import threading
+import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -83,6 +84,28 @@ def folder(text):
     if not os.access(text, os.W_OK | os.X_OK):
         raise argparse.ArgumentTypeError(f'{text} is not writable')
     return text
+
+
+def stamped(node, msg_type, topic, qos, clock=time.perf_counter):
+    """Subscribe ``node`` to ``topic``: the list each message appends ``(clock(), header
+    stamp in ns)`` to."""
+    got = []
+    node.create_subscription(msg_type, topic, lambda m: got.append(
+        (clock(), m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)), qos)
+    return got
+
+
+def bolt_rtf(node):
+    """Subscribe ``node`` to /diagnostics: the list each status of bolt_sim appends
+    ``(time.perf_counter(), real_time_factor)`` to."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    got = []
+
+    def on_diag(msg):
+        got.extend((time.perf_counter(), float(kv.value)) for st in msg.status
+                   if st.name == 'bolt_sim' for kv in st.values if kv.key == 'real_time_factor')
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    return got
 
 
 class Session:

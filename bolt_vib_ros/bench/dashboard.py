@@ -1,18 +1,9 @@
-"""Load figures of the dashboard: ``bench dashboard``.
+"""Load figures of the dashboard (``bench dashboard [--seconds 20] [--screenshot F.png]``).
 
-    bench dashboard [--seconds 20] [--screenshot docs/img/dashboard.png]
-
-Starts ``sim_node`` (defaults: 1 kHz, real_time_factor 1) as a process and measures, from
-this process, for ``--seconds`` s each:
-
-1. the node alone: its real-time factor (mean of ``real_time_factor`` in its /diagnostics),
-   the sensor-QoS loss of ``clamp_force`` (a best-effort subscriber here: samples missing
-   between consecutive stamps, in % of the expected 1 kHz) and its CPU;
-2. the same with the dashboard (a process) and its page open in headless Chromium, plus the
-   dashboard's own CPU (user + system time of its process over the phase, in cores).
-
-Loopback discovery, the ROS_DOMAIN_ID of the environment. Timing figures depend on what else
-the machine runs; the load average is printed with them.
+sim_node (1 kHz, real time) as a process, measured from here for ``--seconds`` s: alone (its
+real-time factor from /diagnostics, the sensor-QoS loss of ``clamp_force``, its CPU), then
+with the dashboard (a process) and its page open in headless Chromium, plus the dashboard's
+CPU. Wall-clock figures: the load average is printed with them.
 """
 
 import argparse
@@ -22,11 +13,10 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
-from bolt_vib_ros.bench._proc import (POSITIVE, REPO, BenchError, Session, cpu_seconds, number,
-                                      stop)
+from bolt_vib_ros.bench._proc import (POSITIVE, REPO, BenchError, Session, bolt_rtf,
+                                      cpu_seconds, number, stamped, stop)
 
 PERIOD_NS = 1_000_000
 CHROMIUM = '/usr/bin/chromium'
@@ -51,49 +41,17 @@ def _start(args, log_path, ready, timeout=90.0):
     raise BenchError(f'{args[0]} did not start: {open(log_path).read()}')
 
 
-class Probe:
-    """Best-effort clamp_force stamps and the bolt's diagnostics real-time factor."""
-
-    def __init__(self, session):
-        from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import WrenchStamped
-        from rclpy.qos import qos_profile_sensor_data
-        node = session.node('dashboard_bench')
-        self.lock = threading.Lock()
-        self.stamps, self.rtf = [], []
-        node.create_subscription(WrenchStamped, 'clamp_force', self._on_clamp,
-                                 qos_profile_sensor_data)
-        node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
-        session.spin_in_thread()
-
-    def _on_clamp(self, msg):
-        with self.lock:
-            self.stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
-
-    def _on_diag(self, msg):
-        for st in msg.status:
-            if st.name == 'bolt_sim':
-                values = {kv.key: kv.value for kv in st.values}
-                with self.lock:
-                    self.rtf.append(float(values['real_time_factor']))
-
-    def take(self):
-        with self.lock:
-            stamps, rtf = self.stamps, self.rtf
-            self.stamps, self.rtf = [], []
-        return stamps, rtf
-
-
 def measure(probe, seconds, pids):
-    """Figures of one phase: ``{'rtf', 'received', 'lost', 'loss_pct', 'cpu': {name: cores}}``."""
-    probe.take()
+    """Figures of one phase: ``{'rtf', 'received', 'lost', 'loss_pct', 'cpu': {name: cores}}``
+    (``probe``: the clamp_force arrivals and the bolt's rtf, lists the executor thread fills)."""
+    starts = [len(got) for got in probe]
     cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
     wall0 = time.monotonic()
     time.sleep(seconds)
     wall = time.monotonic() - wall0
     cpu = {name: (cpu_seconds(pid) - cpu0[name]) / wall for name, pid in pids.items()}
-    stamps, rtf = probe.take()
-    stamps = sorted(set(stamps))
+    clamp, rtf = [[v for _, v in got[n:]] for got, n in zip(probe, starts)]
+    stamps = sorted(set(clamp))
     expected = (stamps[-1] - stamps[0]) // PERIOD_NS + 1 if stamps else 0
     lost = expected - len(stamps)
     return {'rtf': sum(rtf[1:]) / max(len(rtf) - 1, 1) if rtf else float('nan'),
@@ -141,12 +99,17 @@ def main(argv=None):
         from playwright.sync_api import sync_playwright
     except ImportError as exc:
         parser.error(f'the page is opened with playwright: {exc}')
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import qos_profile_sensor_data
     tmp = tempfile.mkdtemp(prefix='dashboard-bench-')
     load0 = os.getloadavg()
     procs = {}
     try:
         with Session() as session:
-            probe = Probe(session)
+            node = session.node('dashboard_bench')
+            probe = (stamped(node, WrenchStamped, 'clamp_force', qos_profile_sensor_data),
+                     bolt_rtf(node))
+            session.spin_in_thread()
             sim, _ = procs['sim.log'] = _start(['bolt_vib_ros.sim.node'],
                                                os.path.join(tmp, 'sim.log'), 'bolt_sim started')
             time.sleep(2.0)                               # discovery, pacing settles

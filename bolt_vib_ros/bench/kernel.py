@@ -21,7 +21,6 @@ The node rows: warm start, rtf and CPU of a node subprocess, and its sensor-QoS 
 """
 
 import argparse
-import functools
 import json
 import os
 import signal
@@ -33,7 +32,8 @@ import time
 
 import numpy as np
 
-from bolt_vib_ros.bench._proc import COUNT, POSITIVE, Session, cpu_seconds, stop
+from bolt_vib_ros.bench._proc import (COUNT, POSITIVE, Session, bolt_rtf, cpu_seconds, stamped,
+                                      stop)
 from bolt_vib_ros.core.layouts import COUNTER, STATE
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
@@ -253,80 +253,50 @@ def jit_figures(repeats):
 
 def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
     """Run the node as a subprocess and probe it over rclpy (see the module docstring)."""
-    try:
-        import importlib.util
-        if importlib.util.find_spec('bolt_vib_ros.sim.node') is None:
-            return dict(available=False, reason='node not available (no bolt_vib_ros.sim.node)')
-        from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import WrenchStamped
-        from rclpy.qos import qos_profile_sensor_data
-    except ImportError as exc:
-        return dict(available=False, reason=f'node not available ({exc})')
-    session = Session()
-    probe = session.node('bolt_vib_bench_probe')
-    spin = functools.partial(session.executor.spin_once, timeout_sec=0.05)
-    seen = dict(first=None, rtf=[])
-    probe.create_subscription(
-        WrenchStamped, 'clamp_force',
-        lambda m: seen.__setitem__('first', seen['first'] or time.perf_counter()),
-        qos_profile_sensor_data)
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import qos_profile_sensor_data
+    with Session() as session:
+        probe = session.node('bolt_vib_bench_probe')
+        arrivals = stamped(probe, WrenchStamped, 'clamp_force', qos_profile_sensor_data)
+        rtfs = bolt_rtf(probe)
 
-    def on_diag(msg):
-        for st in msg.status:
-            for kv in st.values:
-                if kv.key == 'real_time_factor':
-                    try:
-                        seen['rtf'].append((time.perf_counter(), float(kv.value)))
-                    except ValueError:
-                        pass
-
-    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
-
-    def run(rtf, want_cpu):
-        drain = time.perf_counter() + 1.0   # drop messages of a previous node
-        while time.perf_counter() < drain:
-            spin()
-        seen['first'] = None
-        seen['rtf'] = []
-        started = time.perf_counter()
-        proc = subprocess.Popen(
-            [sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args', '-p',
-             f'real_time_factor:={rtf}'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        try:
-            while seen['first'] is None and time.perf_counter() - started < timeout:
-                spin()
-                if proc.poll() is not None:
-                    err = proc.stderr.read().decode(errors='replace')[-300:]
-                    return dict(error=f'node exited: {err}')
-            if seen['first'] is None:
-                return dict(error='no clamp_force sample within timeout')
-            first = seen['first'] - started
-            t_end = time.perf_counter() + settle
+        def spin(seconds):
+            t_end = time.perf_counter() + seconds
             while time.perf_counter() < t_end:
-                spin()
-            cpu0, w0 = cpu_seconds(proc.pid), time.perf_counter()
-            t_end = w0 + window
-            while time.perf_counter() < t_end:
-                spin()
-            cpu = (cpu_seconds(proc.pid) - cpu0) / (time.perf_counter() - w0)
-            rtfs = [v for t, v in seen['rtf'] if t >= w0]
-            return dict(first_sample_s=first, cpu_fraction=cpu,
-                        achieved_rtf=_median(rtfs) if rtfs else float('nan'))
-        finally:
-            stop(proc, signal.SIGTERM)
+                session.executor.spin_once(timeout_sec=0.05)
 
+        def run(rtf):
+            spin(1.0)                           # drop messages of a previous node
+            n0, started = len(arrivals), time.perf_counter()
+            proc = subprocess.Popen(
+                [sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args', '-p',
+                 f'real_time_factor:={rtf}'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            try:
+                while len(arrivals) == n0 and time.perf_counter() - started < timeout:
+                    spin(0.05)
+                    if proc.poll() is not None:
+                        err = proc.stderr.read().decode(errors='replace')[-300:]
+                        return dict(error=f'node exited: {err}')
+                if len(arrivals) == n0:
+                    return dict(error='no clamp_force sample within timeout')
+                first = arrivals[n0][0] - started
+                spin(settle)
+                cpu0, w0 = cpu_seconds(proc.pid), time.perf_counter()
+                spin(window)
+                cpu = (cpu_seconds(proc.pid) - cpu0) / (time.perf_counter() - w0)
+                achieved = [v for t, v in rtfs if t >= w0]
+                return dict(first_sample_s=first, cpu_fraction=cpu,
+                            achieved_rtf=_median(achieved) if achieved else float('nan'))
+            finally:
+                stop(proc, signal.SIGTERM)
+
+        fast = [run(0.0) for _ in range(repeats)]
+        rt1 = [run(1.0) for _ in range(repeats)]
     out = dict(available=True)
-    try:
-        fast = [run(0.0, False) for _ in range(repeats)]
-        rt1 = [run(1.0, True) for _ in range(repeats)]
-    finally:
-        session.close()
     for name, runs in (('fast', fast), ('rtf1', rt1)):
         bad = [r['error'] for r in runs if 'error' in r]
-        if bad:
-            out[name] = dict(error=bad[0])
-            continue
-        out[name] = {k: _median([r[k] for r in runs]) for k in runs[0]}
+        out[name] = dict(error=bad[0]) if bad else {
+            k: _median([r[k] for r in runs]) for k in runs[0]}
     return out
 
 

@@ -1,19 +1,11 @@
-"""Figures of the loosening monitor: how fast it flags a loosening bolt, and its CPU use.
+"""Figures of the loosening monitor (``bench monitor``, ``make bench-monitor``), two parts:
 
-``bench monitor`` (``make bench-monitor``) prints two parts:
-
-* ``flag``: the virtual bolt at 20 N and 100 m/s^2 (it loosens towards about half) and the
-  monitor with its default thresholds, in one executor at ``real_time_factor`` 0. Printed:
-  the simulated time of the first WARN (and why), of the WARN for the loss, and of the
-  ERROR, with the projected crossing at the first WARN against the crossing of the recorded
-  clamp force;
-* ``cpu``: the monitor as its own process (``python -m bolt_vib_ros.monitor.node``) fed
-  WrenchStamped at ``--rate`` Hz (default 1000) by this process; printed: the monitor's CPU
-  time per wall second (one core = 100 %) idle and under input, read from
-  ``/proc/<pid>/stat``, and the samples it accepted against those sent.
-
-``--part flag`` or ``--part cpu`` runs one. Timing figures depend on the machine's load;
-the load average is printed with them.
+* ``flag``: the virtual bolt at 20 N and 100 m/s^2 (it loosens to about half) and the
+  monitor at its defaults in one executor at ``real_time_factor`` 0: the simulated time of
+  the first WARN, of the loss WARN and of the ERROR, and the projected crossing at the first
+  WARN against the crossing of the recorded clamp force;
+* ``cpu``: the monitor as a process fed WrenchStamped at ``--rate`` Hz: its CPU (one core =
+  100 %) idle and under input, and the samples it accepted against those sent.
 """
 
 import argparse

@@ -1,27 +1,15 @@
 """What a sensor-QoS subscriber receives from sim_node, and the node's CPU (``bench node``).
 
-    bench node                                  # the node, 10 s at rtf 1
-    bench node --seconds 20 --rtf 1 2 --json
-    bench node --seconds 10 --rtf 1 --repeat 3 --ways ideal node    # interleaved
+    bench node --seconds 10 --rtf 1 2 --repeat 3 --ways ideal node [--json]
 
-Each way runs as its own process (``bench node --serve WAY``) at ``publish_rate`` 1000 Hz,
-and one listener process per output topic (``--listen``) subscribes with
-``rclpy.qos.qos_profile_sensor_data`` (best effort, keep last 5: what ``ros2 topic echo`` /
-``hz`` and most plotters use). Per topic it prints the received fraction (unique stamps
-received / stamps published in the window, from the first to the last received stamp at
-1 ms spacing) and the largest gap between arrivals (wall ms); and the node's CPU over the
-window in cores. The window is common to the listeners: it starts ``--warmup`` s after the
-last of them received its first message (a subscriber joining stalls the others' stream,
-see :func:`window`). The ways:
-
-* ``node``: sim_node as it ships (the release thread publishes each sample at its own wall
-  time, :mod:`bolt_vib_ros.sim.loop`);
-* ``ideal``: no simulation, a thread publishing each sample at its own time, 1 ms apart
-  (:func:`serve_ideal`): what its listeners miss is this machine's floor.
-
-The old way (a tick's samples published at once) is gone; its figures are in docs/speed.md.
-``--topics`` alone starts no listener and measures the node's CPU without subscribers.
-Wall-clock figures: noisy on a loaded machine; the load average is printed with them.
+Each way runs as a process (``--serve WAY``) at ``publish_rate`` 1000 Hz, with one listener
+process per topic (``--listen``, ``qos_profile_sensor_data``: what ``ros2 topic echo`` and
+most plotters use). Per topic: the received fraction of the stamps published in a window
+common to the listeners, from ``--warmup`` s after the last one's first message
+(:func:`window`), and the largest gap between arrivals; the node's CPU in cores. Ways:
+``node`` (sim_node as it ships) and ``ideal`` (:func:`serve_ideal`, the machine's floor).
+The old way (a tick's samples at once) is gone; its figures are in docs/speed.md.
+``--topics`` alone: the node's CPU without subscribers. Wall-clock figures, noisy under load.
 """
 
 import argparse
@@ -33,7 +21,7 @@ import tempfile
 import time
 
 from bolt_vib_ros.bench._proc import (COUNT, NON_NEGATIVE, POSITIVE, Session, cpu_seconds,
-                                      loopback_env, number, stop)
+                                      loopback_env, number, stamped, stop)
 
 TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
 #: Every way ``--ways`` takes.
@@ -158,11 +146,7 @@ def arrival_listener(name, topic, context=None):
     from bolt_vib_ros.sim.outputs import CHANNELS
     types = {c.topic: c.msg_type for c in CHANNELS}
     node = rclpy.create_node(name, context=context)
-    got = []
-    node.create_subscription(types[topic], topic, lambda m: got.append(
-        (time.perf_counter(), m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)),
-        qos_profile_sensor_data)
-    return node, got
+    return node, stamped(node, types[topic], topic, qos_profile_sensor_data)
 
 
 def listen(topic, seconds, out):

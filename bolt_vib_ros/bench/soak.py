@@ -1,32 +1,14 @@
-"""Load and soak runs of sim_node, measured from outside (``make soak``).
+"""Load and soak runs of sim_node, measured from outside (``bench soak``, ``make soak``).
 
-    bench soak                       # 60 s load run, then 600 s soak
-    bench soak --quick               # 10 s load run only (smoke test)
-    bench soak --load-seconds 60 --soak-seconds 600 --input-rate 10000
+    bench soak [--quick] [--load-seconds 60 --soak-seconds 600 --input-rate 10000]
 
-Each phase starts three processes on loopback discovery, in one ROS domain:
-
-* the node under test, ``python -m bolt_vib_ros.sim.node`` with ``excitation: topic``
-  (or ``sine`` with ``--input-rate 0``), ``publish_rate`` 1000 Hz, ``real_time_factor`` 1;
-* an input publisher (``bench soak --role publisher``): a 750 m/s^2, 500 Hz
-  sine on ``base_accel`` at ``--input-rate`` Hz, stamped on its clock, published in
-  batches every 2 ms;
-* this process as the probe: reliable subscriptions of depth 10000 on
-  ``clamp_force``, ``bolt_twist`` and ``contact_forces``, spun by a dedicated
-  executor thread, so that a missing sample is the node's, not the probe's.
-
-Figures (printed per phase, and a PASS/FAIL line per criterion; the exit code is 1
-if any criterion fails):
-
-* lost / duplicated / out-of-order output samples per topic: every pair of
-  consecutive header stamps must be exactly 1 / publish_rate apart (1 ms);
-* achieved real-time factor: simulated span of the stamps over the wall span of
-  their arrival, after ``--warmup`` s (criterion 1.00 +- 2 %);
-* pacing drift: change of the lateness (arrival wall time minus stamp, medians of
-  the first and last 5 s) over the phase, relative to its length (soak: < 0.1 %);
-* RSS of the node (VmRSS) after the warm-up, at the end, the growth (soak: < 5 MB)
-  and the maximum; CPU of the node, the publisher and the probe in cores;
-* the node's last diagnostics (input drops, pacing resyncs) and its exit on SIGINT.
+Each phase runs, on loopback in one ROS domain, the node (``excitation: topic``, or ``sine``
+with ``--input-rate 0``; 1000 Hz out, real time), an input publisher (``--role publisher``: a
+750 m/s^2, 500 Hz sine on ``base_accel``) and this process as the probe (reliable, depth
+10000, its own executor thread: a missing sample is the node's). A PASS/FAIL line per
+criterion (exit 1 if one fails): no lost, duplicated or out-of-order stamp; real-time
+factor 1.00 +- 2 %; soak: pacing drift < 0.1 % and RSS growth < 5 MB; clean exit on SIGINT.
+Also printed: CPU of the three processes and the node's last diagnostics (docs/node.md).
 """
 
 import argparse
@@ -39,7 +21,7 @@ import sys
 import time
 
 from bolt_vib_ros.bench._proc import (NON_NEGATIVE, POSITIVE, BenchError, Session, cpu_seconds,
-                                      folder, load, loopback_env, number, stop)
+                                      folder, load, loopback_env, number, stamped, stop)
 
 #: Pass criteria.
 RTF_TOLERANCE = 0.02
@@ -105,7 +87,8 @@ def run_publisher(rate, seconds, amplitude=750.0, frequency=500.0):
 # ---------------------------------------------------------------------- probe
 
 class Probe:
-    """Reliable deep-queue subscriber of the node's outputs, spun by the session's thread."""
+    """Reliable deep-queue subscriber of the node's outputs, spun by the session's thread:
+    ``arrivals[topic]`` lists ``(wall time.time(), stamp ns)``, ``diag`` the node's status."""
 
     TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
 
@@ -117,26 +100,12 @@ class Probe:
 
         node = session.node('soak_probe')
         qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
-        self.stamps = {t: [] for t in self.TOPICS}
-        self.arrival = []           # (wall time.time(), stamp ns) of clamp_force
+        self.arrivals = {t: stamped(node, kind, t, qos, time.time) for t, kind in zip(
+            self.TOPICS, (WrenchStamped, JointState, Vector3Stamped))}
         self.diag = []
-        for topic, kind in zip(self.TOPICS, (WrenchStamped, JointState, Vector3Stamped)):
-            node.create_subscription(kind, topic, self._collector(topic), qos)
         node.create_subscription(DiagnosticArray, '/diagnostics',
                                  lambda m: self.diag.append(m.status[0]), qos)
         session.spin_in_thread()
-
-    def _collector(self, topic):
-        stamps = self.stamps[topic]
-        arrival = self.arrival if topic == 'clamp_force' else None
-
-        def callback(msg):
-            s = msg.header.stamp
-            ns = s.sec * 1_000_000_000 + s.nanosec
-            stamps.append(ns)
-            if arrival is not None:
-                arrival.append((time.time(), ns))
-        return callback
 
 
 def stamp_figures(stamps, period_ns):
@@ -235,9 +204,10 @@ def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
         result['node_traceback'] = 'Traceback' in fh.read()
 
     period = int(round(1e9 / publish_rate))
-    result['streams'] = {t: stamp_figures(probe.stamps[t], period) for t in Probe.TOPICS}
-    t_first = probe.arrival[0][0]
-    window = [a for a in probe.arrival if a[0] >= t_first + warmup]
+    result['streams'] = {t: stamp_figures([s for _, s in a], period)
+                         for t, a in probe.arrivals.items()}
+    arrival = probe.arrivals['clamp_force']
+    window = [a for a in arrival if a[0] >= arrival[0][0] + warmup]
     if len(window) < 2:
         raise BenchError(f'too few clamp_force samples after the warm-up, see {node_log}')
     wall = window[-1][0] - window[0][0]
