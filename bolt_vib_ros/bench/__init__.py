@@ -38,3 +38,6 @@ def main(argv=None):
     except BenchError as exc:
         print(f'bench {name}: {exc}', file=sys.stderr)
         return 1
+    except KeyboardInterrupt:               # the sessions and children are closed by now
+        print(f'bench {name}: interrupted', file=sys.stderr)
+        return 130
