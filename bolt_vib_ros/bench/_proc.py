@@ -136,6 +136,13 @@ class Session:
         import rclpy
         return self.add(rclpy.create_node(name, context=self.context))
 
+    def spin_until(self, predicate, timeout, step=0.01):
+        """Spin until ``predicate()`` is true or ``timeout`` s pass; its last value."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not predicate():
+            self.executor.spin_once(timeout_sec=step)
+        return predicate()
+
     def spin_in_thread(self):
         def spin():
             while not self._stop.is_set():

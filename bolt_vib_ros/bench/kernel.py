@@ -261,9 +261,7 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
         rtfs = bolt_rtf(probe)
 
         def spin(seconds):
-            t_end = time.perf_counter() + seconds
-            while time.perf_counter() < t_end:
-                session.executor.spin_once(timeout_sec=0.05)
+            session.spin_until(lambda: False, seconds, 0.05)
 
         def run(rtf):
             spin(1.0)                           # drop messages of a previous node
@@ -272,13 +270,12 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
                 [sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args', '-p',
                  f'real_time_factor:={rtf}'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
             try:
-                while len(arrivals) == n0 and time.perf_counter() - started < timeout:
-                    spin(0.05)
-                    if proc.poll() is not None:
-                        err = proc.stderr.read().decode(errors='replace')[-300:]
-                        return dict(error=f'node exited: {err}')
-                if len(arrivals) == n0:
+                if not session.spin_until(lambda: len(arrivals) > n0 or proc.poll() is not None,
+                                          timeout, 0.05):
                     return dict(error='no clamp_force sample within timeout')
+                if len(arrivals) == n0:
+                    err = proc.stderr.read().decode(errors='replace')[-300:]
+                    return dict(error=f'node exited: {err}')
                 first = arrivals[n0][0] - started
                 spin(settle)
                 cpu0, w0 = cpu_seconds(proc.pid), time.perf_counter()

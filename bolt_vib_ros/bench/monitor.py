@@ -31,13 +31,6 @@ LEVELS = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
           DiagnosticStatus.ERROR: 'ERROR', DiagnosticStatus.STALE: 'STALE'}
 
 
-def _spin_until(executor, predicate, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not predicate():
-        executor.spin_once(timeout_sec=0.01)
-    return predicate()
-
-
 def flag(timeout):
     """Run the 20 N, 100 m/s^2 case to ERROR and print when the monitor flagged it."""
     with Session() as session:
@@ -47,7 +40,7 @@ def flag(timeout):
 def _flag(session, timeout):
     from bolt_vib_ros.monitor.node import BoltMonitorNode
     from bolt_vib_ros.sim.node import BoltSimNode
-    ctx, executor = session.context, session.executor
+    ctx = session.context
     sim = session.add(BoltSimNode('bolt_sim', context=ctx, parameter_overrides=[
         Parameter('preload', value=20.0), Parameter('accel_amplitude', value=100.0),
         Parameter('real_time_factor', value=0.0), Parameter('status_period', value=0.0)]))
@@ -71,7 +64,7 @@ def _flag(session, timeout):
     def first(level, word=''):
         return next(((t, st) for t, st in statuses if st.level == level
                      and word in st.message), None)
-    ok = _spin_until(executor, lambda: first(DiagnosticStatus.ERROR) is not None, timeout)
+    ok = session.spin_until(lambda: first(DiagnosticStatus.ERROR) is not None, timeout)
     wall = time.monotonic() - started
     if not ok:
         print(f'  no ERROR within {timeout:g} s wall')
@@ -88,7 +81,7 @@ def _flag(session, timeout):
             return False
         h = deserialize_message(raw[-1], WrenchStamped).header.stamp
         return h.sec + h.nanosec * 1e-9 > stamp_end
-    _spin_until(executor, caught_up, 60.0)
+    session.spin_until(caught_up, 60.0)
     samples = [deserialize_message(d, WrenchStamped) for d in raw]
     crossing = math.nan
     # The recorded stream: first 0.1 s bin whose mean clamp force is below 14 N.
@@ -125,7 +118,7 @@ def cpu(rate, seconds, idle_seconds):
 
 
 def _cpu(session, proc, rate, seconds, idle_seconds):
-    node, executor = session.node('monitor_bench'), session.executor
+    node = session.node('monitor_bench')
     pub = node.create_publisher(WrenchStamped, 'bench_clamp_force', QOS)
     last = {}
 
@@ -135,12 +128,12 @@ def _cpu(session, proc, rate, seconds, idle_seconds):
                 last.update({v.key: v.value for v in st.values})
                 last['level'] = LEVELS[st.level]
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
-    if not _spin_until(executor, lambda: pub.get_subscription_count() > 0, 60.0):
+    if not session.spin_until(lambda: pub.get_subscription_count() > 0, 60.0):
         print('cpu: the monitor process did not subscribe within 60 s')
         return 1
-    _spin_until(executor, lambda: False, 1.0)          # start-up done
+    session.spin_until(lambda: False, 1.0)          # start-up done
     c0, w0 = cpu_seconds(proc.pid), time.monotonic()
-    _spin_until(executor, lambda: False, idle_seconds)
+    session.spin_until(lambda: False, idle_seconds)
     idle = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
     msg = WrenchStamped()
     msg.header.frame_id = 'bench'
@@ -159,13 +152,13 @@ def _cpu(session, proc, rate, seconds, idle_seconds):
             pub.publish(msg)
             sent += 1
     timer = node.create_timer(period, publish)
-    _spin_until(executor, lambda: False, 3.0)          # warm-up at full rate
+    session.spin_until(lambda: False, 3.0)          # warm-up at full rate
     c1, w1, s1 = cpu_seconds(proc.pid), time.monotonic(), sent
-    _spin_until(executor, lambda: False, seconds)
+    session.spin_until(lambda: False, seconds)
     busy = (cpu_seconds(proc.pid) - c1) / (time.monotonic() - w1)
     achieved = (sent - s1) / (time.monotonic() - w1)
     node.destroy_timer(timer)
-    _spin_until(executor, lambda: int(last.get('samples_accepted', 0)) >= sent, 5.0)
+    session.spin_until(lambda: int(last.get('samples_accepted', 0)) >= sent, 5.0)
     accepted = int(last.get('samples_accepted', 0))
     print(f'cpu: monitor process ({sys.executable} -m bolt_vib_ros.monitor.node), '
           f'load average {load()}, {os.cpu_count()} cpus')

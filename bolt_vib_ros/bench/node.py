@@ -13,6 +13,7 @@ The old way (a tick's samples at once) is gone; its figures are in docs/speed.md
 """
 
 import argparse
+import importlib
 import json
 import os
 import subprocess
@@ -35,22 +36,12 @@ def serve(way, args):
     from bolt_vib_ros.sim import node as sim_node
     for name, value in _constants(os.environ.get('BENCH_NODE_CONSTANTS', '')):
         module, attr = name.split('.')
-        setattr(_CONSTANT_MODULES[module](), attr, value)
+        setattr(importlib.import_module(_CONSTANT_MODULES[module]), attr, value)
     return sim_node.main(args)
 
 
-def _sim_node():
-    from bolt_vib_ros.sim import node as sim_node
-    return sim_node
-
-
-def _releaser():
-    from bolt_vib_ros.sim import loop as releaser
-    return releaser
-
-
 #: Modules whose numeric constants ``--constant`` may set in the serving node.
-_CONSTANT_MODULES = {'sim_node': _sim_node, 'releaser': _releaser}
+_CONSTANT_MODULES = {'sim_node': 'bolt_vib_ros.sim.node', 'releaser': 'bolt_vib_ros.sim.loop'}
 
 
 def _constants(text):
@@ -67,7 +58,7 @@ def _constants(text):
         if name == 'releaser.GRANULARITY':
             raise ValueError(f'--constant {item!r}: the release period is the node\'s '
                              f'parameter: --param release_period:={value}')
-        current = (getattr(_CONSTANT_MODULES[module](), attr or '-', None)
+        current = (getattr(importlib.import_module(_CONSTANT_MODULES[module]), attr or '-', None)
                    if module in _CONSTANT_MODULES else None)
         if type(current) not in (int, float):
             raise ValueError(f'--constant {item!r}: not a numeric constant of '
