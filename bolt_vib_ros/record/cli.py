@@ -20,10 +20,12 @@ import sys
 import time
 
 import rclpy
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
+from rclpy.validate_topic_name import validate_topic_name
 
 from bolt_vib_ros.ros.process import StopFlag
 from bolt_vib_ros.record.mcap import TOPIC_TYPES, McapRos2Writer, resolve
@@ -65,6 +67,12 @@ def parse_args(argv):
         parser.error(f'--output: directory {out_dir} does not exist')
     if args.clock and '/clock' not in args.topics:
         args.topics.append('/clock')
+    for topic in args.topics:
+        try:
+            validate_topic_name(resolve(topic, args.namespace))
+        except InvalidTopicNameException as exc:
+            parser.error(f'--topics / --namespace: {str(exc).splitlines()[0].rstrip(":")}: '
+                         f'{resolve(topic, args.namespace)!r}')
     return args
 
 
@@ -161,7 +169,7 @@ def main(args=None):
                 warned = True
                 silent = [t for t in topics if node.count_publishers(t) == 0]
                 if silent:
-                    log.warn(f'no publisher of {", ".join(silent)} after {SILENT_AFTER:g} s '
+                    log.warning(f'no publisher of {", ".join(silent)} after {SILENT_AFTER:g} s '
                              '(is the bolt running, in this ROS_DOMAIN_ID and namespace?)')
             executor.spin_once(timeout_sec=0.1 if not opts.duration else min(
                 0.1, max(0.0, opts.duration - (time.monotonic() - started))))
