@@ -298,10 +298,10 @@ def _param(text):
 def main(argv=None):
     """``bench node``: see the module docstring; bad arguments exit 2."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ['--serve']:
+    if argv[:1] == ['--serve'] and argv[1:2] and argv[1] in WAYS:
         return serve(argv[1], [sys.argv[0]] + argv[2:])
     ap = argparse.ArgumentParser(prog='bench node', description=__doc__.split('\n\n')[0])
-    ap.add_argument('--listen', help=argparse.SUPPRESS)
+    ap.add_argument('--listen', choices=TOPICS, help=argparse.SUPPRESS)
     ap.add_argument('--out', help=argparse.SUPPRESS)
     ap.add_argument('--seconds', type=POSITIVE, default=10.0,
                     help='measured window per run, s (> 0)')
@@ -327,6 +327,8 @@ def main(argv=None):
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
     args = ap.parse_args(argv)
     if args.listen:
+        if not args.out:
+            ap.error('--listen needs --out FILE')
         listen(args.listen, args.seconds, args.out)
         return 0
     try:
