@@ -14,6 +14,7 @@ difference between consecutive steps among the rows that settle.
 import argparse
 import time
 
+from bolt_vib_ros.core.simulate import METHODS
 from bolt_vib_ros.study.cli import TABLE1_PAPER, run_study
 
 
@@ -24,7 +25,7 @@ def main():
     parser.add_argument('--level', type=float, default=750.0)
     parser.add_argument('--cycles', type=int, default=6000)
     parser.add_argument('--jobs', type=int, default=2)
-    parser.add_argument('--method', default='fixed', choices=('fixed', 'hybrid', 'adaptive'))
+    parser.add_argument('--method', default='fixed', choices=METHODS)
     args = parser.parse_args()
     preloads = [float(v) for v in args.preloads.split(',')]
     dts = [float(v) for v in args.dts.split(',')]

@@ -12,7 +12,7 @@ Usage::
 Every figure is the median of ``--repeats`` runs. Every kernel row runs the node's load
 case (its default pre-load, 750 m/s^2, a sample per 1 ms of simulated time); speeds are in
 grid steps of simulated time (1e-6 s) per wall second whatever the method, and the steps a
-method took (accepted, rejected, located) are per 2 ms cycle in their own columns, from
+method took (accepted, rejected) are per 2 ms cycle in their own columns, from
 the kernel's counters. "rtf" is the real-time factor, simulated seconds per wall second;
 "x default" is the rtf relative to the default method. SciPy is compared over the same
 span from the same state, with the end clamp-force error of each against a fine fixed step.
@@ -36,10 +36,7 @@ from bolt_vib_ros.core.layouts import COUNTER, STATE
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
 from bolt_vib_ros.core.simulate import (
-    DEFAULT_ATOL, DEFAULT_COARSE, DEFAULT_DT, DEFAULT_HOLD, DEFAULT_METHOD, DEFAULT_REFINE,
-    DEFAULT_RTOL, Simulator, simulate)
-from bolt_vib_ros.core.methods import LOCATE
-from bolt_vib_ros.core.model import R_BAND
+    DEFAULT_COARSE, DEFAULT_DT, DEFAULT_METHOD, Simulator, simulate)
 
 #: Table 1 rows that settle within 5,000 cycles (750 m/s^2).
 QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
@@ -61,22 +58,19 @@ def _median(values):
 BENCH_PRELOAD = PARAMETERS['preload'].default
 BENCH_DECIMATION_HZ = PARAMETERS['publish_rate'].default
 
-_COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_between',
-           'error_rejected', 'switches_located')
+_COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_between')
 
 
-def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, rtol=DEFAULT_RTOL,
-                  atol=DEFAULT_ATOL, warm_cycles=50, coarse=DEFAULT_COARSE,
-                  rate_hz=BENCH_DECIMATION_HZ, refine=DEFAULT_REFINE, hold=DEFAULT_HOLD):
+def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, warm_cycles=50,
+                  coarse=DEFAULT_COARSE, rate_hz=BENCH_DECIMATION_HZ):
     """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures.
 
     Speeds are in grid steps of ``dt`` of simulated time per wall second, for every method;
-    the steps the method actually took (accepted, rejected, located) are per 2 ms cycle in
-    their own fields, from the kernel's counters (``layouts.COUNTER``).
+    the steps the method actually took (accepted, rejected) are per 2 ms cycle in their own
+    fields, from the kernel's counters (``layouts.COUNTER``).
     """
     params = BoltParameters(preload=preload)
-    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, coarse=coarse,
-                    refine=refine, hold=hold)
+    sim = Simulator(params, dt, method=method, coarse=coarse)
     steps_per_cycle = int(round(params.period / dt))
     decimation = max(1, int(round(1.0 / (rate_hz * dt))))
     sim.advance(10)   # compile / load the cache
@@ -368,8 +362,7 @@ ENSEMBLE_ROWS = ((17.0, 750.0, 1e-6), (20.0, 750.0, 1e-6), (25.0, 750.0, 1e-6),
                  (30.0, 750.0, 1e-6), (20.0, 750.0, 5e-7), (20.0, 1000.0, 5e-7))
 #: Relative perturbations of the pre-load (a change of the steady force of ~1e-8 N).
 ENSEMBLE_EPS = (0.0, 1e-9, -1e-9, 2e-9, -2e-9, 3e-9, -3e-9, 4e-9)
-ENSEMBLE_METHODS = (('fixed', dict(method='fixed')), ('default', dict()),
-                    ('hybrid_8', dict(method='hybrid', coarse=8, refine=0)))
+ENSEMBLE_METHODS = (('fixed', dict(method='fixed')), ('default', dict()))
 
 
 def _ensemble_run(task):
@@ -428,8 +421,7 @@ def _node_rows(repeats, qos_seconds=10.0):
 def _print_kernels(kernels):
     print(f'{"integrator":<22s} {"us/grid step":>12s} {"grid steps/s":>12s} {"rtf":>8s} '
           f'{"x default":>9s} {"window s":>8s} {"steps/cycle":>11s} {"coarse ok":>9s} '
-          f'{"coarse rej":>10s} {"rej betw.":>9s} {"err rej":>8s} {"located":>8s} '
-          f'{"smooth":>6s}')
+          f'{"coarse rej":>10s} {"rej betw.":>9s} {"smooth":>6s}')
     for name, k in kernels.items():
         pc = k.get('per_cycle') or {}
 
@@ -441,8 +433,7 @@ def _print_kernels(kernels):
         print(f'{name:<22s} {k["us_per_step"]:12.4f} {k["steps_per_s"]:12.3g} {k["rtf"]:8.3g} '
               f'{k["x_kernel"]:9.3g} {k["sim_time_s"]:8.3g} {col("accepted", 11)} '
               f'{col("coarse_accepted", 9)} {col("coarse_rejected", 10)} '
-              f'{col("coarse_rejected_between", 9)} {col("error_rejected", 8)} '
-              f'{col("switches_located", 8)} '
+              f'{col("coarse_rejected_between", 9)} '
               + (f'{smooth:6.1%}' if smooth is not None else f'{"-":>6s}'))
 
 
@@ -454,12 +445,10 @@ def main(argv=None):
                     help='compare methods with the fixed dt = 1e-6 reference on the quick rows')
     ap.add_argument('--repeats', type=int, default=None)
     ap.add_argument('--cycles', type=int, default=None, help='kernel window in cycles')
-    ap.add_argument('--rtol', type=float, default=DEFAULT_RTOL)
-    ap.add_argument('--atol', type=float, default=DEFAULT_ATOL)
     ap.add_argument('--no-node', action='store_true')
     ap.add_argument('--ensemble', action='store_true',
-                    help='the sensitive rows with the pre-load perturbed by 1e-9: fixed, '
-                         'default and the old default (about 10 min on 2 workers)')
+                    help='the sensitive rows with the pre-load perturbed by 1e-9: fixed '
+                         'and default')
     ap.add_argument('--workers', type=int, default=2, help='processes for --ensemble')
     ap.add_argument('--baseline', metavar='PATH', default=None,
                     help='also time the fixed and hybrid kernels of another checkout '
@@ -482,18 +471,10 @@ def main(argv=None):
         return 0
 
     if args.accuracy:
-        methods = [('hybrid_8', dict(method='hybrid', coarse=8, refine=0)),
-                   ('hybrid_4', dict(method='hybrid', coarse=4, refine=0)),
-                   ('hybrid_16', dict(method='hybrid', coarse=16, refine=0)),
-                   ('hybrid_8_refine2', dict(method='hybrid', coarse=8, refine=2)),
-                   ('hybrid_16_refine1', dict(method='hybrid', coarse=16, refine=1)),
-                   ('hybrid_16_locate', dict(method='hybrid', coarse=16, refine=LOCATE)),
-                   ('hybrid_8_locate_band', dict(method='hybrid', coarse=8, refine=LOCATE,
-                                                 hold=R_BAND)),
-                   ('hybrid_8_band', dict(method='hybrid', coarse=8, refine=0, hold=R_BAND)),
-                   ('adaptive', dict(method='adaptive', rtol=args.rtol, atol=args.atol)),
+        methods = [('default', dict()),
+                   ('hybrid_4', dict(method='hybrid', coarse=4)),
+                   ('hybrid_16', dict(method='hybrid', coarse=16)),
                    ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
-        methods.insert(0, ('default', dict()))
         rows = accuracy_table(methods)
         result['accuracy'] = rows
         if args.json:
@@ -501,8 +482,7 @@ def main(argv=None):
             return 0
         names = [n for n, _ in methods]
         print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; reference: fixed '
-              f'dt = 1e-6 s; default {DEFAULT_METHOD} coarse {DEFAULT_COARSE}; adaptive rtol '
-              f'{args.rtol:g}, atol {args.atol:g}')
+              f'dt = 1e-6 s; default {DEFAULT_METHOD} coarse {DEFAULT_COARSE}')
         print('preload_N  reference_N  ' + '  '.join(f'{n:>12s}  {"diff":>7s}' for n in names)
               + '  settled')
         for r in rows:
@@ -519,26 +499,8 @@ def main(argv=None):
     kernels['default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
     kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
-    kernels['hybrid_8'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8, refine=0)
-    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4, refine=0)
-    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
-                                         refine=0)
-    kernels['hybrid_8_refine2'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
-                                                refine=2)
-    kernels['hybrid_16_refine1'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
-                                                 refine=1)
-    kernels['hybrid_12_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=12,
-                                                refine=LOCATE)
-    kernels['hybrid_16_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16,
-                                                refine=LOCATE)
-    kernels['hybrid_19_locate'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=19,
-                                                refine=LOCATE)
-    kernels['hybrid_8_locate_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
-                                                    refine=LOCATE, hold=R_BAND)
-    kernels['hybrid_8_band'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=8,
-                                             refine=0, hold=R_BAND)
-    kernels['adaptive'] = kernel_figure('adaptive', 1e-6, cycles, repeats, rtol=args.rtol,
-                                        atol=args.atol)
+    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
+    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
     if args.baseline:
         for method in ('fixed', 'hybrid'):
             kernels[f'baseline_{method}'] = baseline_figure(args.baseline, method, 1e-6,

@@ -1,60 +1,15 @@
 """Drift-free double integrator that turns base acceleration samples into base motion.
 
-The node's ``excitation = topic`` mode receives base acceleration samples
-``(t_k, a_k)`` at irregular times (a few kHz) and the model needs the base
-displacement, velocity and acceleration ``(w, w', w'')`` at every integration
-step boundary (1 MHz). This module does that on the integration grid, in one
-jitted call per chunk (never one Python call per step):
-
-1. **Interpolation.** Between samples the acceleration is a cubic Hermite
-   curve whose slope at sample k is the derivative of the polynomial through
-   samples k-2 .. k+2 (fourth-order accurate on any spacing; fewer points at
-   the start of a segment). A 500 Hz sine sampled at 4 kHz keeps its
-   amplitude within 0.1 % (linear interpolation loses 5 %, the three-point
-   Catmull-Rom slope 0.45 %). The interval [t_k, t_k+1] needs sample k+3, so
-   the integration can run up to the third-to-last received sample (two
-   samples of latency).
-
-2. **High-passed double integration.** With corner omega_c = 2 pi f_c
-   (parameter ``input_highpass``) the base motion is the ideal double integral
-   passed through the third-order critically damped high-pass
-   ``H(s) = (s / (s + omega_c))^3``::
-
-       W(s) = A(s) / s^2 * H(s) = A(s) s / (s + omega_c)^3,
-       W'(s) = s W(s),  W''(s) = s^2 W(s) = A(s) H(s).
-
-   It is realised as the state equation
-   ``q''' + 3 omega_c q'' + 3 omega_c^2 q' + omega_c^3 q = a`` with
-   ``w = q'``, ``w' = q''`` and ``w'' = q''' ``, integrated with the classical
-   fourth-order Runge-Kutta method on the integration grid
-   (``omega_c dt`` is about 3e-5, so the discretisation error is negligible).
-   Because all three outputs come from one state, they are exact derivatives
-   of each other, which the contact model needs: a base velocity that does not
-   match the displacement would move the assembly against the base.
-
-   Well above the corner ``H`` is 1 with a phase lead of ``3 atan(f_c / f)``
-   (1.7 degrees and -0.015 % amplitude at 500 Hz with f_c = 5 Hz). Below the
-   corner the motion is suppressed, ``|H| ~ (f / f_c)^3`` (-60 dB/decade; at
-   f = f_c it is 0.354 with a 135 degree lead). A constant acceleration (such
-   as gravity in ``sensor_msgs/Imu.linear_acceleration``) gives no lasting
-   displacement, velocity or acceleration: after a step ``a_0`` the
-   displacement ``w(t) = a_0 t^2 exp(-omega_c t) / 2`` peaks at
-   ``0.27 a_0 / omega_c^2`` (2.7 mm for 9.81 m/s^2 at 5 Hz) and decays within
-   about ``10 / omega_c`` (0.3 s). Displacement drift from sensor offsets or
-   integration noise is therefore impossible.
-
-3. **Segments and hold.** Samples form a *segment* while they keep arriving.
-   A segment starts with the base at rest at the held displacement: ``w = w_held``,
-   ``w' = 0`` and ``w''`` equal to the input's acceleration, with no step. The filter
-   state that gives it is ``q = -3 w_held / omega_c, q' = w_held, q'' = 0`` (the
-   ``omega_c^3 q`` term cancels the ``3 omega_c^2 q'`` term in ``w''``; with ``q = 0``
-   the base would start with ``w'' = -3 omega_c^2 w_held``, -0.225 m/s^2 for
-   76 um at 5 Hz). As the high-pass passes no constant, the held displacement then
-   returns to 0 smoothly (jerk ``-omega_c^3 w_held`` at the start, gone within about
-   ``10 / omega_c``). When the input is silent for longer
-   than the timeout the segment ends and the base is *held*: ``w`` stays at
-   its last value and ``w' = w'' = 0``. The first sample after that starts a
-   new segment.
+The node's ``excitation = topic`` mode receives base acceleration samples ``(t_k, a_k)`` at
+irregular times (a few kHz); the model needs ``(w, w', w'')`` at every step boundary of the
+integration grid. :func:`fill_base` gives them in one jitted call per chunk: the samples are
+interpolated by cubic Hermite curves (slopes from the polynomial through the five
+neighbouring samples, so two samples of look-ahead) and double-integrated through the
+high-pass ``H(s) = (s / (s + omega_c))^3`` (``omega_c = 2 pi input_highpass``) as one
+third-order state, so ``w, w', w''`` are exact derivatives of each other and no offset
+makes the displacement drift. Samples form a *segment* while they keep arriving; a segment
+starts with the base at rest at the held displacement (:func:`rest_state`) and when the
+input falls silent the base is held. Gains, phase and the start transient: docs/node.md.
 """
 
 import math
@@ -89,8 +44,7 @@ RESYNC_SAMPLES = 8
 #: jump bound is ``max(max_gap, MIN_JUMP)``, so slow inputs with a short timeout still pass).
 MIN_JUMP = 1.0
 
-# Filter state layout: q (m s), w = q' (m), w' = q'' (m/s).
-F_Q = 0
+# Filter state (q, q', q''): q in m s, w = q' (m), w' = q'' (m/s).
 F_W = 1
 F_WD = 2
 

@@ -1,4 +1,5 @@
-"""Array layouts of the core, each declared once: samples, cycles, counters, state, parameters.
+"""Array layouts of the core, each declared once: samples, cycles, counters, state, parameters
+and the model's output tuple.
 
 A :class:`Layout` is an ordered tuple of :class:`Field` (name, unit, description). Everything
 else is derived from it: the column index (``SAMPLE.clamp_force`` is an ``int``), CSV headers
@@ -8,8 +9,7 @@ constants; those are assigned from these layouts (``S_CLAMP = SAMPLE.clamp_force
 written as literals.
 
 Units are SI; ``1`` marks a dimensionless value, ``steps`` a count of integration steps (the
-fixed-grid steps of ``dt``; the weights are fractional where a method steps a fraction of a
-grid step).
+fixed-grid steps of ``dt``).
 """
 
 from typing import NamedTuple
@@ -65,10 +65,6 @@ class Layout:
     @property
     def units(self):
         return tuple(f.unit for f in self.fields)
-
-    def row_dict(self, row):
-        """``{name: float(value)}`` of one row."""
-        return {f.name: float(row[i]) for i, f in enumerate(self.fields)}
 
     def markdown(self):
         """A Markdown table of the columns (the docs' tables are checked against this)."""
@@ -136,13 +132,11 @@ COUNTER = Layout('counter', [
     ('prev_thread', '1', 'thread mode at the previous step (bookkeeping)'),
     ('prev_head', '1', 'head mode at the previous step (bookkeeping)'),
     ('prev_base', '1', '1 while the component touched the base at the previous step'),
-    ('accepted', '1', 'integration steps kept, of any size (coarse, plain or adaptive)'),
+    ('accepted', '1', 'integration steps kept, of any size (coarse or plain)'),
     ('coarse_accepted', '1', 'hybrid: coarse steps kept (no switch inside)'),
     ('coarse_rejected', '1', 'hybrid: coarse steps discarded because a stage changed regime'),
     ('coarse_rejected_between', '1', 'hybrid: coarse steps discarded because a switching '
      'function crossed zero and back between the stages (stages all in one regime)'),
-    ('error_rejected', '1', 'adaptive: steps rejected by the error test'),
-    ('switches_located', '1', 'adaptive: steps shortened to land before a located switch'),
 ])
 
 #: The integrator's state vector (``Simulator.state``): the model state, then what a chunked
@@ -169,7 +163,6 @@ STATE = Layout('state', [
     ('t_origin', 's', 'time of grid step 0 (t = t_origin + step_index dt, no drift)'),
     ('step_index', 'steps', 'grid steps since t_origin'),
     ('regime', '1', 'switch regime of the model at the current state (model.regime bits)'),
-    ('h_next', 's', 'adaptive: step size to try next (0: choose)'),
 ])
 
 #: Accumulators of the open statistics cycle (weights in grid steps).
@@ -227,15 +220,24 @@ PARAMETER = Layout('packed parameter', [
     ('lower_friction', '1', '1.0: the lower flank carries friction like the upper one'),
 ])
 
+#: What :func:`.model.bolt_forces` returns for one state (a tuple: the kernels index it with
+#: the ``A_*`` constants of :mod:`.model`).
+AUX = Layout('model output', [
+    ('xdd', 'm/s^2', 'acceleration of x (eqs 1-3)'),
+    ('ydd', 'm/s^2', 'acceleration of y (eqs 1-3)'),
+    ('zdd', 'm/s^2', 'acceleration of z (eqs 1-3)'),
+    ('clamp_force', 'N', 'clamp force F_c = k_i delta_i (eq 9)'),
+    ('thread_normal_force', 'N', 'thread normal force N_t (eq 6; negative on the lower flank)'),
+    ('head_normal_force', 'N', 'head normal force N_h (eq 4)'),
+    ('base_normal_force', 'N', 'component-base normal force (eq 5)'),
+    ('thread_friction_force', 'N', 'thread friction force F_t (eqs 10-19)'),
+    ('head_friction_force', 'N', 'head friction force F_h (eqs 10-19)'),
+    ('thread_mode', '1', 'thread friction mode: 0 open, 1 stick, 2 slip'),
+    ('head_mode', '1', 'head friction mode: 0 open, 1 stick, 2 slip'),
+    ('lower_flank', '1', '1.0 while the lower thread flank touches'),
+    ('regime', '1', 'switch regime: one bit per switch of the model (model.R_*)'),
+])
+
 #: Every layout, by the key used in the docs' markers (``<!-- layout: state -->``).
 LAYOUTS = {'state': STATE, 'sample': SAMPLE, 'cycle': CYCLE, 'counter': COUNTER,
-           'accumulator': ACCUMULATOR, 'parameter': PARAMETER}
-
-
-def docs_tables():
-    """The docs' layout section: each table after its marker (docs/model.md embeds this)."""
-    parts = []
-    for key, layout in LAYOUTS.items():
-        parts.append(f'<!-- layout: {key} -->\n{layout.markdown()}\n<!-- end layout -->')
-    return '\n\n'.join(parts)
-
+           'accumulator': ACCUMULATOR, 'parameter': PARAMETER, 'aux': AUX}

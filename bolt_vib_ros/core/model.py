@@ -12,11 +12,12 @@ Coordinates (all in m, velocities in m/s):
 The state vector is ``s = (x, y, z, x', y', z')``. :func:`bolt_forces`
 evaluates eqs 1-19 for one state; every choice that the transcription leaves
 open is listed, with these function and constant names, in ``docs/model.md``.
+The switching functions built on :func:`kinematics` are in :mod:`.switches`.
 """
 
 from numba import njit
 
-from bolt_vib_ros.core.layouts import PARAMETER
+from bolt_vib_ros.core.layouts import AUX, PARAMETER
 
 # Indices of the packed parameter array, from its one declaration (layouts.PARAMETER).
 P_M_B = PARAMETER.m_b
@@ -48,7 +49,15 @@ P_INV_M_B = PARAMETER.inv_m_b
 P_INV_M_C = PARAMETER.inv_m_c
 P_DELTA_I0 = PARAMETER.delta_i0
 P_LOWER_FRICTION = PARAMETER.lower_friction
-N_PARAMS = len(PARAMETER)
+
+# Indices of the bolt_forces tuple, from its declaration (layouts.AUX).
+A_XDD, A_YDD, A_ZDD = AUX.xdd, AUX.ydd, AUX.zdd
+A_CLAMP = AUX.clamp_force
+A_THREAD_N, A_HEAD_N, A_BASE_N = (AUX.thread_normal_force, AUX.head_normal_force,
+                                  AUX.base_normal_force)
+A_THREAD_F, A_HEAD_F = AUX.thread_friction_force, AUX.head_friction_force
+A_THREAD_MODE, A_HEAD_MODE = AUX.thread_mode, AUX.head_mode
+A_LOWER, A_REGIME = AUX.lower_flank, AUX.regime
 
 # Friction modes of an interface.
 MODE_OPEN = 0     #: no contact (normal force zero)
@@ -67,10 +76,8 @@ R_UPPER = 64          #: upper thread flank pushes (eq 6 force > 0)
 R_LOWER = 128         #: lower thread flank pushes
 R_HEAD = 256          #: head contact pushes (eq 4)
 R_BASE = 512          #: component-base contact pushes (eq 5)
-#: The bits of the Karnopp band edges (dead zone and the side outside it).
-R_BAND = R_THREAD_DEAD | R_HEAD_DEAD | R_THREAD_ABOVE | R_HEAD_ABOVE
-#: Number of switching functions returned by :func:`switching`.
-N_SWITCHING = 8
+#: Every regime bit (R_BASE is the highest).
+ALL_BITS = 2 * R_BASE - 1
 
 
 @njit(cache=True, inline='always')
@@ -93,44 +100,6 @@ def kinematics(p, x, y, z, xd, yd, zd, w, wd):
     return (delta_i, y + delta_t - w * cb, yd - wd * cb,
             z + delta_h - y * cb - x * sb, zd - yd * cb - xd * sb,
             w + delta_i - z, wd - zd, xd - wd * sb, xd * cb - yd * sb)
-
-
-@njit(cache=True)
-def switching(p, x, y, z, xd, yd, zd, w, wd):
-    """The model's switching functions at one state, and their time derivatives' main part.
-
-    Each function changes sign exactly where the right-hand side switches form: the four
-    Karnopp band edges ``v_t -+ v_min``, ``v_h -+ v_min`` and the four contact penetrations
-    (upper flank, lower flank ``-thread_pen - d_o``, head, base). The friction limits and
-    the ``k + c rate < 0`` clip have no closed-form switching function; the stage regime
-    (:func:`bolt_forces`, ``regime``) covers them.
-
-    :returns: ``(g, rate)``, two ``N_SWITCHING``-tuples: values (m/s for the band edges,
-        m for the penetrations) and the rate of each function that follows from the
-        velocities alone (m/s for the penetrations; 0 for the band edges, whose rate is an
-        acceleration, see :func:`switching_rates`).
-    """
-    ki = kinematics(p, x, y, z, xd, yd, zd, w, wd)
-    v = p[P_V_MIN]
-    g = (ki[7] - v, ki[7] + v, ki[8] - v, ki[8] + v,
-         ki[1], -ki[1] - p[P_D_O], ki[3], ki[5])
-    rate = (0.0, 0.0, 0.0, 0.0, ki[2], -ki[2], ki[4], ki[6])
-    return g, rate
-
-
-@njit(cache=True, inline='always')
-def switching_rates(p, rate, xdd, ydd, wdd):
-    """Complete the rates of :func:`switching` with the accelerations of the band edges.
-
-    :param rate: the ``rate`` tuple of :func:`switching`.
-    :param xdd, ydd: bolt accelerations (m/s^2); ``wdd`` base acceleration.
-    :returns: the ``N_SWITCHING`` time derivatives.
-    """
-    sb = p[P_SIN_B]
-    cb = p[P_COS_B]
-    at = xdd - wdd * sb
-    ah = xdd * cb - ydd * sb
-    return (at, at, ah, ah, rate[4], rate[5], rate[6], rate[7])
 
 
 @njit(cache=True, inline='always')
@@ -169,18 +138,11 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     :param p: packed parameters (``BoltParameters.to_array()``).
     :param x, y, z: positions in m; ``xd, yd, zd`` velocities in m/s.
     :param w, wd, wdd: base displacement (m), velocity (m/s), acceleration (m/s^2).
-    :returns: tuple ``(xdd, ydd, zdd, clamp_force, thread_normal_force,
-        head_normal_force, base_normal_force, thread_friction_force,
-        head_friction_force, thread_mode, head_mode, lower_flank, regime)``:
-        accelerations in m/s^2; forces in N (thread normal force signed, positive
-        on the upper flank, eq 6, negative on the lower flank); modes
-        ``MODE_OPEN/STICK/SLIP``; ``lower_flank`` 1.0 while the lower flank touches;
-        ``regime`` an int with one bit per switch of the model (dead zones,
-        breakaway limits, slip directions, contacts): the right-hand side is
-        smooth as long as it does not change.
+    :returns: the tuple of ``layouts.AUX`` (index it with the ``A_*`` constants): the
+        accelerations, forces, friction modes (``MODE_*``) and the switch ``regime``
+        (``R_*`` bits: the right-hand side is smooth as long as it does not change).
     """
     m_b = p[P_M_B]
-    m_c = p[P_M_C]
     k_h = p[P_K_H]
     k_i = p[P_K_I]
     k_t = p[P_K_T]

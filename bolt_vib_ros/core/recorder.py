@@ -1,9 +1,8 @@
 """The per-step bookkeeping of every integration method: counters, cycle statistics, samples.
 
 :func:`record` books one accepted step that ends at time ``t`` and stands for ``weight`` grid
-steps of ``dt`` (1 for a plain step, the coarse factor for a hybrid coarse step, ``h / dt``
-for an adaptive step): running counters (``layouts.COUNTER``, float64, so fractional weights
-add up exactly in grid steps), the open cycle's accumulators (``layouts.ACCUMULATOR``, means
+steps of ``dt`` (1 for a plain step, the coarse factor for a hybrid coarse step): running
+counters (``layouts.COUNTER``), the open cycle's accumulators (``layouts.ACCUMULATOR``, means
 weighted by time with the value at the step end), one ``layouts.CYCLE`` row when ``t``
 reaches the cycle end, and one ``layouts.SAMPLE`` row when ``decimation`` grid steps have
 passed since the last one. The methods make every step end exactly on sample and cycle
@@ -15,7 +14,9 @@ from numba import njit
 
 from bolt_vib_ros.core.layouts import ACCUMULATOR as A, COUNTER as K, CYCLE as Y, SAMPLE as S
 from bolt_vib_ros.core.layouts import STATE as X
-from bolt_vib_ros.core.model import MODE_SLIP, MODE_STICK
+from bolt_vib_ros.core.model import (
+    A_BASE_N, A_CLAMP, A_HEAD_F, A_HEAD_MODE, A_HEAD_N, A_LOWER, A_THREAD_F, A_THREAD_MODE,
+    A_THREAD_N, MODE_SLIP, MODE_STICK)
 
 # The kernels cannot read Layout attributes: module constants, from the layouts.
 _K_DECIM, _K_STEPS = K.decim, K.steps
@@ -34,9 +35,6 @@ _A_STICK_T, _A_SLIP_T, _A_STICK_H, _A_SLIP_H = (A.stick_thread, A.slip_thread, A
                                                 A.slip_head)
 _A_INDEX = A.cycle_index
 _X_CYCLE_T0 = X.cycle_t0
-N_ACCUMULATORS = len(A)
-#: Decimation counts below a whole sample by at most this (float weights of adaptive steps).
-_DECIM_SLACK = 1e-6
 
 
 @njit(cache=True)
@@ -65,11 +63,11 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux
     :param aux: the ``bolt_forces`` tuple at the step end; ``s`` its state, ``w`` the base.
     :returns: ``(n_samples, n_cycles)`` after the step.
     """
-    clamp = aux[3]
-    thread_mode = aux[9]
-    head_mode = aux[10]
-    normal = (abs(aux[4]), aux[5], aux[6])
-    touching = (thread_mode != 0, head_mode != 0, aux[6] > 0.0)
+    clamp = aux[A_CLAMP]
+    thread_mode = aux[A_THREAD_MODE]
+    head_mode = aux[A_HEAD_MODE]
+    normal = (abs(aux[A_THREAD_N]), aux[A_HEAD_N], aux[A_BASE_N])
+    touching = (thread_mode != 0, head_mode != 0, aux[A_BASE_N] > 0.0)
     u = weight
 
     counters[_K_STEPS] += u
@@ -94,7 +92,7 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux
     elif head_mode == MODE_SLIP:
         counters[_K_SLIP_H] += u
         cycle_acc[_A_SLIP_H] += u
-    if aux[11] > 0.0:
+    if aux[A_LOWER] > 0.0:
         counters[_K_LOWER] += u
     if _mode_change(thread_mode, counters[_K_PREV[0]]):
         counters[_K_TRANS_T] += 1.0
@@ -141,7 +139,7 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux
 
     if decimation > 0:
         counters[_K_DECIM] += u
-        if counters[_K_DECIM] >= decimation - _DECIM_SLACK and n_samples < samples.shape[0]:
+        if counters[_K_DECIM] >= decimation and n_samples < samples.shape[0]:
             counters[_K_DECIM] = 0.0
             row = samples[n_samples]
             row[S_T] = t
@@ -151,11 +149,11 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, aux
             row[S_Y] = s[1]
             row[S_Z] = s[2]
             row[S_W] = w
-            row[S_THREAD_N] = aux[4]
-            row[S_HEAD_N] = aux[5]
-            row[S_BASE_N] = aux[6]
-            row[S_THREAD_F] = aux[7]
-            row[S_HEAD_F] = aux[8]
+            row[S_THREAD_N] = aux[A_THREAD_N]
+            row[S_HEAD_N] = aux[A_HEAD_N]
+            row[S_BASE_N] = aux[A_BASE_N]
+            row[S_THREAD_F] = aux[A_THREAD_F]
+            row[S_HEAD_F] = aux[A_HEAD_F]
             row[S_THREAD_MODE] = thread_mode
             row[S_HEAD_MODE] = head_mode
             n_samples += 1

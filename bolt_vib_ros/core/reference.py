@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from bolt_vib_ros.core import tableau
-from bolt_vib_ros.core.model import bolt_forces
+from bolt_vib_ros.core.model import A_XDD, A_YDD, A_ZDD, bolt_forces
 
 
 def rk_step(f, t, y, h, a=tableau.A, b=tableau.B, c=tableau.C):
@@ -59,6 +59,6 @@ def bolt_rhs(params, jitted=False):
         cs = math.cos(omega * t)
         r = forces(p, s[0], s[1], s[2], s[3], s[4], s[5], w0 * sn, w0 * omega * cs,
                    -accel * sn)
-        return np.array([s[3], s[4], s[5], r[0], r[1], r[2]])
+        return np.array([s[3], s[4], s[5], r[A_XDD], r[A_YDD], r[A_ZDD]])
 
     return f

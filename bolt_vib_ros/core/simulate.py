@@ -19,41 +19,24 @@ import numpy as np
 
 from bolt_vib_ros.core import methods
 from bolt_vib_ros.core.layouts import ACCUMULATOR, COUNTER, CYCLE, SAMPLE, STATE
-from bolt_vib_ros.core.model import bolt_forces
-from bolt_vib_ros.core.parameters import BoltParameters, ParameterError
+from bolt_vib_ros.core.model import A_CLAMP, bolt_forces
+from bolt_vib_ros.core.parameters import BoltParameters, ParameterError, PARAMETERS
 from bolt_vib_ros.core.recorder import reset_accumulators
 from bolt_vib_ros.core.stepper import BASE_SINE, BASE_TABLE
 from bolt_vib_ros.core.steady import detect_steady_state
 
-#: Default integration step in s, chosen by the step-size study (docs/model.md).
-DEFAULT_DT = 1.0e-6
+#: Default integration step in s (the parameter table's ``dt``; docs/model.md).
+DEFAULT_DT = PARAMETERS['dt'].default
 
-#: Integration methods (:mod:`.methods`): ``'hybrid'`` (the default: the fixed step that
-#: takes ``coarse`` steps at once while no switch of the model is crossed, docs/speed.md),
-#: ``'fixed'`` (fixed-step RK5, the reference of the tests) and ``'adaptive'``
-#: (Dormand-Prince 5(4) with error control; switch location only with ``h_event > 0``,
-#: off by default; ``dt`` is then only the sample/statistics grid).
-METHODS = ('fixed', 'adaptive', 'hybrid')
-_METHOD_CODES = {'fixed': methods.FIXED, 'adaptive': methods.ADAPTIVE,
-                 'hybrid': methods.HYBRID}
+#: Integration methods (:mod:`.methods`): ``'hybrid'`` (the default: the fixed step that takes
+#: ``coarse`` steps at once while no switch of the model is crossed) and ``'fixed'``
+#: (fixed-step RK5, the reference of the tests); docs/speed.md.
+METHODS = ('fixed', 'hybrid')
+_METHOD_CODES = {'fixed': methods.FIXED, 'hybrid': methods.HYBRID}
 DEFAULT_METHOD = 'hybrid'
-#: Default tolerances of the adaptive method (docs/speed.md).
-DEFAULT_RTOL = 1.0e-3
-DEFAULT_ATOL = 1.0e-7
-DEFAULT_H_EVENT = 0.0
-#: Steps of dt merged into one by the hybrid method where the model is smooth (at most: the
-#: stability bound caps it, :attr:`Simulator.step_quantum`). Not more: blocks of 12 and 16
-#: settle 0.07-0.09 N low at 12 and 15 N, 10 is on the edge (docs/speed.md).
+#: Grid steps merged by the hybrid method where the model is smooth (at most: the stability
+#: bound caps it, :attr:`Simulator.step_quantum`); why 8, docs/speed.md.
 DEFAULT_COARSE = 8
-#: What the hybrid method does after a failed coarse try (docs/speed.md): 0 plain steps over
-#: it (the default), 1 try its halves (recursively), 2 the same but skip the halves that the
-#: stage that changed regime already rules out, 3 (``methods.LOCATE``) locate the switch in
-#: it, try up to the grid step before it and cross it with plain steps. Not LOCATE by
-#: default: 1.09x faster, but at 1000 m/s^2 it settles in the upper of the row's two states
-#: (+0.33 N against the fixed step, docs/speed.md); 0 gives the fixed step's state there.
-DEFAULT_REFINE = 0
-#: Regime bits (``model.R_*``) that a hybrid coarse step must keep (docs/speed.md).
-DEFAULT_HOLD = methods.ALL_BITS
 
 
 @dataclass
@@ -78,38 +61,23 @@ class Simulator:
     :param params: :class:`BoltParameters`.
     :param dt: integration step in s (validated against the stability bound).
     :param t0: simulated start time in s.
-    :param method: ``'hybrid'`` (default), ``'fixed'`` or ``'adaptive'`` (see ``METHODS``).
+    :param method: ``'hybrid'`` (default) or ``'fixed'`` (see ``METHODS``).
     :param coarse: grid steps merged by the hybrid method where the model is smooth
         (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
-    :param refine: hybrid: after a failed coarse try, 0 plain steps over it, 1 its halves
-        (recursively), 2 the halves not ruled out by the failing stage, 3 (``LOCATE``) a
-        try up to the grid step before the located switch, then plain steps across it
-        (default 0; docs/speed.md: 1 and 2 are off by up to 1.7 N on fragile rows, LOCATE
-        by 0.33 N at 1000 m/s^2).
-    :param hold: regime bits (``model.R_*``) that a coarse step must keep (default all).
-    :param rtol, atol, h_event: tolerances of the adaptive method, and the longest step it
-        lets cross a Karnopp band edge (0: no switch location, the default)
-        (:func:`bolt_vib_ros.core.methods.advance`).
 
     ``state`` (layout ``STATE``), ``counters`` (float64, ``COUNTER``) and ``cycle_acc``
     (``ACCUMULATOR``) are the kernel's in-place arrays.
     """
 
-    def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None, rtol=DEFAULT_RTOL,
-                 atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT, coarse=DEFAULT_COARSE,
-                 refine=DEFAULT_REFINE, hold=DEFAULT_HOLD):
+    def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None,
+                 coarse=DEFAULT_COARSE):
         method = DEFAULT_METHOD if method is None else method
         if method not in METHODS:
             raise ParameterError(f'method must be one of {METHODS}, not {method!r}')
         self.method = method
-        self.rtol = float(rtol)
-        self.atol = float(atol)
-        self.h_event = float(h_event)
         if int(coarse) < 1:
             raise ParameterError(f'coarse must be a positive integer, not {coarse!r}')
         self.coarse = int(coarse)
-        self.refine = int(refine)
-        self.hold = int(hold)
         self.params = params if params is not None else BoltParameters()
         if not isinstance(self.params, BoltParameters):
             raise ParameterError('params must be a BoltParameters instance')
@@ -134,11 +102,7 @@ class Simulator:
         """
         if self.method != 'hybrid':
             return 1
-        # The coarse step within the stability bound; a power of two unless the switches
-        # are located (the halves of refine 1 and 2 must be aligned).
         limit = max(1, min(self.coarse, int(self.params.max_stable_dt() / self.dt)))
-        if self.refine == methods.LOCATE:
-            return limit
         q = 1
         while q * 2 <= limit:
             q *= 2
@@ -149,16 +113,11 @@ class Simulator:
         """Simulated time in s."""
         return float(self.state[STATE.t])
 
-    @property
-    def twist_displacement(self):
-        """Bolt circumferential displacement x in m."""
-        return float(self.state[0])
-
     def clamp_force(self):
         """Clamp force F_c in N at the current state (base still at its current phase)."""
         w, wd, wdd = self.base_motion(self.time)
         s = self.state
-        return bolt_forces(self._p, s[0], s[1], s[2], s[3], s[4], s[5], w, wd, wdd)[3]
+        return bolt_forces(self._p, s[0], s[1], s[2], s[3], s[4], s[5], w, wd, wdd)[A_CLAMP]
 
     def base_motion(self, t):
         """Sine base motion (w, w', w'') at time t in s (m, m/s, m/s^2)."""
@@ -248,8 +207,7 @@ class Simulator:
         steps, ns, nc, status = methods.advance(
             self.state, self._p, self.dt, n_steps, period, decimation, mode, bw, bwd, bwdd,
             self.counters, self.cycle_acc, samples, cycles, _METHOD_CODES[self.method],
-            self.step_quantum, self.refine, self.rtol, self.atol, self.params.max_stable_dt(),
-            self.h_event, self.hold)
+            self.step_quantum)
         self.diverged = status == methods.STATUS_DIVERGED
         return Chunk(samples[:ns], cycles[:nc], int(steps), self.diverged)
 
@@ -283,8 +241,7 @@ class SimulationResult:
 
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
              progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None,
-             method=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, h_event=DEFAULT_H_EVENT,
-             coarse=DEFAULT_COARSE, refine=DEFAULT_REFINE, hold=DEFAULT_HOLD):
+             method=None, coarse=DEFAULT_COARSE):
     """Integrate from the pre-loaded state for a number of excitation cycles.
 
     :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
@@ -297,14 +254,11 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     :param stop_when_settled: stop early once the steady state is detected
         (after ``min_cycles``, once it has held for a quarter of the cycles it
         took to reach it and at least 1,000 cycles).
-    :param method, rtol, atol, h_event, coarse, refine: integration method, see
-        :class:`Simulator`
-        (with ``'adaptive'``, ``dt`` is the sample and statistics grid).
+    :param method, coarse: integration method, see :class:`Simulator`.
     :returns: :class:`SimulationResult`.
     """
     params = params if params is not None else BoltParameters()
-    sim = Simulator(params, dt, method=method, rtol=rtol, atol=atol, h_event=h_event,
-                    coarse=coarse, refine=refine, hold=hold)
+    sim = Simulator(params, dt, method=method, coarse=coarse)
     steps_per_cycle = params.period / sim.dt
     decimation = 0
     if sample_rate > 0:

@@ -6,7 +6,7 @@ evaluated at ``s + h sum_j A[i, j] K[j]`` and time ``t + C[i] h``; the last row 
 the weights ``B``, so the last stage state is the new state and its derivative is the next
 step's first stage. Every stage reports the model's switch regime (``bolt_forces``,
 ``regime``), and a step can be asked to stop at the first stage whose regime differs from
-the start's (the hook that the hybrid and adaptive methods of :mod:`.methods` build on).
+the start's (the hook that the hybrid method of :mod:`.methods` builds on).
 
 Arrays: ``s`` (6,) state ``x, y, z, x', y', z'`` (m, m/s); ``K`` (N_STAGES, 6) stage
 derivatives, ``K[0]`` the derivative at ``s`` on entry; ``ys`` (6,) scratch, the new state on
@@ -16,7 +16,8 @@ return; ``rot_c, rot_s`` (N_STAGES,) cos and sin of ``omega C[i] h``.
 from numba import njit
 
 from bolt_vib_ros.core import tableau
-from bolt_vib_ros.core.model import P_ACCEL, P_OMEGA, P_W0, bolt_forces
+from bolt_vib_ros.core.model import (
+    A_REGIME, A_XDD, A_YDD, A_ZDD, P_ACCEL, P_OMEGA, P_W0, bolt_forces)
 
 #: Base motion sources.
 BASE_SINE = 0    #: w = w_0 sin(omega t) generated inside the kernel
@@ -82,9 +83,9 @@ def rk_step(p, s, K, ys, h, mode, sn, cs, rot_c, rot_s, pos0, span, tw, twd, twd
         K[i, 0] = ys[3]
         K[i, 1] = ys[4]
         K[i, 2] = ys[5]
-        K[i, 3] = aux[0]
-        K[i, 4] = aux[1]
-        K[i, 5] = aux[2]
-        if mask != 0 and (aux[12] & mask) != want:
+        K[i, 3] = aux[A_XDD]
+        K[i, 4] = aux[A_YDD]
+        K[i, 5] = aux[A_ZDD]
+        if mask != 0 and (aux[A_REGIME] & mask) != want:
             return i, aux, w, wd, wdd
     return ALL_STAGES, aux, w, wd, wdd

@@ -5,7 +5,6 @@ import pytest
 
 from bolt_vib_ros.core import BoltParameters, Simulator, simulate
 from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
-from bolt_vib_ros.core.methods import LOCATE
 from core_cases import fixed_reference
 
 
@@ -13,8 +12,6 @@ from core_cases import fixed_reference
 # 17 N (+6.6 N) and 20 N (+5.1 N); loosening at 55-100 N (-7.9 to -30.4 N) and the 250 m/s^2
 # level in the slow set. The criterion is the project's goal for the default method:
 # within 0.05 N of the fixed step.
-# 17 N: 6000 cycles (with refine LOCATE it settles after 4500: its trajectory differs from
-# the fixed step's after the first few thousand switches, docs/speed.md).
 @pytest.mark.parametrize('preload, cycles', [(17.0, 6000), (20.0, 3000)])
 def test_hybrid_matches_fixed_reference_on_tightening_rows(preload, cycles):
     params = BoltParameters(preload=preload)
@@ -54,32 +51,26 @@ def test_hybrid_takes_coarse_steps_between_switches_under_vibration():
     # 750 m/s^2, 20 N: the trajectory switches about 100 times per 2 ms cycle
     # (docs/speed.md), so at most about 100 of a cycle's 250 blocks of 8 steps contain a
     # switch; more than half must be taken coarse, and every block is tried exactly once.
-    plain = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=0)
-    plain.advance(100000)
-    k = plain.counters
+    sim = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8)
+    sim.advance(100000)
+    k = sim.counters
     fails = k[COUNTER.coarse_rejected] + k[COUNTER.coarse_rejected_between]
     assert k[COUNTER.coarse_accepted] + fails == 100000 / 8
     assert k[COUNTER.coarse_accepted] > 0.5 * 100000 / 8
     assert k[COUNTER.accepted] - k[COUNTER.coarse_accepted] == 8 * fails
-    # Refining the failed blocks keeps at least those coarse steps and needs fewer steps.
-    refined = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=2)
-    refined.advance(100000)
-    r = refined.counters
-    assert r[COUNTER.steps] == 100000
-    assert r[COUNTER.coarse_accepted] >= k[COUNTER.coarse_accepted]
-    assert r[COUNTER.accepted] < 0.95 * k[COUNTER.accepted]
+    assert k[COUNTER.steps] == 100000
 
 
 def test_switch_that_opens_and_closes_inside_a_step_is_seen():
     # A switching function positive at both ends of a step with slopes -4 and +4 (unit
     # step): its cubic Hermite interpolant 0.9 - 4u + 4u^2 dips to -0.1 at u = 0.5, so a
     # contact opened and closed inside; with 1.1 instead of 0.9 it stays positive.
-    from bolt_vib_ros.core.methods import _hermite_crosses
-    assert _hermite_crosses(0.9, -4.0, 0.9, 4.0, 1.0)
-    assert _hermite_crosses(-0.9, 4.0, -0.9, -4.0, 1.0)
-    assert not _hermite_crosses(1.1, -4.0, 1.1, 4.0, 1.0)
-    assert not _hermite_crosses(1.0, 1.0, 2.0, 1.0, 1.0)
-    assert not _hermite_crosses(1.0, -1.0, -1.0, -1.0, 1.0)   # a plain crossing: the stages'
+    from bolt_vib_ros.core.switches import hermite_crosses
+    assert hermite_crosses(0.9, -4.0, 0.9, 4.0, 1.0)
+    assert hermite_crosses(-0.9, 4.0, -0.9, -4.0, 1.0)
+    assert not hermite_crosses(1.1, -4.0, 1.1, 4.0, 1.0)
+    assert not hermite_crosses(1.0, 1.0, 2.0, 1.0, 1.0)
+    assert not hermite_crosses(1.0, -1.0, -1.0, -1.0, 1.0)   # a plain crossing: the stages'
 
 
 def test_hybrid_grid_samples_cycles_and_chunks():
@@ -132,66 +123,13 @@ def test_bad_coarse_is_rejected():
 
 def test_coarse_step_stays_within_the_stability_bound():
     params = BoltParameters()
-    # 20 N: max_stable_dt() = 19.7 us; with located switches any block size up to the
-    # bound; refine 0-2 (0 is the default) round down to a power of two.
+    # 20 N: max_stable_dt() = 19.7 us; the block is rounded down to it and to a power of two.
     assert params.max_stable_dt() == pytest.approx(19.73e-6, rel=1e-3)
     assert Simulator(params, dt=1e-6, method='hybrid').step_quantum == 8
     assert Simulator(params, dt=1e-6, method='hybrid', coarse=64).step_quantum == 16
-    assert Simulator(params, dt=1e-6, method='hybrid', coarse=64,
-                     refine=LOCATE).step_quantum == 19
     assert Simulator(params, dt=4e-6, method='hybrid').step_quantum == 4
     assert Simulator(params, dt=1e-5, method='hybrid').step_quantum == 1
-    assert Simulator(params, dt=1e-6, method='hybrid', coarse=12,
-                     refine=LOCATE).step_quantum == 12
     assert Simulator(params, dt=1e-6, method='hybrid', coarse=12).step_quantum == 8
-    assert Simulator(params.replace(preload=100.0), dt=1e-6, method='hybrid',
-                     coarse=16, refine=LOCATE).step_quantum == 13
     sim = Simulator(params.replace(accel_amplitude=0.0), dt=4e-6, method='hybrid', coarse=64)
     sim.advance(100000)
     assert not sim.diverged and abs(sim.clamp_force() - params.preload) < 1e-6
-
-
-def test_located_switches_take_fewer_steps_on_the_grid():
-    # refine LOCATE: a failed try is followed by a try up to the grid step
-    # before the switch and plain steps across it, instead of plain steps over the whole
-    # block. Same block size, same 0.1 s: fewer steps (0.72 of them, docs/speed.md),
-    # switches located, every step on the grid (weights add up to the grid steps) and more
-    # coarse steps kept.
-    n = 100000
-    plain = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=0)
-    plain.advance(n)
-    loc = Simulator(BoltParameters(preload=20.0), method='hybrid', coarse=8, refine=LOCATE)
-    chunk = loc.advance(n, decimation=100)
-    k, r = plain.counters, loc.counters
-    assert r[COUNTER.steps] == n
-    assert r[COUNTER.switches_located] > 0.01 * n / 8
-    assert r[COUNTER.coarse_accepted] > k[COUNTER.coarse_accepted]
-    assert r[COUNTER.accepted] < 0.8 * k[COUNTER.accepted]
-    # No step ends off the grid or crosses a sample.
-    np.testing.assert_allclose(np.diff(chunk.samples[:, SAMPLE.t]), 1e-4, rtol=1e-9)
-
-
-def test_located_switches_chunked_runs_with_a_block_off_the_power_of_two():
-    # A block of 13 steps (the 100 N row's stability bound): chunks of whole blocks give
-    # bitwise the run of one call.
-    params = BoltParameters(preload=20.0)
-    one = Simulator(params, method='hybrid', coarse=13, refine=LOCATE)
-    assert one.step_quantum == 13
-    whole = one.advance(13 * 6000, decimation=100)
-    two = Simulator(params, method='hybrid', coarse=13, refine=LOCATE)
-    parts = [two.advance(13 * m, decimation=100) for m in (1000, 2000, 3000)]
-    np.testing.assert_array_equal(whole.samples, np.concatenate([p.samples for p in parts]))
-    np.testing.assert_array_equal(one.state, two.state)
-    assert one.counters[COUNTER.switches_located] > 0
-
-
-def test_located_switches_follow_the_fixed_step():
-    # 0.1 s of the 20 N row: the located run stays on the fixed step's path (the steady
-    # state is checked by test_hybrid_matches_fixed_reference_on_tightening_rows).
-    params = BoltParameters(preload=20.0)
-    a = Simulator(params, method='fixed')
-    b = Simulator(params, method='hybrid', refine=LOCATE)
-    fa = a.advance(100000).cycles[:, CYCLE.mean_clamp_force]
-    fb = b.advance(100000).cycles[:, CYCLE.mean_clamp_force]
-    assert fa.size == fb.size == 50
-    assert np.max(np.abs(fa - fb)) < 0.02

@@ -32,22 +32,32 @@ def test_static_equilibrium_accelerations_are_zero():
     # At rest in the pre-loaded state (x = y = z = 0, no base motion) the paper's statics
     # (eqs 7-9) must balance eqs 1-3: every acceleration zero (1e-13 m/s^2 is rounding of
     # forces of ~30 N on 10 g), and the clamp force is the pre-load.
-    from bolt_vib_ros.core.model import bolt_forces
+    # The tuple is read by the names of its layout (layouts.AUX), so a mislabelled column
+    # fails here.
+    from bolt_vib_ros.core.layouts import AUX
+    from bolt_vib_ros.core.model import MODE_STICK, R_BASE, R_HEAD, R_UPPER, bolt_forces
     for preload in (5.0, 30.0, 100.0):
         params = BoltParameters(preload=preload, accel_amplitude=0.0)
         r = bolt_forces(params.to_array(), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        assert max(abs(r[0]), abs(r[1]), abs(r[2])) < 1e-11
-        assert r[3] == pytest.approx(preload, abs=1e-12)
+        assert len(r) == len(AUX)
+        assert max(abs(r[AUX.xdd]), abs(r[AUX.ydd]), abs(r[AUX.zdd])) < 1e-11
+        assert r[AUX.clamp_force] == pytest.approx(preload, abs=1e-12)
         # Hand statics of eqs 1-3 with F_h = 0: base N_i = P, head N_h = P - m_c g, thread
         # N_t = (N_h - m_b g) cos(beta), thread friction F_t = -(N_h - m_b g) sin(beta). (The
         # accelerations alone cannot tell: Karnopp's stick forces, eqs 12-13, zero them.)
         n_h = preload - params.m_c * params.g
-        assert r[6] == pytest.approx(preload, rel=1e-12)
-        assert r[5] == pytest.approx(n_h, rel=1e-12)
-        assert r[4] == pytest.approx((n_h - params.m_b * params.g) * math.cos(params.beta),
-                                     rel=1e-12)
-        assert r[7] == pytest.approx(-(n_h - params.m_b * params.g) * math.sin(params.beta),
-                                     rel=1e-9)
+        assert r[AUX.base_normal_force] == pytest.approx(preload, rel=1e-12)
+        assert r[AUX.head_normal_force] == pytest.approx(n_h, rel=1e-12)
+        assert r[AUX.thread_normal_force] == pytest.approx(
+            (n_h - params.m_b * params.g) * math.cos(params.beta), rel=1e-12)
+        assert r[AUX.thread_friction_force] == pytest.approx(
+            -(n_h - params.m_b * params.g) * math.sin(params.beta), rel=1e-9)
+        assert r[AUX.head_friction_force] == pytest.approx(0.0, abs=1e-9 * preload)
+        # Both interfaces stick at rest, the lower flank is open, and the upper flank, head
+        # and base push.
+        assert r[AUX.thread_mode] == r[AUX.head_mode] == MODE_STICK
+        assert r[AUX.lower_flank] == 0.0
+        assert r[AUX.regime] & (R_UPPER | R_HEAD | R_BASE) == R_UPPER | R_HEAD | R_BASE
         assert abs(r[8]) < 1e-9
 
 
@@ -201,13 +211,13 @@ def test_stability_bound_against_the_linearised_contact_system():
     # bolt's stiff mode between thread and head is not frozen by stick), and the largest
     # h with |R(h lambda)| <= 1 for all of them. The bound must lie below it, with about
     # the safety factor 1/2 that docs/model.md states.
-    from bolt_vib_ros.core.model import bolt_forces
+    from bolt_vib_ros.core.model import A_XDD, A_YDD, A_ZDD, bolt_forces
     params = BoltParameters(accel_amplitude=0.0, mu_h=0.0, mu_t=0.0, mu_hs=0.0, mu_ts=0.0)
     p = params.to_array()
 
     def f(s):
         r = bolt_forces(p, *s, 0.0, 0.0, 0.0)
-        return np.array([s[3], s[4], s[5], r[0], r[1], r[2]])
+        return np.array([s[3], s[4], s[5], r[A_XDD], r[A_YDD], r[A_ZDD]])
 
     jac = np.empty((6, 6))
     for j in range(6):
