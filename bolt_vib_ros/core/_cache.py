@@ -1,20 +1,11 @@
 """Where numba caches the project's compiled kernels, keyed by their source.
 
-numba's ``cache=True`` invalidates a cached function only when the file that defines it
-changes, not when a function it calls (in another file) does: a kernel in ``methods.py``
-would keep an old ``model.bolt_forces`` inlined. So the project's kernels are cached in a
-directory named after a hash of every source file that defines or feeds a kernel (the
-``.py`` files of ``bolt_vib_ros.core``, where every kernel lives): any edit
-compiles afresh and a released install loads its own cache.
-
-The location applies to the project's kernels only: :func:`install` puts a cache locator in
-front of numba's own that answers for functions defined in files of ``bolt_vib_ros.core``
-and declines every other function, so a user's kernels keep numba's default
-location and ``numba.config.CACHE_DIR`` is never changed. The base directory is
-``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/bolt_vib_ros``
-(``~/.cache/bolt_vib_ros``). Directories ``core-<hash>`` of other builds are pruned when
-not used for :data:`STALE_DAYS` days, or for a day when beyond the :data:`KEEP` most
-recently used (a build in use by another process is never a day old).
+numba's ``cache=True`` invalidates a cached function only when its own file changes, not
+when a function it inlines from another file does. So the kernels of ``bolt_vib_ros.core``
+are cached in ``core-<hash of every .py of core>`` under ``$NUMBA_CACHE_DIR`` (else
+``$XDG_CACHE_HOME/bolt_vib_ros``, ``~/.cache/bolt_vib_ros``): any edit compiles afresh. The
+locator answers only for files of core, so a user's kernels keep numba's default location.
+Directories of other builds are pruned (:func:`prune`).
 """
 
 import hashlib
@@ -71,7 +62,7 @@ def is_project_file(path):
 
 
 class ProjectCacheLocator(caching.UserProvidedCacheLocator):
-    """numba cache locator for the project's kernels only (see the module docstring)."""
+    """numba cache locator for the project's kernels only."""
 
     _dir = None
 

@@ -1,15 +1,12 @@
-"""Array layouts of the core, each declared once: samples, cycles, counters, state, parameters
-and the model's output tuple.
+"""Array layouts of the core, each declared once: state, samples, cycles, counters, cycle
+accumulators, packed parameters and the model's output tuple.
 
-A :class:`Layout` is an ordered tuple of :class:`Field` (name, unit, description). Everything
-else is derived from it: the column index (``SAMPLE.clamp_force`` is an ``int``), CSV headers
-(``SAMPLE.names``), the docs' tables (:meth:`Layout.markdown`) and the diagnostics keys. The
-jitted kernels cannot read attributes of Python objects, so they use module-level integer
-constants; those are assigned from these layouts (``S_CLAMP = SAMPLE.clamp_force``), never
-written as literals.
-
-Units are SI; ``1`` marks a dimensionless value, ``steps`` a count of integration steps (the
-fixed-grid steps of ``dt``).
+A :class:`Layout` is an ordered tuple of :class:`Field` (name, unit, description); the column
+index (``SAMPLE.clamp_force`` is an ``int``), CSV headers (``SAMPLE.names``) and the docs'
+tables (:meth:`Layout.markdown`) derive from it. Jitted kernels cannot read attributes, so
+they use module constants assigned from these layouts (``S_CLAMP = SAMPLE.clamp_force``),
+never literals. Units are SI; ``1`` marks a dimensionless value, ``steps`` a count of grid
+steps of ``dt``.
 """
 
 from typing import NamedTuple
@@ -61,10 +58,6 @@ class Layout:
     def names(self):
         """Column names in array order (the CSV header)."""
         return tuple(f.name for f in self.fields)
-
-    @property
-    def units(self):
-        return tuple(f.unit for f in self.fields)
 
     def markdown(self):
         """A Markdown table of the columns (the docs' tables are checked against this)."""

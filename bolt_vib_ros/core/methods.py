@@ -23,10 +23,10 @@ import numpy as np
 from numba import njit
 
 from bolt_vib_ros.core.layouts import COUNTER as K, STATE as X
-from bolt_vib_ros.core.model import (
-    A_REGIME, A_XDD, A_YDD, A_ZDD, ALL_BITS, P_COS_B, P_OMEGA, bolt_forces)
+from bolt_vib_ros.core.model import A_REGIME, ALL_BITS, P_COS_B, P_OMEGA
 from bolt_vib_ros.core.recorder import record
-from bolt_vib_ros.core.stepper import ALL_STAGES, BASE_SINE, N_STAGES, base_at, rk_step
+from bolt_vib_ros.core.stepper import (
+    ALL_STAGES, BASE_SINE, N_STAGES, base_at, derivative, rk_step)
 from bolt_vib_ros.core.switches import crossed_between
 from bolt_vib_ros.core.tableau import C as _C
 
@@ -119,14 +119,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
         cs = math.cos(omega * t)
         w, wd, wdd = base_at(base_mode, p, sn, cs, 1.0, 0.0, 0.0, table_w, table_wd,
                              table_wdd)
-        aux = bolt_forces(p, s[0], s[1], s[2], s[3], s[4], s[5], w, wd, wdd)
-        K[0, 0] = s[3]
-        K[0, 1] = s[4]
-        K[0, 2] = s[5]
-        K[0, 3] = aux[A_XDD]
-        K[0, 4] = aux[A_YDD]
-        K[0, 5] = aux[A_ZDD]
-        regime = aux[A_REGIME]
+        regime = derivative(p, s, K, 0, w, wd, wdd)[A_REGIME]
     else:
         sn = state[_X_SIN]
         cs = state[_X_COS]

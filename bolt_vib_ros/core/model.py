@@ -20,35 +20,15 @@ from numba import njit
 from bolt_vib_ros.core.layouts import AUX, PARAMETER
 
 # Indices of the packed parameter array, from its one declaration (layouts.PARAMETER).
-P_M_B = PARAMETER.m_b
-P_M_C = PARAMETER.m_c
-P_K_H = PARAMETER.k_h
-P_K_I = PARAMETER.k_i
-P_K_T = PARAMETER.k_t
-P_C_H = PARAMETER.c_h
-P_C_I = PARAMETER.c_i
-P_C_T = PARAMETER.c_t
-P_MU_H = PARAMETER.mu_h
-P_MU_T_SLIP = PARAMETER.mu_t_slip
-P_MU_HS = PARAMETER.mu_hs
-P_MU_TS = PARAMETER.mu_ts
-P_SIN_B = PARAMETER.sin_beta
-P_COS_B = PARAMETER.cos_beta
-P_D_O = PARAMETER.d_o
-P_G = PARAMETER.g
-P_V_MIN = PARAMETER.v_min
-P_TWIST_GAIN = PARAMETER.twist_gain
-P_FROZEN = PARAMETER.frozen
-P_OMEGA = PARAMETER.omega
-P_W0 = PARAMETER.w0
-P_ACCEL = PARAMETER.accel
-P_INV_K_H = PARAMETER.inv_k_h
-P_INV_K_T = PARAMETER.inv_k_t
-P_INV_SIN_B = PARAMETER.inv_sin_beta
-P_INV_M_B = PARAMETER.inv_m_b
-P_INV_M_C = PARAMETER.inv_m_c
-P_DELTA_I0 = PARAMETER.delta_i0
-P_LOWER_FRICTION = PARAMETER.lower_friction
+_P = PARAMETER
+P_M_B, P_M_C, P_K_H, P_K_I, P_K_T = _P.m_b, _P.m_c, _P.k_h, _P.k_i, _P.k_t
+P_C_H, P_C_I, P_C_T = _P.c_h, _P.c_i, _P.c_t
+P_MU_H, P_MU_T_SLIP, P_MU_HS, P_MU_TS = _P.mu_h, _P.mu_t_slip, _P.mu_hs, _P.mu_ts
+P_SIN_B, P_COS_B, P_D_O, P_G, P_V_MIN = _P.sin_beta, _P.cos_beta, _P.d_o, _P.g, _P.v_min
+P_TWIST_GAIN, P_FROZEN, P_LOWER_FRICTION = _P.twist_gain, _P.frozen, _P.lower_friction
+P_OMEGA, P_W0, P_ACCEL = _P.omega, _P.w0, _P.accel
+P_INV_K_H, P_INV_K_T, P_INV_SIN_B = _P.inv_k_h, _P.inv_k_t, _P.inv_sin_beta
+P_INV_M_B, P_INV_M_C, P_DELTA_I0 = _P.inv_m_b, _P.inv_m_c, _P.delta_i0
 
 # Indices of the bolt_forces tuple, from its declaration (layouts.AUX).
 A_XDD, A_YDD, A_ZDD = AUX.xdd, AUX.ydd, AUX.zdd

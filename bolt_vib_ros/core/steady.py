@@ -1,21 +1,9 @@
-"""Steady-state detection on the per-cycle clamp force, as Table 1 reports it.
+"""Steady-state detection on the per-cycle mean clamp force, as Table 1 reports it.
 
-The input is the series ``F[k]`` of per-cycle mean clamp forces (N), one value
-per excitation period (``k = 0`` is the first cycle). The criterion:
-
-1. The *final window* is the last ``window`` cycles (default: the larger of 500
-   cycles and 10 % of the run).
-2. The steady clamp force ``F_ss`` is the mid-range of the final window and the
-   ``+-`` oscillation its half range, ``(max - min) / 2``.
-3. The settling band is ``+-(plusminus + tol)`` around ``F_ss`` with
-   ``tol = max(abs_tol, rel_tol * |F_ss - P|)`` (defaults 0.02 N and 1 %
-   of the total change): the run has settled from the first cycle after which
-   every value stays inside the band. ``cycles_to_steady`` is that cycle's
-   number (0 when the force never left the band, like Table 1's 30 N row).
-4. The run counts as *settled* when it settled before the final window began
-   and the two halves of the final window agree within ``drift_tol``
-   (default 0.02 N): otherwise the force is still drifting and more cycles are
-   needed.
+The steady force is the mid-range of the final window and ``+-`` its half range; the run has
+settled from the first cycle after which every value stays within ``+-(plusminus + tol)`` of
+it, and counts as settled if that was before the window and the window's halves agree
+(:func:`detect_steady_state`; the criterion in full: docs/model.md, "Steady state").
 """
 
 from dataclasses import dataclass
@@ -32,7 +20,7 @@ class SteadyState:
     :ivar change_pct: 100 (F_ss - P) / P.
     :ivar cycles_to_steady: cycle after which the force stays in the settling band.
     :ivar time_to_steady: ``cycles_to_steady`` times the period, s.
-    :ivar settled: whether the run settled (see the module criterion).
+    :ivar settled: whether the run settled (see the module docstring).
     :ivar drift: difference of the means of the two halves of the final window, N.
     """
 
@@ -53,6 +41,8 @@ def detect_steady_state(cycle_clamp, preload, period, window=None, abs_tol=0.02,
     :param preload: initial pre-load P in N.
     :param period: excitation period in s.
     :param window: final window length in cycles (``None``: max(500, n / 10)).
+    :param abs_tol, rel_tol: ``tol = max(abs_tol, rel_tol |F_ss - P|)`` in N.
+    :param drift_tol: largest difference in N of the means of the window's two halves.
     :returns: :class:`SteadyState`.
     :raises ValueError: if the series is empty or not finite.
     """

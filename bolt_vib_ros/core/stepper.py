@@ -54,6 +54,20 @@ def base_at(mode, p, sn, cs, rc, rs, pos, tw, twd, twdd):
             a * twdd[j] + f * twdd[j + 1])
 
 
+@njit(cache=True, inline='always')
+def derivative(p, y, K, i, w, wd, wdd):
+    """Set ``K[i]`` to the derivative at state ``y`` (6,) with the base ``w, wd, wdd``;
+    returns the :func:`bolt_forces` tuple there (layout ``AUX``)."""
+    aux = bolt_forces(p, y[0], y[1], y[2], y[3], y[4], y[5], w, wd, wdd)
+    K[i, 0] = y[3]
+    K[i, 1] = y[4]
+    K[i, 2] = y[5]
+    K[i, 3] = aux[A_XDD]
+    K[i, 4] = aux[A_YDD]
+    K[i, 5] = aux[A_ZDD]
+    return aux
+
+
 @njit(cache=True)
 def rk_step(p, s, K, ys, h, mode, sn, cs, rot_c, rot_s, pos0, span, tw, twd, twdd, regime,
             mask):
@@ -79,13 +93,7 @@ def rk_step(p, s, K, ys, h, mode, sn, cs, rot_c, rot_s, pos0, span, tw, twd, twd
             ys[c] = s[c] + h * acc
         w, wd, wdd = base_at(mode, p, sn, cs, rot_c[i], rot_s[i], pos0 + _C[i] * span, tw,
                              twd, twdd)
-        aux = bolt_forces(p, ys[0], ys[1], ys[2], ys[3], ys[4], ys[5], w, wd, wdd)
-        K[i, 0] = ys[3]
-        K[i, 1] = ys[4]
-        K[i, 2] = ys[5]
-        K[i, 3] = aux[A_XDD]
-        K[i, 4] = aux[A_YDD]
-        K[i, 5] = aux[A_ZDD]
+        aux = derivative(p, ys, K, i, w, wd, wdd)
         if mask != 0 and (aux[A_REGIME] & mask) != want:
             return i, aux, w, wd, wdd
     return ALL_STAGES, aux, w, wd, wdd
