@@ -1,9 +1,8 @@
 """Butcher tableau of the fifth-order Runge-Kutta method used by the integrator.
 
-The method is the explicit 5(4) pair of Dormand and Prince, used here as a
-fixed-step fifth-order method (the solution is advanced with the fifth-order
-weights ``B``); the embedded fourth-order weights give the local error
-estimate ``E`` for step control.
+The method is the fifth-order solution of the explicit 5(4) pair of Dormand and
+Prince, used as a fixed-step method (the embedded fourth-order weights, which only
+an error-controlled method would need, are not used and not kept here).
 
 Reference: J. R. Dormand and P. J. Prince, "A family of embedded Runge-Kutta
 formulae", Journal of Computational and Applied Mathematics 6 (1980) 19-26.
@@ -19,9 +18,6 @@ import numpy as np
 
 #: Order of the solution that advances the state.
 ORDER = 5
-
-#: Order of the embedded solution used for the error estimate.
-ERROR_ESTIMATOR_ORDER = 4
 
 #: Number of stages (including the FSAL stage).
 N_STAGES = 7
@@ -44,10 +40,3 @@ A = np.array([
 #: Fifth-order weights b_i (the seventh weight is zero).
 B = np.array([35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0,
               11.0 / 84.0, 0.0])
-
-#: Error weights e_i = b_i - b_hat_i (fifth minus embedded fourth order).
-E = np.array([71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
-              22.0 / 525.0, -1.0 / 40.0])
-
-#: Embedded fourth-order weights b_hat_i.
-B_HAT = B - E

@@ -40,17 +40,6 @@ def test_fifth_order_conditions(order):
         assert value == pytest.approx(expected, abs=1e-14)
 
 
-@pytest.mark.parametrize('order', [1, 2, 3, 4])
-def test_embedded_fourth_order_conditions(order):
-    for value, expected in order_conditions(tableau.B_HAT, A, C)[order]:
-        assert value == pytest.approx(expected, abs=1e-14)
-
-
-def test_embedded_weights_are_not_fifth_order():
-    errors = [abs(v - e) for v, e in order_conditions(tableau.B_HAT, A, C)[5]]
-    assert max(errors) > 1e-4
-
-
 def observed_order(f, y0, exact, t_end, steps):
     errors = []
     for n in steps:
