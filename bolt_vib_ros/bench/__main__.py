@@ -4,4 +4,5 @@ import sys
 
 from bolt_vib_ros.bench import main
 
-sys.exit(main())
+if __name__ == '__main__':
+    sys.exit(main())

@@ -4,4 +4,5 @@ import sys
 
 from bolt_vib_ros.monitor.node import main
 
-sys.exit(main())
+if __name__ == '__main__':
+    sys.exit(main())
