@@ -32,7 +32,7 @@ setup(
             'study = bolt_vib_ros.study.cli:main',
             'bench = bolt_vib_ros.bench.kernel:main',
             'monitor = bolt_vib_ros.monitor.node:main',
-            'dashboard = bolt_vib_ros.dashboard.app:main',
+            'dashboard = bolt_vib_ros.dashboard.node:main',
             'record = bolt_vib_ros.record.cli:main',
         ],
     },

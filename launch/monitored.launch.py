@@ -7,7 +7,8 @@
 
 Arguments:
 
-* ``bolts``: namespaces separated by commas (default ``bolt_1``), e.g. ``bolt_1,bolt_2``;
+* ``bolts``: namespaces separated by commas (default ``bolt_1``), e.g. ``bolt_1,bolt_2``,
+  or ``count``: ``bolt_1`` .. ``bolt_<count>`` (the syntax of ``multi.launch.py``);
 * ``preloads``: pre-load in N, one for all or one per bolt (default: the node's 20.0);
 * ``accel_amplitudes``: m/s^2, one for all or one per bolt (default: the node's 750.0);
 * ``real_time_factor``: of every bolt (default 1.0; 0 = as fast as possible);
@@ -28,10 +29,11 @@ try:
 except ImportError:             # before Jazzy
     from launch_ros.actions import PushRosNamespace as PushROSNamespace
 
-from bolt_vib_ros.ros.monitor_launch import monitored_bolts
+from bolt_vib_ros.ros.launch_plan import UNSET, bolt_namespaces, monitored_bolts
 
 ARGUMENTS = (
-    ('bolts', 'bolt_1', 'bolt namespaces separated by commas'),
+    ('bolts', UNSET, 'bolt namespaces separated by commas (default bolt_1)'),
+    ('count', UNSET, 'number of bolts bolt_1 .. bolt_<count> (or bolts)'),
     ('preloads', '', 'pre-load in N: one for all or one per bolt (empty: 20.0)'),
     ('accel_amplitudes', '', 'base acceleration amplitude in m/s^2: one or one per bolt'),
     ('real_time_factor', '1.0', 'simulated s per wall s of every bolt; 0 = as fast as possible'),
@@ -45,8 +47,8 @@ def _groups(context):
     log = ['--ros-args', '--log-level', arg['log_level']]
     monitor_files = [arg['monitor_params_file']] if arg['monitor_params_file'] else []
     groups = []
-    for bolt in monitored_bolts(arg['bolts'], arg['preloads'], arg['accel_amplitudes'],
-                                arg['real_time_factor']):
+    for bolt in monitored_bolts(bolt_namespaces(arg['bolts'], arg['count']), arg['preloads'],
+                                arg['accel_amplitudes'], arg['real_time_factor']):
         groups.append(GroupAction([
             PushROSNamespace(bolt['namespace']),
             Node(package='bolt_vib_ros', executable='sim_node', name='bolt_sim',

@@ -23,6 +23,7 @@ from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 from bolt_vib_ros.ros.launch_plan import MAIN_PARAMETERS, UNSET, node_parameters
+from bolt_vib_ros.sim.interface import SPECS
 
 
 def _nodes(context):
@@ -35,7 +36,7 @@ def _nodes(context):
         executable='sim_node',
         name=LaunchConfiguration('node_name'),
         namespace=LaunchConfiguration('namespace'),
-        parameters=node_parameters(params_file, arguments),
+        parameters=node_parameters(params_file, arguments, SPECS),
         arguments=['--ros-args', '--log-level', LaunchConfiguration('log_level')],
         output='screen',
         emulate_tty=True,

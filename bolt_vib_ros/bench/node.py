@@ -73,8 +73,7 @@ def serve(way, args):
     for name, value in _constants(os.environ.get('BENCH_NODE_CONSTANTS', '')):
         module, attr = name.split('.')
         setattr(_CONSTANT_MODULES[module](), attr, value)
-    return sim_node.main(args, node_factory=functools.partial(sim_node.BoltSimNode,
-                                                              spread=way == 'spread'))
+    return sim_node.main(args, node_factory=sim_node.BoltSimNode)
 
 
 def _sim_node():
@@ -120,11 +119,11 @@ def _constants(text):
 
 def _tick_period(way):
     """The way's tick period in s (``None``: no ticks), ``--constant`` included."""
-    from bolt_vib_ros.sim.pacer import BURST_TICK_PERIOD, TICK_PERIOD
+    from bolt_vib_ros.sim.pacer import TICK_PERIOD
     if way == 'spread':
         return dict(_constants(os.environ.get('BENCH_NODE_CONSTANTS', ''))).get(
             'sim_node.TICK_PERIOD', TICK_PERIOD)
-    return BURST_TICK_PERIOD if way == 'burst' else None
+    return 0.01 if way == 'burst' else None     # the burst way is gone from the node
 
 
 def serve_ideal(args, rate=1000.0):
@@ -139,7 +138,7 @@ def serve_ideal(args, rate=1000.0):
     from rclpy.executors import ExternalShutdownException
     from bolt_vib_ros.core.layouts import SAMPLE
     from bolt_vib_ros.sim.outputs import Outputs
-    from bolt_vib_ros.sim.publishing import NO_EVENTS
+    from bolt_vib_ros.sim.outputs import NO_EVENTS
     from bolt_vib_ros.ros.wire import SAMPLE_QOS
     rclpy.init(args=args)
     node = rclpy.create_node('bolt_sim')

@@ -32,7 +32,7 @@ class ParameterSpec:
     :ivar high: highest allowed value (numbers), or ``None``.
     :ivar choices: allowed values (text), or ``None``.
     :ivar runtime: whether the value may change while the node runs.
-    :ivar group: 'model' (part of :class:`BoltParameters`) or 'node'.
+    :ivar group: 'model' (part of :class:`BoltParameters`), 'run' (dt) or the node's name.
     :ivar low_open: ``True`` if ``low`` itself is excluded.
     """
 
@@ -90,7 +90,8 @@ def _spec(*args, **kwargs):
     return ParameterSpec(*args, **kwargs)
 
 
-#: Every parameter of the project, model and node, in declaration order.
+#: The model and integration rows, in declaration order (each node declares its own rows in
+#: its interface module, e.g. :mod:`bolt_vib_ros.sim.interface`).
 PARAMETER_TABLE = (
     # Load case.
     _spec('preload', 20.0, 'N', 'initial pre-load P of the joint (eq 9); a change re-tightens '
@@ -147,37 +148,6 @@ PARAMETER_TABLE = (
           'stretches take 8 steps at once, docs/model.md); '
           'must also satisfy the stability bound of docs/model.md', 1.0e-9, 1.0e-4,
           group='run'),
-    # Node settings.
-    _spec('excitation', 'sine', '', "base excitation: 'sine' (generated) or 'topic' "
-          '(base_accel samples)', choices=('sine', 'topic'), group='node'),
-    _spec('real_time_factor', 1.0, '', 'simulated seconds per wall second; 0 means as fast '
-          'as possible', 0.0, 1000.0, group='node'),
-    _spec('publish_rate', 1000.0, 'Hz', 'rate (in simulated time) of clamp_force, bolt_twist '
-          'and contact_forces samples, decimated from the integration steps', 1.0, 100000.0,
-          group='node'),
-    _spec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics', 0.1, 100.0,
-          group='node'),
-    _spec('release_period', 0.0025, 's', 'shortest wall time between two publishing '
-          'wake-ups of the release thread (each sample leaves at its own time, those that '
-          'came due since the last wake-up together): shorter gives best-effort subscribers '
-          'smaller gaps for more CPU (docs/node.md, Pacing)', 0.0005, 0.01, group='node'),
-    _spec('publish_clock', True, '', 'publish rosgraph_msgs/Clock on /clock in simulated time',
-          group='node'),
-    _spec('clock_rate', 100.0, 'Hz', 'rate (simulated time) of /clock messages', 1.0, 10000.0,
-          group='node'),
-    _spec('frame_id', 'bolt', '', 'header.frame_id of every published message', group='node'),
-    _spec('input_type', 'accel_stamped', '', "message type on base_accel: 'accel_stamped' "
-          "(geometry_msgs/AccelStamped) or 'imu' (sensor_msgs/Imu)",
-          choices=('accel_stamped', 'imu'), runtime=False, group='node'),
-    _spec('input_axis', 'z', '', 'axis of the input acceleration along the bolt',
-          choices=('x', 'y', 'z'), group='node'),
-    _spec('input_timeout', 0.5, 's', 'input silence after which the base is held still and '
-          'diagnostics warn', 0.001, 3600.0, group='node'),
-    _spec('input_highpass', 5.0, 'Hz', 'corner frequency of the drift-free double integrator '
-          'that turns base_accel into base velocity and displacement', 0.01, 1000.0,
-          group='node'),
-    _spec('status_period', 5.0, 's', 'period (wall time) of the status log line; 0 disables',
-          0.0, 3600.0, group='node'),
 )
 
 #: Table rows by name.

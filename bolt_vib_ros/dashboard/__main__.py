@@ -6,5 +6,5 @@ if __name__ == '__main__':
     if '--bench' in sys.argv[1:]:
         from bolt_vib_ros.bench.dashboard import main as bench_main
         sys.exit(bench_main([a for a in sys.argv[1:] if a != '--bench']))
-    from bolt_vib_ros.dashboard.app import main
+    from bolt_vib_ros.dashboard.node import main
     sys.exit(main())

@@ -11,11 +11,10 @@ service) to the web server, which runs in another thread.
 
 import math
 import struct
-import threading
+import sys
 import time
 
 import numpy as np
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -25,41 +24,15 @@ from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
+from bolt_vib_ros.core.parameters import ParameterError
+from bolt_vib_ros.dashboard import interface
 from bolt_vib_ros.dashboard.decimate import minmax
+from bolt_vib_ros.dashboard.interface import CONTROLLED, DashboardSettings
 from bolt_vib_ros.dashboard.server import DashboardServer
-from bolt_vib_ros.sim.changes import change_text
-from bolt_vib_ros.ros.params import LockedParameters, ParameterBridge, locked
+from bolt_vib_ros.ros.table_node import TableNode, main_for
 from bolt_vib_ros.ros.wire import DrainedGroup, drain, sensor_qos
 
 NODE_NAME = 'bolt_dashboard'
-
-#: The dashboard's parameters (one table: name, default, unit, description, range).
-DASHBOARD_PARAMETERS = (
-    ParameterSpec('namespace', '', '', 'namespace of the bolt\'s topics and node (\'\': none)',
-                  runtime=False, group='dashboard'),
-    ParameterSpec('bolt_node', 'bolt_sim', '', 'name of the bolt node (its services, '
-                  'parameters and /diagnostics status)', runtime=False, group='dashboard'),
-    ParameterSpec('port', 8080, '', 'TCP port of the web page (0: any free port, logged)',
-                  0, 65535, runtime=False, group='dashboard'),
-    ParameterSpec('bind_address', '127.0.0.1', '', 'address the web server listens on; '
-                  'loopback by default: anyone who reaches the page can pause the bolt and '
-                  'change its parameters', runtime=False, group='dashboard'),
-    ParameterSpec('window', 10.0, 's', 'simulated time shown in the plots', 0.1, 600.0,
-                  group='dashboard'),
-    ParameterSpec('history', 60.0, 's', 'simulated time of samples kept (the largest window)',
-                  1.0, 3600.0, runtime=False, group='dashboard'),
-    ParameterSpec('update_rate', 5.0, 'Hz', 'page updates per second', 0.5, 30.0,
-                  group='dashboard'),
-    ParameterSpec('stale_after', 3.0, 's', 'wall time without /diagnostics from the bolt '
-                  'after which its level shows STALE', 0.5, 60.0, group='dashboard'),
-)
-#: Declares, coerces and validates the dashboard's parameters (the one table; no
-#: constraint across parameters, so a valid set is just its ``{name: value}`` dict).
-BRIDGE = ParameterBridge(DASHBOARD_PARAMETERS, dict)
-
-#: Bolt parameters the page can set, in the bolt's own table (type from its default).
-CONTROLLED = ('preload', 'accel_amplitude', 'frequency', 'real_time_factor', 'excitation')
 
 #: Period (s) of the timer that takes the queued samples of both topics in bulk.
 DRAIN_PERIOD = 0.02
@@ -211,32 +184,28 @@ class Series:
                 self.values = self.values[cut:]
 
 
-class DashboardNode(LockedParameters, Node):
+class DashboardNode(TableNode):
     """Node ``bolt_dashboard`` (see the module docstring and ``docs/dashboard.md``).
 
-    :attr:`settings` (``{name: value}`` of :data:`DASHBOARD_PARAMETERS`) changes only after
-    rclpy has stored an accepted change; :meth:`serve` starts the web server, which
-    :meth:`destroy_node` stops.
+    :meth:`serve` starts the web server, which :meth:`destroy_node` stops; the lock guards
+    the buffers and the status too (the server reads them through :meth:`snapshot`).
     """
 
+    SETTINGS = DashboardSettings
+    NODE_NAME, PROG, MODULE = NODE_NAME, 'dashboard', 'bolt_vib_ros.dashboard'
+    ABOUT, INTERFACE = interface.ABOUT, interface.INTERFACE
+    REFERENCE = 'docs/dashboard.md of bolt_vib_ros (page, element ids, parameters, load figures).'
+
     def __init__(self, node_name=NODE_NAME, **kwargs):
-        #: Guards the buffers, the status and the settings: the subscriptions, snapshot()
-        #: and the whole of set_parameters hold it. Re-entrant: set_parameters() calls the
-        #: on-set and post-set callbacks.
-        self._lock = threading.RLock()
         super().__init__(node_name, **kwargs)
-        self.settings = BRIDGE.validate(BRIDGE.declare(self))
-        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
-        self.add_on_set_parameters_callback(self.check_parameters)
-        self.add_post_set_parameters_callback(self._post_set)
         self.server = None
-        ns = self.settings['namespace'].strip('/')
+        ns = self.settings.namespace.strip('/')
         self.prefix = f'/{ns}' if ns else ''
-        bolt = f"{self.prefix}/{self.settings['bolt_node']}"
+        bolt = f'{self.prefix}/{self.settings.bolt_node}'
         self.topics = {'clamp_force': f'{self.prefix}/clamp_force',
                        'bolt_twist': f'{self.prefix}/bolt_twist'}
-        self.clamp = Series(self.settings['history'])
-        self.twist = Series(self.settings['history'])
+        self.clamp = Series(self.settings.history)
+        self.twist = Series(self.settings.history)
         self.status = None                   # the bolt's latest DiagnosticStatus as a dict
         self.status_wall = None
         self.status_count = 0
@@ -268,14 +237,14 @@ class DashboardNode(LockedParameters, Node):
         :raises OSError: if the address cannot be bound (the server is not left running).
         """
         s = self.settings
-        server = DashboardServer(self, s['bind_address'], s['port'])
+        server = DashboardServer(self, s.bind_address, s.port)
         server.start()
         self.server = server
-        where = f"namespace '{s['namespace']}'" if s['namespace'] else 'no namespace'
+        where = f"namespace '{s.namespace}'" if s.namespace else 'no namespace'
         self.get_logger().info(
             f'dashboard of {self.bolt} ({where}) at {server.url}'
-            + ('' if s['bind_address'] in ('127.0.0.1', 'localhost', '::1') else
-               f" (listening on {s['bind_address']}: anyone who reaches it can control "
+            + ('' if s.bind_address in ('127.0.0.1', 'localhost', '::1') else
+               f' (listening on {s.bind_address}: anyone who reaches it can control '
                'the bolt)'))
 
     def destroy_node(self):
@@ -284,22 +253,6 @@ class DashboardNode(LockedParameters, Node):
             self.server.stop()
             self.server = None
         super().destroy_node()
-
-    # ------------------------------------------------------------------ parameters
-
-    @locked
-    def check_parameters(self, parameters):
-        """The on-set callback: validate a change; nothing is applied here."""
-        return BRIDGE.on_set(self.settings, parameters)
-
-    @locked
-    def _post_set(self, parameters):
-        """Apply an accepted change (rclpy calls this after storing the values)."""
-        old = self.settings
-        values, changed = BRIDGE.changed_values(old, parameters)
-        if changed:
-            self.settings = BRIDGE.validate(values)
-            self.get_logger().info(change_text(old, values, changed))
 
     # ------------------------------------------------------------------ subscriptions
 
@@ -321,7 +274,7 @@ class DashboardNode(LockedParameters, Node):
                 entry = {'name': st.name, 'level': LEVEL_TEXT.get(st.level, str(st.level)),
                          'message': st.message, 'hardware_id': st.hardware_id,
                          'values': {kv.key: kv.value for kv in st.values}}
-                if st.name == self.settings['bolt_node']:
+                if st.name == self.settings.bolt_node:
                     entry['values'] = {k: v for k, v in entry['values'].items()
                                        if k in STATUS_KEYS}
                     self.status = entry
@@ -357,12 +310,12 @@ class DashboardNode(LockedParameters, Node):
             counts = {'clamp_force': self.clamp.received, 'bolt_twist': self.twist.received,
                       'diagnostics': self.status_count}
             settings = self.settings
-        window = settings['window']
-        stale = age is None or age > settings['stale_after']
+        window = settings.window
+        stale = age is None or age > settings.stale_after
         if status is not None and stale:
             status['level'] = 'STALE'
         for m in monitors:
-            if m['age'] > settings['stale_after']:
+            if m['age'] > settings.stale_after:
                 m['level'] = 'STALE'
         out = {'type': 'update', 'window': window, 'counts': counts, 'status': status,
                'status_age': age, 'monitors': sorted(monitors, key=lambda m: m['name']),
@@ -402,8 +355,7 @@ class DashboardNode(LockedParameters, Node):
         """
         if name not in CONTROLLED:
             return f'{name} cannot be set from the dashboard (only {", ".join(CONTROLLED)})'
-        kind = type(PARAMETERS[name].default)
-        if kind is float:
+        if CONTROLLED[name] is float:
             try:
                 value = float(str(text).strip())
             except ValueError:
@@ -419,3 +371,25 @@ class DashboardNode(LockedParameters, Node):
             return (f'service {client.srv_name} is not available (is the bolt running, '
                     'namespace and bolt_node right?)')
         return client.call_async(request)
+
+
+def serving_node(context=None, **kwargs):
+    """A :class:`DashboardNode` with its web server started.
+
+    :raises ParameterError: when ``bind_address``:``port`` cannot be listened on (the node
+        is destroyed first), so that the process exits 2 with the reason.
+    """
+    node = DashboardNode(context=context, **kwargs)
+    try:
+        node.serve()
+    except OSError as exc:
+        node.destroy_node()
+        raise ParameterError(f'port / bind_address: {exc}') from exc
+    return node
+
+
+main = main_for(DashboardNode, serving_node)
+usage = DashboardNode.usage
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -137,7 +137,7 @@ class DashboardServer:
                 await ws.send_str(text)
             except ConnectionResetError:
                 return
-            await asyncio.sleep(1.0 / self.node.settings['update_rate'])
+            await asyncio.sleep(1.0 / self.node.settings.update_rate)
 
     async def _on_request(self, ws, view, text):
         try:

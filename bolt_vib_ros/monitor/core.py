@@ -41,101 +41,18 @@ core are seconds since the first accepted stamp after the last restart (``origin
 """
 
 from collections import deque
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 
-from bolt_vib_ros.core.parameters import ParameterError, ParameterSpec
+from bolt_vib_ros.monitor.interface import HISTORY
 
 #: Levels, equal to diagnostic_msgs/DiagnosticStatus OK, WARN, ERROR, STALE.
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
-#: Force/torque components of a geometry_msgs/Wrench the clamp force may be read from.
-COMPONENTS = ('force.x', 'force.y', 'force.z', 'torque.x', 'torque.y', 'torque.z')
 #: Reasons a sample is rejected (keys ``rejected_<reason>`` of the diagnostics).
 REJECT_REASONS = ('non_finite', 'backwards', 'duplicate', 'unstamped', 'wrong_field')
 #: Consecutive backwards samples, increasing among themselves, that mean a restarted source.
 RESYNC_SAMPLES = 20
-#: Complete windows kept (for the trend and the summary); the trend uses the last few.
-HISTORY = 1000
-
-
-def _spec(*args, **kwargs):
-    return ParameterSpec(*args, group='monitor', **kwargs)
-
-
-#: The monitor node's parameters: name, default, unit, description, range (one table).
-MONITOR_PARAMETER_TABLE = (
-    _spec('topic', 'clamp_force', '', 'geometry_msgs/WrenchStamped topic to watch (relative '
-          'names follow the node namespace); a change restarts the monitor'),
-    _spec('component', 'force.z', '', 'wrench component that is the clamp force; a change '
-          'restarts the monitor', choices=COMPONENTS),
-    _spec('window', 0.5, 's', 'length of one averaging window in stamp time', 0.001, 3600.0),
-    _spec('trend_windows', 10, '', 'number of latest complete windows in the least-squares '
-          'trend', 3, HISTORY),
-    _spec('reference', 0.0, 'N', 'reference clamp force; 0 takes the mean of the first '
-          'settled window (see settle_time)', 0.0, 1.0e7),
-    _spec('settle_time', 0.5, 's', 'stamp time after the first sample before the window '
-          'that becomes the reference may start (skips the start-up transient)', 0.0, 1.0e5),
-    _spec('warn_loss_pct', 10.0, '%', 'loss of clamp force against the reference that '
-          'raises WARN', 0.0, 100.0, low_open=True),
-    _spec('error_loss_pct', 30.0, '%', 'loss of clamp force against the reference that '
-          'raises ERROR; also the alarm threshold of time_to_alarm', 0.0, 100.0, low_open=True),
-    _spec('tighten_warn_pct', 20.0, '%', 'gain of clamp force against the reference that '
-          'raises WARN (vibration can tighten a joint, paper Table 1)', 0.0, 1000.0,
-          low_open=True),
-    _spec('horizon', 60.0, 's', 'WARN when a significant loosening trend reaches the alarm '
-          'threshold within this time (stamp time); 0 disables', 0.0, 1.0e7),
-    _spec('trend_sigma', 2.0, '', 'standard errors by which the trend must be below 0 to '
-          'count as loosening for the horizon warning', 0.0, 100.0),
-    _spec('max_gap', 0.1, 's', 'stamp gap between consecutive samples counted as a gap (and '
-          'a WARN)', 0.0, 3600.0, low_open=True),
-    _spec('stale_timeout', 2.0, 's', 'wall time without any sample after which the status '
-          'is STALE', 0.01, 3600.0),
-    _spec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics; a level change '
-          'is published at once', 0.1, 100.0),
-)
-MONITOR_PARAMETERS = {spec.name: spec for spec in MONITOR_PARAMETER_TABLE}
-
-
-@dataclass(frozen=True)
-class MonitorSettings:
-    """Validated monitor settings (the fields of :data:`MONITOR_PARAMETER_TABLE`)."""
-
-    topic: str = 'clamp_force'
-    component: str = 'force.z'
-    window: float = 0.5
-    trend_windows: int = 10
-    reference: float = 0.0
-    settle_time: float = 0.5
-    warn_loss_pct: float = 10.0
-    error_loss_pct: float = 30.0
-    tighten_warn_pct: float = 20.0
-    horizon: float = 60.0
-    trend_sigma: float = 2.0
-    max_gap: float = 0.1
-    stale_timeout: float = 2.0
-    diagnostics_rate: float = 1.0
-
-    @classmethod
-    def from_values(cls, values):
-        """Validate a complete ``{name: value}`` set.
-
-        :raises ParameterError: naming the offending parameter and why.
-        """
-        for spec in MONITOR_PARAMETER_TABLE:
-            reason = spec.check(values[spec.name])
-            if reason is not None:
-                raise ParameterError(reason)
-        if type(values['trend_windows']) is not int:
-            raise ParameterError(f"trend_windows must be an integer, got "
-                                 f"{values['trend_windows']!r}")
-        if not values['topic'].strip():
-            raise ParameterError('topic must not be empty')
-        if values['warn_loss_pct'] >= values['error_loss_pct']:
-            raise ParameterError(
-                f"warn_loss_pct ({values['warn_loss_pct']:g} %) must be below error_loss_pct "
-                f"({values['error_loss_pct']:g} %)")
-        return cls(**{f.name: values[f.name] for f in fields(cls)})
 
 
 @dataclass(frozen=True)
@@ -508,12 +425,3 @@ class MonitorCore:
                        (('input_age_s', _fmt(age, '.3f')),) + v.values + self.counter_values(),
                        v.stamp_ns, v.window, v.reference, v.change, v.change_pct, v.trend,
                        v.time_to_alarm)
-
-
-def parameter_markdown():
-    """The parameter table as Markdown (docs/monitor.md holds it; a test compares)."""
-    lines = ['| name | default | unit | allowed | description |', '|---|---|---|---|---|']
-    for s in MONITOR_PARAMETER_TABLE:
-        lines.append(f'| `{s.name}` | `{s.default!r}` | {s.unit} | {s.range_text()} | '
-                     f'{s.description} |')
-    return '\n'.join(lines)

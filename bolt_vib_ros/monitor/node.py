@@ -14,29 +14,23 @@ the alarm threshold, stream health) and publishes
   z = change against the reference (%).
 
 Service ``~/reset`` (std_srvs/Trigger) forgets the reference and the history.
-Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor.node``.
+Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor``.
 """
 
-import dataclasses
 import struct
 import sys
-import threading
 import time
 
-from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from std_srvs.srv import Trigger
 
-from bolt_vib_ros.monitor.core import (
-    COMPONENTS, ERROR, LEVEL_NAMES, MONITOR_PARAMETER_TABLE, OK, MonitorCore, MonitorSettings)
-from bolt_vib_ros.ros import process
-from bolt_vib_ros.sim.changes import change_text
-from bolt_vib_ros.ros.params import LockedParameters, ParameterBridge, locked
-from bolt_vib_ros.ros.wire import (PUBLISH_QOS, diagnostic_status, drain, read_header,
-                                    sensor_qos)
+from bolt_vib_ros.monitor.core import ERROR, LEVEL_NAMES, OK, MonitorCore
+from bolt_vib_ros.monitor.interface import COMPONENTS, MonitorSettings
+from bolt_vib_ros.ros.table_node import TableNode, change_text, locked, main_for
+from bolt_vib_ros.ros.wire import PUBLISH_QOS, diagnostic_status, drain, read_header, sensor_qos
 
 #: Default node name.
 NODE_NAME = 'bolt_monitor'
@@ -71,19 +65,26 @@ def _stamp(ns):
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
-#: Declares, coerces and validates the monitor's parameters (the one table).
-BRIDGE = ParameterBridge(MONITOR_PARAMETER_TABLE, MonitorSettings.from_values)
-
-
-# ---------------------------------------------------------------------- node
-
-class BoltMonitorNode(LockedParameters, Node):
+class BoltMonitorNode(TableNode):
     """The loosening monitor (see the module docstring and ``docs/monitor.md``)."""
 
+    SETTINGS = MonitorSettings
+    NODE_NAME, PROG, MODULE = NODE_NAME, 'monitor', 'bolt_vib_ros.monitor.node'
+    ABOUT = ('The loosening monitor: windowed mean, change against a reference, least-squares',
+             'trend and projected time to the alarm threshold of a clamp-force stream.')
+    INTERFACE = (
+        'subscribed (sensor-data QoS): topic (parameter, default clamp_force)  '
+        'geometry_msgs/WrenchStamped, N',
+        'published: /diagnostics  diagnostic_msgs/DiagnosticArray: one status '
+        "'bolt_monitor: <watched topic>', level OK / WARN / ERROR / STALE",
+        '           ~/summary     geometry_msgs/Vector3Stamped per window: x mean clamp force '
+        '(N), y trend (N/s), z change (%)',
+        'services: ~/reset (std_srvs/Trigger)')
+    REFERENCE = 'docs/monitor.md of bolt_vib_ros (interface, parameters, diagnostics keys).'
+
     def __init__(self, node_name=NODE_NAME, **kwargs):
-        self._lock = threading.RLock()
         super().__init__(node_name, **kwargs)
-        settings = BRIDGE.validate(BRIDGE.declare(self))
+        settings = self.settings
         self.core = MonitorCore(settings)
         self._frame_id = ''
         self._published_level = None
@@ -92,9 +93,6 @@ class BoltMonitorNode(LockedParameters, Node):
         self._pub_summary = self.create_publisher(Vector3Stamped, '~/summary', PUBLISH_QOS)
         self._subscribe()
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
-        self.add_on_set_parameters_callback(self.check_parameters)
-        self.add_post_set_parameters_callback(self._post_set)
         self._timer = None
         self._make_timer()
         s = settings
@@ -118,33 +116,22 @@ class BoltMonitorNode(LockedParameters, Node):
 
     # ------------------------------------------------------------------ parameters
 
-    @locked
-    def check_parameters(self, parameters):
-        """The on-set callback: validate a change; nothing is applied here."""
-        return BRIDGE.on_set(dataclasses.asdict(self.core.settings), parameters)
-
-    @locked
-    def _post_set(self, parameters):
-        """Apply an accepted change (rclpy calls this after storing the values)."""
-        old = self.core.settings
-        values, changed = BRIDGE.changed_values(dataclasses.asdict(old), parameters)
-        if not changed:
-            return
-        new = BRIDGE.validate(values)
+    def apply(self, old, changed):
+        """Apply an accepted change: the core, the subscription, the timer."""
+        new = self.settings
         restarted = self.core.configure(new)
         if new.topic != old.topic:
             self.destroy_subscription(self._sub)
             self._subscribe()
         if new.diagnostics_rate != old.diagnostics_rate:
             self._make_timer()
-        self.get_logger().info(
-            change_text(dataclasses.asdict(old), dataclasses.asdict(new), changed)
-            + ('; history and reference restarted' if restarted else ''))
+        self.get_logger().info(change_text(old, new, changed)
+                               + ('; history and reference restarted' if restarted else ''))
 
     # ------------------------------------------------------------------ input
 
     def _subscribe(self):
-        self._sub = self.create_subscription(WrenchStamped, self.core.settings.topic,
+        self._sub = self.create_subscription(WrenchStamped, self.settings.topic,
                                              self._on_input, INPUT_QOS, raw=True)
 
     @locked
@@ -155,7 +142,7 @@ class BoltMonitorNode(LockedParameters, Node):
 
     def _take(self, data):
         stamp_ns, frame, wrench = parse_wrench(data)
-        k = COMPONENTS.index(self.core.settings.component)
+        k = COMPONENTS.index(self.settings.component)
         value = wrench[k]
         wrong = value == 0.0 and any(wrench[i] != 0.0 for i in range(6) if i != k)
         verdict = self.core.push(stamp_ns, value, time.monotonic(), wrong_field=wrong)
@@ -179,7 +166,7 @@ class BoltMonitorNode(LockedParameters, Node):
     def diagnostics_status(self):
         """DiagnosticStatus of the current verdict (STALE if the input stopped)."""
         v = self.core.status(time.monotonic())
-        s = self.core.settings
+        s = self.settings
         return v, diagnostic_status(
             v.level, self.status_name, v.message, self.watched_topic,
             [('topic', self.watched_topic), ('component', s.component), *v.values])
@@ -209,7 +196,7 @@ class BoltMonitorNode(LockedParameters, Node):
     def _make_timer(self):
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._timer = self.create_timer(1.0 / self.core.settings.diagnostics_rate,
+        self._timer = self.create_timer(1.0 / self.settings.diagnostics_rate,
                                         self._publish_diagnostics)
 
     # ------------------------------------------------------------------ services
@@ -225,26 +212,8 @@ class BoltMonitorNode(LockedParameters, Node):
         return response
 
 
-def usage():
-    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
-    return process.usage('monitor', 'bolt_vib_ros.monitor.node', [
-        'The loosening monitor: windowed mean, change against a reference, least-squares',
-        'trend and projected time to the alarm threshold of a clamp-force stream.'], [
-        'subscribed (sensor-data QoS): topic (parameter, default clamp_force)  '
-        'geometry_msgs/WrenchStamped, N',
-        'published: /diagnostics  diagnostic_msgs/DiagnosticArray: one status '
-        "'bolt_monitor: <watched topic>', level OK / WARN / ERROR / STALE",
-        '           ~/summary     geometry_msgs/Vector3Stamped per window: x mean clamp force '
-        '(N), y trend (N/s), z change (%)',
-        'services: ~/reset (std_srvs/Trigger)'], BRIDGE,
-        'docs/monitor.md of bolt_vib_ros (interface, parameters, diagnostics keys).')
-
-
-def main(args=None, node_factory=BoltMonitorNode):
-    """Entry point of ``monitor`` (see :func:`bolt_vib_ros.ros.process.run`): Ctrl-C and
-    SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
-    return process.run(node_factory, args, NODE_NAME, usage)
-
+main = main_for(BoltMonitorNode)
+usage = BoltMonitorNode.usage
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -1,9 +1,9 @@
 """Run virtual bolts and their monitors in one process, without ``ros2 launch``.
 
-``python -m bolt_vib_ros.monitor.run --bolts bolt_1,bolt_2 --preloads 45,20`` (``make
-run-monitored``) starts, per namespace, the nodes that ``launch/monitored.launch.py`` starts
-(the same plan, :func:`bolt_vib_ros.ros.monitor_launch.monitored_bolts`), all spun by one
-executor, until Ctrl-C. Arguments after ``--ros-args`` go to rclpy.
+``python -m bolt_vib_ros.monitor.run --bolts bolt_1,bolt_2 --preloads 45,20`` (or
+``--count 2``; ``make run-monitored``) starts, per namespace, the nodes that
+``launch/monitored.launch.py`` starts (the same plan, :mod:`bolt_vib_ros.ros.launch_plan`),
+all spun by one executor, until Ctrl-C. Arguments after ``--ros-args`` go to rclpy.
 """
 
 import argparse
@@ -13,8 +13,8 @@ import sys
 from rclpy.parameter import Parameter
 
 from bolt_vib_ros.monitor.node import BoltMonitorNode
-from bolt_vib_ros.ros.monitor_launch import monitored_bolts
 from bolt_vib_ros.ros import process
+from bolt_vib_ros.ros.launch_plan import bolt_namespaces, monitored_bolts
 from bolt_vib_ros.sim.node import BoltSimNode
 
 
@@ -40,7 +40,9 @@ def build_nodes(plan, context=None):
 def parse_args(argv):
     parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.monitor.run',
                                      description=__doc__.split('\n')[0])
-    parser.add_argument('--bolts', default='bolt_1', help='namespaces separated by commas')
+    parser.add_argument('--bolts', default='', help='namespaces separated by commas '
+                        '(default bolt_1)')
+    parser.add_argument('--count', default='', help='bolt_1 .. bolt_<count> (or --bolts)')
     parser.add_argument('--preloads', default='', help='N: one for all or one per bolt')
     parser.add_argument('--accel-amplitudes', default='',
                         help='m/s^2: one for all or one per bolt')
@@ -58,8 +60,8 @@ def main(argv=None):
         argv, ros_args = argv[:i], argv[i:]
     args = parse_args(argv)
     try:
-        plan = monitored_bolts(args.bolts, args.preloads, args.accel_amplitudes,
-                               args.real_time_factor)
+        plan = monitored_bolts(bolt_namespaces(args.bolts, args.count), args.preloads,
+                               args.accel_amplitudes, args.real_time_factor)
     except ValueError as exc:
         print(f'monitor_run: {exc}', file=sys.stderr)
         return 2

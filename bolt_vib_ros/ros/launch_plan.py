@@ -1,14 +1,14 @@
-"""Launch arguments -> node parameters (the logic of ``launch/*.launch.py``, without launch).
+"""Which nodes the launch files start, without the ``launch`` packages (tested alone).
 
-ROS 2 applies a node's ``parameters`` entries in order, later ones winning. So the
-params file comes first, and only the main parameters *given on the command line* follow
-it: an argument given wins over the file, one not given leaves the file's value, and a
-name the file does not set keeps the package default of the parameter table.
+One syntax names the bolts of every launch: ``bolts:=bolt_1,rig/bolt_2`` (namespaces) or
+``count:=3`` (``bolt_1`` .. ``bolt_3``). ROS 2 applies a node's ``parameters`` entries in
+order, later ones winning: the params file comes first, then only the arguments *given on
+the command line*, so a given one wins over the file and an absent one leaves it.
 """
 
-import yaml
+import re
 
-from bolt_vib_ros.core.parameters import PARAMETERS
+import yaml
 
 #: Main parameters exposed as launch arguments: name and description (the default is the
 #: params file's value, or the table's).
@@ -21,18 +21,19 @@ MAIN_PARAMETERS = (
 )
 #: Launch-argument default that means "not given".
 UNSET = ''
+#: A namespace token of a ROS name: a letter, then letters, digits or underscores.
+_TOKEN = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')
 
 
-def typed(name, text):
-    """The value of launch argument text ``text`` for parameter ``name``.
+def typed(spec, text):
+    """The value of launch argument text ``text`` for the parameter of table row ``spec``.
 
-    Read as YAML (as ``ros2 launch`` reads ``name:=value``), with numbers taken as floats
-    for floating-point parameters (``preload:=40`` and ``dt:=1e-6`` included).
+    Read as YAML (as ``ros2 launch`` reads ``name:=value``), numbers as floats for
+    floating-point parameters (``preload:=40`` and ``dt:=1e-6`` included).
 
     :raises ValueError: for a value of the wrong kind, naming the parameter.
     """
-    spec = PARAMETERS[name]
-    kind = type(spec.default)
+    name, kind = spec.name, type(spec.default)
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
@@ -53,40 +54,99 @@ def typed(name, text):
     return value
 
 
-def node_parameters(params_file, arguments):
-    """The ``parameters`` list of the sim_node ``Node`` action.
+def node_parameters(params_file, arguments, specs):
+    """The ``parameters`` list of one sim_node: ``[params_file, {given ones}]``.
 
-    :param params_file: path of the params file.
     :param arguments: ``{name: text}`` of the MAIN_PARAMETERS launch arguments; ``UNSET``
-        (empty) means not given on the command line.
-    :returns: ``[params_file, {name: value of the given ones}]`` (the dict left out if
-        none is given).
+        means not given (then left out, as is the dict when none is given).
+    :param specs: the node's table rows by name (their types).
     """
-    given = {name: typed(name, text) for name, text in arguments.items()
+    given = {name: typed(specs[name], text) for name, text in arguments.items()
              if text != UNSET and name in dict(MAIN_PARAMETERS)}
     return [params_file] + ([given] if given else [])
 
 
-def bolt_namespaces(count):
-    """Namespaces of ``count`` bolts: ``bolt_1`` .. ``bolt_<count>``."""
-    count = int(count)
-    if count < 1:
-        raise ValueError(f'count must be at least 1, got {count}')
-    return [f'bolt_{i}' for i in range(1, count + 1)]
+def _split(text):
+    return [item.strip() for item in str(text).split(',') if item.strip()]
 
 
-def multi_bolt_nodes(count, params_file, arguments, clock='first'):
+def bolt_namespaces(bolts=UNSET, count=UNSET, default_count=1):
+    """Absolute namespaces of the bolts: named by ``bolts`` (``'bolt_1,rig/bolt_2'``) or
+    numbered by ``count``; neither given: ``default_count`` bolts.
+
+    :raises ValueError: naming the bad argument.
+    """
+    if str(bolts) != UNSET and str(count) != UNSET:
+        raise ValueError('give bolts (namespaces) or count, not both')
+    if str(bolts) == UNSET:
+        text = default_count if str(count) == UNSET else count
+        count = int(text) if str(text).strip().isdigit() else 0
+        if count < 1:
+            raise ValueError(f'count must be a whole number of at least 1, got {text!r}')
+        return [f'/bolt_{i}' for i in range(1, count + 1)]
+    out = []
+    for ns in _split(bolts):
+        tokens = ns.strip('/').split('/')
+        if not all(_TOKEN.match(t) for t in tokens):
+            raise ValueError(f'bolt namespace {ns!r} is not a valid ROS namespace (letters, '
+                             'digits and underscores, starting with a letter, / between)')
+        ns = '/' + '/'.join(tokens)
+        if ns in out:
+            raise ValueError(f'bolt namespace {ns!r} is given twice')
+        out.append(ns)
+    if not out:
+        raise ValueError('bolts must name at least one namespace, e.g. bolts:=bolt_1,bolt_2')
+    return out
+
+
+def multi_bolt_nodes(namespaces, params_file, arguments, specs, clock='first'):
     """``[(namespace, parameters)]`` of several bolts in one graph.
 
-    ``/clock`` is one topic of the whole graph: with ``clock: first`` only ``bolt_1``
-    publishes it (the others get ``publish_clock: false``), with ``clock: none`` no bolt
-    does. Two publishers of ``/clock`` would interleave two simulated times.
+    ``/clock`` is one topic of the whole graph: with ``clock: first`` only the first bolt
+    publishes it (the others get ``publish_clock: false``), with ``clock: none`` none does.
     """
     if clock not in ('first', 'none'):
         raise ValueError(f"clock must be 'first' or 'none', got {clock!r}")
-    out = []
-    for i, ns in enumerate(bolt_namespaces(count)):
-        params = node_parameters(params_file, arguments)
-        params.append({'publish_clock': clock == 'first' and i == 0})
-        out.append((ns, params))
-    return out
+    return [(ns, node_parameters(params_file, arguments, specs)
+             + [{'publish_clock': clock == 'first' and i == 0}])
+            for i, ns in enumerate(namespaces)]
+
+
+def _numbers(name, text, count):
+    items = _split(text)
+    if not items:
+        return [None] * count
+    try:
+        values = [float(item) for item in items]
+    except ValueError:
+        raise ValueError(f'{name} must be numbers separated by commas, got {text!r}') from None
+    if len(values) == 1:
+        return values * count
+    if len(values) != count:
+        raise ValueError(f'{name} has {len(values)} values for {count} bolts: give one value '
+                         'or one per bolt')
+    return values
+
+
+def monitored_bolts(namespaces, preloads='', accel_amplitudes='', real_time_factor='',
+                    monitor=None):
+    """Plan a ``bolt_sim`` and a ``bolt_monitor`` watching its ``clamp_force`` per namespace.
+
+    :param namespaces: from :func:`bolt_namespaces`.
+    :param preloads: pre-loads in N, one for all or one per bolt ('' keeps the default).
+    :param accel_amplitudes: excitation amplitudes in m/s^2, likewise.
+    :param real_time_factor: of every sim node ('' keeps the default).
+    :param monitor: ``{name: value}`` parameters of every monitor.
+    :returns: ``[{'namespace': str, 'sim': {name: value}, 'monitor': {name: value}}]``.
+    :raises ValueError: naming the bad argument.
+    """
+    plan = [{'namespace': ns, 'sim': {}, 'monitor': dict(monitor or {})} for ns in namespaces]
+    for key, text in (('preload', preloads), ('accel_amplitude', accel_amplitudes)):
+        for entry, value in zip(plan, _numbers(key + 's', text, len(plan))):
+            if value is not None:
+                entry['sim'][key] = value
+    rtf = _numbers('real_time_factor', real_time_factor, 1)[0]
+    for entry in plan:
+        if rtf is not None:
+            entry['sim']['real_time_factor'] = rtf
+    return plan

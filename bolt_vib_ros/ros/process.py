@@ -1,4 +1,4 @@
-"""Process side of a node (sim_node, monitor): ``--help``, spinning until SIGINT / SIGTERM.
+"""Process side of a node: ``--help``, spinning until SIGINT / SIGTERM, exit codes.
 
 Signals are handled here rather than by rclpy's handler: that handler shuts the context
 down beside the Python thread and then raises ``KeyboardInterrupt`` wherever the main
@@ -32,26 +32,6 @@ def wants_help(argv):
             break
         own.append(a)
     return any(a in ('-h', '--help') for a in own)
-
-
-def usage(prog, module, about, interface, bridge, reference):
-    """A node's ``--help`` text: how to run, what it is, its interface, its parameters.
-
-    :param prog: executable name (``ros2 run bolt_vib_ros PROG``).
-    :param module: module for ``python -m``.
-    :param about: lines saying what the node is.
-    :param interface: lines listing topics and services.
-    :param bridge: the node's :class:`~bolt_vib_ros.ros.params.ParameterBridge`.
-    :param reference: where the full reference is.
-    """
-    lines = [
-        f'usage: ros2 run bolt_vib_ros {prog} [--ros-args -p NAME:=VALUE ... '
-        '--params-file FILE -r __ns:=/NS -r __node:=NAME]',
-        f'       python -m {module} [same arguments]', '']
-    lines += list(about) + [''] + list(interface) + [
-        '', 'parameters (name, default, allowed range, description):']
-    lines += bridge.help_lines() + ['', f'Full reference: {reference}']
-    return '\n'.join(lines)
 
 
 class StopFlag:
@@ -95,8 +75,8 @@ def run(node_factory, argv, name, help_text=None):
     :param node_factory: ``node_factory(context=...)`` makes the node, or a list of nodes.
     :param argv: the process's arguments (``argv[0]`` the program); ``None``: ``sys.argv``.
     :param name: logger name for the start-up error.
-    :param help_text: callable returning the ``--help`` text (see :func:`usage`); ``None``
-        when the caller handles ``--help`` itself.
+    :param help_text: callable returning the ``--help`` text; ``None`` when the caller
+        handles ``--help`` itself.
     """
     argv = sys.argv if argv is None else argv
     if help_text is not None and wants_help(argv):

@@ -170,11 +170,11 @@ def input_keys(reasons):
     return (
         Key('input_state', lambda s: s.input.state),
         Key('input_rate', lambda s: f'{s.input_window.get("samples", 0) / s.wall:.1f}'),
-        Key('input_accepted', lambda s: s.input.base.accepted),
-        Key('input_buffered', lambda s: s.input.base.buffered),
+        Key('input_accepted', lambda s: s.input.accepted),
+        Key('input_buffered', lambda s: s.input.buffered),
         Key('input_age', lambda s: f'{s.now - s.input.last_rx:.3f}'),
-        Key('input_offset', lambda s: f'{s.input.base.offset:.6f}'),
-        Key('input_segments', lambda s: s.input.base.segments),
+        Key('input_offset', lambda s: f'{s.input.offset:.6f}'),
+        Key('input_segments', lambda s: s.input.segments),
         *(_drop_key(r) for r in reasons),
         Key('input_discarded', lambda s: s.input.discarded + s.input.ignored),
         Key('input_backlog_resets', lambda s: s.input.backlog_resets),
@@ -219,18 +219,18 @@ def report(s, input_key_list=()):
 
 
 def start_line(v, dt, decimation):
-    """The log line at start-up (``v``: the parameter values)."""
-    rtf = v['real_time_factor']
-    return ('bolt_sim started: excitation ' + v['excitation']
-            + (f" ({v['accel_amplitude']:g} m/s^2 at {v['frequency']:g} Hz)"
-               if v['excitation'] == 'sine' else
-               f" (base_accel {v['input_type']} axis {v['input_axis']}, high-pass "
-               f"{v['input_highpass']:g} Hz)")
-            + f", preload {v['preload']:g} N, dt {dt:g} s, real_time_factor "
+    """The log line at start-up (``v``: the node's settings)."""
+    rtf = v.real_time_factor
+    return ('bolt_sim started: excitation ' + v.excitation
+            + (f" ({v.accel_amplitude:g} m/s^2 at {v.frequency:g} Hz)"
+               if v.excitation == 'sine' else
+               f" (base_accel {v.input_type} axis {v.input_axis}, high-pass "
+               f"{v.input_highpass:g} Hz)")
+            + f", preload {v.preload:g} N, dt {dt:g} s, real_time_factor "
             + (f'{rtf:g}' if rtf > 0 else '0 (as fast as possible)')
             + f', publishing at {1.0 / (decimation * dt):g} Hz of simulated time'
-            + f", diagnostics at {v['diagnostics_rate']:g} Hz, /clock "
-            + (f"at {v['clock_rate']:g} Hz" if v['publish_clock'] else 'off'))
+            + f", diagnostics at {v.diagnostics_rate:g} Hz, /clock "
+            + (f"at {v.clock_rate:g} Hz" if v.publish_clock else 'off'))
 
 
 def status_line(t, row, r_p, rtf, target, paused, diverged, input_state):

@@ -39,10 +39,9 @@ class MalformedMessage(ValueError):
 def parse_input(data, msg_type, axis):
     """Stamp (ns) and acceleration (m/s^2) of one serialized base_accel message.
 
-    The subscription takes messages raw (a Python message costs 27 us to build, the raw
-    take 3 us; at 10 kHz that is a quarter of a core): the two fields are read straight
-    from the little-endian CDR (XCDR1, 8-byte alignment of doubles, or XCDR2, 4-byte),
-    anything else goes through ``rclpy.serialization.deserialize_message``.
+    The two fields are read straight from little-endian CDR (XCDR1 or XCDR2), which costs
+    far less than building the Python message (docs/node.md); anything else goes through
+    ``rclpy.serialization.deserialize_message``.
 
     :raises MalformedMessage: if the bytes are neither.
     """
@@ -67,18 +66,18 @@ def parse_input(data, msg_type, axis):
 class InputFollower:
     """Follows base_accel samples (see docs/node.md, "How the input is followed").
 
-    :param settings: ``{name: value}`` with ``input_type``, ``input_axis``,
-        ``input_timeout`` (s) and ``input_highpass`` (Hz).
+    :param settings: the node's settings (``input_type``, ``input_axis``,
+        ``input_timeout`` in s, ``input_highpass`` in Hz).
     :param logger: an rclpy logger (``warn(text, throttle_duration_sec=...)``).
     :param now: wall time in s.
     :param w_hold: base displacement in m to hold until the first sample.
     """
 
     def __init__(self, settings, logger, now, w_hold=0.0):
-        self.msg_type = INPUT_TYPES[settings['input_type']]
-        self.axis = settings['input_axis']
-        self.timeout = settings['input_timeout']
-        self.base = BaseInput(settings['input_highpass'], self.timeout)
+        self.msg_type = INPUT_TYPES[settings.input_type]
+        self.axis = settings.input_axis
+        self.timeout = settings.input_timeout
+        self.base = BaseInput(settings.input_highpass, self.timeout)
         self.base.w_hold = w_hold
         self.logger = logger
         self.last_rx = now
@@ -94,10 +93,10 @@ class InputFollower:
 
     def update(self, settings):
         """Apply changed ``input_axis``, ``input_timeout`` or ``input_highpass``."""
-        self.axis = settings['input_axis']
-        self.timeout = settings['input_timeout']
+        self.axis = settings.input_axis
+        self.timeout = settings.input_timeout
         self.base.max_gap = self.timeout
-        self.base.set_highpass(settings['input_highpass'])
+        self.base.set_highpass(settings.input_highpass)
 
     def take_window(self):
         """The window counters since the last call (and restart them)."""
@@ -109,6 +108,36 @@ class InputFollower:
     def base_now(self):
         """Base displacement (m) and velocity (m/s) now."""
         return self.base.w, self.base.wd
+
+    @property
+    def live(self):
+        """Whether a segment of samples is open (the base follows them)."""
+        return self.base.live
+
+    @property
+    def accepted(self):
+        """Samples accepted since start."""
+        return self.base.accepted
+
+    @property
+    def buffered(self):
+        """Samples held ahead of the simulation."""
+        return self.base.buffered
+
+    @property
+    def segments(self):
+        """Segments of samples started since start."""
+        return self.base.segments
+
+    @property
+    def offset(self):
+        """Simulated minus stamp time in s of the open segment."""
+        return self.base.offset
+
+    @property
+    def segment_t0(self):
+        """Simulated time in s of the first sample of the open segment."""
+        return self.base.segment_t0
 
     def end_segment(self):
         """End the open segment: the base is held still.

@@ -1,49 +1,82 @@
-"""sim_node's interface as data: its rows of the parameter table bound to the bridge, and
-the ``--help`` text (topics, services, parameters).
+"""sim_node's interface as data: its own parameter rows, its settings, its ``--help`` text.
 
-No node: :mod:`bolt_vib_ros.sim.node` declares, validates and applies through
-:data:`BRIDGE`; ``main()`` prints :func:`usage`.
+The model and integration rows come from :mod:`bolt_vib_ros.core.parameters`; the rows of
+the node itself (pacing, publishing, input) are declared here, once.
 """
 
-from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES, PARAMETER_TABLE, BoltParameters
-from bolt_vib_ros.ros import process
+from bolt_vib_ros.core.parameters import (MODEL_PARAMETER_NAMES, PARAMETER_TABLE, BoltParameters,
+                                          ParameterSpec)
+from bolt_vib_ros.ros.settings import Settings
 from bolt_vib_ros.sim.outputs import CHANNELS
-from bolt_vib_ros.ros.params import ParameterBridge
 
-#: The rows of PARAMETER_TABLE that are parameters of the node, in table order.
-NODE_SPECS = tuple(spec for spec in PARAMETER_TABLE if spec.group in ('model', 'run', 'node'))
+#: The node's own rows (group 'node').
+NODE_ROWS = (
+    ParameterSpec('excitation', 'sine', '', "base excitation: 'sine' (generated) or 'topic' "
+          '(base_accel samples)', choices=('sine', 'topic'), group='node'),
+    ParameterSpec('real_time_factor', 1.0, '', 'simulated seconds per wall second; 0 means as fast '
+          'as possible', 0.0, 1000.0, group='node'),
+    ParameterSpec('publish_rate', 1000.0, 'Hz', 'rate (in simulated time) of clamp_force, bolt_twist '
+          'and contact_forces samples, decimated from the integration steps', 1.0, 100000.0,
+          group='node'),
+    ParameterSpec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics', 0.1, 100.0,
+          group='node'),
+    ParameterSpec('release_period', 0.0025, 's', 'shortest wall time between two publishing '
+          'wake-ups of the release thread (each sample leaves at its own time, those that '
+          'came due since the last wake-up together): shorter gives best-effort subscribers '
+          'smaller gaps for more CPU (docs/node.md, Pacing)', 0.0005, 0.01, group='node'),
+    ParameterSpec('publish_clock', True, '', 'publish rosgraph_msgs/Clock on /clock in simulated time',
+          group='node'),
+    ParameterSpec('clock_rate', 100.0, 'Hz', 'rate (simulated time) of /clock messages', 1.0, 10000.0,
+          group='node'),
+    ParameterSpec('frame_id', 'bolt', '', 'header.frame_id of every published message', group='node'),
+    ParameterSpec('input_type', 'accel_stamped', '', "message type on base_accel: 'accel_stamped' "
+          "(geometry_msgs/AccelStamped) or 'imu' (sensor_msgs/Imu)",
+          choices=('accel_stamped', 'imu'), runtime=False, group='node'),
+    ParameterSpec('input_axis', 'z', '', 'axis of the input acceleration along the bolt',
+          choices=('x', 'y', 'z'), group='node'),
+    ParameterSpec('input_timeout', 0.5, 's', 'input silence after which the base is held still and '
+          'diagnostics warn', 0.001, 3600.0, group='node'),
+    ParameterSpec('input_highpass', 5.0, 'Hz', 'corner frequency of the drift-free double integrator '
+          'that turns base_accel into base velocity and displacement', 0.01, 1000.0,
+          group='node'),
+    ParameterSpec('status_period', 5.0, 's', 'period (wall time) of the status log line; 0 disables',
+          0.0, 3600.0, group='node'),
+)
+#: Every parameter of the node, in table order: the core's model and run rows, then its own.
+NODE_SPECS = PARAMETER_TABLE + NODE_ROWS
+#: Rows by name.
+SPECS = {spec.name: spec for spec in NODE_SPECS}
 #: Reason given when ``use_sim_time`` is set to true.
 SIM_TIME_REASON = (
     'use_sim_time is not supported: sim_node is paced by the wall clock and is itself the '
     'source of simulated time (/clock, publish_clock); with use_sim_time its timers would '
     'wait for a /clock that only its own timer publishes')
+GUARDS = {'use_sim_time': lambda value: SIM_TIME_REASON if value is True else None}
 
 
-def _model_and_dt(values):
-    """A complete node parameter set -> ``(BoltParameters, dt)`` (model consistency and
-    step stability)."""
-    model = BoltParameters(**{n: values[n] for n in MODEL_PARAMETER_NAMES})
-    return model, model.check_dt(values['dt'])
+class SimSettings(Settings):
+    """sim_node's parameter values; a set is valid when its model is consistent and its
+    step ``dt`` stable (:meth:`~bolt_vib_ros.core.parameters.BoltParameters.check_dt`)."""
+
+    specs = NODE_SPECS
+
+    def model(self):
+        """The :class:`BoltParameters` of these settings."""
+        return BoltParameters(**{n: getattr(self, n) for n in MODEL_PARAMETER_NAMES})
+
+    def check(self):
+        self.model().check_dt(self.dt)
 
 
-#: Declares, coerces and validates the node's parameters (the one table, NODE_SPECS).
-BRIDGE = ParameterBridge(NODE_SPECS, _model_and_dt, guards={
-    'use_sim_time': lambda value: SIM_TIME_REASON if value is True else None})
-validate = BRIDGE.validate
-
-
-def usage():
-    """The ``--help`` text: how to run, the parameters (table), topics, services, docs."""
-    topics = [f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: '
-              f'{c.doc}' for c in CHANNELS]
-    return process.usage('sim_node', 'bolt_vib_ros.sim.node', [
-        'The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
-        'real time, publishing clamp force, bolt twist and contact forces (SI units).'], [
-        'published topics (relative to the namespace; reliable, keep last 1000):', *topics,
-        '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
-        'fractions, real-time factor, input state',
-        '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
-        'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
-        'sensor_msgs/Imu (input_type, input_axis), m/s^2',
-        'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)'], BRIDGE,
-        'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys, reliability).')
+ABOUT = ('The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
+         'real time, publishing clamp force, bolt twist and contact forces (SI units).')
+INTERFACE = (
+    'published topics (relative to the namespace; reliable, keep last 1000):',
+    *(f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: {c.doc}'
+      for c in CHANNELS),
+    '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
+    'fractions, real-time factor, input state',
+    '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
+    'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
+    'sensor_msgs/Imu (input_type, input_axis), m/s^2',
+    'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)')

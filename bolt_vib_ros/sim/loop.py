@@ -1,30 +1,13 @@
-"""Publishes each sample at its own wall time instead of in the burst of its chunk, and
-runs the simulation ticks, on one thread.
+"""The node's main loop: one thread runs the simulation ticks and releases each message at
+its own wall time.
 
-The simulation runs in chunks of one tick (:data:`~bolt_vib_ros.sim.pacer.TICK_PERIOD`,
-5 ms of wall time): publishing a chunk's samples at once gives a subscriber with
-sensor-data QoS (best effort, keep last 5) bursts it cannot hold (a third lost with the old
-10 ms executor timer). The releaser keeps the chunk's samples in a queue and its thread
-publishes each at ``wall_of(t) + tick + margin`` (the pacer's mapping of simulated to wall
-time, :meth:`~bolt_vib_ros.sim.pacer.Pacer.release_times`), so they leave one by one,
-1 / publish_rate apart in wall time (at real_time_factor 1), with a constant latency of
-10 ms. The margin (5 ms) is the slack of a tick: without it the first sample of a chunk is
-due 1 / publish_rate after its tick, before the chunk is computed.
-
-The same thread runs the ticks (:meth:`Releaser.step`): with the tick on an executor timer
-and a release one tick after due, chunks were computed after their first samples were
-due, and the two threads shared the GIL; measured (``scripts/release_trace.py``), 5-8
-times as many publishing calls more than 4 ms apart as now. One thread does the node's
-steady work; the executor serves services, parameters and diagnostics.
-
-The thread sleeps at least :attr:`Releaser.granularity` s (the node's ``release_period``,
-default :data:`GRANULARITY`) between wake-ups: at real_time_factor r and publish_rate R it
-publishes about ``r R granularity`` samples per topic at once (2-3 at the defaults), at most
-:data:`MAX_BATCH` more unless they are more than :data:`MAX_LATE` s late.
-A tick runs at a release wake-up (up to one granularity early), after its
-publishing, so ticks add no wake-ups and no gap beyond their compute time (about 1 ms).
-
-No ROS here: the caller passes the publishing function.
+A tick's chunk is computed at once, but its samples leave one by one at
+``wall_of(t) + tick + margin`` (:meth:`~bolt_vib_ros.sim.pacer.Pacer.release_times`): a
+burst per chunk overflows best-effort subscribers' queues. Ticks run at a release wake-up,
+after its publishing, so they add no wake-ups; the executor keeps services, parameters and
+diagnostics. The thread sleeps at least :attr:`MainLoop.granularity` s (``release_period``)
+between wake-ups and catches up a backlog in bounded batches. Measurements: docs/node.md,
+"Pacing". No ROS here: the caller passes the publishing function.
 """
 
 import bisect
@@ -34,28 +17,25 @@ import time
 
 import numpy as np
 
-from bolt_vib_ros.core.parameters import PARAMETERS
+from bolt_vib_ros.sim.interface import SPECS
 
-#: Default shortest sleep in s of the release thread between publishing: the default of
-#: sim_node's ``release_period``.
-GRANULARITY = PARAMETERS['release_period'].default
+#: Default shortest sleep in s between wake-ups: sim_node's ``release_period`` default.
+GRANULARITY = SPECS['release_period'].default
 #: Most items published at one wake-up beyond those that came due since the previous one,
 #: while they are less than :data:`MAX_LATE` s late: after a stall (the process was not
 #: scheduled) the backlog drains at up to this many extra items per wake-up instead of in
 #: one burst.
 MAX_BATCH = 8
 #: Items that came due within this many s before a wake-up (and after the previous one)
-#: are published in any case: a thread slowed down (wake-ups 10-20 ms apart on a loaded
-#: machine) keeps up, instead of falling behind to :data:`MAX_LATE` (measured: 0.27 s
-#: late for seconds with a fixed budget of :data:`MAX_BATCH` per wake-up).
+#: are published in any case, so a thread slowed down by a loaded machine keeps up.
 FRESH_WINDOW = 0.02
 #: Items this late (s) are published at once, however many (a backlog never grows).
 MAX_LATE = 0.2
-#: Longest sleep in s of the thread (how soon it sees :meth:`Releaser.stop`).
+#: Longest sleep in s of the thread (how soon it sees :meth:`MainLoop.stop`).
 MAX_SLEEP = 0.01
 
 
-class Releaser:
+class MainLoop:
     """A queue of batches (due wall times, items, tag) and the thread that publishes them.
 
     :param publish: ``publish(tag, items)`` publishes a slice of one batch's items, in order.
@@ -159,7 +139,7 @@ class Releaser:
         (wall), the chunk computation that queues the items (:meth:`put`), so one thread
         does the node's steady work and the executor thread stays idle."""
         self.set_tick(tick, tick_period)
-        self._thread = threading.Thread(target=self._run, name='bolt_sim releaser',
+        self._thread = threading.Thread(target=self._run, name='bolt_sim main loop',
                                         daemon=True)
         self._thread.start()
 

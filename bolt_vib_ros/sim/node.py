@@ -1,44 +1,31 @@
 """ROS 2 node ``bolt_sim``: the virtual bolt running in (scaled) real time.
 
-Interface reference: ``docs/node.md``. The node integrates the Basava-Hess single-bolt
-model (:mod:`bolt_vib_ros.core`) in chunks paced by the wall clock and publishes,
-header-stamped in simulated time, ``clamp_force`` (WrenchStamped, force.z = F_c in N),
-``bolt_twist`` (JointState), ``contact_forces`` (Vector3Stamped), ``/diagnostics`` and
-``/clock``. With ``excitation = topic`` it follows ``base_accel`` samples.
-
-This module is the wiring; the parts live in :mod:`bolt_vib_ros.node`. One tick (on the
-release thread): the pacer says how many steps are due, the input follower (topic) or the
-sine gives the base over those steps, the core advances one chunk, the outputs encode its
-samples, the releaser publishes them at their wall times and the diagnostics window
-counts it.
-
-Run with ``ros2 run bolt_vib_ros sim_node`` or ``python -m bolt_vib_ros.sim.node``
-(``--help`` prints the parameters and topics).
+The wiring of the parts (reference: docs/node.md). One tick, on the main loop's thread:
+the pacer says how many steps are due, the run advances the core over them (the base from
+the sine or the base_accel follower), the outputs encode the samples, the main loop
+releases them at their wall times; the executor serves services, parameters and
+``/diagnostics``. Run with ``ros2 run bolt_vib_ros sim_node`` (``--help`` for the table).
 """
 
 import functools
 import sys
-import threading
 import time
 
-from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticArray
 from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.core.base_input import DROP_REASONS
 from bolt_vib_ros.core.simulate import Simulator
-from bolt_vib_ros.sim import diagnostics
-from bolt_vib_ros.ros import process
-from bolt_vib_ros.sim.changes import Change
-from bolt_vib_ros.sim.input import (INPUT_DEPTH, MAX_INPUT_BACKLOG,  # noqa: F401
-                                              InputFollower, parse_input)
-from bolt_vib_ros.sim.interface import BRIDGE, NODE_SPECS, usage, validate  # noqa: F401
-from bolt_vib_ros.sim.outputs import set_stamp
-from bolt_vib_ros.sim.pacer import BURST_TICK_PERIOD, TICK_PERIOD, Pacer
-from bolt_vib_ros.sim.publishing import NO_EVENTS, Publishing
-from bolt_vib_ros.sim.run import Run, decimation, warm
-from bolt_vib_ros.ros.params import LockedParameters, locked
-from bolt_vib_ros.ros.wire import PUBLISH_QOS, DrainedGroup, diagnostic_status, drain, sensor_qos
+from bolt_vib_ros.ros.table_node import TableNode, locked, main_for
+from bolt_vib_ros.ros.wire import (PUBLISH_QOS, SAMPLE_QOS, DrainedGroup, diagnostic_status,
+                                   drain, sensor_qos)
+from bolt_vib_ros.sim import diagnostics, interface
+from bolt_vib_ros.sim.input import INPUT_DEPTH, INPUT_TYPES
+from bolt_vib_ros.sim.interface import NODE_SPECS, SimSettings  # noqa: F401
+from bolt_vib_ros.sim.loop import MainLoop
+from bolt_vib_ros.sim.outputs import NO_EVENTS, Outputs, set_stamp
+from bolt_vib_ros.sim.pacer import TICK_PERIOD, Pacer
+from bolt_vib_ros.sim.run import Change, Run, decimation, warm
 
 #: Default node name.
 NODE_NAME = 'bolt_sim'
@@ -46,66 +33,66 @@ INPUT_QOS = sensor_qos(INPUT_DEPTH)
 _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 
 
-class BoltSimNode(LockedParameters, Node):
+class BoltSimNode(TableNode):
     """The virtual bolt node (see the module docstring and ``docs/node.md``).
 
-    :param tick_period: wall period in s of the simulation tick (default
-        :data:`~bolt_vib_ros.sim.pacer.TICK_PERIOD`, ``BURST_TICK_PERIOD`` without spread).
-    :param spread: tick and publish each sample at its own wall time on the release thread
-        (:mod:`bolt_vib_ros.sim.loop`); ``False``: tick on an executor timer and
-        publish a tick's samples at once (the old way, kept for ``bolt_vib_ros.bench.node``).
+    :param tick_period: wall period in s of the simulation tick (default :data:`TICK_PERIOD`,
+        read at construction so that a bench may set it).
     """
 
-    def __init__(self, node_name=NODE_NAME, *, tick_period=None, spread=True, **kwargs):
-        if tick_period is None:
-            tick_period = TICK_PERIOD if spread else BURST_TICK_PERIOD
-        #: Guards the simulator and run state: every callback that reads or changes them and
-        #: the whole of set_parameters (validation, store, apply) hold it. Re-entrant:
-        #: set_parameters() calls the on-set and post-set callbacks.
-        self._lock = threading.RLock()
+    SETTINGS = SimSettings
+    GUARDS = interface.GUARDS
+    NODE_NAME, PROG, MODULE = NODE_NAME, 'sim_node', 'bolt_vib_ros.sim.node'
+    ABOUT, INTERFACE = interface.ABOUT, interface.INTERFACE
+    REFERENCE = 'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys).'
+
+    def __init__(self, node_name=NODE_NAME, *, tick_period=None, **kwargs):
         super().__init__(node_name, **kwargs)
-        #: Current parameter values ``{name: value}`` (read-only view for callers).
-        self.values = BRIDGE.declare(self)
-        model, dt = validate(self.values)
-        warm(model, dt, self.values['input_highpass'])
+        tick_period = TICK_PERIOD if tick_period is None else tick_period
+        s = self.settings
+        model = s.model()
+        warm(model, s.dt, s.input_highpass)
         now = time.perf_counter()
-        #: The run: simulator, pacer, run state and diagnostics window.
-        self.run = Run(Simulator(model, dt), Pacer(tick_period, now), now)
+        #: The run: simulator, pacer, input follower, run state and diagnostics window.
+        self.run = Run(Simulator(model, s.dt), Pacer(tick_period, now), now)
         #: The simulator (core); read its ``time``, ``params``, ``dt``, ``counters``.
         self.sim = self.run.sim
         self.pacer = self.run.pacer
         #: Header stamp (ns, node clock) of simulated time 0.
         self.start_stamp_ns = self.get_clock().now().nanoseconds
-        #: The base_accel follower (``None`` unless ``excitation`` is ``topic``).
-        self.input = None
-        self._input_sub = None
         #: Errors raised by the node's own code in a callback (logged with a traceback once).
         self.errors = diagnostics.InternalErrors(self.get_logger().error)
-
-        #: The sample topics, /clock and the release thread that runs the ticks.
-        self.publishing = Publishing(self, self.pacer, self.values['clock_rate'], spread,
-                                     functools.partial(self.errors.record, 'publishing'),
-                                     self.values['release_period'])
-        #: The input is drained by the tick only (never the executor) when the release
-        #: thread ticks: one thread takes from the subscription, in order.
-        self._input_group = DrainedGroup() if spread else None
-        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS,
-                                               event_callbacks=NO_EVENTS)
+        create = functools.partial(self.create_publisher, event_callbacks=NO_EVENTS)
+        self.outputs = Outputs(create, SAMPLE_QOS, clock_rate=s.clock_rate)
+        #: The main loop: the thread that runs the ticks and releases their messages.
+        self.loop = MainLoop(self.outputs.publish_items, start=False,
+                             on_error=functools.partial(self.errors.record, 'publishing'),
+                             granularity=s.release_period)
+        self._pub_diag = create(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
+        #: base_accel is drained by the tick only, never the executor: one thread, in order.
+        self._input_group = DrainedGroup()
+        self._input_sub = None
         #: Integration steps per published sample.
-        self.decimation = decimation(self.values['publish_rate'], dt)
-        if self.values['excitation'] == 'topic':
+        self.decimation = decimation(s.publish_rate, s.dt)
+        if s.excitation == 'topic':
             self._start_input()
-
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
-        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
-        self.add_on_set_parameters_callback(self.check_parameters)
-        self.add_post_set_parameters_callback(self._post_set)
-
-        self.publishing.start(self, self._tick, tick_period)
+        self.loop.start(self._tick, tick_period)
         self._diag_timer = self._status_timer = None
         self._make_timers()
-        self.get_logger().info(diagnostics.start_line(self.values, dt, self.decimation))
+        self.get_logger().info(diagnostics.start_line(s, s.dt, self.decimation))
+
+    @property
+    def input(self):
+        """The base_accel follower (``None`` unless ``excitation`` is ``topic``)."""
+        return self.run.input
+
+    @property
+    def state(self):
+        """A copy of the model state now (STATE layout)."""
+        with self._lock:
+            return self.sim.state.copy()
 
     @property
     def paused(self):
@@ -119,64 +106,53 @@ class BoltSimNode(LockedParameters, Node):
 
     # ------------------------------------------------------------------ parameters
 
-    @locked
-    def check_parameters(self, parameters):
-        """The on-set callback: validate a change (type, range, model consistency and step
-        stability); nothing is applied here."""
-        return BRIDGE.on_set(self.values, parameters)
-
-    @locked
-    def _post_set(self, parameters):
-        """Apply an accepted change (called by rclpy after the values are stored)."""
-        new, changed = BRIDGE.changed_values(self.values, parameters)
-        if not changed:
-            return
-        change = Change(self.values, new, frozenset(changed))
-        model, dt = validate(new)
-        base_before = self.run.base_now(self.input)
+    def apply(self, old, changed):
+        """Apply an accepted change: model, input, base, decimation, pacing, timers, /clock."""
+        new = self.settings
+        change = Change(old, new, changed)
+        base_before = self.run.base_now()
         was_diverged = self.diverged            # a change restarts a diverged run
-        self.values = new
         if change.input == 'start':
-            self._start_input(w_hold=base_before[0])
+            self._start_input()
         elif change.input == 'stop':
             self._stop_input()
-        if self.run.apply(change, model, dt, base_before, self.input, time.perf_counter()):
+        if self.run.apply(change, new.model(), new.dt, base_before, time.perf_counter()):
             self._reset_done('parameter change')
         if change.does('decimation'):
-            self.decimation = decimation(new['publish_rate'], self.sim.dt)
+            self.decimation = decimation(new.publish_rate, self.sim.dt)
         if change.does('timers'):
             self._make_timers()
         if change.does('clock'):
-            self.publishing.clock_grid.set_rate(new['clock_rate'], self.sim.time)
+            self.outputs.clock_grid.set_rate(new.clock_rate, self.sim.time)
         if change.does('release'):
-            self.publishing.set_release_period(new['release_period'])
+            self.loop.granularity = new.release_period
         self.get_logger().info(change.log_line(diverged=was_diverged))
 
     def _make_timers(self):
         for timer in (self._diag_timer, self._status_timer):
             if timer is not None:
                 self.destroy_timer(timer)
-        self._diag_timer = self.create_timer(1.0 / self.values['diagnostics_rate'],
+        s = self.settings
+        self._diag_timer = self.create_timer(1.0 / s.diagnostics_rate,
                                              self._publish_diagnostics)
         self._status_timer = None
-        if self.values['status_period'] > 0:
-            self._status_timer = self.create_timer(self.values['status_period'],
-                                                   self._log_status)
+        if s.status_period > 0:
+            self._status_timer = self.create_timer(s.status_period, self._log_status)
 
     # ------------------------------------------------------------------ input
 
-    def _start_input(self, w_hold=0.0):
-        self.input = InputFollower(self.values, self.get_logger(), time.perf_counter(), w_hold)
+    def _start_input(self):
+        self.run.start_input(self.settings, self.get_logger(), time.perf_counter())
         if self._input_sub is None:
             self._input_sub = self.create_subscription(
-                self.input.msg_type, 'base_accel', self._on_input, INPUT_QOS, raw=True,
-                callback_group=self._input_group)
+                INPUT_TYPES[self.settings.input_type], 'base_accel', self._on_input,
+                INPUT_QOS, raw=True, callback_group=self._input_group)
 
     def _stop_input(self):
         if self._input_sub is not None:
             self.destroy_subscription(self._input_sub)
         self._input_sub = None
-        self.input = None
+        self.run.stop_input()
 
     @locked
     def _on_input(self, msg):
@@ -189,10 +165,8 @@ class BoltSimNode(LockedParameters, Node):
             drain(self._input_sub, self._take_input, INPUT_DEPTH)
 
     def _take_input(self, data):
-        if self.input is None:
-            return
         try:
-            self.run.take_input(self.input, data, self.start_stamp_ns, time.perf_counter())
+            self.run.take_input(data, self.start_stamp_ns, time.perf_counter())
         except Exception:
             self.errors.record('base_accel intake')
 
@@ -200,7 +174,7 @@ class BoltSimNode(LockedParameters, Node):
 
     @locked
     def _tick(self):
-        """Advance one chunk, paced by the wall clock, and publish its samples."""
+        """Advance one chunk, paced by the wall clock, and queue its messages."""
         try:
             self._advance()
         except Exception:
@@ -209,21 +183,23 @@ class BoltSimNode(LockedParameters, Node):
     def _advance(self):
         started = time.perf_counter()
         self._drain_input()
-        tick = self.run.tick(started, self.values['real_time_factor'], self.decimation,
-                             self.input)
+        s = self.settings
+        tick = self.run.tick(started, s.real_time_factor, self.decimation)
         if tick is None:
             return
         if tick.diverged:       # once: the run holds until a reset
             self.get_logger().error(diagnostics.divergence_line(
                 tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
             return
-        self.publishing.send(tick, self.values, self.start_stamp_ns, self.sim.params.r_p,
-                             started)
+        for times, items, tag in self.outputs.messages(tick, s, self.start_stamp_ns,
+                                                       self.sim.params.r_p):
+            self.loop.put(self.pacer.release_times(times, s.real_time_factor, started),
+                          items, tag)
         self.run.account(time.perf_counter() - started, tick.steps)
 
     def destroy_node(self):
-        """Stop the release thread, then destroy the node."""
-        self.publishing.stop()
+        """Stop the main loop, then destroy the node."""
+        self.loop.stop()
         return super().destroy_node()
 
     # ------------------------------------------------------------------ services
@@ -232,7 +208,7 @@ class BoltSimNode(LockedParameters, Node):
     def reset(self, why='~/reset'):
         """Restart from the pre-loaded state at the current base (clears a divergence);
         return what was done."""
-        self.run.reset(time.perf_counter(), *self.run.base_now(self.input))
+        self.run.reset(time.perf_counter(), *self.run.base_now())
         return self._reset_done(why)
 
     def _reset_done(self, why):
@@ -247,9 +223,9 @@ class BoltSimNode(LockedParameters, Node):
 
     @locked
     def _on_pause(self, request, response):
-        self.run.pause(bool(request.data), time.perf_counter(), self.input)
+        self.run.pause(bool(request.data), time.perf_counter())
         if self.paused:
-            self.publishing.flush()           # what was integrated before the pause goes out
+            self.loop.flush()           # what was integrated before the pause goes out
         response.success = True
         response.message = 'paused' if self.paused else 'running'
         self.get_logger().info(f'simulation {response.message} at t = {self.sim.time:.6f} s')
@@ -260,34 +236,31 @@ class BoltSimNode(LockedParameters, Node):
     def diagnostics_status(self):
         """Build the DiagnosticStatus of the window since the last report (and restart it)."""
         with self._lock:
-            v = self.values
+            s = self.settings
             level, message, pairs = diagnostics.report(self.run.snapshot(
-                time.perf_counter(), self.input, target_rtf=v['real_time_factor'],
-                samples_published=self.publishing.outputs.published, excitation=v['excitation'],
-                internal_errors=self.errors.count, input_timeout=v['input_timeout']),
+                time.perf_counter(), target_rtf=s.real_time_factor,
+                samples_published=self.outputs.published, excitation=s.excitation,
+                internal_errors=self.errors.count, input_timeout=s.input_timeout),
                 _INPUT_KEYS)
         return diagnostic_status(level, self.get_name(), message,
-                                 f"bolt_vib_ros/{v['frame_id']}", pairs)
+                                 f'bolt_vib_ros/{s.frame_id}', pairs)
 
     @locked
     def _publish_diagnostics(self):
         msg = DiagnosticArray()
         set_stamp(msg.header.stamp, self.start_stamp_ns + int(round(self.sim.time * 1e9)))
-        msg.header.frame_id = self.values['frame_id']
+        msg.header.frame_id = self.settings.frame_id
         msg.status = [self.diagnostics_status()]
         self._pub_diag.publish(msg)
 
     @locked
     def _log_status(self):
-        self.get_logger().info(self.run.status_line(
-            time.perf_counter(), self.values['real_time_factor'], self.input))
+        self.get_logger().info(self.run.status_line(time.perf_counter(),
+                                                    self.settings.real_time_factor))
 
 
-def main(args=None, node_factory=BoltSimNode):
-    """Entry point of ``sim_node`` (see :func:`bolt_vib_ros.ros.process.run`): Ctrl-C and
-    SIGTERM exit 0, also repeated; invalid start-up parameters exit 2; ``--help``."""
-    return process.run(node_factory, args, NODE_NAME, usage)
-
+main = main_for(BoltSimNode)
+usage = BoltSimNode.usage
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -1,7 +1,9 @@
 """The output topics as a table: one :class:`Channel` per topic, and the ``/clock`` grid.
 
-Adding an output topic is adding an entry to :data:`CHANNELS` (its message type, how a
-sample row fills it) and a row to the topics table of docs/node.md.
+A tick's samples become serialized messages here (:meth:`Outputs.messages`), which the
+main loop (:mod:`bolt_vib_ros.sim.loop`) hands back to :meth:`Outputs.publish_items` at
+their wall times. Adding an output topic is adding an entry to :data:`CHANNELS` (its
+message type, how a sample row fills it) and a row to the topics table of docs/node.md.
 """
 
 from dataclasses import dataclass
@@ -9,11 +11,18 @@ import math
 import struct
 from typing import Callable
 
+import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rclpy.event_handler import PublisherEventCallbacks
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from bolt_vib_ros.core.layouts import SAMPLE
+from bolt_vib_ros.ros.wire import PUBLISH_QOS
+
+#: No QoS event handlers on the publishers: each is one more entity in every executor wait,
+#: and reliable, volatile publishers match every subscriber but a transient-local one.
+NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
 _NS = 1_000_000_000
 
@@ -138,18 +147,48 @@ _DOUBLE = struct.Struct('<d')
 
 
 class Outputs:
-    """Publishers of :data:`CHANNELS` and the samples -> messages loop.
+    """Publishers of :data:`CHANNELS` (and of ``/clock`` given its rate), samples -> messages.
 
     :param create_publisher: the node's ``create_publisher``.
     :param qos: QoS profile of every channel.
+    :param clock_rate: ``/clock`` ticks per simulated second (``None``: no ``/clock``).
     """
 
-    def __init__(self, create_publisher, qos, channels=CHANNELS):
+    def __init__(self, create_publisher, qos, channels=CHANNELS, clock_rate=None):
         self.channels = channels
         self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
         self._encoders = None
         self._work = (None, None)   # ((frame_id, inv_r), per-channel publishing work)
         self.published = 0          # samples since start
+        self.clock_grid = self._pub_clock = None
+        if clock_rate is not None:
+            self.clock_grid = ClockGrid(clock_rate)
+            self._pub_clock = create_publisher(Clock, '/clock', PUBLISH_QOS)
+
+    def messages(self, tick, settings, start_ns, r_p):
+        """One tick's messages: ``[(simulated times in s, items, tag)]`` for the main loop.
+
+        :param tick: the run's :class:`~bolt_vib_ros.sim.run.Tick`.
+        :param settings: the node's settings (``frame_id``, ``publish_clock``).
+        :param start_ns: header stamp (ns) of simulated time 0.
+        :param r_p: pitch radius in m (displacement -> twist angle).
+        """
+        out = []
+        if tick.samples.shape[0]:
+            out.append((tick.samples[:, SAMPLE.t], self.encode(
+                tick.samples.tolist(), start_ns, settings.frame_id, 1.0 / r_p), 'samples'))
+        if settings.publish_clock:
+            msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after, start_ns)
+            out.append((np.full(len(msgs), tick.t_after), msgs, None))
+        return out
+
+    def publish_items(self, tag, items):
+        """Publish encoded samples (``tag`` 'samples') or Clock messages (``None``)."""
+        if tag is None:
+            for msg in items:
+                self._pub_clock.publish(msg)
+        else:
+            self.send(items)
 
     def encoders(self, frame_id):
         """The channels' encoders for ``frame_id`` (rebuilt when it changes)."""

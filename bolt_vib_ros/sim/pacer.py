@@ -1,4 +1,4 @@
-"""Wall clock against simulated time: how many integration steps one timer tick runs.
+"""Wall clock against simulated time: how many integration steps one tick runs.
 
 No ROS: times are passed in (``time.perf_counter()`` in the node, a fake clock in tests).
 """
@@ -7,24 +7,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Period in s (wall) of the simulation tick, run by the release thread
-#: (:class:`bolt_vib_ros.sim.loop.Releaser`), which publishes the samples of a tick's
-#: chunk one by one over the next tick. 5 ms: a chunk computes in about 1 ms, less than the
-#: release thread's sleep, so the tick costs the samples no gap; and the latency (one tick
-#: plus :data:`RELEASE_MARGIN`) stays 10 ms. (10 ms ticks, 15 ms latency, measured the
-#: same CPU within the noise, and fewer samples when resets re-anchor every few ms.)
+#: Period in s (wall) of the simulation tick, run by the main loop
+#: (:class:`bolt_vib_ros.sim.loop.MainLoop`), which releases a tick's samples one by one
+#: over the next tick; the choice is argued in docs/node.md, "Pacing".
 TICK_PERIOD = 0.005
-#: Period in s of the executor timer of the old way (``BoltSimNode(spread=False)``: a
-#: tick's samples published at once), kept for ``bolt_vib_ros.bench.node``.
-BURST_TICK_PERIOD = 0.01
 #: A tick runs at most the wall time since the previous tick plus this many tick periods
 #: (times the target factor): a lag left by a capped or late tick is caught up over the
 #: next ticks instead of in one burst, and ticks on time never fall behind.
 CATCH_UP_TICKS = 1.0
 #: Wall s a sample is released after one tick past its due time (see
-#: :meth:`Pacer.release_times`): the slack for a tick that starts or computes late. With
-#: none, the first sample of a chunk is due 1 / publish_rate after its tick, before the
-#: chunk is computed: each tick left a gap of its compute time.
+#: :meth:`Pacer.release_times`): the slack for a tick that starts or computes late.
 RELEASE_MARGIN = 0.005
 #: Target wall time in s of one chunk in as-fast-as-possible mode.
 FAST_CHUNK_WALL = 0.015

@@ -1,10 +1,9 @@
 """The run of the virtual bolt: the simulator advanced in chunks the pacer says are due.
 
-No ROS: :class:`Run` owns the :class:`~bolt_vib_ros.core.simulate.Simulator`, the
-:class:`~bolt_vib_ros.sim.pacer.Pacer` and the diagnostics window, and the run state
-(paused, diverged, cycle count, last sample). The caller passes wall times, the target
-real-time factor, the decimation and the input follower (or ``None`` for the sine), and
-gets back a :class:`Tick` of plain values to publish.
+No ROS: :class:`Run` owns the simulator, the pacer, the base_accel follower (topic mode),
+the diagnostics window and the run state (paused, diverged, cycles, last sample). The
+caller passes wall times and settings and gets back a :class:`Tick` of plain values; a
+:class:`Change` says what an accepted parameter change does.
 """
 
 import math
@@ -15,8 +14,52 @@ import numpy as np
 
 from bolt_vib_ros.core.base_input import BaseInput
 from bolt_vib_ros.core.layouts import CYCLE
+from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
 from bolt_vib_ros.core.simulate import Simulator
+from bolt_vib_ros.ros.settings import change_text
 from bolt_vib_ros.sim import diagnostics
+from bolt_vib_ros.sim.input import InputFollower
+
+#: What a change does to the running node, by effect: the parameters that cause it
+#: (docs/node.md, "Parameters", Effects).
+EFFECTS = {
+    'model': frozenset(MODEL_PARAMETER_NAMES) | {'dt'},   # new model parameters or step
+    'decimation': frozenset({'dt', 'publish_rate'}),      # steps per published sample
+    'reanchor': frozenset({'real_time_factor'}),          # the pacing restarts from now
+    'timers': frozenset({'diagnostics_rate', 'status_period'}),   # made anew
+    'clock': frozenset({'clock_rate', 'publish_clock'}),  # /clock grid from the current time
+    'release': frozenset({'release_period'}),             # the main loop's wake-ups
+}
+#: Appended to the log line when ``initial_motion`` changes without taking effect.
+INITIAL_MOTION_NOTE = ' (initial_motion applies from the next ~/reset or preload change)'
+
+
+@dataclass(frozen=True)
+class Change:
+    """An accepted change: ``old`` and ``new`` settings, the ``names`` that differ."""
+
+    old: object
+    new: object
+    names: frozenset
+
+    def does(self, effect):
+        """Whether the change has ``effect`` (a key of :data:`EFFECTS`)."""
+        return bool(self.names & EFFECTS[effect])
+
+    @property
+    def input(self):
+        """``'start'`` or ``'stop'`` the base_accel follower, or ``None`` (no switch)."""
+        if 'excitation' not in self.names:
+            return None
+        return 'start' if self.new.excitation == 'topic' else 'stop'
+
+    def log_line(self, diverged=False):
+        """The log line (``diverged``: the change restarts the run, so ``initial_motion``
+        applies now)."""
+        note = ''
+        if 'initial_motion' in self.names and not ('preload' in self.names or diverged):
+            note = INITIAL_MOTION_NOTE
+        return change_text(self.old, self.new, self.names) + note
 
 
 def warm(model, dt, highpass):
@@ -70,13 +113,15 @@ class Run:
     """The simulator stepped against the wall clock, and what the diagnostics count of it.
 
     :param sim: the simulator (its ``time``, ``params``, ``dt``, ``counters``).
-    :param pacer: the pacer of the caller's timer.
+    :param pacer: the pacer of the caller's loop.
     :param now: wall time in s (``time.perf_counter()``).
     """
 
     def __init__(self, sim, pacer, now):
         self.sim = sim
         self.pacer = pacer
+        #: The base_accel :class:`~bolt_vib_ros.sim.input.InputFollower` (``None``: sine).
+        self.input = None
         self.paused = False
         self.diverged = False
         #: Statistics cycles completed and the mean clamp force (N) of the latest one.
@@ -95,18 +140,26 @@ class Run:
         self.window = diagnostics.Window(now, self.sim.time, self.sim.counters)
         return old
 
-    def base_now(self, follower=None):
+    def start_input(self, settings, logger, now):
+        """Follow base_accel from now on, holding the base where it is until a sample."""
+        self.input = InputFollower(settings, logger, now, self.base_now()[0])
+
+    def stop_input(self):
+        """Back to the sine."""
+        self.input = None
+
+    def base_now(self):
         """Base displacement (m) and velocity (m/s) now: the follower's, or the sine's."""
-        if follower is not None:
-            return follower.base_now
+        if self.input is not None:
+            return self.input.base_now
         w, wd, _ = self.sim.base_motion(self.sim.time)
         return w, wd
 
-    def snapshot(self, now, follower=None, **node_values):
+    def snapshot(self, now, **node_values):
         """The diagnostics :class:`~bolt_vib_ros.sim.diagnostics.Snapshot` of the window
         up to wall time ``now`` (run values, the follower's window, and the node's
         ``node_values``); a new window starts, for the follower too."""
-        sim, p = self.sim, self.sim.params
+        sim, p, follower = self.sim, self.sim.params, self.input
         snap = diagnostics.Snapshot(
             now=now, window=self.new_window(now), sim_time=sim.time,
             counters=sim.counters.copy(), row=self.last_sample, r_p=p.r_p, cycles=self.cycles,
@@ -117,13 +170,13 @@ class Run:
             **node_values)
         return snap
 
-    def status_line(self, now, target_rtf, follower=None):
+    def status_line(self, now, target_rtf):
         """The periodic status log line at wall time ``now`` (the factor achieved since
         the previous line)."""
         sim, rtf = self.sim, self.achieved_rtf(now)
         return diagnostics.status_line(
             sim.time, self.last_sample, sim.params.r_p, rtf, target_rtf, self.paused,
-            self.diverged, follower.state if follower is not None else None)
+            self.diverged, self.input.state if self.input is not None else None)
 
     def achieved_rtf(self, now):
         """Real-time factor achieved since the previous call (``None`` at the first)."""
@@ -132,26 +185,25 @@ class Run:
             return None
         return (self.sim.time - last[1]) / max(now - last[0], 1e-9)
 
-    def apply(self, change, model, dt, before, follower, now):
-        """Apply an accepted parameter change (a :class:`~bolt_vib_ros.sim.changes.Change`)
-        at wall time ``now``.
+    def apply(self, change, model, dt, before, now):
+        """Apply an accepted :class:`Change` at wall time ``now`` (the input already
+        started or stopped).
 
         :param model: the validated BoltParameters of ``change.new``; ``dt`` its step.
         :param before: base ``(w, wd)`` (m, m/s) before the change.
-        :param follower: the input follower after the change (``None``: the sine).
         :returns: whether the run restarted from the pre-load (a change while diverged).
         """
         if change.does('model'):
             self.sim.set_params(model, dt)
         restarted = self.diverged
         if restarted:
-            self.reset(now, *self.base_now(follower))
+            self.reset(now, *self.base_now())
         else:
-            self.follow_base(change.names, before, self.base_now(follower))
+            self.follow_base(change.names, before, self.base_now())
         if change.does('reanchor'):
             self.pacer.reanchor(now, self.sim.time)
-        if follower is not None:
-            follower.update(change.new)
+        if self.input is not None:
+            self.input.update(change.new)
         return restarted
 
     def follow_base(self, changed, before, after):
@@ -168,14 +220,15 @@ class Run:
         else:
             self.shift((after[0] - before[0], after[1] - before[1]))
 
-    def take_input(self, follower, data, start_ns, now):
-        """Offer one raw base_accel message to ``follower`` (ignored while paused or
+    def take_input(self, data, start_ns, now):
+        """Offer one raw base_accel message to the follower (ignored while paused or
         diverged; ``start_ns``: node stamp of simulated time 0) and move the assembly
         with the base jump it returns."""
-        self.shift(follower.take(data, start_ns, self.sim.time, now,
-                                 blocked=self.paused or self.diverged))
+        if self.input is not None:
+            self.shift(self.input.take(data, start_ns, self.sim.time, now,
+                                       blocked=self.paused or self.diverged))
 
-    def pause(self, paused, now, follower=None):
+    def pause(self, paused, now):
         """Hold or resume the simulation at wall time ``now``.
 
         Pausing ends the follower's open segment (the base is held still, input is
@@ -184,8 +237,8 @@ class Run:
         self.paused = paused
         if not paused:
             self.pacer.reanchor(now, self.sim.time)
-        elif follower is not None and follower.base.live:
-            follower.end_segment()
+        elif self.input is not None and self.input.live:
+            self.input.end_segment()
 
     def shift(self, jump):
         """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""
@@ -210,15 +263,13 @@ class Run:
         self.new_window(now)
         self.pacer.reanchor(now, self.sim.time)
 
-    def tick(self, now, rtf, decimation, follower=None):
+    def tick(self, now, rtf, decimation):
         """Advance the chunk due at wall time ``now``; ``None`` if nothing ran.
 
         :param rtf: target real-time factor (0: as fast as possible).
         :param decimation: steps per published sample.
-        :param follower: the :class:`~bolt_vib_ros.sim.input.InputFollower`
-            giving the base, or ``None`` for the sine.
         """
-        sim, win = self.sim, self.window
+        sim, win, follower = self.sim, self.window, self.input
         if self.paused or self.diverged:
             win.paused = True
             self.pacer.reanchor(now, sim.time)
@@ -236,7 +287,7 @@ class Run:
             self._input_limited = n_steps < due.steps
             win.input_limited |= self._input_limited
             if n_steps <= 0:
-                if not follower.base.live:
+                if not follower.live:
                     self.pacer.reanchor(now, sim.time)
                 return None
         t_before = sim.time
@@ -249,7 +300,7 @@ class Run:
             self.last_cycle_mean = float(chunk.cycles[-1, CYCLE.mean_clamp_force])
         if chunk.diverged:
             self.diverged = win.diverged = True
-            if follower is not None and follower.base.live:
+            if follower is not None and follower.live:
                 follower.end_segment()      # input is ignored until recovery
             return Tick(t_before, sim.time, chunk.samples[:0], chunk.steps, diverged=True)
         if chunk.samples.shape[0]:

@@ -56,10 +56,10 @@ def test_accepted_parameters_integrate_to_a_finite_state(preload, level, frequen
 
 
 def test_a_value_just_outside_a_range_is_shown_with_the_digits_that_make_it_so():
-    from bolt_vib_ros.core.parameters import PARAMETERS
+    from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
     edge = 10.0 ** math.log10(0.0005)               # 0.0004999999999999999
     assert edge < 0.0005
-    assert PARAMETERS['release_period'].check(edge) == (
+    assert ParameterSpec('release_period', 0.0025, 's', '', 0.0005, 0.01).check(edge) == (
         'release_period = 0.0004999999999999999 is outside the allowed range '
         '[0.0005, 0.01] s')
     assert PARAMETERS['preload'].check(-5.0) == (

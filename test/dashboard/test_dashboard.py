@@ -354,7 +354,7 @@ def test_dashboard_parameters_are_checked_before_and_applied_after_they_are_stor
         Parameter('window', value=5), Parameter('update_rate', value='2.5')])
     try:
         # Integers and number text are taken for floating-point parameters.
-        assert node.settings['window'] == 5.0 and node.settings['update_rate'] == 2.5
+        assert node.settings.window == 5.0 and node.settings.update_rate == 2.5
         assert node.snapshot(100)['window'] == 5.0
         for name, value, reason in (
                 ('window', 0.01, 'window out of range Min: 0.1'),
@@ -362,9 +362,9 @@ def test_dashboard_parameters_are_checked_before_and_applied_after_they_are_stor
                 ('port', 9000, 'read-only parameter: port')):
             result = node.set_parameters([Parameter(name, value=value)])[0]
             assert not result.successful and reason in result.reason, (name, result.reason)
-        assert node.settings['window'] == 5.0 and node.settings['port'] == 8080
+        assert node.settings.window == 5.0 and node.settings.port == 8080
         assert node.set_parameters([Parameter('stale_after', value='12')])[0].successful
-        assert node.settings['stale_after'] == 12.0
+        assert node.settings.stale_after == 12.0
         # A change the node accepts but a later check refuses is not applied.
         node.remove_on_set_parameters_callback(node.check_parameters)
         node.add_on_set_parameters_callback(
@@ -372,7 +372,7 @@ def test_dashboard_parameters_are_checked_before_and_applied_after_they_are_stor
         node.add_on_set_parameters_callback(node.check_parameters)
         result = node.set_parameters([Parameter('window', value=20.0)])[0]
         assert not result.successful and result.reason == 'vetoed'
-        assert node.settings['window'] == 5.0
+        assert node.settings.window == 5.0
         assert node.get_parameter('window').value == 5.0
     finally:
         node.destroy_node()

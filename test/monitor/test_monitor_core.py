@@ -13,8 +13,8 @@ import pytest
 
 from bolt_vib_ros.core.parameters import ParameterError
 from bolt_vib_ros.monitor.core import (
-    ERROR, MONITOR_PARAMETER_TABLE, OK, RESYNC_SAMPLES, STALE, WARN, MonitorCore,
-    MonitorSettings, fit_trend)
+    ERROR, OK, RESYNC_SAMPLES, STALE, WARN, MonitorCore, fit_trend)
+from bolt_vib_ros.monitor.interface import MONITOR_PARAMETER_TABLE, MonitorSettings
 
 BASE = 1_700_000_000 * 1_000_000_000      # a realistic epoch stamp in ns
 
@@ -40,7 +40,7 @@ def values(verdict):
 def defaults(**changes):
     vals = {s.name: s.default for s in MONITOR_PARAMETER_TABLE}
     vals.update(changes)
-    return MonitorSettings.from_values(vals)
+    return MonitorSettings.validated(vals)
 
 
 def test_windows_by_hand():
@@ -223,7 +223,7 @@ def test_core_never_imports_rclpy():
 
 def test_docs_hold_the_parameter_table_and_every_key():
     import os
-    from bolt_vib_ros.monitor.core import parameter_markdown
+    from bolt_vib_ros.monitor.interface import parameter_markdown
     doc = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), 'docs',
                        'monitor.md')
     text = open(doc).read()

@@ -7,32 +7,36 @@ import pytest
 
 from conftest import spin_until
 
-from bolt_vib_ros.ros.monitor_launch import monitored_bolts
+from bolt_vib_ros.ros.launch_plan import bolt_namespaces, monitored_bolts
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 LAUNCH = os.path.join(REPO, 'launch', 'monitored.launch.py')
 
 
 def test_plan_namespaces_and_values():
-    plan = monitored_bolts('bolt_1, bolt_2,rig/bolt_3', preloads='45,20,30',
+    plan = monitored_bolts(bolt_namespaces('bolt_1, bolt_2,rig/bolt_3'), preloads='45,20,30',
                            accel_amplitudes='100', real_time_factor='0')
     assert [b['namespace'] for b in plan] == ['/bolt_1', '/bolt_2', '/rig/bolt_3']
     assert [b['sim']['preload'] for b in plan] == [45.0, 20.0, 30.0]
     assert all(b['sim']['accel_amplitude'] == 100.0 for b in plan)
     assert all(b['sim']['real_time_factor'] == 0.0 for b in plan)
-    assert monitored_bolts('bolt_1') == [{'namespace': '/bolt_1', 'sim': {}, 'monitor': {}}]
+    assert monitored_bolts(bolt_namespaces()) == [
+        {'namespace': '/bolt_1', 'sim': {}, 'monitor': {}}]
+    assert [b['namespace'] for b in monitored_bolts(bolt_namespaces(count='2'))] == [
+        '/bolt_1', '/bolt_2']
 
 
 @pytest.mark.parametrize('kwargs, reason', [
-    ({'bolts': ''}, 'at least one namespace'),
+    ({'bolts': ','}, 'at least one namespace'),
     ({'bolts': '1bolt'}, 'not a valid ROS namespace'),
     ({'bolts': 'bolt-1'}, 'not a valid ROS namespace'),
     ({'bolts': 'a,a'}, 'given twice'),
     ({'bolts': 'a,b,c', 'preloads': '1,2'}, 'preloads has 2 values for 3 bolts'),
     ({'bolts': 'a', 'accel_amplitudes': 'loud'}, 'accel_amplitudes must be numbers')])
 def test_plan_rejects_with_reason(kwargs, reason):
+    bolts = kwargs.pop('bolts')
     with pytest.raises(ValueError, match=reason):
-        monitored_bolts(**kwargs)
+        monitored_bolts(bolt_namespaces(bolts), **kwargs)
 
 
 def test_launch_file_valid():
@@ -56,8 +60,8 @@ def test_two_bolts_each_watched_in_their_namespace(ros_context):
 
     from bolt_vib_ros.monitor.run import build_nodes
 
-    plan = monitored_bolts('bolt_1,bolt_2', preloads='45,20', real_time_factor='0',
-                           monitor={'diagnostics_rate': 5.0, 'window': 0.25})
+    plan = monitored_bolts(bolt_namespaces('bolt_1,bolt_2'), preloads='45,20',
+                           real_time_factor='0', monitor={'diagnostics_rate': 5.0, 'window': 0.25})
     nodes = build_nodes(plan, context=ros_context)
     probe = rclpy.create_node('probe', context=ros_context)
     seen = {}

@@ -26,7 +26,7 @@ from rcl_interfaces.srv import DescribeParameters
 from std_srvs.srv import Trigger
 
 from bolt_vib_ros.monitor.node import BoltMonitorNode, parse_wrench
-from bolt_vib_ros.monitor.core import MONITOR_PARAMETER_TABLE
+from bolt_vib_ros.monitor.interface import MONITOR_PARAMETER_TABLE
 
 BASE_S = 1_700_000_000
 RELIABLE = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
@@ -180,7 +180,7 @@ def test_parameters_declared_and_validated(ros_context):
         assert '[s]' in by_name['window'].description
         assert by_name['window'].floating_point_range[0].from_value == 0.001
         assert "'force.z'" in by_name['component'].additional_constraints
-        before = mon.core.settings
+        before = mon.settings
         for name, value, reason in [
                 ('warn_loss_pct', 40.0, 'must be below error_loss_pct'),
                 ('component', 'force.w', 'component must be one of'),
@@ -188,10 +188,10 @@ def test_parameters_declared_and_validated(ros_context):
                 ('trend_windows', 2, 'outside the allowed range')]:
             result = mon.set_parameters([Parameter(name, value=value)])[0]
             assert not result.successful and reason in result.reason, (name, result.reason)
-        assert mon.core.settings == before
+        assert mon.settings == before
         # Integers are taken for floating-point parameters; a good change is applied.
         assert mon.set_parameters([Parameter('error_loss_pct', value=40)])[0].successful
-        assert mon.core.settings.error_loss_pct == 40.0
+        assert mon.settings.error_loss_pct == 40.0
         # A new topic resubscribes and renames the status.
         assert mon.set_parameters([Parameter('topic', value='other_bolt')])[0].successful
         assert mon.watched_topic == '/other_bolt'
@@ -281,11 +281,11 @@ def test_numbers_as_text_are_taken_for_float_parameters(ros_context):
     rig = Rig(ros_context, window='0.25')
     mon = rig.monitor
     try:
-        assert mon.core.settings.window == 0.25
+        assert mon.settings.window == 0.25
         assert mon.set_parameters([Parameter('horizon', value='1e2')])[0].successful
-        assert mon.core.settings.horizon == 100.0
+        assert mon.settings.horizon == 100.0
         result = mon.set_parameters([Parameter('horizon', value='soon')])[0]
         assert not result.successful and 'type' in result.reason     # rclpy's type check
-        assert mon.core.settings.horizon == 100.0
+        assert mon.settings.horizon == 100.0
     finally:
         rig.close()

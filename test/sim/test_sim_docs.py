@@ -5,9 +5,8 @@ import re
 
 import yaml
 
-from bolt_vib_ros.sim import node as sim_node
 from bolt_vib_ros.core.base_input import DROP_REASONS
-from bolt_vib_ros.core.parameters import PARAMETERS
+from bolt_vib_ros.sim.interface import NODE_SPECS, SPECS as PARAMETERS
 from bolt_vib_ros.sim import diagnostics
 from bolt_vib_ros.sim.outputs import CHANNELS
 
@@ -54,8 +53,8 @@ def _fmt_default(value):
 def test_parameters_table_matches_the_table_by_value():
     rows = _table(_section(_doc(), 'Parameters'), 'name')
     documented = {_unquote(r[0]): r for r in rows}
-    assert list(documented) == [s.name for s in sim_node.NODE_SPECS]
-    for spec in sim_node.NODE_SPECS:
+    assert list(documented) == [s.name for s in NODE_SPECS]
+    for spec in NODE_SPECS:
         name, group, default, unit, rng, runtime, desc = documented[spec.name]
         assert group == spec.group, spec.name
         assert default == _fmt_default(spec.default), (spec.name, default)
@@ -91,7 +90,7 @@ def test_params_file_holds_every_parameter_at_its_default_for_any_node():
         doc = yaml.safe_load(fh)
     assert list(doc) == ['/**']            # every node name and namespace
     values = doc['/**']['ros__parameters']
-    assert set(values) == {spec.name for spec in sim_node.NODE_SPECS}
+    assert set(values) == {spec.name for spec in NODE_SPECS}
     for name, value in values.items():
         default = PARAMETERS[name].default
         assert value == default and type(value) is type(default), name

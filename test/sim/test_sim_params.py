@@ -1,4 +1,4 @@
-"""sim_node parameters: descriptors from PARAMETER_TABLE, live changes, rejected values."""
+"""sim_node parameters: descriptors from its table, live changes, rejected values."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 
 from node_harness import Harness, stamp_ns
 
-from bolt_vib_ros.core import PARAMETER_TABLE
+from bolt_vib_ros.sim.interface import NODE_SPECS
 from bolt_vib_ros.core.layouts import COUNTER
 
 
@@ -17,13 +17,13 @@ def test_descriptors_show_unit_range_and_description(ros_context):
     h = Harness(ros_context, subscribe=False)
     try:
         client = h.probe.create_client(DescribeParameters, '/bolt_sim/describe_parameters')
-        names = [s.name for s in PARAMETER_TABLE if s.group in ('model', 'run', 'node')]
+        names = [s.name for s in NODE_SPECS]
         res = h.call(client, DescribeParameters.Request(names=names))
         by_name = {d.name: d for d in res.descriptors}
         assert set(by_name) == set(names)
         kinds = {bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING,
                  float: ParameterType.PARAMETER_DOUBLE}
-        for spec in PARAMETER_TABLE:
+        for spec in NODE_SPECS:
             d = by_name[spec.name]
             assert d.type == kinds[type(spec.default)], spec.name
             assert spec.description in d.description
@@ -115,7 +115,7 @@ def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
             assert word.lower() in result.reason.lower(), (change, result.reason)
             assert sim is h.node.sim and sim.params is params_before and sim.dt == dt_before
             for name in change:
-                assert h.node.get_parameter(name).value == h.node.values[name]
+                assert h.node.get_parameter(name).value == getattr(h.node.settings, name)
             assert h.node.get_parameter('accel_amplitude').value == 750.0
             assert h.node.get_parameter('preload').value == 20.0
             # Not reset: time and counters only move forward.
@@ -137,15 +137,15 @@ def test_initial_motion_applies_from_the_next_reset(ros_context, capfd):
         assert h.spin_until(lambda: node.sim.time > 0.01, 8.0)
         pause = h.probe.create_client(SetBool, '/bolt_sim/pause')
         assert h.call(pause, SetBool.Request(data=True)).success    # hold the state still
-        before = node.sim.state.copy()
+        before = node.state
         assert h.set_params(initial_motion='base').successful
-        assert np.array_equal(node.sim.state[:6], before[:6])     # x, y, z and velocities
+        assert np.array_equal(node.state[:6], before[:6])     # x, y, z and velocities
         reset = h.probe.create_client(Trigger, '/bolt_sim/reset')
         assert h.call(reset, Trigger.Request()).success
         t = node.sim.time
         w0, omega = 750.0 / (2 * math.pi * 500.0) ** 2, 2 * math.pi * 500.0
         assert abs(w0 * omega * math.cos(omega * t)) > 1e-4      # a phase with motion
-        assert node.sim.state[5] == pytest.approx(w0 * omega * math.cos(omega * t), abs=1e-12)
+        assert node.state[5] == pytest.approx(w0 * omega * math.cos(omega * t), abs=1e-12)
     finally:
         h.close()
     assert 'initial_motion applies from the next ~/reset' in capfd.readouterr().err
@@ -156,7 +156,7 @@ def test_release_period_reaches_the_release_thread(ros_context):
     shortest sleep between wake-ups (its effect on the stream: test_node_parts)."""
     h = Harness(ros_context, {'release_period': 0.005}, subscribe=False)
     try:
-        releaser = h.node.publishing.releaser
+        releaser = h.node.loop
         assert releaser.granularity == 0.005
         result = h.set_params(release_period=0.001)
         assert result.successful, result.reason

@@ -1,4 +1,4 @@
-"""The node's parts without a running node: pacer, run, /clock grid, launch arguments, bridge."""
+"""The node's parts without a running node: pacer, run, /clock grid, launch plan, table."""
 
 import math
 
@@ -8,15 +8,13 @@ import pytest
 from rclpy.parameter import Parameter
 
 from bolt_vib_ros.ros import launch_plan as launch_args
+from bolt_vib_ros.ros.table_node import check_change, coerce, coerce_parameter
+from bolt_vib_ros.sim.interface import GUARDS, SPECS, SimSettings
+from bolt_vib_ros.sim.loop import FRESH_WINDOW, GRANULARITY, MAX_BATCH, MainLoop, TickSchedule
 from bolt_vib_ros.sim.outputs import ClockGrid
 from bolt_vib_ros.sim.pacer import RELEASE_MARGIN, TICK_PERIOD, Pacer
-from bolt_vib_ros.sim.loop import (FRESH_WINDOW, GRANULARITY, MAX_BATCH, Releaser,
-                                        TickSchedule)
-from bolt_vib_ros.ros.params import coerce
-from bolt_vib_ros.core.parameters import PARAMETERS
-from bolt_vib_ros.sim.node import BRIDGE, NODE_SPECS
 
-check_change = BRIDGE.check_change
+PARAMETERS = SPECS
 
 DT = 1.0e-6
 QUANTUM = 8
@@ -56,7 +54,7 @@ class _FakeClock:
 
 def _release_thread(rtf=1.0, seconds=2.0, compute=0.003, stall=None, margin=RELEASE_MARGIN,
                     rate=1000.0, granularity=GRANULARITY, change=None):
-    """The release thread's loop (``Releaser.step`` and the sleep to the wake-up it returns)
+    """The release thread's loop (``MainLoop.step`` and the sleep to the wake-up it returns)
     on a fake clock. Each tick integrates up to its wall time, takes ``compute`` s of wall
     time and queues its samples at the pacer's release times, as the node does; ``stall`` =
     (from, length) s: the thread is not scheduled then; ``change`` = (at, granularity): the
@@ -64,7 +62,7 @@ def _release_thread(rtf=1.0, seconds=2.0, compute=0.003, stall=None, margin=RELE
     queued, published, start of its wake-up) and the wall times of the publishing calls."""
     clock = _FakeClock()
     items, calls, wake = [], [], [0.0]
-    rel = Releaser(lambda tag, batch: (calls.append(clock.now), items.extend(
+    rel = MainLoop(lambda tag, batch: (calls.append(clock.now), items.extend(
         (t, due, queued, clock.now, wake[0]) for t, due, queued in batch)), clock=clock,
         start=False, granularity=granularity)
     pacer = Pacer(TICK_PERIOD, now=0.0)
@@ -143,7 +141,7 @@ def test_ticks_add_no_wake_ups_of_their_own():
     wake-ups per second in all."""
     clock = _FakeClock()
     wakes = []
-    rel = Releaser(lambda tag, batch: None, clock=clock, start=False)
+    rel = MainLoop(lambda tag, batch: None, clock=clock, start=False)
     pacer = Pacer(TICK_PERIOD, now=0.0)
     ticks = []
 
@@ -188,7 +186,7 @@ def test_a_slowed_thread_keeps_up():
     budget of MAX_BATCH per wake-up they fell behind until MAX_LATE (0.27 s late for
     seconds in a trace of the node, scripts/release_trace.py)."""
     published = []
-    rel = Releaser(lambda tag, batch: published.extend((now, d) for d in batch), start=False)
+    rel = MainLoop(lambda tag, batch: published.extend((now, d) for d in batch), start=False)
     for k in range(300):                    # chunks of 10 samples due 1 ms apart
         rel.put(k * 0.01 + np.arange(1, 11) * 1e-3, list(k * 0.01 + np.arange(1, 11) * 1e-3))
     now = 0.0
@@ -245,40 +243,54 @@ def test_numbers_as_text_are_numbers_for_float_parameters():
     for text in ('abc', '1e-6 ', ' 1', 'nan', 'inf', '0x10', '1_0', ''):
         assert coerce(dt, text) == text, text
     assert coerce(PARAMETERS['frame_id'], '12') == '12'       # text stays text
-    values = {s.name: s.default for s in NODE_SPECS}
+    values = SimSettings()
     assert check_change(values, [('dt', coerce(dt, '2e-6'))]) is None
     assert 'must be a number' in check_change(values, [('dt', 'abc')])
     assert 'outside the allowed range' in check_change(values, [('dt', '1e-3')])
 
 
 def test_use_sim_time_is_refused_with_a_reason():
-    values = {s.name: s.default for s in NODE_SPECS}
-    assert 'use_sim_time is not supported' in check_change(values, [('use_sim_time', True)])
-    assert check_change(values, [('use_sim_time', False)]) is None
+    values = SimSettings()
+    assert 'use_sim_time is not supported' in check_change(values, [('use_sim_time', True)],
+                                                           GUARDS)
+    assert check_change(values, [('use_sim_time', False)], GUARDS) is None
 
 
 def test_launch_arguments_given_win_over_the_file_and_absent_ones_leave_it():
     args = {name: launch_args.UNSET for name, _ in launch_args.MAIN_PARAMETERS}
-    assert launch_args.node_parameters('f.yaml', args) == ['f.yaml']
+    assert launch_args.node_parameters('f.yaml', args, SPECS) == ['f.yaml']
     args['preload'] = '33'
     args['excitation'] = 'topic'
-    assert launch_args.node_parameters('f.yaml', args) == [
+    assert launch_args.node_parameters('f.yaml', args, SPECS) == [
         'f.yaml', {'preload': 33.0, 'excitation': 'topic'}]
     args['real_time_factor'] = 'fast'
     with pytest.raises(ValueError, match='real_time_factor'):
-        launch_args.node_parameters('f.yaml', args)
+        launch_args.node_parameters('f.yaml', args, SPECS)
 
 
 def test_multi_bolt_launch_has_one_clock_owner():
     args = {'preload': '45.0'}
-    nodes = launch_args.multi_bolt_nodes(3, 'f.yaml', args)
-    assert [ns for ns, _ in nodes] == ['bolt_1', 'bolt_2', 'bolt_3']
+    nodes = launch_args.multi_bolt_nodes(launch_args.bolt_namespaces(count='3'), 'f.yaml',
+                                         args, SPECS)
+    assert [ns for ns, _ in nodes] == ['/bolt_1', '/bolt_2', '/bolt_3']
     assert [p[-1]['publish_clock'] for _, p in nodes] == [True, False, False]
     assert all(p[:2] == ['f.yaml', {'preload': 45.0}] for _, p in nodes)
-    nodes = launch_args.multi_bolt_nodes(2, 'f.yaml', {}, clock='none')
+    nodes = launch_args.multi_bolt_nodes(['/a', '/b'], 'f.yaml', {}, SPECS, clock='none')
     assert [p[-1]['publish_clock'] for _, p in nodes] == [False, False]
-    with pytest.raises(ValueError):
-        launch_args.multi_bolt_nodes(0, 'f.yaml', {})
+    with pytest.raises(ValueError, match='count must be a whole number'):
+        launch_args.bolt_namespaces(count='0')
+
+
+def test_one_syntax_names_or_counts_the_bolts():
+    names = launch_args.bolt_namespaces
+    assert names('bolt_1, rig/bolt_2') == ['/bolt_1', '/rig/bolt_2']
+    assert names(count='2') == names('bolt_1,bolt_2') == ['/bolt_1', '/bolt_2']
+    assert names() == ['/bolt_1'] and len(names(default_count=2)) == 2
+    for kwargs, reason in (({'bolts': 'a', 'count': '2'}, 'not both'),
+                           ({'count': 'three'}, "got 'three'"),
+                           ({'bolts': ','}, 'at least one namespace')):
+        with pytest.raises(ValueError, match=reason):
+            names(**kwargs)
 
 
 def test_encoded_messages_read_back_as_the_samples():
@@ -295,34 +307,34 @@ def test_encoded_messages_read_back_as_the_samples():
                 assert got == want, (c.topic, frame, got, want)
 
 
-def test_the_bridge_takes_any_table_and_whole_set_validator():
+def test_a_table_node_takes_any_table_and_rule_across_rows():
     from bolt_vib_ros.core.parameters import ParameterError, ParameterSpec
-    from bolt_vib_ros.ros.params import ParameterBridge
+    from bolt_vib_ros.ros.settings import Settings
 
-    def whole(values):
-        if values['mode'] == 'b' and values['gain'] > 5.0:
-            raise ParameterError('mode b takes gain up to 5 N')
-        return values['gain'] * 2
+    class Toy(Settings):
+        specs = (ParameterSpec('gain', 1.0, 'N', 'a gain', 0.0, 10.0),
+                 ParameterSpec('mode', 'a', '', 'a mode', choices=('a', 'b')),
+                 ParameterSpec('size', 2, '', 'fixed at start', 0, 5, runtime=False))
 
-    specs = (ParameterSpec('gain', 1.0, 'N', 'a gain', 0.0, 10.0),
-             ParameterSpec('mode', 'a', '', 'a mode', choices=('a', 'b')),
-             ParameterSpec('size', 2, '', 'fixed at start', 0, 5, runtime=False))
-    bridge = ParameterBridge(specs, whole, guards={
-        'use_sim_time': lambda v: 'no sim time' if v is True else None})
-    values = {'gain': 1.0, 'mode': 'a', 'size': 2}
-    assert bridge.validate(values) == 2.0
-    assert bridge.check_change(values, [('gain', '7')]) is None          # text as number
-    assert bridge.check_change(values, [('gain', 11)]).startswith('gain = 11 is outside')
-    assert bridge.check_change(values, [('gain', 7), ('mode', 'b')]) == \
-        'mode b takes gain up to 5 N'
-    assert bridge.check_change(values, [('size', 3)]) == 'size is read-only while the node runs'
-    assert bridge.check_change(values, [('use_sim_time', True)]) == 'no sim time'
-    assert bridge.check_change(values, [('other', 1)]) is None           # not in the table
-    assert bridge.changed_values(values, [Parameter('gain', value=3)]) == (
-        {'gain': 3.0, 'mode': 'a', 'size': 2}, {'gain'})
-    assert bridge.pre_set([Parameter('gain', value='4')])[0].value == 4.0
-    assert bridge.help_lines()[0] == '  gain = 1.0: [0, 10] N; a gain [N]'
-    assert '(read-only while running)' in bridge.help_lines()[2]
+        def check(self):
+            if self.mode == 'b' and self.gain > 5.0:
+                raise ParameterError('mode b takes gain up to 5 N')
+
+    guards = {'use_sim_time': lambda v: 'no sim time' if v is True else None}
+    toy = Toy()
+    assert (toy.gain, toy.mode, toy.size) == (1.0, 'a', 2) and toy == Toy(gain=1.0)
+    assert toy.replace(gain=3.0).as_dict() == {'gain': 3.0, 'mode': 'a', 'size': 2}
+    with pytest.raises(AttributeError, match='read-only'):
+        toy.gain = 2.0
+    assert check_change(toy, [('gain', '7')]) is None                   # text as number
+    assert check_change(toy, [('gain', 11)]).startswith('gain = 11 is outside')
+    assert check_change(toy, [('gain', 7), ('mode', 'b')]) == 'mode b takes gain up to 5 N'
+    assert check_change(toy, [('size', 3)]) == 'size is read-only while the node runs'
+    assert check_change(toy, [('use_sim_time', True)], guards) == 'no sim time'
+    assert check_change(toy, [('other', 1)]) is None                     # not in the table
+    assert coerce_parameter(Toy.specs, Parameter('gain', value='4')).value == 4.0
+    assert Toy.help_lines()[0] == '  gain = 1.0: [0, 10] N; a gain [N]'
+    assert '(read-only while running)' in Toy.help_lines()[2]
 
 
 def test_run_integrates_what_is_due_and_holds_while_paused():
@@ -351,19 +363,15 @@ def test_release_times_are_one_tick_and_the_margin_after_the_wall_time_due():
     assert list(pacer.release_times(np.array([0.0, 1.0]), 0.0, 5.0)) == [5.0, 5.0]
 
 
-def _defaults():
-    return {s.name: s.default for s in NODE_SPECS}
-
-
 def _change(**changed):
-    from bolt_vib_ros.sim.changes import Change
-    old = _defaults()
-    return Change(old, dict(old, **changed), frozenset(changed))
+    from bolt_vib_ros.sim.run import Change
+    old = SimSettings()
+    return Change(old, old.replace(**changed), frozenset(changed))
 
 
 def test_a_parameter_change_says_what_it_does():
     """The effects listed in docs/node.md (Parameters, Effects), parameter by parameter."""
-    from bolt_vib_ros.sim.changes import EFFECTS
+    from bolt_vib_ros.sim.run import EFFECTS
 
     def effects(c):
         return {e for e in EFFECTS if c.does(e)} | ({f'input {c.input}'} if c.input else set())
@@ -388,7 +396,7 @@ def test_a_parameter_change_says_what_it_does():
 
 
 def test_the_log_line_of_a_change_notes_when_initial_motion_waits():
-    from bolt_vib_ros.sim.changes import INITIAL_MOTION_NOTE
+    from bolt_vib_ros.sim.run import INITIAL_MOTION_NOTE
     c = _change(initial_motion='base', accel_amplitude=500.0)
     assert c.log_line() == ("parameters changed: accel_amplitude 750.0 -> 500.0, "
                             "initial_motion 'rest' -> 'base'" + INITIAL_MOTION_NOTE)
@@ -453,17 +461,17 @@ def test_a_change_while_diverged_restarts_and_otherwise_moves_with_the_base():
     omega = 2 * math.pi * 500.0
     jump = (500.0 - 750.0) / omega ** 2 * math.sin(omega * t)
     c = _change(accel_amplitude=500.0)
-    assert not run.apply(c, BoltParameters(accel_amplitude=500.0), 1.0e-6, before, None, 0.003)
+    assert not run.apply(c, BoltParameters(accel_amplitude=500.0), 1.0e-6, before, 0.003)
     assert sim.params.accel_amplitude == 500.0 and sim.time == t
     assert sim.state[2] - z == pytest.approx(jump, abs=1e-15) and jump != 0.0
     # A new target factor re-anchors the pacing at the current simulated time.
     c = _change(accel_amplitude=500.0, real_time_factor=2.0)
-    run.apply(c, sim.params, 1.0e-6, run.base_now(), None, 0.004)
+    run.apply(c, sim.params, 1.0e-6, run.base_now(), 0.004)
     assert (run.pacer.anchor_wall, run.pacer.anchor_sim) == (0.004, t)
     # While diverged, any change restarts from the pre-load.
     sim.state[1] += 0.1
     assert run.tick(0.006, 2.0, 1000).diverged
-    assert run.apply(_change(frame_id='b'), sim.params, 1.0e-6, run.base_now(), None, 0.007)
+    assert run.apply(_change(frame_id='b'), sim.params, 1.0e-6, run.base_now(), 0.007)
     assert not run.diverged and run.last_sample is None and run.cycles == 0
     assert not run.tick(0.009, 2.0, 1000).diverged
 
@@ -483,21 +491,21 @@ class _Log:
 
 
 def test_input_is_ignored_while_paused_and_a_pause_holds_the_base():
-    from bolt_vib_ros.sim.input import InputFollower
     run = _run()
-    follower = InputFollower(_defaults(), _Log(), 0.0)
+    run.start_input(SimSettings(), _Log(), 0.0)
+    follower = run.input
     for i in range(20):                                   # 2 ms at 10 kHz, from t = 0
-        run.take_input(follower, _accel_message(i * 100_000, 1.0), 0, 0.0)
-    assert follower.base.accepted == 20 and follower.base.live
-    run.pause(True, 0.001, follower)
-    assert run.paused and not follower.base.live          # the base is held still
-    run.take_input(follower, _accel_message(2_000_000, 1.0), 0, 0.001)
-    assert follower.ignored == 1 and follower.base.accepted == 20
-    assert run.tick(0.005, 1.0, 1000, follower) is None
-    run.pause(False, 0.5, follower)
+        run.take_input(_accel_message(i * 100_000, 1.0), 0, 0.0)
+    assert follower.accepted == 20 and follower.live
+    run.pause(True, 0.001)
+    assert run.paused and not follower.live               # the base is held still
+    run.take_input(_accel_message(2_000_000, 1.0), 0, 0.001)
+    assert follower.ignored == 1 and follower.accepted == 20
+    assert run.tick(0.005, 1.0, 1000) is None
+    run.pause(False, 0.5)
     assert not run.paused and (run.pacer.anchor_wall, run.pacer.anchor_sim) == (0.5, 0.0)
-    run.take_input(follower, _accel_message(2_100_000, 1.0), 0, 0.5)
-    assert follower.base.accepted == 21
+    run.take_input(_accel_message(2_100_000, 1.0), 0, 0.5)
+    assert follower.accepted == 21
 
 
 def test_the_status_line_gives_the_factor_achieved_since_the_previous_line():

@@ -203,15 +203,14 @@ def test_an_error_during_shutdown_exits_non_zero_with_its_message(tmp_path):
 
 
 def test_help_prints_usage_and_starts_nothing():
-    from bolt_vib_ros.core.parameters import PARAMETER_TABLE
+    from bolt_vib_ros.sim.interface import NODE_SPECS
     proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.sim.node', '--help'], cwd=REPO,
                           env=_env(PYTHONPATH=REPO), capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert 'bolt_sim started' not in proc.stderr
     out = proc.stdout
-    for spec in PARAMETER_TABLE:
-        if spec.group in ('model', 'run', 'node'):
-            assert f'  {spec.name} = ' in out, spec.name
+    for spec in NODE_SPECS:
+        assert f'  {spec.name} = ' in out, spec.name
     for topic in ('clamp_force', 'bolt_twist', 'contact_forces', '/diagnostics', '/clock',
                   'base_accel', '~/reset', '~/pause', 'docs/node.md'):
         assert topic in out, topic

@@ -21,8 +21,7 @@ from std_srvs.srv import Trigger
 from node_harness import PROBE_QOS, Harness, stamp_ns, values
 
 from bolt_vib_ros.core.base_input import MAX_ACCEL, RESYNC_SAMPLES
-from bolt_vib_ros.core.parameters import PARAMETERS
-from bolt_vib_ros.sim.node import NODE_SPECS
+from bolt_vib_ros.sim.interface import NODE_SPECS, SPECS as PARAMETERS
 
 from conftest import REPO, subprocess_env as _env
 
@@ -84,7 +83,7 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
         feed = Feed(h.probe)
         assert h.spin_until(lambda: h.probe.count_subscribers('/base_accel') == 1, 5.0)
         feed.good(400)
-        assert h.spin_until(lambda: node.input.base.accepted == 400, 5.0), node.input.base.accepted
+        assert h.spin_until(lambda: node.input.accepted == 400, 5.0), node.input.accepted
 
         def drops():
             return dict(node.input.drops)
@@ -104,19 +103,19 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
         want = {'non-finite': 3, 'out-of-range': 2, 'duplicate': 1, 'out-of-order': 1,
                 'stamp-jump': 2, 'malformed': 1}
         assert h.spin_until(lambda: drops() == want, 5.0), drops()
-        assert node.input.base.accepted == 400
+        assert node.input.accepted == 400
 
         # The outliers did not stall the input: the stream goes on in the same segment.
         t_before = node.sim.time
         feed.good(400)
-        assert h.spin_until(lambda: node.input.base.accepted == 800, 5.0), node.input.base.accepted
+        assert h.spin_until(lambda: node.input.accepted == 800, 5.0), node.input.accepted
         assert h.spin_until(lambda: node.sim.time > t_before + 0.09, 5.0)
-        assert node.input.base.segments == 1 and node.input.state == 'live'
+        assert node.input.segments == 1 and node.input.state == 'live'
 
         # A burst of 900 samples (0.225 s of input) at once: all taken.
         feed.good(900)
-        assert h.spin_until(lambda: node.input.base.accepted == 1700, 5.0), \
-            node.input.base.accepted
+        assert h.spin_until(lambda: node.input.accepted == 1700, 5.0), \
+            node.input.accepted
 
         # The publisher's clock jumps back 100 s (a restart): RESYNC_SAMPLES samples are
         # dropped, then a new segment follows the new clock.
@@ -124,8 +123,8 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
         feed.good(RESYNC_SAMPLES)
         assert h.spin_until(lambda: drops()['stamp-jump'] == 2 + RESYNC_SAMPLES, 5.0), drops()
         feed.good(200)
-        assert h.spin_until(lambda: node.input.base.segments == 2
-                            and node.input.base.accepted == 1900, 5.0), node.input.base.accepted
+        assert h.spin_until(lambda: node.input.segments == 2
+                            and node.input.accepted == 1900, 5.0), node.input.accepted
         t_before = node.sim.time
         feed.good(400)
         assert h.spin_until(lambda: node.sim.time > t_before + 0.09, 5.0)
@@ -138,7 +137,7 @@ def test_bad_input_is_dropped_counted_and_warned(ros_context, capfd):
                 v['input_dropped_stamp_jump'], v['input_dropped_malformed'],
                 v['internal_errors']) == ('3', '2', '1', '1', str(2 + RESYNC_SAMPLES), '1', '0')
         assert not node.diverged and status.level != ERROR
-        assert np.isfinite(node.sim.state).all()
+        assert np.isfinite(node.state).all()
         forces = [m.wrench.force.z for m in h.clamp]
         assert forces and np.isfinite(forces).all()
         stamps = [stamp_ns(m.header.stamp) for m in h.clamp]
@@ -160,7 +159,7 @@ def test_a_bug_in_the_input_path_surfaces(ros_context, capfd):
         node = h.node
         feed = Feed(h.probe)
         feed.good(200)
-        assert h.spin_until(lambda: node.input.base.accepted == 200, 5.0)
+        assert h.spin_until(lambda: node.input.accepted == 200, 5.0)
         original = node.input.base.push
         calls = []
 
@@ -171,8 +170,8 @@ def test_a_bug_in_the_input_path_surfaces(ros_context, capfd):
             return original(*args)
         node.input.base.push = broken
         feed.good(200)
-        assert h.spin_until(lambda: node.input.base.accepted == 397, 5.0), \
-            node.input.base.accepted
+        assert h.spin_until(lambda: node.input.accepted == 397, 5.0), \
+            node.input.accepted
         status = h.wait_status(lambda s: values(s)['internal_errors'] == '3', 5.0)
         assert status is not None and status.level == ERROR, status
         assert 'internal errors' in status.message
@@ -205,7 +204,7 @@ def test_divergence_by_input_recovers(ros_context):
         h.spin_for(0.3)
         assert len(h.clamp) == n
         assert int(values(h.last_status())['input_discarded']) > 0
-        assert np.isfinite(node.sim.state).all()
+        assert np.isfinite(node.state).all()
         assert all(abs(m.wrench.force.z) < 1e4 for m in h.clamp)
 
         # ~/reset with sane input again: running, finite, not ERROR.
@@ -348,15 +347,15 @@ def test_parameter_fuzzing_through_set_parameters(ros_context):
         chosen = data.draw(st.lists(st.sampled_from(names), min_size=1, max_size=3,
                                     unique=True))
         change = {n: data.draw(_value_strategy(PARAMETERS[n]), label=n) for n in chosen}
-        expect = _expected(node.values, change)
-        before = dict(node.values)
+        expect = _expected(node.settings.as_dict(), change)
+        before = node.settings.as_dict()
         sim_params, sim_dt = node.sim.params, node.sim.dt
         result = h.set_params(**change)
         assert result.successful == expect, (change, result.reason)
         if not result.successful:
             outcomes['rejected'] += 1
             assert result.reason
-            assert node.values == before
+            assert node.settings.as_dict() == before
             assert node.sim.params is sim_params and node.sim.dt == sim_dt
             for n in change:
                 assert node.get_parameter(n).value == before[n]
@@ -365,9 +364,10 @@ def test_parameter_fuzzing_through_set_parameters(ros_context):
             assert node.sim.dt <= node.sim.params.max_stable_dt()
             for n, v in change.items():
                 meant = float(v) if n in FLOAT_RANGES and not isinstance(v, float) else v
-                assert node.values[n] == meant and type(node.values[n]) is type(meant)
+                got = getattr(node.settings, n)
+                assert got == meant and type(got) is type(meant)
         h.spin_for(0.03)
-        assert np.isfinite(node.sim.state).all()
+        assert np.isfinite(node.state).all()
         if result.successful:
             restore = {n: before[n] for n in change}
             back = h.set_params(**restore)
@@ -477,7 +477,7 @@ def test_reset_and_parameters_during_ticks_multithreaded(ros_context):
     print(f'hammering for 3 s: {calls}, {len(got)} clamp_force samples')
     assert not errors, errors
     assert calls['service_reset'] > 20 and calls['direct_set'] > 100, calls
-    assert np.isfinite(node.sim.state).all() and not node.diverged
+    assert np.isfinite(node.state).all() and not node.diverged
     stamps = [stamp_ns(m.header.stamp) for m in got]
     forces = np.array([m.wrench.force.z for m in got])
     # It kept streaming through the hammering: 736-921 samples in quiet runs, 313-494 with
@@ -586,11 +586,11 @@ def test_input_backlog_is_bounded(ros_context):
                 feed.good(due - sent)
                 sent = due
             h.executor.spin_once(timeout_sec=0.005)
-            most = max(most, node.input.base.buffered / Feed.RATE)
+            most = max(most, node.input.buffered / Feed.RATE)
         assert node.input.backlog_resets >= 1
         assert most <= MAX_INPUT_BACKLOG + 0.1
         status = h.wait_status(lambda s: 'input_backlog_resets' in values(s), 3.0)
         assert status is not None and int(values(status)['input_backlog_resets']) >= 1
-        assert all(math.isfinite(v) for v in node.sim.state)
+        assert all(math.isfinite(v) for v in node.state)
     finally:
         h.close()

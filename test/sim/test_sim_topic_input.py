@@ -89,11 +89,11 @@ def _run_topic(ros_context, kind, axis):
         node = h.node
 
         def reached():
-            first = node.input.base.segment_t0      # the first sample that arrived
+            first = node.input.segment_t0      # the first sample that arrived
             return first is not None and node.sim.time > first + 1.0
-        assert h.spin_until(reached, 15.0), (node.sim.time, node.input.base.accepted)
-        assert node.input.base.segments == 1
-        t_first = node.start_stamp_ns + round(node.input.base.segment_t0 * 1e9)
+        assert h.spin_until(reached, 15.0), (node.sim.time, node.input.accepted)
+        assert node.input.segments == 1
+        t_first = node.start_stamp_ns + round(node.input.segment_t0 * 1e9)
         v = values(h.last_status())
         # The probe reads one message per executor cycle: let it catch up.
         src.enabled = False
@@ -136,7 +136,7 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         ahead = []
 
         def live_long_enough():
-            inp = node.input.base
+            inp = node.input
             if inp.accepted:
                 latest = (src.stamp(src.k - 1) - node.start_stamp_ns) * 1e-9 + inp.offset
                 ahead.append(node.sim.time - latest)
@@ -161,11 +161,11 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         status = h.wait_status(lambda s: values(s).get('input_state') == 'stale', 5.0)
         assert status is not None and status.level == b'\x01'
         assert 'stale' in status.message
-        w_hold = node.input.base.w
+        w_hold = node.input.base_now[0]
         t_stale = node.sim.time
         h.spin_for(0.2)
         assert node.sim.time > t_stale                # time goes on with the base held
-        assert node.input.base.w == w_hold and node.input.base.wd == 0.0
+        assert node.input.base_now == (w_hold, 0.0)
         v = values(h.last_status())
         assert int(v['input_dropped_duplicate']) == 1
 
@@ -173,8 +173,8 @@ def test_follows_stamps_holds_when_stale_and_drops_bad_samples(ros_context):
         src.t0 = h.probe.get_clock().now().nanoseconds
         src.k = 0
         src.enabled = True
-        assert h.spin_until(lambda: node.input.base.live and node.input.state == 'live'
-                            and node.input.base.segments == 2, 5.0)
+        assert h.spin_until(lambda: node.input.live and node.input.state == 'live'
+                            and node.input.segments == 2, 5.0)
         status = h.wait_status(lambda s: values(s).get('input_state') == 'live'
                                and 'stale' not in s.message, 5.0)
         assert status is not None

@@ -1,0 +1,46 @@
+"""bolt_dashboard's interface as data: its parameter table, settings and ``--help`` text."""
+
+from bolt_vib_ros.core.parameters import ParameterSpec
+from bolt_vib_ros.ros.settings import Settings
+
+#: The dashboard's parameters (one table: name, default, unit, description, range).
+DASHBOARD_PARAMETERS = (
+    ParameterSpec('namespace', '', '', 'namespace of the bolt\'s topics and node (\'\': none)',
+                  runtime=False, group='dashboard'),
+    ParameterSpec('bolt_node', 'bolt_sim', '', 'name of the bolt node (its services, '
+                  'parameters and /diagnostics status)', runtime=False, group='dashboard'),
+    ParameterSpec('port', 8080, '', 'TCP port of the web page (0: any free port, logged)',
+                  0, 65535, runtime=False, group='dashboard'),
+    ParameterSpec('bind_address', '127.0.0.1', '', 'address the web server listens on; '
+                  'loopback by default: anyone who reaches the page can pause the bolt and '
+                  'change its parameters', runtime=False, group='dashboard'),
+    ParameterSpec('window', 10.0, 's', 'simulated time shown in the plots', 0.1, 600.0,
+                  group='dashboard'),
+    ParameterSpec('history', 60.0, 's', 'simulated time of samples kept (the largest window)',
+                  1.0, 3600.0, runtime=False, group='dashboard'),
+    ParameterSpec('update_rate', 5.0, 'Hz', 'page updates per second', 0.5, 30.0,
+                  group='dashboard'),
+    ParameterSpec('stale_after', 3.0, 's', 'wall time without /diagnostics from the bolt '
+                  'after which its level shows STALE', 0.5, 60.0, group='dashboard'),
+)
+#: Bolt parameters the page can set, with the type of each in the bolt's table.
+CONTROLLED = {'preload': float, 'accel_amplitude': float, 'frequency': float,
+              'real_time_factor': float, 'excitation': str}
+
+
+class DashboardSettings(Settings):
+    """The dashboard's parameter values (no rule across rows)."""
+
+    specs = DASHBOARD_PARAMETERS
+
+
+ABOUT = ('The live dashboard of a virtual bolt: one web page (served by this node, nothing',
+         'from a CDN) plotting clamp force and bolt twist with min/max decimation, the',
+         "bolt's diagnostics and any loosening monitor's verdict, with its controls.")
+INTERFACE = (
+    'subscribed (relative to namespace; sensor-data QoS):',
+    '  clamp_force   geometry_msgs/WrenchStamped: force.z, N',
+    '  bolt_twist    sensor_msgs/JointState: position[0], rad',
+    '  /diagnostics  diagnostic_msgs/DiagnosticArray: the bolt and bolt_monitor statuses',
+    'calls (of bolt_node): ~/pause (std_srvs/SetBool), ~/reset (std_srvs/Trigger),',
+    f'  ~/set_parameters (rcl_interfaces/SetParameters: {", ".join(CONTROLLED)})')
