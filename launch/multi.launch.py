@@ -8,8 +8,8 @@ node). ``/clock`` is one topic of the whole graph, so one bolt at most publishes
 paced by the wall clock and stamps its messages in its own simulated time (its start
 stamp plus t); at real_time_factor 1 they agree with ``/clock`` within the start-up offset.
 
-Arguments: ``count`` (default 2) or ``bolts``, ``clock``, ``params_file``, ``log_level`` and the main
-parameters of ``sim.launch.py`` (given ones win over the file, for every bolt).
+Arguments: ``count`` (default 2) or ``bolts``, ``clock``, ``params_file``, ``log_level`` and
+the main parameters of ``sim.launch.py`` (given ones win over the file, for every bolt).
 """
 
 from launch import LaunchDescription

@@ -70,13 +70,13 @@ def serve(way, path, args):
     def factory(**kw):
         if os.environ.get('TRACE_TICK'):
             kw['tick_period'] = float(os.environ['TRACE_TICK'])
-        node = sim_node.BoltSimNode(spread=way != 'burst', **kw)
+        node = sim_node.BoltSimNode(**kw)        # the node's one way (the burst way is gone)
         if 'TRACE_MARGIN' in os.environ:
             node.pacer.release_margin = float(os.environ['TRACE_MARGIN'])
         if 'TRACE_GRANULARITY' in os.environ:       # the node's release_period
-            node.publishing.set_release_period(float(os.environ['TRACE_GRANULARITY']))
+            node.loop.granularity = float(os.environ['TRACE_GRANULARITY'])
         made.append(node)
-        rel = node.publishing.releaser
+        rel = node.loop
         tick = node._tick
 
         def traced_tick():
@@ -85,7 +85,7 @@ def serve(way, path, args):
             trace.ticks.append((t0, time.perf_counter(), time.thread_time() - c0))
         # The timer holds the bound method: swap the callback of the timer.
         if rel is None or not hasattr(rel, 'set_tick'):      # ticks on the executor
-            node.publishing.tick_timer.callback = traced_tick
+            raise RuntimeError('sim_node has no executor tick any more')
         else:
             rel.set_tick(traced_tick, rel._schedule.period)
         if rel is not None:
@@ -110,7 +110,7 @@ def serve(way, path, args):
             rel.put = traced_put
             rel._publish = traced_publish
         else:
-            pub = node.publishing.publish_items
+            pub = node.outputs.publish_items
 
             def traced_items(tag, items):
                 t0 = time.perf_counter()
@@ -119,7 +119,7 @@ def serve(way, path, args):
                 if tag is not None:
                     for row in items:
                         trace.pub.append((row[0], t0, t0, t0, t1))
-            node.publishing.publish_items = traced_items
+            node.outputs.publish_items = traced_items
         return node
     try:
         return sim_node.main(args, node_factory=factory)

@@ -1,6 +1,4 @@
-"""Live dashboard of a virtual bolt in the browser (``ros2 run bolt_vib_ros dashboard``).
-
-:mod:`.node` is the ROS node ``bolt_dashboard`` (subscriptions, buffers, controls),
-:mod:`.server` the aiohttp web server beside it, :mod:`.decimate` the min/max decimation,
-``static/`` the page and uPlot. Reference: ``docs/dashboard.md``.
+"""Live dashboard of a virtual bolt in the browser: :mod:`.node` (the ROS node and its
+buffers), :mod:`.interface` (its parameters), :mod:`.server` (the web server beside it),
+:mod:`.decimate` (min/max decimation), ``static/`` (the page). Reference: docs/dashboard.md.
 """

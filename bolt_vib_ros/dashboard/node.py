@@ -1,12 +1,9 @@
-"""ROS side of the dashboard: node ``bolt_dashboard``, its parameters, buffers and controls.
+"""ROS side of the dashboard: node ``bolt_dashboard``, its buffers and controls.
 
-The node subscribes to one bolt's ``clamp_force`` and ``bolt_twist`` (sensor-data QoS: best
-effort, so a slow page can never hold the bolt back; read in bulk by a 50 Hz timer, not by one
-executor callback per message) and to ``/diagnostics`` (the bolt's own
-status and every ``bolt_monitor`` status), keeps ``history`` s of samples, and offers
-:meth:`DashboardNode.snapshot` (decimated for a plot of a given width) and the controls
-(pause/resume and reset through the bolt's services, parameters through its SetParameters
-service) to the web server, which runs in another thread.
+It takes one bolt's ``clamp_force`` and ``bolt_twist`` (best effort, so a slow page never
+holds the bolt back; read in bulk by a timer) and ``/diagnostics`` (the bolt's and every
+monitor's status), keeps ``history`` s of samples, and offers the web server (another
+thread) :meth:`DashboardNode.snapshot` and the controls (the bolt's services).
 """
 
 import math
@@ -71,14 +68,10 @@ def _align(off, n):
 
 
 def parse_sample(data, kind):
-    """Stamp (ns) and value of one serialized ``clamp_force`` or ``bolt_twist`` message.
-
-    Read straight from little-endian CDR (XCDR1: doubles 8-aligned, XCDR2: 4-aligned), which
-    is about ten times cheaper than building the Python message: ``force.z`` of a
-    WrenchStamped (``kind='clamp_force'``) or ``position[0]`` of a JointState
-    (``kind='bolt_twist'``, NaN if empty). Any other encoding goes through
-    ``rclpy.serialization.deserialize_message``.
-    """
+    """Stamp (ns) and value of one serialized message: ``force.z`` of a WrenchStamped
+    (``kind='clamp_force'``) or ``position[0]`` of a JointState (``'bolt_twist'``, NaN if
+    empty), read straight from little-endian CDR (cheaper than a Python message); any other
+    encoding through ``rclpy.serialization.deserialize_message``."""
     enc = data[:4]
     align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
     if align:
@@ -111,11 +104,8 @@ def parse_sample(data, kind):
 
 
 def parse_samples(messages, kind):
-    """Stamps (ns, int64 array) and values (float array) of serialized samples, in order.
-
-    :param messages: serialized ``clamp_force`` or ``bolt_twist`` messages (bytes).
-    :param kind: as for :func:`parse_sample`, which reads each of them.
-    """
+    """Stamps (ns, int64 array) and values (float array) of serialized messages of one
+    ``kind`` (see :func:`parse_sample`), in order."""
     parsed = [parse_sample(m, kind) for m in messages]
     return (np.fromiter((p[0] for p in parsed), np.int64, len(parsed)),
             np.fromiter((p[1] for p in parsed), np.float64, len(parsed)))
@@ -130,23 +120,16 @@ class Series:
 
     def __init__(self, history):
         self.history_ns = int(history * 1e9)
-        self.stamps = np.zeros(0, dtype=np.int64)
-        self.values = np.zeros(0)
+        self.stamps, self.values = np.zeros(0, dtype=np.int64), np.zeros(0)
         self._new = []                       # (stamps, values) array pairs not merged yet
         self.latest = None                   # (stamp ns, value)
         self.received = 0
 
     def extend(self, stamps, values):
-        """Samples in arrival order; called by the drain timer under the node's lock.
-
-        :param stamps: header stamps (ns), 1-D int64 array.
-        :param values: their values, float array of the same shape.
-
-        The same rules as taking them one by one: a stamp not after the latest one kept is
-        dropped (duplicate or reordered: the stream stays sorted); one more than 1 s before
-        it means the bolt restarted (its clock began again): the buffer is cleared and
-        starts over with that sample.
-        """
+        """Samples (header stamps in ns, int64 array, and their values) in arrival order,
+        under the node's lock: a stamp not after the latest kept is dropped (the stream stays
+        sorted); one more than 1 s before it means the bolt restarted: the buffer starts
+        over with it."""
         while stamps.size:
             last = self.latest[0] if self.latest is not None else stamps[0] - 1
             # Latest stamp before each sample: the running maximum (a dropped stamp is never
@@ -206,14 +189,12 @@ class DashboardNode(TableNode):
                        'bolt_twist': f'{self.prefix}/bolt_twist'}
         self.clamp = Series(self.settings.history)
         self.twist = Series(self.settings.history)
-        self.status = None                   # the bolt's latest DiagnosticStatus as a dict
-        self.status_wall = None
+        # The bolt's latest DiagnosticStatus as a dict, its wall time, statuses received;
+        # the header stamp of simulated time 0; monitors' statuses by name (dict, wall time).
+        self.status = self.status_wall = self.sim_offset_ns = None
         self.status_count = 0
-        self.sim_offset_ns = None            # header stamp of simulated time 0
-        self.monitors = {}                   # name -> dict, wall time
-        # Read by the drain timer only (DrainedGroup: never by the executor, so no wake-up
-        # and no Python callback per message).
-        drained = DrainedGroup()
+        self.monitors = {}
+        drained = DrainedGroup()             # read by the drain timer only
         self._samples = [
             (self.create_subscription(WrenchStamped, self.topics['clamp_force'], _unused,
                                       SENSOR_QOS, raw=True, callback_group=drained),
@@ -389,7 +370,6 @@ def serving_node(context=None, **kwargs):
 
 
 main = main_for(DashboardNode, serving_node)
-usage = DashboardNode.usage
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -1,43 +1,12 @@
 """Loosening monitor logic without ROS: windows, reference, trend, verdict, stream health.
 
-The ``bolt_monitor`` node (:mod:`bolt_vib_ros.monitor.node`) feeds every clamp-force sample of its
-input topic into a :class:`MonitorCore` and publishes what it returns; nothing here imports
-rclpy, so the arithmetic is tested on synthetic series (``test/test_monitor_core.py``).
-
-Time is the samples' own header stamp (integer ns), never their arrival time, so a verdict
-does not depend on the real-time factor of the source or on playback speed. Times inside the
-core are seconds since the first accepted stamp after the last restart (``origin``).
-
-* **Windows.** Stamp time is cut into consecutive windows of ``window`` s aligned to the
-  origin: window ``k`` holds the samples with ``k W <= t < (k + 1) W``. A window is complete
-  when a sample at or after its end arrives; empty windows (a gap in the stream) are skipped.
-  Per window: sample count ``n``, mean ``F_k`` (N), spread (population standard deviation, N),
-  mean stamp time ``t_k`` (s), largest stamp gap (s).
-* **Reference** ``F_ref`` (N): the ``reference`` parameter, or, when it is 0, the mean of the
-  first complete window that starts at least ``settle_time`` s after the origin.
-* **Change**: ``F_k - F_ref`` in N and ``100 (F_k - F_ref) / F_ref`` in %.
-* **Trend** ``b`` (N/s): ordinary least-squares slope of ``F_k`` against ``t_k`` over the
-  last ``trend_windows`` complete windows, with its standard error
-  ``s_b = sqrt(sum r_k^2 / (m - 2) / sum (t_k - t_mean)^2)`` (``m`` windows, ``r_k`` the
-  residuals; needs ``m >= 3``).
-* **Projected time to the alarm threshold** ``F_alarm = F_ref (1 - error_loss_pct / 100)``:
-  with a loosening trend (``b < 0``) the fitted line ``a + b t`` crosses ``F_alarm`` at
-  ``t_x = (F_alarm - a) / b``; reported as ``t_x - t_last`` (s after the last sample of the
-  latest window, 0 once the window mean is below the threshold), with the first-order
-  uncertainty ``(t_x - t_k) s_b / |b|``. Infinite when the trend is not loosening.
-* **Verdict** after every complete window: ERROR when the loss ``-change %`` reaches
-  ``error_loss_pct``; WARN when it reaches ``warn_loss_pct``, when the gain reaches
-  ``tighten_warn_pct``, when a significant loosening trend (``b + trend_sigma s_b < 0``)
-  projects the alarm threshold within ``horizon`` s, or when the window had bad input or a
-  gap longer than ``max_gap``, or (checked at any time) when samples arrive but none was
-  accepted for ``stale_timeout`` s; OK otherwise. STALE (checked at any time against the
-  arrival clock the caller passes) when no sample arrived for ``stale_timeout`` s, or none yet.
-* **Bad input**, counted by reason and never used: non-finite values, stamps not after the
-  newest accepted one (``backwards``, ``duplicate``), unset stamps (0 s 0 ns), and samples
-  the caller marks as ``wrong_field`` (the watched component is exactly 0 while another one
-  is not: the source fills a different field). :data:`RESYNC_SAMPLES` consecutive
-  backwards samples in order among themselves mean the source restarted its clock (a bag
-  played again): the history is dropped and the monitor starts over from them (``restarts``).
+The ``bolt_monitor`` node feeds every clamp-force sample into a :class:`MonitorCore` and
+publishes what it returns; nothing here imports rclpy, so the arithmetic is tested on
+synthetic series. Time is the samples' own header stamp (integer ns), never their arrival,
+so a verdict does not depend on the source's speed; inside, seconds since the first
+accepted stamp after the last restart (``origin``). Windows, reference, change, trend
+(least squares with its standard error), time to the alarm threshold: docs/monitor.md,
+"What it computes"; the verdict and bad input: its "Verdict" and "Bad input".
 """
 
 from collections import deque

@@ -1,8 +1,5 @@
-"""bolt_monitor's interface as data: its parameter table and its settings.
-
-Each row (name, type, unit, range, description, default) is written once here; the node
-declares them, :class:`MonitorSettings` reads its defaults from them.
-"""
+"""bolt_monitor's interface as data: its parameter table (each row written once) and the
+settings that read their defaults from it."""
 
 from bolt_vib_ros.core.parameters import ParameterError, ParameterSpec
 from bolt_vib_ros.ros.settings import Settings

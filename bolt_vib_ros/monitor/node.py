@@ -1,20 +1,10 @@
 """ROS 2 node ``bolt_monitor``: watches a clamp-force stream and raises the alarm.
 
-Interface reference: ``docs/monitor.md``. The node subscribes to a
-geometry_msgs/WrenchStamped topic (``clamp_force``, sensor-data QoS), feeds the
-chosen component of every sample to :class:`bolt_vib_ros.monitor.core.MonitorCore`
-(windows in stamp time, reference, change, least-squares trend, projected time to
-the alarm threshold, stream health) and publishes
-
-* ``/diagnostics``: one status ``bolt_monitor: <watched topic>``, hardware_id the
-  watched topic, level OK / WARN / ERROR / STALE, at ``diagnostics_rate`` and at
-  once on a level change (which is also logged, once);
-* ``~/summary`` (geometry_msgs/Vector3Stamped, one per window, stamped with the
-  window's last input stamp): x = mean clamp force (N), y = trend (N/s),
-  z = change against the reference (%).
-
-Service ``~/reset`` (std_srvs/Trigger) forgets the reference and the history.
-Run with ``ros2 run bolt_vib_ros monitor`` or ``python -m bolt_vib_ros.monitor``.
+Feeds the chosen wrench component of every sample on ``topic`` to
+:class:`~bolt_vib_ros.monitor.core.MonitorCore` and publishes its verdict on
+``/diagnostics`` (at ``diagnostics_rate`` and at once on a level change, which is logged)
+and one ``~/summary`` per window; ``~/reset`` forgets the reference and the history.
+Reference: docs/monitor.md. Run with ``ros2 run bolt_vib_ros monitor``.
 """
 
 import struct
@@ -213,7 +203,6 @@ class BoltMonitorNode(TableNode):
 
 
 main = main_for(BoltMonitorNode)
-usage = BoltMonitorNode.usage
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -10,8 +10,7 @@ import re
 
 import yaml
 
-#: Main parameters exposed as launch arguments: name and description (the default is the
-#: params file's value, or the table's).
+#: Main parameters exposed as launch arguments (default: the params file's value).
 MAIN_PARAMETERS = (
     ('preload', 'initial pre-load P in N'),
     ('accel_amplitude', 'base acceleration amplitude in m/s^2'),
@@ -26,13 +25,9 @@ _TOKEN = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')
 
 
 def typed(spec, text):
-    """The value of launch argument text ``text`` for the parameter of table row ``spec``.
-
-    Read as YAML (as ``ros2 launch`` reads ``name:=value``), numbers as floats for
-    floating-point parameters (``preload:=40`` and ``dt:=1e-6`` included).
-
-    :raises ValueError: for a value of the wrong kind, naming the parameter.
-    """
+    """The value of launch argument ``text`` for table row ``spec``: YAML, as ``ros2
+    launch`` reads it, numbers as floats for a float row (``preload:=40``, ``dt:=1e-6``);
+    ValueError naming the parameter for a value of the wrong kind."""
     name, kind = spec.name, type(spec.default)
     try:
         value = yaml.safe_load(text)
@@ -55,12 +50,9 @@ def typed(spec, text):
 
 
 def node_parameters(params_file, arguments, specs):
-    """The ``parameters`` list of one sim_node: ``[params_file, {given ones}]``.
-
-    :param arguments: ``{name: text}`` of the MAIN_PARAMETERS launch arguments; ``UNSET``
-        means not given (then left out, as is the dict when none is given).
-    :param specs: the node's table rows by name (their types).
-    """
+    """The ``parameters`` list of one sim_node: ``[params_file, {given ones}]`` of the
+    ``{name: text}`` MAIN_PARAMETERS ``arguments`` (``UNSET``: not given) typed by the
+    node's rows ``specs`` (by name); no dict when none is given."""
     given = {name: typed(specs[name], text) for name, text in arguments.items()
              if text != UNSET and name in dict(MAIN_PARAMETERS)}
     return [params_file] + ([given] if given else [])
@@ -72,10 +64,7 @@ def _split(text):
 
 def bolt_namespaces(bolts=UNSET, count=UNSET, default_count=1):
     """Absolute namespaces of the bolts: named by ``bolts`` (``'bolt_1,rig/bolt_2'``) or
-    numbered by ``count``; neither given: ``default_count`` bolts.
-
-    :raises ValueError: naming the bad argument.
-    """
+    numbered by ``count``, else ``default_count`` bolts; ValueError naming a bad one."""
     if str(bolts) != UNSET and str(count) != UNSET:
         raise ValueError('give bolts (namespaces) or count, not both')
     if str(bolts) == UNSET:
@@ -100,11 +89,8 @@ def bolt_namespaces(bolts=UNSET, count=UNSET, default_count=1):
 
 
 def multi_bolt_nodes(namespaces, params_file, arguments, specs, clock='first'):
-    """``[(namespace, parameters)]`` of several bolts in one graph.
-
-    ``/clock`` is one topic of the whole graph: with ``clock: first`` only the first bolt
-    publishes it (the others get ``publish_clock: false``), with ``clock: none`` none does.
-    """
+    """``[(namespace, parameters)]`` of several bolts in one graph, of which one at most
+    publishes the graph's one ``/clock``: the first (``clock: first``) or none."""
     if clock not in ('first', 'none'):
         raise ValueError(f"clock must be 'first' or 'none', got {clock!r}")
     return [(ns, node_parameters(params_file, arguments, specs)
@@ -130,23 +116,17 @@ def _numbers(name, text, count):
 
 def monitored_bolts(namespaces, preloads='', accel_amplitudes='', real_time_factor='',
                     monitor=None):
-    """Plan a ``bolt_sim`` and a ``bolt_monitor`` watching its ``clamp_force`` per namespace.
-
-    :param namespaces: from :func:`bolt_namespaces`.
-    :param preloads: pre-loads in N, one for all or one per bolt ('' keeps the default).
-    :param accel_amplitudes: excitation amplitudes in m/s^2, likewise.
-    :param real_time_factor: of every sim node ('' keeps the default).
-    :param monitor: ``{name: value}`` parameters of every monitor.
-    :returns: ``[{'namespace': str, 'sim': {name: value}, 'monitor': {name: value}}]``.
-    :raises ValueError: naming the bad argument.
-    """
+    """Plan a ``bolt_sim`` and a ``bolt_monitor`` watching its ``clamp_force`` per
+    namespace: ``[{'namespace', 'sim': {name: value}, 'monitor': {name: value}}]``.
+    ``preloads`` (N) and ``accel_amplitudes`` (m/s^2) give one value for all or one per
+    bolt, ``real_time_factor`` one for all ('' keeps a default), ``monitor`` the parameters
+    of every monitor; ValueError naming a bad argument."""
     plan = [{'namespace': ns, 'sim': {}, 'monitor': dict(monitor or {})} for ns in namespaces]
     for key, text in (('preload', preloads), ('accel_amplitude', accel_amplitudes)):
         for entry, value in zip(plan, _numbers(key + 's', text, len(plan))):
             if value is not None:
                 entry['sim'][key] = value
     rtf = _numbers('real_time_factor', real_time_factor, 1)[0]
-    for entry in plan:
-        if rtf is not None:
-            entry['sim']['real_time_factor'] = rtf
+    for entry in plan if rtf is not None else ():
+        entry['sim']['real_time_factor'] = rtf
     return plan

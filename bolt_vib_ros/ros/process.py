@@ -1,13 +1,9 @@
 """Process side of a node: ``--help``, spinning until SIGINT / SIGTERM, exit codes.
 
-Signals are handled here rather than by rclpy's handler: that handler shuts the context
-down beside the Python thread and then raises ``KeyboardInterrupt`` wherever the main
-thread is, so a second Ctrl-C (a terminal sends SIGINT to the whole process group and
-``ros2 launch`` forwards another) could land inside ``destroy_node()`` and end the process
-with a traceback. Here a signal only sets a flag and wakes the executor; the loop then
-returns, the node is destroyed and the context shut down in order, and any further
-signal just sets the flag again. Errors are not hidden: an exception from a callback or
-from the shutdown itself propagates with its message and a non-zero exit code.
+Not rclpy's signal handler: it raises ``KeyboardInterrupt`` wherever the main thread is, so
+a second Ctrl-C (``ros2 launch`` forwards one more) could land in ``destroy_node()``. Here a
+signal only sets a flag and wakes the executor; the node is destroyed and the context shut
+down in order. Errors from callbacks or the shutdown propagate (non-zero exit).
 """
 
 import signal
@@ -26,19 +22,12 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 def wants_help(argv):
     """Whether ``-h`` / ``--help`` is among the arguments before ``--ros-args``."""
-    own = []
-    for a in argv[1:]:
-        if a == '--ros-args':
-            break
-        own.append(a)
-    return any(a in ('-h', '--help') for a in own)
+    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv[1:] else argv[1:]
+    return '-h' in own or '--help' in own
 
 
 class StopFlag:
-    """Set by SIGINT / SIGTERM; wakes the executor through a guard condition.
-
-    :param wake: callable that wakes the executor (a guard condition's ``trigger``).
-    """
+    """Set by SIGINT / SIGTERM; calls ``wake()`` (the executor's) at once."""
 
     def __init__(self, wake=None):
         self.event = threading.Event()
@@ -67,17 +56,10 @@ class StopFlag:
 
 
 def run(node_factory, argv, name, help_text=None):
-    """Run a node (or several in one executor) until SIGINT / SIGTERM; the exit code.
-
-    ``--help`` prints ``help_text()`` (0). Invalid start-up parameters: 2, with the reason.
-    Any other error propagates (traceback, non-zero), also one raised during shutdown.
-
-    :param node_factory: ``node_factory(context=...)`` makes the node, or a list of nodes.
-    :param argv: the process's arguments (``argv[0]`` the program); ``None``: ``sys.argv``.
-    :param name: logger name for the start-up error.
-    :param help_text: callable returning the ``--help`` text; ``None`` when the caller
-        handles ``--help`` itself.
-    """
+    """Run ``node_factory(context=...)``'s node (or list of nodes) until SIGINT / SIGTERM
+    and return the exit code: 0; with ``--help`` in ``argv`` (``None``: ``sys.argv``) 0
+    after printing ``help_text()``; 2 for invalid start-up parameters, logged as ``name``.
+    Any other error propagates (traceback, non-zero), also one raised during shutdown."""
     argv = sys.argv if argv is None else argv
     if help_text is not None and wants_help(argv):
         print(help_text())
@@ -87,8 +69,7 @@ def run(node_factory, argv, name, help_text=None):
     executor = SingleThreadedExecutor(context=context)
     stop = StopFlag(executor.wake)              # a signal wakes spin_once at once
     stop.install()
-    nodes = []
-    code = 0
+    nodes, code = [], 0
     try:
         made = node_factory(context=context)
         nodes = list(made) if isinstance(made, (list, tuple)) else [made]

@@ -1,8 +1,5 @@
-"""A node's parameter values as one immutable object, and the log line of a change.
-
-No rclpy here, so a product's ROS-free logic (the monitor's core) reads the same settings
-object as its node.
-"""
+"""A node's parameter values as one immutable object, and the log line of a change (no
+rclpy: a product's ROS-free logic, such as the monitor's core, reads the same object)."""
 
 from bolt_vib_ros.core.parameters import ParameterError
 
@@ -11,7 +8,6 @@ def change_text(old, new, names):
     """The log line of a change: ``parameters changed: name old -> new, ...`` (sorted)."""
     return 'parameters changed: ' + ', '.join(
         f'{n} {getattr(old, n)!r} -> {getattr(new, n)!r}' for n in sorted(names))
-
 
 
 class Settings:

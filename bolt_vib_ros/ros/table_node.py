@@ -1,11 +1,9 @@
 """The base of every node: one declarative parameter table, declared, checked and applied.
 
-A node names its :class:`Settings` subclass (the table's rows and the check of a whole set);
-:class:`TableNode` declares the rows with their descriptors, coerces set values (pre-set),
-validates the whole candidate set (on-set, under the node's lock) and hands the accepted
-change to :meth:`TableNode.apply` after rclpy stored it (post-set). ``--help`` is generated
-from the table; :func:`main_for` runs the node with the signal handling of
-:mod:`bolt_vib_ros.ros.process`.
+A node names its :class:`~bolt_vib_ros.ros.settings.Settings` subclass (rows and the rule
+across them); :class:`TableNode` declares the rows, coerces set values (pre-set), validates
+the whole candidate set (on-set) and hands an accepted change to :meth:`TableNode.apply`
+(post-set). ``--help`` comes from the table; :func:`main_for` runs the node.
 """
 
 import functools
@@ -55,8 +53,7 @@ def coerce(spec, value):
 
 
 def coerce_parameter(specs, param):
-    """An rclpy ``Parameter`` with :func:`coerce` applied for its row among ``specs`` (the
-    same object if nothing changes)."""
+    """An rclpy ``Parameter`` with :func:`coerce` applied for its row among ``specs``."""
     spec = next((s for s in specs if s.name == param.name), None)
     if spec is None or param.type_ not in (Parameter.Type.INTEGER, Parameter.Type.STRING):
         return param
@@ -67,11 +64,10 @@ def coerce_parameter(specs, param):
 
 
 def check_change(settings, changes, guards=None):
-    """``None`` if ``[(name, value)]`` may be set on ``settings`` (a :class:`Settings`),
-    else the reason (text): each row, the rows that are read-only, the ``guards`` of
-    parameters outside the table, then the whole candidate set."""
-    guards = guards or {}
-    candidate = settings.as_dict()
+    """``None`` if ``[(name, value)]`` may be set on ``settings``, else the reason: each
+    row and whether it is read-only, ``guards`` (``{name: guard(value) -> reason or None}``)
+    of parameters outside the table, then the whole candidate set."""
+    guards, candidate = guards or {}, settings.as_dict()
     specs = {s.name: s for s in settings.specs}
     for name, value in changes:
         if name in guards:
@@ -104,18 +100,15 @@ def locked(method):
 class TableNode(Node):
     """A node whose parameters are its :attr:`SETTINGS` table (see the module docstring).
 
-    :attr:`settings` changes only after rclpy stored an accepted change; the whole of
-    set_parameters (validation, store, apply) holds the re-entrant :attr:`_lock`, as every
-    callback that reads or changes the node's state should (:func:`locked`).
+    :attr:`settings` changes only after rclpy stored an accepted change; set_parameters as a
+    whole holds the re-entrant ``_lock``, as should every callback that touches the node's
+    state (:func:`locked`).
     """
 
-    #: The node's :class:`Settings` subclass.
-    SETTINGS = Settings
-    #: ``{name: guard}`` for rclpy's own parameters (``use_sim_time``): ``guard(value)``
-    #: returns ``None`` or the reason it is refused.
-    GUARDS = {}
-    #: ``--help``: executable, ``python -m`` module, what the node is (lines), its topics
-    #: and services (lines), where the full reference is.
+    #: The node's Settings subclass, and guards of rclpy's own parameters (``use_sim_time``).
+    SETTINGS, GUARDS = Settings, {}
+    #: ``--help``: executable, ``python -m`` module, what the node is and its interface
+    #: (lines), where the full reference is.
     PROG = MODULE = REFERENCE = ''
     ABOUT = INTERFACE = ()
 
@@ -144,15 +137,13 @@ class TableNode(Node):
     def _pre_set(self, parameters):
         return [coerce_parameter(self.SETTINGS.specs, p) for p in parameters]
 
+    @locked
     def set_parameters(self, parameter_list):
-        """rclpy's set_parameters under the state lock."""
-        with self._lock:
-            return super().set_parameters(parameter_list)
+        return super().set_parameters(parameter_list)
 
+    @locked
     def set_parameters_atomically(self, parameter_list):
-        """rclpy's set_parameters_atomically under the state lock."""
-        with self._lock:
-            return super().set_parameters_atomically(parameter_list)
+        return super().set_parameters_atomically(parameter_list)
 
     @locked
     def check_parameters(self, parameters):
@@ -191,9 +182,9 @@ class TableNode(Node):
 
 
 def main_for(cls, factory=None):
-    """The ``main(args=None, node_factory=...)`` of a node class: ``--help`` from its
-    table, Ctrl-C and SIGTERM exit 0 (also repeated), a bad start-up parameter exits 2 with
-    its name and reason (:func:`bolt_vib_ros.ros.process.run`)."""
+    """The ``main(args=None, node_factory=...)`` of a node class: ``--help`` from its table,
+    Ctrl-C and SIGTERM exit 0 (also repeated), a bad start-up parameter exits 2 with its
+    name and reason (:func:`bolt_vib_ros.ros.process.run`)."""
     def main(args=None, node_factory=factory or cls):
         return process.run(node_factory, args, cls.NODE_NAME, cls.usage)
     main.__doc__ = f'Entry point of {cls.PROG} (see :func:`main_for`).'

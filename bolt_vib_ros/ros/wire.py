@@ -1,8 +1,5 @@
-"""What sim_node and bolt_monitor share on the wire: QoS profiles, the CDR header, intake,
-the DiagnosticStatus message.
-
-No node: functions take the subscription or the bytes they work on.
-"""
+"""What the nodes share on the wire: QoS profiles, the CDR header, bulk intake, the
+DiagnosticStatus message. No node: functions take the subscription or bytes they work on."""
 
 import struct
 
@@ -17,10 +14,8 @@ PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          durability=DurabilityPolicy.VOLATILE)
 
 #: The sample topics keep 1000 (1 s at 1 kHz) for retransmission to reliable subscribers:
-#: with samples leaving one by one, a sample lost on the way (a reader process not
-#: scheduled) is resent only while still in the history; with 10 the soak run lost 93-171
-#: per topic in 10 s on a loaded machine, and with 100 a recorder in CI (test_record)
-#: once lost 85 in a row during an 86 ms stall.
+#: a sample lost on the way is resent only while still in the history (the depths tried:
+#: docs/node.md, "Reliability").
 SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
@@ -62,12 +57,8 @@ def read_header(data):
 
 
 class DrainedGroup(CallbackGroup):
-    """Callback group of subscriptions a timer reads with :func:`drain`, never the executor.
-
-    The executor leaves them out of its wait set (``can_execute`` is always false), so a
-    1 kHz topic costs no executor wake-up and no Python callback per message; the messages
-    wait in the subscription's queue (its QoS depth) until the timer takes them in bulk.
-    """
+    """Callback group of subscriptions read in bulk with :func:`drain`, never by the
+    executor (left out of its wait set: no wake-up and no callback per message)."""
 
     def can_execute(self, entity):
         return False
@@ -80,11 +71,8 @@ class DrainedGroup(CallbackGroup):
 
 
 def drain(sub, take, limit):
-    """Hand every message queued on a raw subscription to ``take`` (at most ``limit``).
-
-    The executor hands over one message per wait cycle, which is too slow at several kHz.
-    A destroyed subscription (a topic change, excitation switched off) ends it quietly.
-    """
+    """Hand every message queued on a raw subscription to ``take`` (at most ``limit``; the
+    executor takes one per wait cycle). A destroyed subscription ends it quietly."""
     try:
         with sub.handle:
             for _ in range(limit):

@@ -1,9 +1,7 @@
 """The ``/diagnostics`` status of sim_node: a window of counters and a declarative key list.
 
-No ROS: :func:`report` turns a :class:`Snapshot` into ``(level, message, [(key, text)])``;
-the node wraps it in a ``diagnostic_msgs/DiagnosticStatus``. Levels are the
-DiagnosticStatus values (OK 0, WARN 1, ERROR 2). The keys and their meaning are the
-table of docs/node.md (tested against :data:`KEYS` and :data:`INPUT_KEYS` by name).
+No ROS: :func:`report` turns a :class:`Snapshot` into ``(level, message, [(key, text)])``
+(levels those of DiagnosticStatus); the keys are the table of docs/node.md.
 """
 
 import traceback
@@ -24,25 +22,17 @@ class Window:
     """What happened since the last report (wall time, steps, samples, flags)."""
 
     def __init__(self, now, sim_time, counters):
-        self.wall = now
-        self.sim = sim_time
-        self.counters = counters.copy()
-        self.steps = 0
-        self.kernel_wall = 0.0
-        self.samples = 0
-        self.chunk_wall_max = 0.0
-        self.paused = False         # paused at some time in the window
-        self.behind = False         # a tick could not run all that was due
-        self.diverged = False
-        self.input_limited = False  # waited for base_accel at some time in the window
+        self.wall, self.sim, self.counters = now, sim_time, counters.copy()
+        self.steps = self.samples = 0
+        self.kernel_wall = self.chunk_wall_max = 0.0
+        # At some time in the window: paused, a tick could not run all that was due,
+        # diverged, waited for base_accel.
+        self.paused = self.behind = self.diverged = self.input_limited = False
 
 
 class InternalErrors:
     """Errors raised by the node's own code in a callback: counted, the first logged with
-    its traceback (call :meth:`record` inside the ``except`` block).
-
-    :param log: ``log(text)``, e.g. an rclpy logger's ``error``.
-    """
+    its traceback through ``log(text)`` (call :meth:`record` inside the ``except``)."""
 
     def __init__(self, log):
         self._log = log

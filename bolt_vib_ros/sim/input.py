@@ -64,14 +64,9 @@ def parse_input(data, msg_type, axis):
 
 
 class InputFollower:
-    """Follows base_accel samples (see docs/node.md, "How the input is followed").
-
-    :param settings: the node's settings (``input_type``, ``input_axis``,
-        ``input_timeout`` in s, ``input_highpass`` in Hz).
-    :param logger: an rclpy logger (``warn(text, throttle_duration_sec=...)``).
-    :param now: wall time in s.
-    :param w_hold: base displacement in m to hold until the first sample.
-    """
+    """Follows base_accel samples (docs/node.md, "How the input is followed"), as the
+    node's ``settings`` say; warns through an rclpy ``logger``; holds the base at ``w_hold``
+    (m) until the first sample (``now``: wall time in s)."""
 
     def __init__(self, settings, logger, now, w_hold=0.0):
         self.msg_type = INPUT_TYPES[settings.input_type]
@@ -100,8 +95,7 @@ class InputFollower:
 
     def take_window(self):
         """The window counters since the last call (and restart them)."""
-        out = self.window
-        self.window = dict(samples=0, dropped=0, limited=False, stale=False)
+        out, self.window = self.window, dict(samples=0, dropped=0, limited=False, stale=False)
         return out
 
     @property
@@ -109,53 +103,24 @@ class InputFollower:
         """Base displacement (m) and velocity (m/s) now."""
         return self.base.w, self.base.wd
 
-    @property
-    def live(self):
-        """Whether a segment of samples is open (the base follows them)."""
-        return self.base.live
-
-    @property
-    def accepted(self):
-        """Samples accepted since start."""
-        return self.base.accepted
-
-    @property
-    def buffered(self):
-        """Samples held ahead of the simulation."""
-        return self.base.buffered
-
-    @property
-    def segments(self):
-        """Segments of samples started since start."""
-        return self.base.segments
-
-    @property
-    def offset(self):
-        """Simulated minus stamp time in s of the open segment."""
-        return self.base.offset
-
-    @property
-    def segment_t0(self):
-        """Simulated time in s of the first sample of the open segment."""
-        return self.base.segment_t0
+    #: Views of the integrator: a segment is open (``live``), samples ``accepted`` and
+    #: ``buffered`` ahead, ``segments`` started, simulated minus stamp time (``offset``, s)
+    #: and simulated time of the first sample of the open segment (``segment_t0``, s).
+    live, accepted, buffered, segments, offset, segment_t0 = (
+        property(lambda self, n=n: getattr(self.base, n))
+        for n in ('live', 'accepted', 'buffered', 'segments', 'offset', 'segment_t0'))
 
     def end_segment(self):
-        """End the open segment: the base is held still.
-
-        :returns: the base jump ``(dw, dv)`` (the assembly is to move with it).
-        """
+        """End the open segment (the base held still); return the base jump ``(dw, dv)``
+        the assembly is to move with."""
         inp = self.base
         w_before, v_before = inp.w, inp.wd
         self.discarded += inp.end_segment()
         return inp.w - w_before, -v_before
 
     def take(self, data, start_ns, sim_time, now, blocked=False):
-        """Offer one raw message.
-
-        :param start_ns: node stamp (ns) of simulated time 0.
-        :param blocked: the node is paused or diverged: the message is ignored.
-        :returns: a base jump ``(dw, dv)`` to apply, or ``None``.
-        """
+        """Offer one raw message (``start_ns``: node stamp of simulated time 0; ``blocked``:
+        paused or diverged, ignored); return a base jump ``(dw, dv)`` or ``None``."""
         self.last_rx = now
         if blocked:
             self.ignored += 1
@@ -196,11 +161,8 @@ class InputFollower:
         return None
 
     def steps(self, n_steps, sim_time, dt, quantum, now):
-        """Limit a tick's steps by the input and build its base motion.
-
-        :returns: ``(n_steps, base arrays or None, base jump or None)``; ``n_steps`` 0
-            means wait for input.
-        """
+        """Limit a tick's steps by the input and build its base motion: ``(n_steps, base
+        arrays or None, base jump or None)``, ``n_steps`` 0 meaning wait for input."""
         inp = self.base
         jump = None
         silent = now - self.last_rx > self.timeout

@@ -9,37 +9,38 @@ from bolt_vib_ros.core.parameters import (MODEL_PARAMETER_NAMES, PARAMETER_TABLE
 from bolt_vib_ros.ros.settings import Settings
 from bolt_vib_ros.sim.outputs import CHANNELS
 
+_spec = ParameterSpec
 #: The node's own rows (group 'node').
 NODE_ROWS = (
-    ParameterSpec('excitation', 'sine', '', "base excitation: 'sine' (generated) or 'topic' "
+    _spec('excitation', 'sine', '', "base excitation: 'sine' (generated) or 'topic' "
           '(base_accel samples)', choices=('sine', 'topic'), group='node'),
-    ParameterSpec('real_time_factor', 1.0, '', 'simulated seconds per wall second; 0 means as fast '
+    _spec('real_time_factor', 1.0, '', 'simulated seconds per wall second; 0 means as fast '
           'as possible', 0.0, 1000.0, group='node'),
-    ParameterSpec('publish_rate', 1000.0, 'Hz', 'rate (in simulated time) of clamp_force, bolt_twist '
+    _spec('publish_rate', 1000.0, 'Hz', 'rate (in simulated time) of clamp_force, bolt_twist '
           'and contact_forces samples, decimated from the integration steps', 1.0, 100000.0,
           group='node'),
-    ParameterSpec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics', 0.1, 100.0,
+    _spec('diagnostics_rate', 1.0, 'Hz', 'rate (wall time) of /diagnostics', 0.1, 100.0,
           group='node'),
-    ParameterSpec('release_period', 0.0025, 's', 'shortest wall time between two publishing '
+    _spec('release_period', 0.0025, 's', 'shortest wall time between two publishing '
           'wake-ups of the release thread (each sample leaves at its own time, those that '
           'came due since the last wake-up together): shorter gives best-effort subscribers '
           'smaller gaps for more CPU (docs/node.md, Pacing)', 0.0005, 0.01, group='node'),
-    ParameterSpec('publish_clock', True, '', 'publish rosgraph_msgs/Clock on /clock in simulated time',
+    _spec('publish_clock', True, '', 'publish rosgraph_msgs/Clock on /clock in simulated time',
           group='node'),
-    ParameterSpec('clock_rate', 100.0, 'Hz', 'rate (simulated time) of /clock messages', 1.0, 10000.0,
+    _spec('clock_rate', 100.0, 'Hz', 'rate (simulated time) of /clock messages', 1.0, 10000.0,
           group='node'),
-    ParameterSpec('frame_id', 'bolt', '', 'header.frame_id of every published message', group='node'),
-    ParameterSpec('input_type', 'accel_stamped', '', "message type on base_accel: 'accel_stamped' "
+    _spec('frame_id', 'bolt', '', 'header.frame_id of every published message', group='node'),
+    _spec('input_type', 'accel_stamped', '', "message type on base_accel: 'accel_stamped' "
           "(geometry_msgs/AccelStamped) or 'imu' (sensor_msgs/Imu)",
           choices=('accel_stamped', 'imu'), runtime=False, group='node'),
-    ParameterSpec('input_axis', 'z', '', 'axis of the input acceleration along the bolt',
+    _spec('input_axis', 'z', '', 'axis of the input acceleration along the bolt',
           choices=('x', 'y', 'z'), group='node'),
-    ParameterSpec('input_timeout', 0.5, 's', 'input silence after which the base is held still and '
+    _spec('input_timeout', 0.5, 's', 'input silence after which the base is held still and '
           'diagnostics warn', 0.001, 3600.0, group='node'),
-    ParameterSpec('input_highpass', 5.0, 'Hz', 'corner frequency of the drift-free double integrator '
+    _spec('input_highpass', 5.0, 'Hz', 'corner frequency of the drift-free double integrator '
           'that turns base_accel into base velocity and displacement', 0.01, 1000.0,
           group='node'),
-    ParameterSpec('status_period', 5.0, 's', 'period (wall time) of the status log line; 0 disables',
+    _spec('status_period', 5.0, 's', 'period (wall time) of the status log line; 0 disables',
           0.0, 3600.0, group='node'),
 )
 #: Every parameter of the node, in table order: the core's model and run rows, then its own.

@@ -21,10 +21,8 @@ from bolt_vib_ros.sim.interface import SPECS
 
 #: Default shortest sleep in s between wake-ups: sim_node's ``release_period`` default.
 GRANULARITY = SPECS['release_period'].default
-#: Most items published at one wake-up beyond those that came due since the previous one,
-#: while they are less than :data:`MAX_LATE` s late: after a stall (the process was not
-#: scheduled) the backlog drains at up to this many extra items per wake-up instead of in
-#: one burst.
+#: Most items published at one wake-up beyond those that came due since the previous one
+#: (while less than :data:`MAX_LATE` s late): a backlog after a stall drains gradually.
 MAX_BATCH = 8
 #: Items that came due within this many s before a wake-up (and after the previous one)
 #: are published in any case, so a thread slowed down by a loaded machine keeps up.
@@ -36,20 +34,14 @@ MAX_SLEEP = 0.01
 
 
 class MainLoop:
-    """A queue of batches (due wall times, items, tag) and the thread that publishes them.
-
-    :param publish: ``publish(tag, items)`` publishes a slice of one batch's items, in order.
-    :param clock: wall clock in s (``time.perf_counter``).
-    :param start: start the thread now, publishing only (False: call :meth:`start`, or
-        :meth:`release_due` / :meth:`step` yourself).
-    :param on_error: called (inside the ``except`` block) when ``publish`` raises.
-    :param granularity: shortest wall time in s between wake-ups (:attr:`granularity`).
-    """
+    """A queue of batches (due wall times, items, tag) and the thread that runs the ticks
+    and publishes them: ``publish(tag, items)`` a slice of one batch, in order; ``clock``
+    the wall clock in s; ``start``: start the thread now (else :meth:`start`, or drive
+    :meth:`step` yourself); ``on_error()`` inside the ``except`` of a failed publish."""
 
     def __init__(self, publish, clock=time.perf_counter, start=True, on_error=None,
                  granularity=GRANULARITY):
-        #: Shortest wall time in s between two wake-ups of the thread; may be changed while
-        #: it runs (the next sleep uses the new value).
+        #: Shortest wall time in s between two wake-ups (changeable while it runs).
         self.granularity = float(granularity)
         self._publish = publish
         self._clock = clock
@@ -62,9 +54,7 @@ class MainLoop:
         self.max_batch = 0
         #: Errors raised by ``publish`` (the last one kept in :attr:`last_error`).
         self.errors = 0
-        self.last_error = None
-        self._tick = self._schedule = None
-        self._last_release = None
+        self.last_error = self._tick = self._schedule = self._last_release = None
         if start:
             self.start()
 
@@ -85,10 +75,7 @@ class MainLoop:
     def release_due(self, now):
         """Publish the items due at ``now``: at most :data:`MAX_BATCH` more than came due
         since the previous call (within :data:`FRESH_WINDOW` s), and those more than
-        :data:`MAX_LATE` s late.
-
-        :returns: the wall time of the next due item, or ``None`` if the queue is empty.
-        """
+        :data:`MAX_LATE` s late; return the wall time of the next one due (``None``: none)."""
         with self._cond:
             q = self._queue
             since = now - FRESH_WINDOW
@@ -135,25 +122,17 @@ class MainLoop:
         self._schedule = TickSchedule(tick_period, self._clock()) if tick else None
 
     def start(self, tick=None, tick_period=None):
-        """Start the thread; with ``tick``, it also calls ``tick()`` every ``tick_period`` s
-        (wall), the chunk computation that queues the items (:meth:`put`), so one thread
-        does the node's steady work and the executor thread stays idle."""
+        """Start the thread (with ``tick``: also the ticks, see :meth:`set_tick`)."""
         self.set_tick(tick, tick_period)
         self._thread = threading.Thread(target=self._run, name='bolt_sim main loop',
                                         daemon=True)
         self._thread.start()
 
     def step(self):
-        """One wake-up of the thread: the items due (:meth:`release_due`), then the tick if
-        one is due before the next wake-up would be (it runs up to :attr:`granularity` s
-        early, so ticks add no wake-ups of their own). Publishing before the tick, and
-        counting the sleep from the start of the wake-up, keep the gap across a tick at
-        ``max(granularity, compute time)``.
-
-        :returns: the wall time (s) of the next wake-up: the next item due, but at least
-            :attr:`granularity` s after the start of this one, and no later than the next
-            tick.
-        """
+        """One wake-up: the items due, then the tick if one is due before the next wake-up
+        (up to :attr:`granularity` s early: ticks add no wake-ups). Returns the wall time of
+        the next wake-up: the next item due, at least :attr:`granularity` s after the start
+        of this one, no later than the next tick."""
         start = self._clock()
         granularity = self.granularity
         nxt = self._release()
@@ -210,11 +189,7 @@ class MainLoop:
 
 class TickSchedule:
     """Tick times on the grid ``start + k period`` (wall s); a late tick skips the grid
-    points it missed (the pacer catches the simulation up, not the tick count).
-
-    :param period: wall s between ticks.
-    :param start: wall time of the first tick.
-    """
+    points it missed (the pacer catches the simulation up, not the tick count)."""
 
     def __init__(self, period, start):
         self.period = float(period)

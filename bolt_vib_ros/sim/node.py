@@ -60,7 +60,7 @@ class BoltSimNode(TableNode):
         self.pacer = self.run.pacer
         #: Header stamp (ns, node clock) of simulated time 0.
         self.start_stamp_ns = self.get_clock().now().nanoseconds
-        #: Errors raised by the node's own code in a callback (logged with a traceback once).
+        #: Errors of the node's own code in a callback (the first logged with a traceback).
         self.errors = diagnostics.InternalErrors(self.get_logger().error)
         create = functools.partial(self.create_publisher, event_callbacks=NO_EVENTS)
         self.outputs = Outputs(create, SAMPLE_QOS, clock_rate=s.clock_rate)
@@ -94,17 +94,11 @@ class BoltSimNode(TableNode):
         with self._lock:
             return self.sim.state.copy()
 
-    @property
-    def paused(self):
-        """Whether ``~/pause`` holds the simulation."""
-        return self.run.paused
+    #: Whether ``~/pause`` holds the simulation, whether it diverged (until ``~/reset``
+    #: or a parameter change).
+    paused = property(lambda self: self.run.paused)
+    diverged = property(lambda self: self.run.diverged)
 
-    @property
-    def diverged(self):
-        """Whether the integration diverged (until ``~/reset`` or a parameter change)."""
-        return self.run.diverged
-
-    # ------------------------------------------------------------------ parameters
 
     def apply(self, old, changed):
         """Apply an accepted change: model, input, base, decimation, pacing, timers, /clock."""
@@ -139,7 +133,6 @@ class BoltSimNode(TableNode):
         if s.status_period > 0:
             self._status_timer = self.create_timer(s.status_period, self._log_status)
 
-    # ------------------------------------------------------------------ input
 
     def _start_input(self):
         self.run.start_input(self.settings, self.get_logger(), time.perf_counter())
@@ -170,7 +163,6 @@ class BoltSimNode(TableNode):
         except Exception:
             self.errors.record('base_accel intake')
 
-    # ------------------------------------------------------------------ simulation
 
     @locked
     def _tick(self):
@@ -202,7 +194,6 @@ class BoltSimNode(TableNode):
         self.loop.stop()
         return super().destroy_node()
 
-    # ------------------------------------------------------------------ services
 
     @locked
     def reset(self, why='~/reset'):
@@ -231,7 +222,6 @@ class BoltSimNode(TableNode):
         self.get_logger().info(f'simulation {response.message} at t = {self.sim.time:.6f} s')
         return response
 
-    # ------------------------------------------------------------------ diagnostics
 
     def diagnostics_status(self):
         """Build the DiagnosticStatus of the window since the last report (and restart it)."""
@@ -260,7 +250,6 @@ class BoltSimNode(TableNode):
 
 
 main = main_for(BoltSimNode)
-usage = BoltSimNode.usage
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -25,8 +25,6 @@ from bolt_vib_ros.ros.wire import PUBLISH_QOS
 NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
 _NS = 1_000_000_000
-
-
 #: Marker values the templates are built with, found again in the serialized bytes.
 _SEC, _NANOSEC = 0x7A5A5A5A, 987654321
 _MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678901,
@@ -34,18 +32,14 @@ _MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678
 
 
 def _twist(frame_id, a, b):
-    msg = JointState()
+    msg = JointState(name=['bolt_twist'], position=[a], velocity=[b])
     msg.header.frame_id = frame_id
-    msg.name = ['bolt_twist']
-    msg.position = [a]
-    msg.velocity = [b]
     return msg
 
 
 def _clamp(frame_id, a):
     msg = WrenchStamped()
-    msg.header.frame_id = frame_id
-    msg.wrench.force.z = a
+    msg.header.frame_id, msg.wrench.force.z = frame_id, a
     return msg
 
 
@@ -58,16 +52,9 @@ def _contact(frame_id, a, b, c):
 
 @dataclass(frozen=True)
 class Channel:
-    """One output topic: a message per decimated sample.
-
-    :ivar topic: relative topic name.
-    :ivar msg_type: message class.
-    :ivar build: ``build(frame_id, *values)`` makes the message of one sample (the values
-        are the sample columns in :attr:`columns` order, scaled as :attr:`scaled` says).
-    :ivar columns: SAMPLE columns, in ``build`` order.
-    :ivar scaled: per column, whether it is multiplied by 1 / r_p (displacement -> angle).
-    :ivar doc: what it carries (units), for ``--help``.
-    """
+    """One output topic, a message per decimated sample: ``build(frame_id, *values)`` makes
+    it from the SAMPLE ``columns`` (each multiplied by 1 / r_p where ``scaled``:
+    displacement -> angle); ``doc`` says what it carries, for ``--help``."""
 
     topic: str
     msg_type: type
@@ -99,13 +86,9 @@ def set_stamp(stamp, ns):
 class Encoder:
     """Serialized messages of one channel, written straight into a template's bytes.
 
-    The template is the channel's message with marker values, serialized by the
-    middleware itself (``rclpy.serialization.serialize_message``); the markers give the byte
-    offsets of the stamp and of each value, which are then overwritten per sample
-    (``struct.pack_into``). Publishing the bytes (``publish_raw``) skips the conversion of a
-    Python message, which costs most of a publish for these small messages.
-
-    :raises ValueError: if a marker is not found exactly once (then use :meth:`message`).
+    The template is the message with marker values, serialized by the middleware; the
+    markers give the byte offsets of the stamp and of each value, overwritten per sample.
+    Publishing bytes skips the conversion of a Python message (most of a publish's cost).
     """
 
     def __init__(self, channel, frame_id):
@@ -147,12 +130,8 @@ _DOUBLE = struct.Struct('<d')
 
 
 class Outputs:
-    """Publishers of :data:`CHANNELS` (and of ``/clock`` given its rate), samples -> messages.
-
-    :param create_publisher: the node's ``create_publisher``.
-    :param qos: QoS profile of every channel.
-    :param clock_rate: ``/clock`` ticks per simulated second (``None``: no ``/clock``).
-    """
+    """Publishers of :data:`CHANNELS` (QoS ``qos``) and, given ``clock_rate`` (ticks per
+    simulated s), of ``/clock``; samples -> serialized messages."""
 
     def __init__(self, create_publisher, qos, channels=CHANNELS, clock_rate=None):
         self.channels = channels
@@ -166,13 +145,9 @@ class Outputs:
             self._pub_clock = create_publisher(Clock, '/clock', PUBLISH_QOS)
 
     def messages(self, tick, settings, start_ns, r_p):
-        """One tick's messages: ``[(simulated times in s, items, tag)]`` for the main loop.
-
-        :param tick: the run's :class:`~bolt_vib_ros.sim.run.Tick`.
-        :param settings: the node's settings (``frame_id``, ``publish_clock``).
-        :param start_ns: header stamp (ns) of simulated time 0.
-        :param r_p: pitch radius in m (displacement -> twist angle).
-        """
+        """One :class:`~bolt_vib_ros.sim.run.Tick`'s messages, ``[(simulated times in s,
+        items, tag)]`` for the main loop (``start_ns``: stamp of simulated time 0; ``r_p``
+        the pitch radius in m)."""
         out = []
         if tick.samples.shape[0]:
             out.append((tick.samples[:, SAMPLE.t], self.encode(
@@ -197,14 +172,9 @@ class Outputs:
         return self._encoders
 
     def encode(self, rows, start_ns, frame_id, inv_r):
-        """Serialize every row (a sequence of floats in the SAMPLE layout) for every channel.
-
-        :param start_ns: node stamp (ns) of simulated time 0; each message is stamped
-            ``start_ns + round(t * 1e9)``.
-        :returns: per row ``(t, [bytes per channel])``, for :meth:`send`. Encoding a chunk
-            at once, while it is computed, leaves only the publishing to each wake-up of
-            the release thread.
-        """
+        """Serialize every SAMPLE row for every channel, stamped ``start_ns + round(t 1e9)``:
+        per row ``(t, [bytes per channel])`` for :meth:`send` (a chunk is encoded while it
+        is computed, so a wake-up of the main loop only publishes)."""
         key, work = self._work
         if key != (frame_id, inv_r):            # built once per frame_id and r_p
             work = [(e.encode, tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))))
@@ -233,14 +203,8 @@ class Outputs:
 
 
 class ClockGrid:
-    """``/clock`` ticks at the multiples k / rate of simulated time, from an integer index.
-
-    Stamps are ``start_ns + round(k * 1e9 / rate)`` in integer arithmetic where the rate is
-    a whole number of Hz, so they never leave the grid however long the run (an
-    accumulated ``t += 1 / rate`` does).
-
-    :param rate: ticks per simulated second.
-    """
+    """``/clock`` ticks at the multiples k / rate of simulated time, from an integer index
+    (in integer arithmetic for a whole number of Hz: they never leave the grid)."""
 
     #: Most ticks published after one chunk (the newest; a subscriber only needs the last).
     MAX_PER_CHUNK = 100

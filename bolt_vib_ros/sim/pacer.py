@@ -29,12 +29,8 @@ MAX_LAG_WALL = 0.5
 
 @dataclass
 class Due:
-    """What one tick should do.
-
-    :ivar steps: steps to integrate (a multiple of the step quantum; 0: nothing).
-    :ivar behind: the tick could not run all that was due (cap, or a re-anchor).
-    :ivar resynced: the lag was given up and the pacing re-anchored.
-    """
+    """What one tick should do: ``steps`` (a multiple of the step quantum; 0: nothing);
+    ``behind``: it cannot run all that is due; ``resynced``: the lag was given up."""
 
     steps: int
     behind: bool = False
@@ -42,11 +38,8 @@ class Due:
 
 
 class Pacer:
-    """Paces the integration against the wall clock at a target real-time factor.
-
-    :param tick_period: wall period in s of the caller's timer.
-    :param now: wall time in s of the start.
-    """
+    """Paces the integration against the wall clock (``now`` in s) at a target real-time
+    factor, for ticks every ``tick_period`` wall s."""
 
     def __init__(self, tick_period=TICK_PERIOD, now=0.0, catch_up_ticks=CATCH_UP_TICKS):
         self.tick_period = float(tick_period)

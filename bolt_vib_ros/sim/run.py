@@ -20,8 +20,7 @@ from bolt_vib_ros.ros.settings import change_text
 from bolt_vib_ros.sim import diagnostics
 from bolt_vib_ros.sim.input import InputFollower
 
-#: What a change does to the running node, by effect: the parameters that cause it
-#: (docs/node.md, "Parameters", Effects).
+#: What a change does to the running node, by effect: the parameters that cause it.
 EFFECTS = {
     'model': frozenset(MODEL_PARAMETER_NAMES) | {'dt'},   # new model parameters or step
     'decimation': frozenset({'dt', 'publish_rate'}),      # steps per published sample
@@ -56,10 +55,9 @@ class Change:
     def log_line(self, diverged=False):
         """The log line (``diverged``: the change restarts the run, so ``initial_motion``
         applies now)."""
-        note = ''
-        if 'initial_motion' in self.names and not ('preload' in self.names or diverged):
-            note = INITIAL_MOTION_NOTE
-        return change_text(self.old, self.new, self.names) + note
+        waits = 'initial_motion' in self.names and not ('preload' in self.names or diverged)
+        return change_text(self.old, self.new, self.names) + (INITIAL_MOTION_NOTE if waits
+                                                              else '')
 
 
 def warm(model, dt, highpass):
@@ -73,34 +71,24 @@ def warm(model, dt, highpass):
 
 
 def decimation(publish_rate, dt):
-    """Integration steps per published sample: ``publish_rate`` (Hz of simulated time) on
-    the grid of ``dt`` (s), at least 1."""
+    """Integration steps per published sample (``publish_rate`` Hz on the grid of ``dt``
+    s), at least 1."""
     return max(1, int(round(1.0 / (publish_rate * dt))))
 
 
 def shift_assembly(sim, dw, dv):
-    """Translate bolt and component rigidly by a base jump (dw m, dv m/s).
-
-    The model depends only on relative positions and velocities, so this keeps every
-    contact and friction state while the base jumps.
-    """
+    """Translate bolt and component rigidly with a base jump (dw m, dv m/s): the model
+    depends only on relative motion, so every contact and friction state is kept."""
     if dw == 0.0 and dv == 0.0:
         return
     sb, cb = math.sin(sim.params.beta), math.cos(sim.params.beta)
-    s = sim.state
-    s[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
+    sim.state[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
 
 
 @dataclass
 class Tick:
-    """What one tick integrated.
-
-    :ivar t_before: simulated time in s before the chunk.
-    :ivar t_after: simulated time in s after it.
-    :ivar samples: the chunk's samples (SAMPLE layout rows; none if it diverged).
-    :ivar steps: integration steps run.
-    :ivar diverged: the integration diverged in this chunk.
-    """
+    """What one tick integrated: simulated times in s before and after, the samples
+    (SAMPLE rows; none if it diverged), the steps run, whether it diverged."""
 
     t_before: float
     t_after: float
@@ -110,34 +98,28 @@ class Tick:
 
 
 class Run:
-    """The simulator stepped against the wall clock, and what the diagnostics count of it.
-
-    :param sim: the simulator (its ``time``, ``params``, ``dt``, ``counters``).
-    :param pacer: the pacer of the caller's loop.
-    :param now: wall time in s (``time.perf_counter()``).
-    """
+    """The simulator stepped against the wall clock (``now``: ``time.perf_counter()`` s),
+    and what the diagnostics count of it."""
 
     def __init__(self, sim, pacer, now):
         self.sim = sim
         self.pacer = pacer
         #: The base_accel :class:`~bolt_vib_ros.sim.input.InputFollower` (``None``: sine).
         self.input = None
-        self.paused = False
-        self.diverged = False
+        self.paused = self.diverged = False
         #: Statistics cycles completed and the mean clamp force (N) of the latest one.
         self.cycles = 0
         self.last_cycle_mean = float('nan')
         #: Last sample of the latest chunk (SAMPLE layout), ``None`` before the first.
         self.last_sample = None
         self._input_limited = False
-        self._status_mark = None
-        self.window = None
+        self._status_mark = self.window = None
         self.new_window(now)
 
     def new_window(self, now):
         """Start a new diagnostics window at wall time ``now``; return the old one."""
-        old = self.window
-        self.window = diagnostics.Window(now, self.sim.time, self.sim.counters)
+        old, self.window = self.window, diagnostics.Window(now, self.sim.time,
+                                                           self.sim.counters)
         return old
 
     def start_input(self, settings, logger, now):
@@ -152,15 +134,13 @@ class Run:
         """Base displacement (m) and velocity (m/s) now: the follower's, or the sine's."""
         if self.input is not None:
             return self.input.base_now
-        w, wd, _ = self.sim.base_motion(self.sim.time)
-        return w, wd
+        return tuple(self.sim.base_motion(self.sim.time)[:2])
 
     def snapshot(self, now, **node_values):
-        """The diagnostics :class:`~bolt_vib_ros.sim.diagnostics.Snapshot` of the window
-        up to wall time ``now`` (run values, the follower's window, and the node's
-        ``node_values``); a new window starts, for the follower too."""
+        """The diagnostics Snapshot of the window up to ``now``, with the node's values; a
+        new window starts, for the follower too."""
         sim, p, follower = self.sim, self.sim.params, self.input
-        snap = diagnostics.Snapshot(
+        return diagnostics.Snapshot(
             now=now, window=self.new_window(now), sim_time=sim.time,
             counters=sim.counters.copy(), row=self.last_sample, r_p=p.r_p, cycles=self.cycles,
             last_cycle_mean=self.last_cycle_mean, pacing_resyncs=self.pacer.resyncs,
@@ -168,72 +148,47 @@ class Run:
             frequency=p.frequency, paused=self.paused, diverged=self.diverged,
             input=follower, input_window=follower.take_window() if follower else {},
             **node_values)
-        return snap
 
     def status_line(self, now, target_rtf):
-        """The periodic status log line at wall time ``now`` (the factor achieved since
-        the previous line)."""
-        sim, rtf = self.sim, self.achieved_rtf(now)
+        """The periodic status log line, with the factor achieved since the previous one."""
+        sim = self.sim
+        last, self._status_mark = self._status_mark, (now, sim.time)
+        rtf = None if last is None else (sim.time - last[1]) / max(now - last[0], 1e-9)
         return diagnostics.status_line(
             sim.time, self.last_sample, sim.params.r_p, rtf, target_rtf, self.paused,
             self.diverged, self.input.state if self.input is not None else None)
 
-    def achieved_rtf(self, now):
-        """Real-time factor achieved since the previous call (``None`` at the first)."""
-        last, self._status_mark = self._status_mark, (now, self.sim.time)
-        if last is None:
-            return None
-        return (self.sim.time - last[1]) / max(now - last[0], 1e-9)
-
     def apply(self, change, model, dt, before, now):
-        """Apply an accepted :class:`Change` at wall time ``now`` (the input already
-        started or stopped).
-
-        :param model: the validated BoltParameters of ``change.new``; ``dt`` its step.
-        :param before: base ``(w, wd)`` (m, m/s) before the change.
-        :returns: whether the run restarted from the pre-load (a change while diverged).
-        """
+        """Apply an accepted :class:`Change` (the input already switched): ``model`` and
+        ``dt`` its validated values, ``before`` the base (w, wd) before it. A new pre-load
+        re-tightens at the new base, any other change moves the assembly with the base
+        jump; while diverged the run restarts (the return value says so)."""
         if change.does('model'):
             self.sim.set_params(model, dt)
         restarted = self.diverged
+        after = self.base_now()
         if restarted:
-            self.reset(now, *self.base_now())
+            self.reset(now, *after)
+        elif 'preload' in change.names:
+            self.retighten(*after)
         else:
-            self.follow_base(change.names, before, self.base_now())
+            self.shift((after[0] - before[0], after[1] - before[1]))
         if change.does('reanchor'):
             self.pacer.reanchor(now, self.sim.time)
         if self.input is not None:
             self.input.update(change.new)
         return restarted
 
-    def follow_base(self, changed, before, after):
-        """Keep the state consistent with the base after a parameter change.
-
-        :param changed: names of the changed parameters.
-        :param before: base ``(w, wd)`` (m, m/s) before the change; ``after``: after it.
-        A new pre-load re-tightens at the new base; otherwise the assembly moves with a
-        base jump (a new amplitude, frequency or excitation source), so the relative
-        state stays continuous.
-        """
-        if 'preload' in changed:
-            self.retighten(*after)
-        else:
-            self.shift((after[0] - before[0], after[1] - before[1]))
-
     def take_input(self, data, start_ns, now):
         """Offer one raw base_accel message to the follower (ignored while paused or
-        diverged; ``start_ns``: node stamp of simulated time 0) and move the assembly
-        with the base jump it returns."""
+        diverged) and move the assembly with the base jump it returns."""
         if self.input is not None:
             self.shift(self.input.take(data, start_ns, self.sim.time, now,
                                        blocked=self.paused or self.diverged))
 
     def pause(self, paused, now):
-        """Hold or resume the simulation at wall time ``now``.
-
-        Pausing ends the follower's open segment (the base is held still, input is
-        ignored until resumed); resuming re-anchors the pacing, so no lag is caught up.
-        """
+        """Hold (the follower's base held still) or resume (the pacing re-anchored, no lag
+        caught up)."""
         self.paused = paused
         if not paused:
             self.pacer.reanchor(now, self.sim.time)
@@ -246,8 +201,8 @@ class Run:
             shift_assembly(self.sim, *jump)
 
     def retighten(self, w, wd):
-        """Back to the pre-load at base position ``w`` (m; and velocity ``wd`` m/s for
-        ``initial_motion`` 'base')."""
+        """Back to the pre-load at base position ``w`` (m), and velocity ``wd`` (m/s) with
+        ``initial_motion`` 'base'."""
         self.sim.retighten(w)
         if self.sim.params.initial_motion == 'base':
             shift_assembly(self.sim, 0.0, wd - self.sim.state[5])
@@ -264,11 +219,8 @@ class Run:
         self.pacer.reanchor(now, self.sim.time)
 
     def tick(self, now, rtf, decimation):
-        """Advance the chunk due at wall time ``now``; ``None`` if nothing ran.
-
-        :param rtf: target real-time factor (0: as fast as possible).
-        :param decimation: steps per published sample.
-        """
+        """Advance the chunk due at ``now`` (``rtf`` the target factor, ``decimation`` steps
+        per sample); ``None`` if nothing ran."""
         sim, win, follower = self.sim, self.window, self.input
         if self.paused or self.diverged:
             win.paused = True

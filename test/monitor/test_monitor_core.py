@@ -224,8 +224,8 @@ def test_core_never_imports_rclpy():
 def test_docs_hold_the_parameter_table_and_every_key():
     import os
     from bolt_vib_ros.monitor.interface import parameter_markdown
-    doc = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), 'docs',
-                       'monitor.md')
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    doc = os.path.join(repo, 'docs', 'monitor.md')
     text = open(doc).read()
     assert parameter_markdown() in text
     core = MonitorCore(defaults())

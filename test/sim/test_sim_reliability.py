@@ -570,7 +570,7 @@ def test_soak_quick():
 
 def test_input_backlog_is_bounded(ros_context):
     """Input faster than the simulation (rtf 0.2 against 1x input) never buffers unboundedly."""
-    from bolt_vib_ros.sim.node import MAX_INPUT_BACKLOG
+    from bolt_vib_ros.sim.input import MAX_INPUT_BACKLOG
     h = _topic_harness(ros_context, real_time_factor=0.2)
     try:
         node = h.node
