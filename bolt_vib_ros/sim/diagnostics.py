@@ -101,7 +101,6 @@ class Key:
 
     name: str
     text: Callable
-    doc: str = ''
 
 
 def _mode(col):

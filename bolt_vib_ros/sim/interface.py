@@ -1,13 +1,10 @@
-"""sim_node's interface as data: its own parameter rows, its settings, its ``--help`` text.
-
-The model and integration rows come from :mod:`bolt_vib_ros.core.parameters`; the rows of
-the node itself (pacing, publishing, input) are declared here, once.
-"""
+"""sim_node's parameters as data: its own rows (pacing, publishing, input), declared here
+once, after the core's model and integration rows, and its settings. No rclpy, so other
+packages (studies, launch files) may read the table."""
 
 from bolt_vib_ros.core.parameters import (MODEL_PARAMETER_NAMES, PARAMETER_TABLE, BoltParameters,
                                           ParameterSpec)
 from bolt_vib_ros.ros.settings import Settings
-from bolt_vib_ros.sim.outputs import CHANNELS
 
 _spec = ParameterSpec
 #: The node's own rows (group 'node').
@@ -68,16 +65,3 @@ class SimSettings(Settings):
     def check(self):
         self.model().check_dt(self.dt)
 
-
-ABOUT = ('The virtual bolt: the Basava-Hess single-bolt assembly model integrated in (scaled)',
-         'real time, publishing clamp force, bolt twist and contact forces (SI units).')
-INTERFACE = (
-    'published topics (relative to the namespace; reliable, keep last 1000):',
-    *(f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: {c.doc}'
-      for c in CHANNELS),
-    '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
-    'fractions, real-time factor, input state',
-    '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
-    'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
-    'sensor_msgs/Imu (input_type, input_axis), m/s^2',
-    'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)')

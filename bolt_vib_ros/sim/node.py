@@ -23,7 +23,7 @@ from bolt_vib_ros.sim import diagnostics, interface
 from bolt_vib_ros.sim.input import INPUT_DEPTH, INPUT_TYPES
 from bolt_vib_ros.sim.interface import NODE_SPECS, SimSettings  # noqa: F401
 from bolt_vib_ros.sim.loop import MainLoop
-from bolt_vib_ros.sim.outputs import NO_EVENTS, Outputs, set_stamp
+from bolt_vib_ros.sim.outputs import CHANNELS, NO_EVENTS, Outputs, set_stamp
 from bolt_vib_ros.sim.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.sim.run import Change, Run, decimation, warm
 
@@ -43,7 +43,19 @@ class BoltSimNode(TableNode):
     SETTINGS = SimSettings
     GUARDS = interface.GUARDS
     NODE_NAME, PROG, MODULE = NODE_NAME, 'sim_node', 'bolt_vib_ros.sim.node'
-    ABOUT, INTERFACE = interface.ABOUT, interface.INTERFACE
+    ABOUT = ('The virtual bolt: the Basava-Hess single-bolt assembly model integrated in '
+             '(scaled)', 'real time, publishing clamp force, bolt twist and contact forces '
+             '(SI units).')
+    INTERFACE = (
+        'published topics (relative to the namespace; reliable, keep last 1000):',
+        *(f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: '
+          f'{c.doc}' for c in CHANNELS),
+        '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
+        'fractions, real-time factor, input state',
+        '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
+        'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
+        'sensor_msgs/Imu (input_type, input_axis), m/s^2',
+        'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)')
     REFERENCE = 'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys).'
 
     def __init__(self, node_name=NODE_NAME, *, tick_period=None, **kwargs):

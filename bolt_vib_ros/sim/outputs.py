@@ -136,7 +136,6 @@ class Outputs:
     def __init__(self, create_publisher, qos, channels=CHANNELS, clock_rate=None):
         self.channels = channels
         self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
-        self._encoders = None
         self._work = (None, None)   # ((frame_id, inv_r), per-channel publishing work)
         self.published = 0          # samples since start
         self.clock_grid = self._pub_clock = None
@@ -165,20 +164,15 @@ class Outputs:
         else:
             self.send(items)
 
-    def encoders(self, frame_id):
-        """The channels' encoders for ``frame_id`` (rebuilt when it changes)."""
-        if self._encoders is None or self._encoders[0].frame_id != frame_id:
-            self._encoders = [Encoder(c, frame_id) for c in self.channels]
-        return self._encoders
-
     def encode(self, rows, start_ns, frame_id, inv_r):
         """Serialize every SAMPLE row for every channel, stamped ``start_ns + round(t 1e9)``:
         per row ``(t, [bytes per channel])`` for :meth:`send` (a chunk is encoded while it
         is computed, so a wake-up of the main loop only publishes)."""
         key, work = self._work
         if key != (frame_id, inv_r):            # built once per frame_id and r_p
-            work = [(e.encode, tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))))
-                    for e, c in zip(self.encoders(frame_id), self.channels)]
+            work = [(Encoder(c, frame_id).encode,
+                     tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))))
+                    for c in self.channels]
             self._work = ((frame_id, inv_r), work)
         t_col = SAMPLE.t
         out = []

@@ -27,7 +27,8 @@ import re
 
 import numpy as np
 
-from bolt_vib_ros.core import BoltParameters, PARAMETERS, ParameterError
+from bolt_vib_ros.core import BoltParameters, ParameterError
+from bolt_vib_ros.sim.interface import SPECS as PARAMETERS     # the node's rows too
 
 #: Parameters a case is made of: the model's and the integration step ``dt``.
 MODEL_NAMES = tuple(s.name for s in PARAMETERS.values() if s.group == 'model')
