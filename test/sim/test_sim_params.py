@@ -176,10 +176,12 @@ def test_raising_the_frequency_while_running_keeps_the_node_publishing(ros_conte
         t_change = h.node.sim.time
         assert h.spin_until(lambda: h.node.sim.time > t_change + 0.2, 8.0)
         assert h.set_params(frequency=500.0).successful
-        cycles, t_fast = h.node.run.cycles, h.node.sim.time
+        with h.node._lock:              # no tick between the two reads (the main loop ticks)
+            cycles, t_fast = h.node.run.cycles, h.node.sim.time
         assert h.spin_until(lambda: h.node.sim.time > t_fast + 0.2, 8.0)
         # One cycle of 2 ms per 2 ms of simulated time (and the cycle that ended).
-        counted, elapsed = h.node.run.cycles - cycles, h.node.sim.time - t_fast
+        with h.node._lock:
+            counted, elapsed = h.node.run.cycles - cycles, h.node.sim.time - t_fast
         assert abs(counted - elapsed / 2e-3) <= 4, (counted, elapsed)
         assert not h.node.diverged
         assert np.isfinite([m.wrench.force.z for m in h.clamp[-100:]]).all()
