@@ -95,7 +95,7 @@ def serve_ideal(args, rate=1000.0):
     from bolt_vib_ros.ros import process
     from bolt_vib_ros.ros.wire import SAMPLE_QOS
     from bolt_vib_ros.sim.outputs import Outputs
-    from bolt_vib_ros.sim.publishing import NO_EVENTS
+    from bolt_vib_ros.sim.outputs import NO_EVENTS
 
     class Ideal(Node):
         def __init__(self, context):

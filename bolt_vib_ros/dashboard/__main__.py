@@ -1,7 +1,7 @@
-"""``python -m bolt_vib_ros.dashboard``: the dashboard (its load figures: ``bench dashboard``)."""
+"""``python -m bolt_vib_ros.dashboard``: the dashboard node and its web page."""
 
 import sys
 
 if __name__ == '__main__':
-    from bolt_vib_ros.dashboard.app import main
+    from bolt_vib_ros.dashboard.node import main
     sys.exit(main())

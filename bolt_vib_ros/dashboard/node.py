@@ -1,21 +1,17 @@
-"""ROS side of the dashboard: node ``bolt_dashboard``, its parameters, buffers and controls.
+"""ROS side of the dashboard: node ``bolt_dashboard``, its buffers and controls.
 
-The node subscribes to one bolt's ``clamp_force`` and ``bolt_twist`` (sensor-data QoS: best
-effort, so a slow page can never hold the bolt back; read in bulk by a 50 Hz timer, not by one
-executor callback per message) and to ``/diagnostics`` (the bolt's own
-status and every ``bolt_monitor`` status), keeps ``history`` s of samples, and offers
-:meth:`DashboardNode.snapshot` (decimated for a plot of a given width) and the controls
-(pause/resume and reset through the bolt's services, parameters through its SetParameters
-service) to the web server, which runs in another thread.
+It takes one bolt's ``clamp_force`` and ``bolt_twist`` (best effort, so a slow page never
+holds the bolt back; read in bulk by a timer) and ``/diagnostics`` (the bolt's and every
+monitor's status), keeps ``history`` s of samples, and offers the web server (another
+thread) :meth:`DashboardNode.snapshot` and the controls (the bolt's services).
 """
 
 import math
 import struct
-import threading
+import sys
 import time
 
 import numpy as np
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -25,41 +21,15 @@ from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
+from bolt_vib_ros.core.parameters import ParameterError
+from bolt_vib_ros.dashboard import interface
 from bolt_vib_ros.dashboard.decimate import minmax
+from bolt_vib_ros.dashboard.interface import CONTROLLED, DashboardSettings
 from bolt_vib_ros.dashboard.server import DashboardServer
-from bolt_vib_ros.sim.changes import change_text
-from bolt_vib_ros.ros.params import LockedParameters, ParameterBridge, locked
+from bolt_vib_ros.ros.table_node import TableNode, main_for
 from bolt_vib_ros.ros.wire import DrainedGroup, drain, sensor_qos
 
 NODE_NAME = 'bolt_dashboard'
-
-#: The dashboard's parameters (one table: name, default, unit, description, range).
-DASHBOARD_PARAMETERS = (
-    ParameterSpec('namespace', '', '', 'namespace of the bolt\'s topics and node (\'\': none)',
-                  runtime=False, group='dashboard'),
-    ParameterSpec('bolt_node', 'bolt_sim', '', 'name of the bolt node (its services, '
-                  'parameters and /diagnostics status)', runtime=False, group='dashboard'),
-    ParameterSpec('port', 8080, '', 'TCP port of the web page (0: any free port, logged)',
-                  0, 65535, runtime=False, group='dashboard'),
-    ParameterSpec('bind_address', '127.0.0.1', '', 'address the web server listens on; '
-                  'loopback by default: anyone who reaches the page can pause the bolt and '
-                  'change its parameters', runtime=False, group='dashboard'),
-    ParameterSpec('window', 10.0, 's', 'simulated time shown in the plots', 0.1, 600.0,
-                  group='dashboard'),
-    ParameterSpec('history', 60.0, 's', 'simulated time of samples kept (the largest window)',
-                  1.0, 3600.0, runtime=False, group='dashboard'),
-    ParameterSpec('update_rate', 5.0, 'Hz', 'page updates per second', 0.5, 30.0,
-                  group='dashboard'),
-    ParameterSpec('stale_after', 3.0, 's', 'wall time without /diagnostics from the bolt '
-                  'after which its level shows STALE', 0.5, 60.0, group='dashboard'),
-)
-#: Declares, coerces and validates the dashboard's parameters (the one table; no
-#: constraint across parameters, so a valid set is just its ``{name: value}`` dict).
-BRIDGE = ParameterBridge(DASHBOARD_PARAMETERS, dict)
-
-#: Bolt parameters the page can set, in the bolt's own table (type from its default).
-CONTROLLED = ('preload', 'accel_amplitude', 'frequency', 'real_time_factor', 'excitation')
 
 #: Period (s) of the timer that takes the queued samples of both topics in bulk.
 DRAIN_PERIOD = 0.02
@@ -98,14 +68,10 @@ def _align(off, n):
 
 
 def parse_sample(data, kind):
-    """Stamp (ns) and value of one serialized ``clamp_force`` or ``bolt_twist`` message.
-
-    Read straight from little-endian CDR (XCDR1: doubles 8-aligned, XCDR2: 4-aligned), which
-    is about ten times cheaper than building the Python message: ``force.z`` of a
-    WrenchStamped (``kind='clamp_force'``) or ``position[0]`` of a JointState
-    (``kind='bolt_twist'``, NaN if empty). Any other encoding goes through
-    ``rclpy.serialization.deserialize_message``.
-    """
+    """Stamp (ns) and value of one serialized message: ``force.z`` of a WrenchStamped
+    (``kind='clamp_force'``) or ``position[0]`` of a JointState (``'bolt_twist'``, NaN if
+    empty), read straight from little-endian CDR (cheaper than a Python message); any other
+    encoding through ``rclpy.serialization.deserialize_message``."""
     enc = data[:4]
     align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
     if align:
@@ -138,11 +104,8 @@ def parse_sample(data, kind):
 
 
 def parse_samples(messages, kind):
-    """Stamps (ns, int64 array) and values (float array) of serialized samples, in order.
-
-    :param messages: serialized ``clamp_force`` or ``bolt_twist`` messages (bytes).
-    :param kind: as for :func:`parse_sample`, which reads each of them.
-    """
+    """Stamps (ns, int64 array) and values (float array) of serialized messages of one
+    ``kind`` (see :func:`parse_sample`), in order."""
     parsed = [parse_sample(m, kind) for m in messages]
     return (np.fromiter((p[0] for p in parsed), np.int64, len(parsed)),
             np.fromiter((p[1] for p in parsed), np.float64, len(parsed)))
@@ -157,23 +120,16 @@ class Series:
 
     def __init__(self, history):
         self.history_ns = int(history * 1e9)
-        self.stamps = np.zeros(0, dtype=np.int64)
-        self.values = np.zeros(0)
+        self.stamps, self.values = np.zeros(0, dtype=np.int64), np.zeros(0)
         self._new = []                       # (stamps, values) array pairs not merged yet
         self.latest = None                   # (stamp ns, value)
         self.received = 0
 
     def extend(self, stamps, values):
-        """Samples in arrival order; called by the drain timer under the node's lock.
-
-        :param stamps: header stamps (ns), 1-D int64 array.
-        :param values: their values, float array of the same shape.
-
-        The same rules as taking them one by one: a stamp not after the latest one kept is
-        dropped (duplicate or reordered: the stream stays sorted); one more than 1 s before
-        it means the bolt restarted (its clock began again): the buffer is cleared and
-        starts over with that sample.
-        """
+        """Samples (header stamps in ns, int64 array, and their values) in arrival order,
+        under the node's lock: a stamp not after the latest kept is dropped (the stream stays
+        sorted); one more than 1 s before it means the bolt restarted: the buffer starts
+        over with it."""
         while stamps.size:
             last = self.latest[0] if self.latest is not None else stamps[0] - 1
             # Latest stamp before each sample: the running maximum (a dropped stamp is never
@@ -211,40 +167,34 @@ class Series:
                 self.values = self.values[cut:]
 
 
-class DashboardNode(LockedParameters, Node):
+class DashboardNode(TableNode):
     """Node ``bolt_dashboard`` (see the module docstring and ``docs/dashboard.md``).
 
-    :attr:`settings` (``{name: value}`` of :data:`DASHBOARD_PARAMETERS`) changes only after
-    rclpy has stored an accepted change; :meth:`serve` starts the web server, which
-    :meth:`destroy_node` stops.
+    :meth:`serve` starts the web server, which :meth:`destroy_node` stops; the lock guards
+    the buffers and the status too (the server reads them through :meth:`snapshot`).
     """
 
+    SETTINGS = DashboardSettings
+    NODE_NAME, PROG, MODULE = NODE_NAME, 'dashboard', 'bolt_vib_ros.dashboard'
+    ABOUT, INTERFACE = interface.ABOUT, interface.INTERFACE
+    REFERENCE = 'docs/dashboard.md of bolt_vib_ros (page, element ids, parameters, load figures).'
+
     def __init__(self, node_name=NODE_NAME, **kwargs):
-        #: Guards the buffers, the status and the settings: the subscriptions, snapshot()
-        #: and the whole of set_parameters hold it. Re-entrant: set_parameters() calls the
-        #: on-set and post-set callbacks.
-        self._lock = threading.RLock()
         super().__init__(node_name, **kwargs)
-        self.settings = BRIDGE.validate(BRIDGE.declare(self))
-        self.add_pre_set_parameters_callback(BRIDGE.pre_set)
-        self.add_on_set_parameters_callback(self.check_parameters)
-        self.add_post_set_parameters_callback(self._post_set)
         self.server = None
-        ns = self.settings['namespace'].strip('/')
+        ns = self.settings.namespace.strip('/')
         self.prefix = f'/{ns}' if ns else ''
-        bolt = f"{self.prefix}/{self.settings['bolt_node']}"
+        bolt = f'{self.prefix}/{self.settings.bolt_node}'
         self.topics = {'clamp_force': f'{self.prefix}/clamp_force',
                        'bolt_twist': f'{self.prefix}/bolt_twist'}
-        self.clamp = Series(self.settings['history'])
-        self.twist = Series(self.settings['history'])
-        self.status = None                   # the bolt's latest DiagnosticStatus as a dict
-        self.status_wall = None
+        self.clamp = Series(self.settings.history)
+        self.twist = Series(self.settings.history)
+        # The bolt's latest DiagnosticStatus as a dict, its wall time, statuses received;
+        # the header stamp of simulated time 0; monitors' statuses by name (dict, wall time).
+        self.status = self.status_wall = self.sim_offset_ns = None
         self.status_count = 0
-        self.sim_offset_ns = None            # header stamp of simulated time 0
-        self.monitors = {}                   # name -> dict, wall time
-        # Read by the drain timer only (DrainedGroup: never by the executor, so no wake-up
-        # and no Python callback per message).
-        drained = DrainedGroup()
+        self.monitors = {}
+        drained = DrainedGroup()             # read by the drain timer only
         self._samples = [
             (self.create_subscription(WrenchStamped, self.topics['clamp_force'], _unused,
                                       SENSOR_QOS, raw=True, callback_group=drained),
@@ -268,14 +218,14 @@ class DashboardNode(LockedParameters, Node):
         :raises OSError: if the address cannot be bound (the server is not left running).
         """
         s = self.settings
-        server = DashboardServer(self, s['bind_address'], s['port'])
+        server = DashboardServer(self, s.bind_address, s.port)
         server.start()
         self.server = server
-        where = f"namespace '{s['namespace']}'" if s['namespace'] else 'no namespace'
+        where = f"namespace '{s.namespace}'" if s.namespace else 'no namespace'
         self.get_logger().info(
             f'dashboard of {self.bolt} ({where}) at {server.url}'
-            + ('' if s['bind_address'] in ('127.0.0.1', 'localhost', '::1') else
-               f" (listening on {s['bind_address']}: anyone who reaches it can control "
+            + ('' if s.bind_address in ('127.0.0.1', 'localhost', '::1') else
+               f' (listening on {s.bind_address}: anyone who reaches it can control '
                'the bolt)'))
 
     def destroy_node(self):
@@ -284,22 +234,6 @@ class DashboardNode(LockedParameters, Node):
             self.server.stop()
             self.server = None
         super().destroy_node()
-
-    # ------------------------------------------------------------------ parameters
-
-    @locked
-    def check_parameters(self, parameters):
-        """The on-set callback: validate a change; nothing is applied here."""
-        return BRIDGE.on_set(self.settings, parameters)
-
-    @locked
-    def _post_set(self, parameters):
-        """Apply an accepted change (rclpy calls this after storing the values)."""
-        old = self.settings
-        values, changed = BRIDGE.changed_values(old, parameters)
-        if changed:
-            self.settings = BRIDGE.validate(values)
-            self.get_logger().info(change_text(old, values, changed))
 
     # ------------------------------------------------------------------ subscriptions
 
@@ -321,7 +255,7 @@ class DashboardNode(LockedParameters, Node):
                 entry = {'name': st.name, 'level': LEVEL_TEXT.get(st.level, str(st.level)),
                          'message': st.message, 'hardware_id': st.hardware_id,
                          'values': {kv.key: kv.value for kv in st.values}}
-                if st.name == self.settings['bolt_node']:
+                if st.name == self.settings.bolt_node:
                     entry['values'] = {k: v for k, v in entry['values'].items()
                                        if k in STATUS_KEYS}
                     self.status = entry
@@ -357,12 +291,12 @@ class DashboardNode(LockedParameters, Node):
             counts = {'clamp_force': self.clamp.received, 'bolt_twist': self.twist.received,
                       'diagnostics': self.status_count}
             settings = self.settings
-        window = settings['window']
-        stale = age is None or age > settings['stale_after']
+        window = settings.window
+        stale = age is None or age > settings.stale_after
         if status is not None and stale:
             status['level'] = 'STALE'
         for m in monitors:
-            if m['age'] > settings['stale_after']:
+            if m['age'] > settings.stale_after:
                 m['level'] = 'STALE'
         out = {'type': 'update', 'window': window, 'counts': counts, 'status': status,
                'status_age': age, 'monitors': sorted(monitors, key=lambda m: m['name']),
@@ -402,8 +336,7 @@ class DashboardNode(LockedParameters, Node):
         """
         if name not in CONTROLLED:
             return f'{name} cannot be set from the dashboard (only {", ".join(CONTROLLED)})'
-        kind = type(PARAMETERS[name].default)
-        if kind is float:
+        if CONTROLLED[name] is float:
             try:
                 value = float(str(text).strip())
             except ValueError:
@@ -419,3 +352,24 @@ class DashboardNode(LockedParameters, Node):
             return (f'service {client.srv_name} is not available (is the bolt running, '
                     'namespace and bolt_node right?)')
         return client.call_async(request)
+
+
+def serving_node(context=None, **kwargs):
+    """A :class:`DashboardNode` with its web server started.
+
+    :raises ParameterError: when ``bind_address``:``port`` cannot be listened on (the node
+        is destroyed first), so that the process exits 2 with the reason.
+    """
+    node = DashboardNode(context=context, **kwargs)
+    try:
+        node.serve()
+    except OSError as exc:
+        node.destroy_node()
+        raise ParameterError(f'port / bind_address: {exc}') from exc
+    return node
+
+
+main = main_for(DashboardNode, serving_node)
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,9 +1,7 @@
 """The ``/diagnostics`` status of sim_node: a window of counters and a declarative key list.
 
-No ROS: :func:`report` turns a :class:`Snapshot` into ``(level, message, [(key, text)])``;
-the node wraps it in a ``diagnostic_msgs/DiagnosticStatus``. Levels are the
-DiagnosticStatus values (OK 0, WARN 1, ERROR 2). The keys and their meaning are the
-table of docs/node.md (tested against :data:`KEYS` and :data:`INPUT_KEYS` by name).
+No ROS: :func:`report` turns a :class:`Snapshot` into ``(level, message, [(key, text)])``
+(levels those of DiagnosticStatus); the keys are the table of docs/node.md.
 """
 
 import traceback
@@ -24,25 +22,17 @@ class Window:
     """What happened since the last report (wall time, steps, samples, flags)."""
 
     def __init__(self, now, sim_time, counters):
-        self.wall = now
-        self.sim = sim_time
-        self.counters = counters.copy()
-        self.steps = 0
-        self.kernel_wall = 0.0
-        self.samples = 0
-        self.chunk_wall_max = 0.0
-        self.paused = False         # paused at some time in the window
-        self.behind = False         # a tick could not run all that was due
-        self.diverged = False
-        self.input_limited = False  # waited for base_accel at some time in the window
+        self.wall, self.sim, self.counters = now, sim_time, counters.copy()
+        self.steps = self.samples = 0
+        self.kernel_wall = self.chunk_wall_max = 0.0
+        # At some time in the window: paused, a tick could not run all that was due,
+        # diverged, waited for base_accel.
+        self.paused = self.behind = self.diverged = self.input_limited = False
 
 
 class InternalErrors:
     """Errors raised by the node's own code in a callback: counted, the first logged with
-    its traceback (call :meth:`record` inside the ``except`` block).
-
-    :param log: ``log(text)``, e.g. an rclpy logger's ``error``.
-    """
+    its traceback through ``log(text)`` (call :meth:`record` inside the ``except``)."""
 
     def __init__(self, log):
         self._log = log
@@ -111,7 +101,6 @@ class Key:
 
     name: str
     text: Callable
-    doc: str = ''
 
 
 def _mode(col):
@@ -170,11 +159,11 @@ def input_keys(reasons):
     return (
         Key('input_state', lambda s: s.input.state),
         Key('input_rate', lambda s: f'{s.input_window.get("samples", 0) / s.wall:.1f}'),
-        Key('input_accepted', lambda s: s.input.base.accepted),
-        Key('input_buffered', lambda s: s.input.base.buffered),
+        Key('input_accepted', lambda s: s.input.accepted),
+        Key('input_buffered', lambda s: s.input.buffered),
         Key('input_age', lambda s: f'{s.now - s.input.last_rx:.3f}'),
-        Key('input_offset', lambda s: f'{s.input.base.offset:.6f}'),
-        Key('input_segments', lambda s: s.input.base.segments),
+        Key('input_offset', lambda s: f'{s.input.offset:.6f}'),
+        Key('input_segments', lambda s: s.input.segments),
         *(_drop_key(r) for r in reasons),
         Key('input_discarded', lambda s: s.input.discarded + s.input.ignored),
         Key('input_backlog_resets', lambda s: s.input.backlog_resets),
@@ -219,18 +208,18 @@ def report(s, input_key_list=()):
 
 
 def start_line(v, dt, decimation):
-    """The log line at start-up (``v``: the parameter values)."""
-    rtf = v['real_time_factor']
-    return ('bolt_sim started: excitation ' + v['excitation']
-            + (f" ({v['accel_amplitude']:g} m/s^2 at {v['frequency']:g} Hz)"
-               if v['excitation'] == 'sine' else
-               f" (base_accel {v['input_type']} axis {v['input_axis']}, high-pass "
-               f"{v['input_highpass']:g} Hz)")
-            + f", preload {v['preload']:g} N, dt {dt:g} s, real_time_factor "
+    """The log line at start-up (``v``: the node's settings)."""
+    rtf = v.real_time_factor
+    return ('bolt_sim started: excitation ' + v.excitation
+            + (f" ({v.accel_amplitude:g} m/s^2 at {v.frequency:g} Hz)"
+               if v.excitation == 'sine' else
+               f" (base_accel {v.input_type} axis {v.input_axis}, high-pass "
+               f"{v.input_highpass:g} Hz)")
+            + f", preload {v.preload:g} N, dt {dt:g} s, real_time_factor "
             + (f'{rtf:g}' if rtf > 0 else '0 (as fast as possible)')
             + f', publishing at {1.0 / (decimation * dt):g} Hz of simulated time'
-            + f", diagnostics at {v['diagnostics_rate']:g} Hz, /clock "
-            + (f"at {v['clock_rate']:g} Hz" if v['publish_clock'] else 'off'))
+            + f", diagnostics at {v.diagnostics_rate:g} Hz, /clock "
+            + (f"at {v.clock_rate:g} Hz" if v.publish_clock else 'off'))
 
 
 def status_line(t, row, r_p, rtf, target, paused, diverged, input_state):

@@ -39,10 +39,9 @@ class MalformedMessage(ValueError):
 def parse_input(data, msg_type, axis):
     """Stamp (ns) and acceleration (m/s^2) of one serialized base_accel message.
 
-    The subscription takes messages raw (a Python message costs 27 us to build, the raw
-    take 3 us; at 10 kHz that is a quarter of a core): the two fields are read straight
-    from the little-endian CDR (XCDR1, 8-byte alignment of doubles, or XCDR2, 4-byte),
-    anything else goes through ``rclpy.serialization.deserialize_message``.
+    The two fields are read straight from little-endian CDR (XCDR1 or XCDR2), which costs
+    far less than building the Python message (docs/node.md); anything else goes through
+    ``rclpy.serialization.deserialize_message``.
 
     :raises MalformedMessage: if the bytes are neither.
     """
@@ -65,20 +64,15 @@ def parse_input(data, msg_type, axis):
 
 
 class InputFollower:
-    """Follows base_accel samples (see docs/node.md, "How the input is followed").
-
-    :param settings: ``{name: value}`` with ``input_type``, ``input_axis``,
-        ``input_timeout`` (s) and ``input_highpass`` (Hz).
-    :param logger: an rclpy logger (``warn(text, throttle_duration_sec=...)``).
-    :param now: wall time in s.
-    :param w_hold: base displacement in m to hold until the first sample.
-    """
+    """Follows base_accel samples (docs/node.md, "How the input is followed"), as the
+    node's ``settings`` say; warns through an rclpy ``logger``; holds the base at ``w_hold``
+    (m) until the first sample (``now``: wall time in s)."""
 
     def __init__(self, settings, logger, now, w_hold=0.0):
-        self.msg_type = INPUT_TYPES[settings['input_type']]
-        self.axis = settings['input_axis']
-        self.timeout = settings['input_timeout']
-        self.base = BaseInput(settings['input_highpass'], self.timeout)
+        self.msg_type = INPUT_TYPES[settings.input_type]
+        self.axis = settings.input_axis
+        self.timeout = settings.input_timeout
+        self.base = BaseInput(settings.input_highpass, self.timeout)
         self.base.w_hold = w_hold
         self.logger = logger
         self.last_rx = now
@@ -94,15 +88,14 @@ class InputFollower:
 
     def update(self, settings):
         """Apply changed ``input_axis``, ``input_timeout`` or ``input_highpass``."""
-        self.axis = settings['input_axis']
-        self.timeout = settings['input_timeout']
+        self.axis = settings.input_axis
+        self.timeout = settings.input_timeout
         self.base.max_gap = self.timeout
-        self.base.set_highpass(settings['input_highpass'])
+        self.base.set_highpass(settings.input_highpass)
 
     def take_window(self):
         """The window counters since the last call (and restart them)."""
-        out = self.window
-        self.window = dict(samples=0, dropped=0, limited=False, stale=False)
+        out, self.window = self.window, dict(samples=0, dropped=0, limited=False, stale=False)
         return out
 
     @property
@@ -110,23 +103,24 @@ class InputFollower:
         """Base displacement (m) and velocity (m/s) now."""
         return self.base.w, self.base.wd
 
-    def end_segment(self):
-        """End the open segment: the base is held still.
+    #: Views of the integrator: a segment is open (``live``), samples ``accepted`` and
+    #: ``buffered`` ahead, ``segments`` started, simulated minus stamp time (``offset``, s)
+    #: and simulated time of the first sample of the open segment (``segment_t0``, s).
+    live, accepted, buffered, segments, offset, segment_t0 = (
+        property(lambda self, n=n: getattr(self.base, n))
+        for n in ('live', 'accepted', 'buffered', 'segments', 'offset', 'segment_t0'))
 
-        :returns: the base jump ``(dw, dv)`` (the assembly is to move with it).
-        """
+    def end_segment(self):
+        """End the open segment (the base held still); return the base jump ``(dw, dv)``
+        the assembly is to move with."""
         inp = self.base
         w_before, v_before = inp.w, inp.wd
         self.discarded += inp.end_segment()
         return inp.w - w_before, -v_before
 
     def take(self, data, start_ns, sim_time, now, blocked=False):
-        """Offer one raw message.
-
-        :param start_ns: node stamp (ns) of simulated time 0.
-        :param blocked: the node is paused or diverged: the message is ignored.
-        :returns: a base jump ``(dw, dv)`` to apply, or ``None``.
-        """
+        """Offer one raw message (``start_ns``: node stamp of simulated time 0; ``blocked``:
+        paused or diverged, ignored); return a base jump ``(dw, dv)`` or ``None``."""
         self.last_rx = now
         if blocked:
             self.ignored += 1
@@ -167,11 +161,8 @@ class InputFollower:
         return None
 
     def steps(self, n_steps, sim_time, dt, quantum, now):
-        """Limit a tick's steps by the input and build its base motion.
-
-        :returns: ``(n_steps, base arrays or None, base jump or None)``; ``n_steps`` 0
-            means wait for input.
-        """
+        """Limit a tick's steps by the input and build its base motion: ``(n_steps, base
+        arrays or None, base jump or None)``, ``n_steps`` 0 meaning wait for input."""
         inp = self.base
         jump = None
         silent = now - self.last_rx > self.timeout

@@ -1,7 +1,9 @@
 """The output topics as a table: one :class:`Channel` per topic, and the ``/clock`` grid.
 
-Adding an output topic is adding an entry to :data:`CHANNELS` (its message type, how a
-sample row fills it) and a row to the topics table of docs/node.md.
+A tick's samples become serialized messages here (:meth:`Outputs.messages`), which the
+main loop (:mod:`bolt_vib_ros.sim.loop`) hands back to :meth:`Outputs.publish_items` at
+their wall times. Adding an output topic is adding an entry to :data:`CHANNELS` (its
+message type, how a sample row fills it) and a row to the topics table of docs/node.md.
 """
 
 from dataclasses import dataclass
@@ -9,15 +11,20 @@ import math
 import struct
 from typing import Callable
 
+import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rclpy.event_handler import PublisherEventCallbacks
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from bolt_vib_ros.core.layouts import SAMPLE
+from bolt_vib_ros.ros.wire import PUBLISH_QOS
+
+#: No QoS event handlers on the publishers: each is one more entity in every executor wait,
+#: and reliable, volatile publishers match every subscriber but a transient-local one.
+NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
 _NS = 1_000_000_000
-
-
 #: Marker values the templates are built with, found again in the serialized bytes.
 _SEC, _NANOSEC = 0x7A5A5A5A, 987654321
 _MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678901,
@@ -25,18 +32,14 @@ _MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678
 
 
 def _twist(frame_id, a, b):
-    msg = JointState()
+    msg = JointState(name=['bolt_twist'], position=[a], velocity=[b])
     msg.header.frame_id = frame_id
-    msg.name = ['bolt_twist']
-    msg.position = [a]
-    msg.velocity = [b]
     return msg
 
 
 def _clamp(frame_id, a):
     msg = WrenchStamped()
-    msg.header.frame_id = frame_id
-    msg.wrench.force.z = a
+    msg.header.frame_id, msg.wrench.force.z = frame_id, a
     return msg
 
 
@@ -49,16 +52,9 @@ def _contact(frame_id, a, b, c):
 
 @dataclass(frozen=True)
 class Channel:
-    """One output topic: a message per decimated sample.
-
-    :ivar topic: relative topic name.
-    :ivar msg_type: message class.
-    :ivar build: ``build(frame_id, *values)`` makes the message of one sample (the values
-        are the sample columns in :attr:`columns` order, scaled as :attr:`scaled` says).
-    :ivar columns: SAMPLE columns, in ``build`` order.
-    :ivar scaled: per column, whether it is multiplied by 1 / r_p (displacement -> angle).
-    :ivar doc: what it carries (units), for ``--help``.
-    """
+    """One output topic, a message per decimated sample: ``build(frame_id, *values)`` makes
+    it from the SAMPLE ``columns`` (each multiplied by 1 / r_p where ``scaled``:
+    displacement -> angle); ``doc`` says what it carries, for ``--help``."""
 
     topic: str
     msg_type: type
@@ -90,13 +86,9 @@ def set_stamp(stamp, ns):
 class Encoder:
     """Serialized messages of one channel, written straight into a template's bytes.
 
-    The template is the channel's message with marker values, serialized by the
-    middleware itself (``rclpy.serialization.serialize_message``); the markers give the byte
-    offsets of the stamp and of each value, which are then overwritten per sample
-    (``struct.pack_into``). Publishing the bytes (``publish_raw``) skips the conversion of a
-    Python message, which costs most of a publish for these small messages.
-
-    :raises ValueError: if a marker is not found exactly once (then use :meth:`message`).
+    The template is the message with marker values, serialized by the middleware; the
+    markers give the byte offsets of the stamp and of each value, overwritten per sample.
+    Publishing bytes skips the conversion of a Python message (most of a publish's cost).
     """
 
     def __init__(self, channel, frame_id):
@@ -138,38 +130,49 @@ _DOUBLE = struct.Struct('<d')
 
 
 class Outputs:
-    """Publishers of :data:`CHANNELS` and the samples -> messages loop.
+    """Publishers of :data:`CHANNELS` (QoS ``qos``) and, given ``clock_rate`` (ticks per
+    simulated s), of ``/clock``; samples -> serialized messages."""
 
-    :param create_publisher: the node's ``create_publisher``.
-    :param qos: QoS profile of every channel.
-    """
-
-    def __init__(self, create_publisher, qos, channels=CHANNELS):
+    def __init__(self, create_publisher, qos, channels=CHANNELS, clock_rate=None):
         self.channels = channels
         self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
-        self._encoders = None
         self._work = (None, None)   # ((frame_id, inv_r), per-channel publishing work)
         self.published = 0          # samples since start
+        self.clock_grid = self._pub_clock = None
+        if clock_rate is not None:
+            self.clock_grid = ClockGrid(clock_rate)
+            self._pub_clock = create_publisher(Clock, '/clock', PUBLISH_QOS)
 
-    def encoders(self, frame_id):
-        """The channels' encoders for ``frame_id`` (rebuilt when it changes)."""
-        if self._encoders is None or self._encoders[0].frame_id != frame_id:
-            self._encoders = [Encoder(c, frame_id) for c in self.channels]
-        return self._encoders
+    def messages(self, tick, settings, start_ns, r_p):
+        """One :class:`~bolt_vib_ros.sim.run.Tick`'s messages, ``[(simulated times in s,
+        items, tag)]`` for the main loop (``start_ns``: stamp of simulated time 0; ``r_p``
+        the pitch radius in m)."""
+        out = []
+        if tick.samples.shape[0]:
+            out.append((tick.samples[:, SAMPLE.t], self.encode(
+                tick.samples.tolist(), start_ns, settings.frame_id, 1.0 / r_p), 'samples'))
+        if settings.publish_clock:
+            msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after, start_ns)
+            out.append((np.full(len(msgs), tick.t_after), msgs, None))
+        return out
+
+    def publish_items(self, tag, items):
+        """Publish encoded samples (``tag`` 'samples') or Clock messages (``None``)."""
+        if tag is None:
+            for msg in items:
+                self._pub_clock.publish(msg)
+        else:
+            self.send(items)
 
     def encode(self, rows, start_ns, frame_id, inv_r):
-        """Serialize every row (a sequence of floats in the SAMPLE layout) for every channel.
-
-        :param start_ns: node stamp (ns) of simulated time 0; each message is stamped
-            ``start_ns + round(t * 1e9)``.
-        :returns: per row ``(t, [bytes per channel])``, for :meth:`send`. Encoding a chunk
-            at once, while it is computed, leaves only the publishing to each wake-up of
-            the release thread.
-        """
+        """Serialize every SAMPLE row for every channel, stamped ``start_ns + round(t 1e9)``:
+        per row ``(t, [bytes per channel])`` for :meth:`send` (a chunk is encoded while it
+        is computed, so a wake-up of the main loop only publishes)."""
         key, work = self._work
         if key != (frame_id, inv_r):            # built once per frame_id and r_p
-            work = [(e.encode, tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))))
-                    for e, c in zip(self.encoders(frame_id), self.channels)]
+            work = [(Encoder(c, frame_id).encode,
+                     tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))))
+                    for c in self.channels]
             self._work = ((frame_id, inv_r), work)
         t_col = SAMPLE.t
         out = []
@@ -194,14 +197,8 @@ class Outputs:
 
 
 class ClockGrid:
-    """``/clock`` ticks at the multiples k / rate of simulated time, from an integer index.
-
-    Stamps are ``start_ns + round(k * 1e9 / rate)`` in integer arithmetic where the rate is
-    a whole number of Hz, so they never leave the grid however long the run (an
-    accumulated ``t += 1 / rate`` does).
-
-    :param rate: ticks per simulated second.
-    """
+    """``/clock`` ticks at the multiples k / rate of simulated time, from an integer index
+    (in integer arithmetic for a whole number of Hz: they never leave the grid)."""
 
     #: Most ticks published after one chunk (the newest; a subscriber only needs the last).
     MAX_PER_CHUNK = 100
