@@ -35,6 +35,7 @@ import numpy as np
 from bolt_vib_ros.bench._proc import (COUNT, Session, bolt_rtf, cpu_seconds, stamped,
                                       stop)
 from bolt_vib_ros.core.layouts import COUNTER, STATE
+from bolt_vib_ros.sim.interface import SPECS as SIM_SPECS
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
 from bolt_vib_ros.core.reference import bolt_rhs, rk_solve
 from bolt_vib_ros.core.simulate import (
@@ -58,7 +59,7 @@ def _median(values):
 #: The load case of every kernel row and of the node rows (the node's defaults): the same
 #: pre-load, level and output decimation, so that kernel and node figures compare.
 BENCH_PRELOAD = PARAMETERS['preload'].default
-BENCH_DECIMATION_HZ = PARAMETERS['publish_rate'].default
+BENCH_DECIMATION_HZ = SIM_SPECS['publish_rate'].default
 
 _COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_between')
 
