@@ -1,0 +1,939 @@
+"""The shaker's modes as base-acceleration generators: sine, swept sine, random, mixed, shock.
+
+A *profile* (a frozen dataclass per mode, validated on construction, with the fields named
+in every error) says what the base is given; :func:`generator` makes a stateful generator
+of it at a sample rate ``rate`` (Hz), whose ``block(n)`` returns the next ``n`` base
+acceleration samples in m/s^2 (sample k at time k / rate), continuing exactly where the
+previous block ended: any split into blocks gives the same samples, bit for bit.
+``reset()`` restarts the same sequence; ``update(profile)`` changes the profile live.
+
+- :class:`Sine`: ``a = A sin(phi)``, ``phi' = 2 pi f``.
+- :class:`Sweep` (IEC 60068-2-6): ``f`` from ``start`` to ``stop`` (and back), log
+  (octaves per minute, ``f = f_0 2^(rate t / 60)``) or linear (Hz/s); constant
+  acceleration, or constant displacement below a crossover frequency.
+- :class:`Random` (IEC 60068-2-64): Gaussian, one-sided PSD from a breakpoint table
+  (:class:`Psd`, log-log straight lines), optional clipping at k sigma, a seed.
+- :class:`SineOnRandom` (IEC 60068-2-80): sine or swept tones on top of a random profile.
+- :class:`Shock`: half-sine pulses ``A sin(pi tau / T)``, single or repeated.
+
+The sine and sweep phase is integrated exactly: within a *leg* (from the last live change,
+turn-around or cycle start) it is the leg's start phase plus the closed-form integral of
+``2 pi f(t)`` over the time since the leg began, counted in whole samples; a live change or
+a turn-around starts a new leg at the current phase and frequency, so the phase never
+jumps. Random: white noise from ``numpy.random.Generator(PCG64(seed))`` through an FIR
+filter (``scipy.signal.firwin2``) applied by FFT overlap-save in fixed frames (see
+docs/excitation.md for the reasons). :func:`statistics_period` gives the window of the
+per-window statistics where a mode has no single period; :func:`parse_psd` reads a PSD
+given as a parameter (two lists or one text).
+"""
+
+from dataclasses import dataclass
+import math
+from typing import ClassVar
+
+import numpy as np
+from scipy import signal
+
+from bolt_vib_ros.core.parameters import ParameterError
+
+#: Standard gravity in m/s^2 (g^2/Hz levels are converted with it).
+STANDARD_GRAVITY = 9.80665
+#: Highest frequency a profile may hold, as a fraction of the generator rate: 0.8 of the
+#: Nyquist frequency (at least 2.5 samples per period).
+MAX_FRACTION = 0.4
+#: Fewest samples a shock pulse may last (its sampled peak and integral stay within 1 %).
+MIN_PULSE_SAMPLES = 10
+#: FIR length of the random mode in samples per period of the PSD's lowest frequency
+#: (the Hann window's main lobe is then an eighth of the lowest frequency wide).
+TAPS_PER_PERIOD = 32
+#: Longest FIR of the random mode (bounds the lowest PSD frequency at a given rate).
+MAX_TAPS = 2 ** 20 + 1
+#: FFT length of the random mode's overlap-save frames, in FIR lengths (rounded up to a
+#: power of two): each frame gives FRAME_TAPS - 1 FIR lengths of new samples.
+FRAME_TAPS = 4
+#: Units of PSD levels and their factor to (m/s^2)^2/Hz (matched without case).
+PSD_UNITS = {'m2/s3': 1.0, 'm^2/s^3': 1.0, '(m/s^2)^2/hz': 1.0, '(m/s2)2/hz': 1.0,
+             'g2/hz': STANDARD_GRAVITY ** 2, 'g^2/hz': STANDARD_GRAVITY ** 2}
+#: Relative random error of a window's RMS that :func:`statistics_period` allows for
+#: random excitation (the window is at least 1 / (4 B eps^2) for a bandwidth B).
+RMS_ERROR = 0.05
+#: Periods of the lowest frequency a random window holds at least.
+RANDOM_PERIODS = 10
+#: Pulse durations a single shock's statistics window spans (the pulse and its ring-down).
+SHOCK_WINDOW_DURATIONS = 10
+
+_TWO_PI = 2.0 * math.pi
+
+
+class ExcitationError(ParameterError):
+    """A profile field the generator cannot use; the message starts with the field.
+
+    :ivar field: the qualified field, e.g. ``'sweep.stop'`` or ``'psd'``.
+    """
+
+    def __init__(self, field, message):
+        super().__init__(f'{field} {message}' if message.startswith('= ')
+                         else f'{field}: {message}')
+        self.field = field
+
+
+def _number(field, value, unit, low=None, low_open=False):
+    """``value`` as a finite float not below ``low`` (or above it, ``low_open``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                         np.integer)):
+        raise ExcitationError(field, f'must be a number in {unit or "1"}, got {value!r}')
+    value = float(value)
+    if not math.isfinite(value):
+        raise ExcitationError(field, f'must be finite, got {value!r}')
+    if low is not None and (value <= low if low_open else value < low):
+        bound = 'above' if low_open else 'at least'
+        raise ExcitationError(field, f'= {value:g} {unit} must be {bound} {low:g} {unit}'
+                              .replace('  ', ' '))
+    return value
+
+
+def _choice(field, value, choices):
+    if value not in choices:
+        raise ExcitationError(field, f'must be one of {", ".join(map(repr, choices))}, '
+                              f'got {value!r}')
+    return value
+
+
+def _resolved(field, frequency, rate):
+    """Refuse a frequency above MAX_FRACTION of the generator rate."""
+    top = MAX_FRACTION * rate
+    if frequency > top:
+        raise ExcitationError(
+            field, f'{frequency:g} Hz is above what the generator rate resolves: at most '
+            f'{MAX_FRACTION:g} x {rate:g} Hz = {top:g} Hz (0.8 of the Nyquist frequency)')
+
+
+def check_rate(rate):
+    """The generator rate as a float (Hz, > 0), or :class:`ExcitationError` naming it."""
+    return _number('rate', rate, 'Hz', 0.0, low_open=True)
+
+
+# ---------------------------------------------------------------------------------- PSD
+
+
+@dataclass(frozen=True)
+class Psd:
+    """One-sided acceleration PSD as a breakpoint table, log-log straight lines between.
+
+    :ivar frequencies: breakpoint frequencies in Hz, strictly increasing, > 0.
+    :ivar levels: levels in (m/s^2)^2/Hz at the breakpoints, > 0 (zero has no logarithm;
+        outside the table the level is 0).
+    """
+
+    frequencies: tuple
+    levels: tuple
+
+    def __post_init__(self):
+        try:
+            f = tuple(float(x) for x in self.frequencies)
+            g = tuple(float(x) for x in self.levels)
+        except (TypeError, ValueError):
+            raise ExcitationError('psd', 'frequencies and levels must be lists of numbers, '
+                                  f'got {self.frequencies!r} and {self.levels!r}') from None
+        if len(f) != len(g):
+            raise ExcitationError('psd', f'{len(f)} frequencies but {len(g)} levels')
+        if len(f) < 2:
+            raise ExcitationError('psd', f'needs at least 2 breakpoints, got {len(f)}')
+        for i, (fi, gi) in enumerate(zip(f, g)):
+            if not (math.isfinite(fi) and math.isfinite(gi)):
+                raise ExcitationError('psd', f'breakpoint {i + 1} ({fi:g} Hz, {gi:g}) is not '
+                                      'finite')
+            if fi <= 0.0:
+                raise ExcitationError('psd', f'frequency {fi:g} Hz (breakpoint {i + 1}) must '
+                                      'be above 0 Hz')
+            if gi <= 0.0:
+                raise ExcitationError('psd', f'level {gi:g} (m/s^2)^2/Hz (breakpoint '
+                                      f'{i + 1}) must be above 0 (log-log interpolation)')
+            if i > 0 and fi <= f[i - 1]:
+                raise ExcitationError('psd', f'frequencies must increase: {fi:g} Hz '
+                                      f'(breakpoint {i + 1}) after {f[i - 1]:g} Hz')
+        object.__setattr__(self, 'frequencies', f)
+        object.__setattr__(self, 'levels', g)
+
+    @property
+    def f_min(self):
+        """Lowest breakpoint frequency in Hz."""
+        return self.frequencies[0]
+
+    @property
+    def f_max(self):
+        """Highest breakpoint frequency in Hz."""
+        return self.frequencies[-1]
+
+    @property
+    def slopes(self):
+        """Exponent b of each segment, ``G = G_i (f / f_i)^b`` (3 dB/oct is b = 0.997)."""
+        f, g = np.log(self.frequencies), np.log(self.levels)
+        return tuple(np.diff(g) / np.diff(f))
+
+    def level(self, f):
+        """Level in (m/s^2)^2/Hz at frequencies ``f`` (Hz; array), 0 outside the table."""
+        f = np.asarray(f, dtype=float)
+        out = np.zeros(f.shape)
+        inside = (f >= self.f_min) & (f <= self.f_max)
+        out[inside] = np.exp(np.interp(np.log(f[inside]), np.log(self.frequencies),
+                                       np.log(self.levels)))
+        return out
+
+    @property
+    def mean_square(self):
+        """Integral of the PSD in (m/s^2)^2, exact for power-law segments."""
+        total = 0.0
+        for (f1, f2), (g1, _), b in zip(zip(self.frequencies, self.frequencies[1:]),
+                                        zip(self.levels, self.levels[1:]), self.slopes):
+            r = f2 / f1
+            if abs(b + 1.0) < 1e-12:
+                total += g1 * f1 * math.log(r)
+            else:
+                total += g1 * f1 / (b + 1.0) * (r ** (b + 1.0) - 1.0)
+        return total
+
+    @property
+    def rms(self):
+        """Overall RMS in m/s^2 (square root of :attr:`mean_square`)."""
+        return math.sqrt(self.mean_square)
+
+    def text(self):
+        """The table in the text form of :func:`parse_psd` ((m/s^2)^2/Hz, every digit)."""
+        return ', '.join(f'{_short(f)}:{_short(g)}' for f, g in zip(self.frequencies,
+                                                                  self.levels))
+
+
+def _short(x):
+    """Shortest text that reads back as ``x`` ('20', not '20.0')."""
+    text = repr(float(x))
+    return text[:-2] if text.endswith('.0') else text
+
+
+def parse_psd(value, levels=None, unit='m2/s3'):
+    """A :class:`Psd` from a parameter: one text, or two lists of numbers.
+
+    Text: ``'f1:G1, f2:G2, ...'`` (Hz, level), optionally followed by a unit after a space,
+    ``'20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz'``; without one the levels are in
+    (m/s^2)^2/Hz. Units: ``m2/s3`` (= (m/s^2)^2/Hz) or ``g2/Hz`` (g = 9.80665 m/s^2),
+    see :data:`PSD_UNITS`. Lists: ``parse_psd(frequencies, levels, unit)``.
+
+    :raises ExcitationError: naming ``psd`` and what is wrong.
+    """
+    factor = _unit_factor(unit)
+    if isinstance(value, str):
+        if levels is not None:
+            raise ExcitationError('psd', 'give either one text or two lists, not both')
+        text = value.strip()
+        parts = text.rsplit(None, 1)
+        if len(parts) == 2 and ':' not in parts[1] and any(c.isalpha() for c in parts[1]):
+            text, factor = parts[0], _unit_factor(parts[1])
+        freqs, vals = [], []
+        for i, pair in enumerate(p.strip() for p in text.split(',')):
+            items = pair.split(':')
+            try:
+                if len(items) != 2:
+                    raise ValueError
+                freqs.append(float(items[0]))
+                vals.append(float(items[1]))
+            except ValueError:
+                raise ExcitationError(
+                    'psd', f'breakpoint {i + 1} {pair!r} is not "frequency:level" (form '
+                    "'20:0.01, 80:0.04, 2000:0.0025 g2/Hz')") from None
+        return Psd(freqs, [v * factor for v in vals])
+    if levels is None:
+        raise ExcitationError('psd', f'must be a text like \'20:0.01, 2000:0.0025 g2/Hz\' '
+                              f'or two lists, got {value!r}')
+    try:
+        scaled = [float(v) * factor for v in levels]
+    except (TypeError, ValueError):
+        raise ExcitationError('psd', f'levels must be numbers, got {levels!r}') from None
+    return Psd(value, scaled)
+
+
+def _unit_factor(unit):
+    factor = PSD_UNITS.get(str(unit).lower())
+    if factor is None:
+        raise ExcitationError('psd', f'unit {unit!r} is not one of '
+                              f'{", ".join(sorted(set(PSD_UNITS)))}')
+    return factor
+
+
+# ------------------------------------------------------------------------------ profiles
+
+
+@dataclass(frozen=True)
+class Sine:
+    """Sine ``a = amplitude sin(phase + 2 pi frequency t)``.
+
+    :ivar amplitude: acceleration amplitude in m/s^2 (>= 0).
+    :ivar frequency: Hz (> 0).
+    :ivar phase: phase at t = 0 in rad.
+    """
+
+    amplitude: float
+    frequency: float
+    phase: float = 0.0
+    mode: ClassVar[str] = 'sine'
+
+    def __post_init__(self):
+        _set(self, 'amplitude', _number('sine.amplitude', self.amplitude, 'm/s^2', 0.0))
+        _set(self, 'frequency', _number('sine.frequency', self.frequency, 'Hz', 0.0, True))
+        _set(self, 'phase', _number('sine.phase', self.phase, 'rad'))
+
+    def check(self, rate):
+        """Refuse what ``rate`` (Hz) does not resolve."""
+        _resolved('sine.frequency', self.frequency, rate)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Swept sine (IEC 60068-2-6) from ``start`` to ``stop`` (and back with ``back``).
+
+    :ivar start: frequency in Hz where each sweep cycle starts (> 0).
+    :ivar stop: frequency in Hz where it turns (> 0, not ``start``; below ``start`` the
+        sweep goes down).
+    :ivar rate: sweep rate, octaves per minute for ``law = 'log'`` (f = f_0 2^(rate t/60)),
+        Hz/s for ``'linear'`` (> 0).
+    :ivar amplitude: acceleration amplitude in m/s^2 (at and above ``crossover``).
+    :ivar law: ``'log'`` or ``'linear'``.
+    :ivar back: sweep back to ``start`` within each cycle (up-and-down, IEC's sweep cycle).
+    :ivar cycles: number of sweep cycles, 0 for endless; after the last one the sine ends at
+        its next zero crossing and the output stays 0.
+    :ivar crossover: Hz; below it the displacement amplitude is constant,
+        ``amplitude / (2 pi crossover)^2`` (the acceleration falls as f^2); 0: none.
+    """
+
+    start: float
+    stop: float
+    rate: float
+    amplitude: float
+    law: str = 'log'
+    back: bool = False
+    cycles: int = 1
+    crossover: float = 0.0
+    mode: ClassVar[str] = 'sweep'
+
+    def __post_init__(self):
+        _set(self, 'start', _number('sweep.start', self.start, 'Hz', 0.0, True))
+        _set(self, 'stop', _number('sweep.stop', self.stop, 'Hz', 0.0, True))
+        if self.stop == self.start:
+            raise ExcitationError('sweep.stop', f'must differ from sweep.start '
+                                  f'({self.start:g} Hz); for one frequency use the sine')
+        _choice('sweep.law', self.law, ('log', 'linear'))
+        unit = 'oct/min' if self.law == 'log' else 'Hz/s'
+        _set(self, 'rate', _number('sweep.rate', self.rate, unit, 0.0, True))
+        _set(self, 'amplitude', _number('sweep.amplitude', self.amplitude, 'm/s^2', 0.0))
+        if not isinstance(self.back, bool):
+            raise ExcitationError('sweep.back', f'must be true or false, got {self.back!r}')
+        if isinstance(self.cycles, bool) or not isinstance(self.cycles, (int, np.integer)) \
+                or self.cycles < 0:
+            raise ExcitationError('sweep.cycles', 'must be a whole number >= 0 (0: endless), '
+                                  f'got {self.cycles!r}')
+        _set(self, 'cycles', int(self.cycles))
+        _set(self, 'crossover', _number('sweep.crossover', self.crossover, 'Hz', 0.0))
+
+    def check(self, rate):
+        """Refuse what ``rate`` (Hz) does not resolve."""
+        field = 'sweep.stop' if self.stop > self.start else 'sweep.start'
+        _resolved(field, max(self.start, self.stop), rate)
+
+    @property
+    def displacement(self):
+        """Displacement amplitude in m below the crossover (``None`` without one)."""
+        if self.crossover <= 0.0:
+            return None
+        return self.amplitude / (_TWO_PI * self.crossover) ** 2
+
+    def amplitude_at(self, f):
+        """Acceleration amplitude in m/s^2 at frequencies ``f`` (Hz; array)."""
+        f = np.asarray(f, dtype=float)
+        if self.crossover <= 0.0:
+            return np.full(f.shape, self.amplitude)
+        return self.amplitude * np.minimum(1.0, (f / self.crossover) ** 2)
+
+    def traverse_time(self, f_a=None, f_b=None):
+        """Seconds from ``f_a`` to ``f_b`` (default: start to stop) at this rate."""
+        f_a = self.start if f_a is None else f_a
+        f_b = self.stop if f_b is None else f_b
+        if self.law == 'log':
+            return 60.0 * abs(math.log2(f_b / f_a)) / self.rate
+        return abs(f_b - f_a) / self.rate
+
+
+@dataclass(frozen=True)
+class Random:
+    """Gaussian random (IEC 60068-2-64) with the one-sided PSD ``psd``.
+
+    :ivar psd: :class:`Psd` (or anything :func:`parse_psd` reads as one argument).
+    :ivar clip: clipping level in standard deviations (the profile's RMS), 0 for none;
+        otherwise at least 2 (controllers clip at 3).
+    :ivar seed: seed of the white noise (whole number >= 0): the same seed, the same run.
+    """
+
+    psd: Psd
+    clip: float = 3.0
+    seed: int = 0
+    mode: ClassVar[str] = 'random'
+
+    def __post_init__(self):
+        if not isinstance(self.psd, Psd):
+            _set(self, 'psd', parse_psd(self.psd))
+        clip = _number('random.clip', self.clip, 'sigma', 0.0)
+        if 0.0 < clip < 2.0:
+            raise ExcitationError('random.clip', f'= {clip:g} sigma clips the Gaussian away: '
+                                  'give 0 (no clipping) or at least 2')
+        _set(self, 'clip', clip)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) \
+                or self.seed < 0:
+            raise ExcitationError('random.seed', f'must be a whole number >= 0, got '
+                                  f'{self.seed!r}')
+        _set(self, 'seed', int(self.seed))
+
+    def check(self, rate):
+        """Refuse what ``rate`` (Hz) does not resolve, or a lowest frequency that would need
+        an FIR longer than :data:`MAX_TAPS`."""
+        _resolved('psd', self.psd.f_max, rate)
+        lowest = TAPS_PER_PERIOD * rate / MAX_TAPS
+        if self.psd.f_min < lowest:
+            raise ExcitationError('psd', f'lowest frequency {self.psd.f_min:g} Hz is below '
+                                  f'{lowest:g} Hz, the lowest a {rate:g} Hz generator '
+                                  'resolves (lower the rate)')
+
+    @property
+    def rms(self):
+        """RMS in m/s^2 of the PSD (before clipping)."""
+        return self.psd.rms
+
+
+@dataclass(frozen=True)
+class SineOnRandom:
+    """Sine-on-random (IEC 60068-2-80): the tones added to the random profile.
+
+    :ivar random: :class:`Random`.
+    :ivar tones: one or more :class:`Sine` or :class:`Sweep` profiles.
+    """
+
+    random: Random
+    tones: tuple
+    mode: ClassVar[str] = 'sine_on_random'
+
+    def __post_init__(self):
+        if not isinstance(self.random, Random):
+            raise ExcitationError('sine_on_random.random', f'must be a Random profile, got '
+                                  f'{self.random!r}')
+        tones = tuple(self.tones) if isinstance(self.tones, (list, tuple)) else (self.tones,)
+        if not tones:
+            raise ExcitationError('sine_on_random.tones', 'needs at least one tone')
+        for tone in tones:
+            if not isinstance(tone, (Sine, Sweep)):
+                raise ExcitationError('sine_on_random.tones', 'must be Sine or Sweep '
+                                      f'profiles, got {tone!r}')
+        _set(self, 'tones', tones)
+
+    def check(self, rate):
+        """Refuse what ``rate`` (Hz) does not resolve."""
+        self.random.check(rate)
+        for tone in self.tones:
+            tone.check(rate)
+
+
+@dataclass(frozen=True)
+class Shock:
+    """Half-sine shock pulses ``peak sin(pi tau / duration)``, 0 <= tau <= duration.
+
+    :ivar peak: peak acceleration in m/s^2 (>= 0).
+    :ivar duration: pulse duration T in s (> 0); the velocity change is 2 peak T / pi.
+    :ivar period: s from one pulse's start to the next (> duration), 0 for a single pulse.
+    :ivar delay: s from the start to the first pulse (>= 0).
+    :ivar polarity: +1 (pulses along the axis) or -1.
+    """
+
+    peak: float
+    duration: float
+    period: float = 0.0
+    delay: float = 0.0
+    polarity: int = 1
+    mode: ClassVar[str] = 'shock'
+
+    def __post_init__(self):
+        _set(self, 'peak', _number('shock.peak', self.peak, 'm/s^2', 0.0))
+        _set(self, 'duration', _number('shock.duration', self.duration, 's', 0.0, True))
+        _set(self, 'period', _number('shock.period', self.period, 's', 0.0))
+        if 0.0 < self.period <= self.duration:
+            raise ExcitationError('shock.period', f'= {self.period:g} s must be longer than '
+                                  f'shock.duration ({self.duration:g} s), or 0 for a single '
+                                  'pulse')
+        _set(self, 'delay', _number('shock.delay', self.delay, 's', 0.0))
+        if self.polarity not in (1, -1) or isinstance(self.polarity, bool):
+            raise ExcitationError('shock.polarity', f'must be 1 or -1, got {self.polarity!r}')
+
+    def check(self, rate):
+        """Refuse a pulse shorter than :data:`MIN_PULSE_SAMPLES` samples of ``rate``."""
+        shortest = MIN_PULSE_SAMPLES / rate
+        if self.duration < shortest:
+            raise ExcitationError('shock.duration', f'= {self.duration:g} s is shorter than '
+                                  f'{MIN_PULSE_SAMPLES} samples of the {rate:g} Hz generator '
+                                  f'({shortest:g} s)')
+
+    @property
+    def velocity_change(self):
+        """Velocity change of one pulse in m/s (2 peak duration / pi, signed)."""
+        return self.polarity * 2.0 * self.peak * self.duration / math.pi
+
+
+PROFILES = (Sine, Sweep, Random, SineOnRandom, Shock)
+#: Profile classes by mode name.
+MODES = {cls.mode: cls for cls in PROFILES}
+
+
+def _set(obj, name, value):
+    object.__setattr__(obj, name, value)
+
+
+# ---------------------------------------------------------------------------- generators
+
+
+def generator(profile, rate):
+    """A stateful generator of ``profile`` at ``rate`` Hz (see the module docstring).
+
+    :raises ExcitationError: if ``rate`` does not resolve the profile.
+    """
+    rate = check_rate(rate)
+    for cls, gen in ((Sine, SineGenerator), (Sweep, SweepGenerator),
+                     (Random, RandomGenerator), (SineOnRandom, SineOnRandomGenerator),
+                     (Shock, ShockGenerator)):
+        if isinstance(profile, cls):
+            return gen(profile, rate)
+    raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
+
+
+class _Generator:
+    """Common part: the sample counter, ``block``, ``reset``, ``update``."""
+
+    def __init__(self, profile, rate):
+        profile.check(rate)
+        self.profile = profile
+        self.rate = rate
+        #: Index of the next sample (samples given since the start or the last reset).
+        self.samples = 0
+        self.reset()
+
+    @property
+    def time(self):
+        """Time in s of the next sample (``samples / rate``)."""
+        return self.samples / self.rate
+
+    @property
+    def frequency(self):
+        """Instantaneous frequency in Hz of the last sample given (``None``: no single one)."""
+        return None
+
+    @property
+    def finished(self):
+        """Whether the profile has ended (the output stays 0)."""
+        return False
+
+    def block(self, n):
+        """The next ``n`` samples in m/s^2 (float64 array)."""
+        n = int(n)
+        if n < 0:
+            raise ValueError(f'n = {n} must be >= 0')
+        out = self._block(n)
+        self.samples += n
+        return out
+
+    def reset(self):
+        """Restart the same sequence (from sample 0, with the current profile)."""
+        self.samples = 0
+        self._start()
+
+    def update(self, profile):
+        """Change the profile live, from the next sample on (see docs/excitation.md)."""
+        if type(profile) is not type(self.profile):
+            raise ExcitationError('profile', f'a {self.profile.mode} generator takes a '
+                                  f'{self.profile.mode} profile, got {profile!r}')
+        profile.check(self.rate)
+        old, self.profile = self.profile, profile
+        self._update(old)
+
+
+class SineGenerator(_Generator):
+    """:class:`Sine`; a live change keeps the phase continuous."""
+
+    def _start(self):
+        self._k0 = self.samples
+        self._phi0 = self.profile.phase
+
+    def _phase(self, k):
+        return self._phi0 + _TWO_PI * self.profile.frequency * ((k - self._k0) / self.rate)
+
+    def _block(self, n):
+        k = np.arange(self.samples, self.samples + n)
+        return self.profile.amplitude * np.sin(self._phase(k))
+
+    def _update(self, old):
+        p, self.profile = self.profile, old
+        phi = self._phase(self.samples) % _TWO_PI
+        self.profile = p
+        self._k0, self._phi0 = self.samples, phi
+
+    @property
+    def frequency(self):
+        return self.profile.frequency
+
+
+class SweepGenerator(_Generator):
+    """:class:`Sweep`; phase continuous through the sweep, turn-arounds and live changes.
+
+    State of the current leg: it began at sample ``k0 + frac`` (``frac`` in [0, 1)) at
+    frequency ``fa`` and phase ``phi0``, goes towards ``fb`` and lasts ``span`` s.
+    """
+
+    def _start(self):
+        p = self.profile
+        self._cycle = 0         # sweep cycles completed
+        self._outward = True    # start -> stop (False: stop -> start)
+        self._tail = False      # after the last cycle, until the next zero crossing
+        self._done = False
+        self._f_last = p.start
+        self._leg(self.samples, 0.0, p.start, p.stop, 0.0)
+
+    def _leg(self, k0, frac, fa, fb, phi0):
+        self._k0, self._frac, self._fa, self._fb, self._phi0 = k0, frac, fa, fb, phi0
+        self._span = self.profile.traverse_time(fa, fb) if fa != fb else 0.0
+        self._up = fb > fa
+
+    def _octaves_per_s(self):
+        s = self.profile.rate / 60.0
+        return s if self._up else -s
+
+    def _freq(self, tau):
+        """Frequency in Hz at ``tau`` s into the leg."""
+        if self._tail:
+            return np.full(np.shape(tau), self._fa)
+        if self.profile.law == 'log':
+            return self._fa * np.exp2(self._octaves_per_s() * tau)
+        r = self.profile.rate if self._up else -self.profile.rate
+        return self._fa + r * tau
+
+    def _phase(self, tau):
+        """Phase in rad at ``tau`` s into the leg (exact integral of 2 pi f)."""
+        if self._tail:
+            return self._phi0 + _TWO_PI * self._fa * tau
+        if self.profile.law == 'log':
+            s = self._octaves_per_s()
+            # f_a (2^(s tau) - 1) / (s ln 2), with expm1 for small s tau.
+            return self._phi0 + _TWO_PI * self._fa * np.expm1(s * math.log(2.0) * tau) / (
+                s * math.log(2.0))
+        r = self.profile.rate if self._up else -self.profile.rate
+        return self._phi0 + _TWO_PI * (self._fa * tau + 0.5 * r * tau * tau)
+
+    def _tau(self, k):
+        return ((k - self._k0) - self._frac) / self.rate
+
+    def _block(self, n):
+        out = np.zeros(n)
+        k = np.arange(self.samples, self.samples + n)
+        i = 0
+        while i < n and not self._done:
+            tau = self._tau(k[i:])
+            end = self._span
+            if self._tail:
+                # Until the phase reaches the next multiple of pi.
+                target = math.ceil(self._phi0 / math.pi) * math.pi
+                end = (target - self._phi0) / (_TWO_PI * self._fa)
+            m = int(np.searchsorted(tau, end, side='left'))
+            if m:
+                f = self._freq(tau[:m])
+                out[i:i + m] = self.profile.amplitude_at(f) * np.sin(self._phase(tau[:m]))
+                self._f_last = float(f[-1])
+            if m == n - i:
+                break
+            i += m
+            self._next_leg(end)
+        return out
+
+    def _next_leg(self, end):
+        """The leg ended ``end`` s after it began: the next leg, tail or the end."""
+        if self._tail:
+            self._done = True
+            return
+        p = self.profile
+        phi = float(self._phase(end)) % _TWO_PI
+        at = self._k0 + self._frac + end * self.rate
+        k0 = math.floor(at)
+        frac = at - k0
+        if p.back and self._outward:
+            self._outward = False
+            self._leg(k0, frac, self._fb, p.start, phi)
+            return
+        self._cycle += 1
+        self._outward = True
+        if p.cycles and self._cycle >= p.cycles:
+            self._tail = True
+            self._leg(k0, frac, self._fb, self._fb, phi)
+            return
+        self._leg(k0, frac, p.start, p.stop, phi)
+
+    def _update(self, old):
+        if self._done:
+            return
+        p, self.profile = self.profile, old
+        tau = self._tau(self.samples)
+        f_now = float(self._freq(tau))
+        phi = float(self._phase(tau)) % _TWO_PI
+        self.profile = p
+        if self._tail:
+            self._leg(self.samples, 0.0, f_now, f_now, phi)
+            return
+        lo, hi = min(p.start, p.stop), max(p.start, p.stop)
+        target = p.stop if self._outward else p.start
+        self._leg(self.samples, 0.0, min(max(f_now, lo), hi), target, phi)
+
+    @property
+    def frequency(self):
+        return self._f_last
+
+    @property
+    def finished(self):
+        return self._done
+
+    @property
+    def cycles_done(self):
+        """Sweep cycles completed."""
+        return self._cycle
+
+
+class RandomGenerator(_Generator):
+    """:class:`Random`: white Gaussian noise through the PSD's FIR, overlap-save in frames.
+
+    :ivar taps: the FIR (``sum(taps^2)`` is the PSD's mean square).
+    """
+
+    def _design(self):
+        p = self.profile
+        self.taps = design_fir(p.psd, self.rate)
+        ntaps = self.taps.size
+        self._nfft = 1 << int(math.ceil(math.log2(FRAME_TAPS * ntaps)))
+        self._new = self._nfft - ntaps + 1      # new samples per frame
+        self._spectrum = np.fft.rfft(self.taps, self._nfft)
+
+    def _start(self):
+        self._design()
+        self._rng = np.random.Generator(np.random.PCG64(self.profile.seed))
+        self._history = self._rng.standard_normal(self.taps.size - 1)
+        self._buffer = np.zeros(0)
+        self._pos = 0
+
+    def _frame(self):
+        x = np.concatenate([self._history, self._rng.standard_normal(self._new)])
+        self._history = x[self._new:]
+        y = np.fft.irfft(np.fft.rfft(x) * self._spectrum, self._nfft)
+        return y[self.taps.size - 1:]
+
+    def _raw(self, n):
+        """The next ``n`` unclipped samples."""
+        out = np.empty(n)
+        i = 0
+        while i < n:
+            if self._pos == self._buffer.size:
+                self._buffer = self._frame()
+                self._pos = 0
+            m = min(n - i, self._buffer.size - self._pos)
+            out[i:i + m] = self._buffer[self._pos:self._pos + m]
+            self._pos += m
+            i += m
+        return out
+
+    def _block(self, n):
+        out = self._raw(n)
+        if self.profile.clip > 0.0:
+            level = self.profile.clip * self.profile.rms
+            np.clip(out, -level, level, out=out)
+        return out
+
+    def _update(self, old):
+        p = self.profile
+        if p.psd == old.psd and p.seed == old.seed:
+            return      # only the clipping changed: it applies from the next sample
+        # A new filter (or noise) from the next sample on: a new realisation, its history
+        # drawn from the new stream.
+        self._design()
+        if p.seed != old.seed:
+            self._rng = np.random.Generator(np.random.PCG64(p.seed))
+        self._history = self._rng.standard_normal(self.taps.size - 1)
+        self._buffer = np.zeros(0)
+        self._pos = 0
+
+
+def design_fir(psd, rate):
+    """FIR whose output from unit white noise has the one-sided PSD ``psd`` at ``rate`` Hz.
+
+    White noise of variance 1 has the one-sided PSD 2 / rate, so the filter's gain is
+    ``sqrt(G(f) rate / 2)``, sampled on firwin2's own grid (the log-log curve, 0 outside
+    the table), windowed (Hann) over an odd length of :data:`TAPS_PER_PERIOD` periods of
+    the lowest frequency, then scaled to give exactly the PSD's mean square.
+    """
+    ntaps = int(math.ceil(TAPS_PER_PERIOD * rate / psd.f_min)) | 1
+    nfreqs = 1 + 2 ** int(math.ceil(math.log2(ntaps)))
+    f = np.linspace(0.0, rate / 2.0, nfreqs)
+    gain = np.sqrt(psd.level(f) * rate / 2.0)
+    taps = signal.firwin2(ntaps, f, gain, nfreqs=nfreqs, window='hann', fs=rate)
+    return taps * (psd.rms / math.sqrt(np.sum(taps * taps)))
+
+
+class SineOnRandomGenerator(_Generator):
+    """:class:`SineOnRandom`: the sum of a random and one tone generator per tone."""
+
+    def _start(self):
+        p = self.profile
+        self._random = RandomGenerator(p.random, self.rate)
+        self._tones = [generator(t, self.rate) for t in p.tones]
+
+    def _block(self, n):
+        out = self._random.block(n)
+        for tone in self._tones:
+            out += tone.block(n)
+        return out
+
+    def _update(self, old):
+        p = self.profile
+        self._random.update(p.random)
+        if len(p.tones) == len(old.tones) and all(
+                type(a) is type(b) for a, b in zip(p.tones, old.tones)):
+            for gen, tone in zip(self._tones, p.tones):
+                gen.update(tone)
+            return
+        self._tones = [generator(t, self.rate) for t in p.tones]
+        for gen in self._tones:
+            gen.samples = self.samples
+            gen._start()
+
+    @property
+    def frequency(self):
+        """Frequency in Hz of the first tone."""
+        return self._tones[0].frequency
+
+
+class ShockGenerator(_Generator):
+    """:class:`Shock`: pulses start at ``origin + j period`` s (``origin`` = the delay).
+
+    A live change lets a running pulse finish; the new train then starts one new period after
+    the last pulse began (or at once if that is past); a single pulse already given is not
+    repeated (``reset()`` gives it again).
+    """
+
+    def _start(self):
+        self._origin = self.time + self.profile.delay
+        self._old = None        # (start s, profile) of a pulse running through a change
+        self._fired = None      # start in s of the last pulse begun (None: none yet)
+
+    def _train(self, t, p, origin):
+        tau = t - origin
+        if p.period > 0.0:
+            tau = tau - np.floor(tau / p.period) * p.period
+            starts = t - tau
+        else:
+            starts = np.full(t.shape, origin)
+        inside = (t >= origin) & (tau < p.duration)
+        out = np.where(inside, p.polarity * p.peak * np.sin(math.pi * tau / p.duration), 0.0)
+        return out, starts[inside]
+
+    def _block(self, n):
+        t = np.arange(self.samples, self.samples + n) / self.rate
+        out = np.zeros(n)
+        if self._origin is not None:
+            out, starts = self._train(t, self.profile, self._origin)
+            if starts.size:
+                self._fired = float(starts[-1])
+        if self._old is not None:
+            start, p = self._old
+            tau = t - start
+            inside = (tau >= 0.0) & (tau < p.duration)
+            out = out + np.where(inside, p.polarity * p.peak
+                                 * np.sin(math.pi * tau / p.duration), 0.0)
+        return out
+
+    def _update(self, old):
+        p = self.profile
+        now = self.time
+        self._old = None
+        if self._fired is not None and now <= self._fired + old.duration:
+            self._old = (self._fired, old)       # let it finish
+        if self._fired is None:
+            self._origin = (self._origin - old.delay) + p.delay     # still in the delay
+            return
+        if p.period <= 0.0:
+            self._origin = None
+            return
+        end = self._fired + old.duration if self._old else now
+        self._origin = max(self._fired + p.period, end + 1.0 / self.rate, now)
+
+
+# -------------------------------------------------------------------- statistics window
+
+
+def statistics_period(profile, requested=0.0, frequency=None):
+    """Window in s of the per-window statistics for ``profile``.
+
+    ``requested`` > 0 is used as given. Otherwise the mode's own window:
+
+    - sine: one period, 1 / f;
+    - sweep: one period at the current frequency ``frequency`` (Hz; default the start);
+    - shock: the repetition period; a single pulse: :data:`SHOCK_WINDOW_DURATIONS` pulse
+      durations;
+    - random and sine-on-random: long enough for :data:`RANDOM_PERIODS` periods of the
+      lowest frequency and for a window RMS within :data:`RMS_ERROR` (one standard
+      deviation, ``1 / (2 sqrt(B T))`` for a band B), so ``max(10 / f_min,
+      1 / (4 B eps^2))``.
+    """
+    requested = _number('statistics_period', requested, 's', 0.0)
+    if requested > 0.0:
+        return requested
+    if isinstance(profile, Sine):
+        return 1.0 / profile.frequency
+    if isinstance(profile, Sweep):
+        return 1.0 / (profile.start if frequency is None else float(frequency))
+    if isinstance(profile, Shock):
+        return profile.period if profile.period > 0.0 else (
+            SHOCK_WINDOW_DURATIONS * profile.duration)
+    if isinstance(profile, (Random, SineOnRandom)):
+        psd = profile.psd if isinstance(profile, Random) else profile.random.psd
+        f_low = psd.f_min
+        if isinstance(profile, SineOnRandom):
+            f_low = min([f_low] + [t.frequency if isinstance(t, Sine) else min(t.start, t.stop)
+                                   for t in profile.tones])
+        band = psd.f_max - psd.f_min
+        return max(RANDOM_PERIODS / f_low, 1.0 / (4.0 * band * RMS_ERROR ** 2))
+    raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
+
+
+def expected_rms(profile, window=None, frequency=None):
+    """RMS in m/s^2 the base acceleration should show over a statistics window.
+
+    Sine A / sqrt 2; sweep at ``frequency`` (Hz; default the start); random the PSD's
+    (before clipping); sine-on-random the root sum of squares; repeated shock
+    ``A sqrt(T / (2 period))``; a single shock over ``window`` s (default
+    :func:`statistics_period`) ``A sqrt(T / (2 window))``.
+    """
+    if isinstance(profile, Sine):
+        return profile.amplitude / math.sqrt(2.0)
+    if isinstance(profile, Sweep):
+        f = profile.start if frequency is None else frequency
+        return float(profile.amplitude_at(f)) / math.sqrt(2.0)
+    if isinstance(profile, Random):
+        return profile.rms
+    if isinstance(profile, SineOnRandom):
+        return math.sqrt(profile.random.rms ** 2 + sum(
+            expected_rms(t) ** 2 for t in profile.tones))
+    if isinstance(profile, Shock):
+        span = profile.period if profile.period > 0.0 else (
+            window or statistics_period(profile))
+        return profile.peak * math.sqrt(profile.duration / (2.0 * span))
+    raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
+
+
+__all__ = ['ExcitationError', 'Psd', 'parse_psd', 'Sine', 'Sweep', 'Random', 'SineOnRandom',
+           'Shock', 'MODES', 'generator', 'design_fir', 'statistics_period', 'expected_rms',
+           'check_rate', 'STANDARD_GRAVITY']

@@ -1,0 +1,443 @@
+"""The shaker's modes as base-acceleration generators (bolt_vib_ros.core.excitation), no ROS.
+
+Each mode is checked against a computation outside the generator: scipy.signal.welch and
+scipy.stats for random (issue 18: +-3 dB in every 1/6-octave band of the profile, RMS within
+5 %, mean within 1 % of RMS, kurtosis 3 +- 0.3), the zero crossings of the signal against
+f0 2^(t rate / 60) for sweeps, the half-sine's closed-form peak, duration and velocity change
+2 A T / pi, scipy's one-shot convolution for the random stream, and the base displacement
+that the drift-free integrator of core.base_input makes of a long random run against its
+closed-form RMS.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate, signal, stats
+
+from bolt_vib_ros.core.base_input import ACCEPTED, BaseInput
+from bolt_vib_ros.core.excitation import (
+    STANDARD_GRAVITY, ExcitationError, Psd, Random, Shock, Sine, SineOnRandom, Sweep,
+    expected_rms, generator, parse_psd, statistics_period)
+
+G2 = 9.80665 ** 2           # (m/s^2)^2 per g^2 (standard gravity, by hand)
+#: The profile of the issue's example, in g^2/Hz (+6 dB/oct, flat, -4.8 dB/oct).
+PROFILE = '20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz'
+BREAKS = ((20.0, 0.01 * G2), (80.0, 0.04 * G2), (350.0, 0.04 * G2), (2000.0, 0.0025 * G2))
+RATE = 10_000.0
+
+
+def _target(f):
+    """Target PSD in (m/s^2)^2/Hz at f (Hz), straight lines in log-log, written here."""
+    for (f1, g1), (f2, g2) in zip(BREAKS, BREAKS[1:]):
+        if f1 <= f <= f2:
+            return g1 * (f / f1) ** (math.log(g2 / g1) / math.log(f2 / f1))
+    return 0.0
+
+
+def _target_mean_square(weight=lambda f: 1.0):
+    """Integral of the target PSD (times ``weight``) by adaptive quadrature per segment."""
+    return sum(integrate.quad(lambda f: _target(f) * weight(f), f1, f2, limit=200)[0]
+               for (f1, _), (f2, _) in zip(BREAKS, BREAKS[1:]))
+
+
+def _crossings(a, rate):
+    """Times in s of the sign changes of ``a`` (linear interpolation between samples)."""
+    s = np.signbit(a)
+    i = np.nonzero(s[1:] != s[:-1])[0]
+    return (i + a[i] / (a[i] - a[i + 1])) / rate
+
+
+def _in_blocks(gen, total, rng, largest=5000):
+    """``total`` samples of ``gen`` in blocks of random sizes (0 included) and the seams."""
+    parts, seams, done = [], [], 0
+    while done < total:
+        n = min(int(rng.integers(0, largest)), total - done)
+        parts.append(gen.block(n))
+        done += n
+        seams.append(done)
+    return np.concatenate(parts), np.array(seams[:-1])
+
+
+# ------------------------------------------------------------------------------- PSD
+
+
+def test_psd_text_and_list_forms_and_units():
+    text = parse_psd(PROFILE)
+    lists = parse_psd([20, 80, 350, 2000], [0.01, 0.04, 0.04, 0.0025], unit='g2/Hz')
+    si = parse_psd('20:0.9617038422249999, 80:3.8468153689, 350:3.8468153689, '
+                   '2000:0.24042596055625')
+    assert text == lists
+    assert text.frequencies == (20.0, 80.0, 350.0, 2000.0)
+    np.testing.assert_allclose(text.levels, [b[1] for b in BREAKS], rtol=1e-15)
+    np.testing.assert_allclose(si.levels, text.levels, rtol=1e-12)
+    assert STANDARD_GRAVITY == 9.80665
+    assert parse_psd('10:1,100:1 m2/s3') == parse_psd(' 10 : 1 , 100 : 1 ')
+    # The text form round-trips.
+    assert parse_psd(text.text()) == text
+
+
+def test_psd_rms_and_levels_against_quadrature():
+    psd = parse_psd(PROFILE)
+    assert psd.mean_square == pytest.approx(_target_mean_square(), rel=1e-9)
+    f = np.geomspace(20.0, 2000.0, 57)
+    np.testing.assert_allclose(psd.level(f), [_target(x) for x in f], rtol=1e-12)
+    assert psd.level([10.0, 2001.0]).tolist() == [0.0, 0.0]
+    # +6 dB/oct below 80 Hz: the level doubles per octave (b = 1, by hand).
+    assert psd.slopes[0] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize('args, words', [
+    (('20:0.01, 80:0.04, 60:0.04',), ('frequencies must increase', '60 Hz')),
+    (('20:0.01, 80:-0.04',), ('level -0.04', 'above 0')),
+    (('20:0.01, 80:0',), ('level 0',)),
+    (('20:0.01',), ('at least 2',)),
+    (('20:0.01, 80',), ("breakpoint 2 '80'",)),
+    (('20:0.01, 80:0.02 g/Hz',), ("unit 'g/Hz'",)),
+    (([20, 80], [0.01]), ('2 frequencies but 1 levels',)),
+    (([0, 80], [0.01, 0.01]), ('frequency 0 Hz',)),
+    ((20.0,), ('must be a text',)),
+])
+def test_bad_psd_is_refused_naming_the_field(args, words):
+    with pytest.raises(ExcitationError) as err:
+        parse_psd(*args)
+    assert err.value.field == 'psd' and str(err.value).startswith('psd')
+    for word in words:
+        assert word in str(err.value)
+
+
+# ---------------------------------------------------------------------------- random
+
+
+def test_random_matches_its_psd_rms_mean_and_kurtosis():
+    """60 s at 10 kHz, no clipping: the IEC 60068-2-64 tolerance in every 1/6-octave band."""
+    gen = generator(Random(PROFILE, clip=0.0, seed=7), RATE)
+    a = gen.block(int(60 * RATE))
+    rms = math.sqrt(_target_mean_square())
+    f, p = signal.welch(a, RATE, nperseg=int(2 * RATE))      # 0.5 Hz bins
+    lo, bands = 20.0, 0
+    while lo * 2 ** (1 / 6) <= 2000.0 * (1 + 1e-9):
+        hi = lo * 2 ** (1 / 6)
+        inside = (f >= lo) & (f < hi)
+        target = integrate.quad(_target, lo, hi)[0] / (hi - lo)
+        db = 10 * math.log10(p[inside].mean() / target)
+        assert abs(db) <= 3.0, (lo, hi, db)
+        lo, bands = hi, bands + 1
+    assert bands == 39
+    assert np.sqrt(np.mean(a ** 2)) == pytest.approx(rms, rel=0.05)
+    assert abs(a.mean()) < 0.01 * rms
+    assert stats.kurtosis(a, fisher=False) == pytest.approx(3.0, abs=0.3)
+    assert gen.profile.rms == pytest.approx(rms, rel=1e-9)
+
+
+def test_random_clipping_at_three_sigma():
+    gen = generator(Random(PROFILE, clip=3.0, seed=3), RATE)
+    a = gen.block(int(20 * RATE))
+    sigma = math.sqrt(_target_mean_square())
+    assert np.abs(a).max() == pytest.approx(3 * sigma, rel=1e-12)
+    # Clipped: the Gaussian tail beyond 3 sigma, 2 (1 - Phi(3)) = 0.27 %.
+    share = np.mean(np.abs(a) >= 3 * sigma * (1 - 1e-12))
+    assert share == pytest.approx(2 * stats.norm.sf(3.0), rel=0.3)
+
+
+def test_random_stream_is_the_one_shot_filter_of_its_white_noise():
+    """The seams of the overlap-save frames: the streamed output equals scipy's one-shot
+    convolution of the documented white noise (PCG64(seed) standard normal) with the FIR."""
+    gen = generator(Random('50:1, 1000:1', clip=0.0, seed=11), 4000.0)
+    taps = gen.taps
+    a, _ = _in_blocks(gen, 100_000, np.random.default_rng(1))
+    white = np.random.Generator(np.random.PCG64(11)).standard_normal(taps.size - 1 + a.size)
+    expected = signal.fftconvolve(white, taps, mode='valid')
+    np.testing.assert_allclose(a, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+def test_random_seed_and_reset():
+    one = generator(Random(PROFILE, seed=5), RATE)
+    first = one.block(30_000)
+    again = generator(Random(PROFILE, seed=5), RATE).block(30_000)
+    other = generator(Random(PROFILE, seed=6), RATE).block(30_000)
+    assert np.array_equal(first, again)
+    assert not np.allclose(first, other)
+    one.block(12_345)
+    one.reset()
+    assert one.samples == 0 and np.array_equal(one.block(30_000), first)
+
+
+def test_random_displacement_through_the_base_integrator_does_not_drift():
+    """60 s of random through core.base_input (f_c = 5 Hz): the base displacement is a
+    stationary signal with the RMS of the closed form, sqrt(int G(f) |H(f)|^2 / (2 pi f)^4
+    df) with |H|^2 = (1 + (f_c / f)^2)^-3 (base_input's high-pass), the same in the first
+    and the last 10 s, with a mean near 0: no drift."""
+    rate, seconds, dt, fc = 10_000.0, 60.0, 1.0e-5, 5.0
+    a = generator(Random(PROFILE, seed=2), rate).block(int(seconds * rate) + 4)
+    bi = BaseInput(fc)
+    for k, value in enumerate(a):
+        assert bi.push(k / rate, float(value), 0.0) == ACCEPTED
+    chunk = 1_000_000
+    w = np.concatenate([bi.fill(i * chunk * dt, dt, chunk)[0][:-1]
+                        for i in range(int(seconds / dt) // chunk)])
+    expected = math.sqrt(_target_mean_square(
+        lambda f: (1 + (fc / f) ** 2) ** -3 / (2 * math.pi * f) ** 4))
+    late = w[int(1.0 / dt):]                    # after the start-up transient (10 / omega_c)
+    assert np.sqrt(np.mean(late ** 2)) == pytest.approx(expected, rel=0.05)
+    tenth = int(10.0 / dt)
+    for part in (late[:tenth], late[-tenth:]):
+        assert np.sqrt(np.mean(part ** 2)) == pytest.approx(expected, rel=0.1)
+    assert abs(late.mean()) < 0.01 * expected
+    assert np.abs(late).max() < 6 * expected
+
+
+# ----------------------------------------------------------------------------- sweeps
+
+
+def test_log_sweep_follows_f0_two_to_the_rate_t_over_60():
+    """Up 20 -> 500 Hz at 10 oct/min and back: half-periods between zero crossings give
+    f0 2^(t rate / 60) (up) and f_stop 2^(-(t - T) rate / 60) (down) within 0.1 %; the end
+    is a zero crossing; the reported frequency follows the formula."""
+    rate, f0, f1, r = 20_000.0, 20.0, 500.0, 10.0
+    gen = generator(Sweep(f0, f1, r, 9.81, back=True), rate)
+    leg = 60 * math.log2(f1 / f0) / r               # 27.9 s each way
+    reported = []
+    parts = []
+    for _ in range(int(2 * leg) + 2):
+        parts.append(gen.block(int(rate)))
+        reported.append((gen.time - 1 / rate, gen.frequency))
+    a = np.concatenate(parts)
+    tz = _crossings(a, rate)
+    f_est = 0.5 / np.diff(tz)
+    tm = 0.5 * (tz[1:] + tz[:-1])
+    expected = np.where(tm < leg, f0 * 2 ** (tm * r / 60), f1 * 2 ** (-(tm - leg) * r / 60))
+    # Not the turn-around half-period, nor the last one (held at 20 Hz to the zero crossing).
+    away = (np.abs(tm - leg) > 0.01) & (tm < 2 * leg - 1 / f0)
+    assert np.max(np.abs(f_est[away] / expected[away] - 1)) < 1e-3
+    assert tz[-1] == pytest.approx(2 * leg, abs=1.0 / f0)     # ends at a zero crossing
+    assert gen.finished and np.all(a[int((tz[-1] + 1e-3) * rate):] == 0.0)
+    for t, f in reported:
+        if t < 2 * leg - 0.1:
+            want = f0 * 2 ** (t * r / 60) if t < leg else f1 * 2 ** (-(t - leg) * r / 60)
+            assert f == pytest.approx(want, rel=1e-9)
+    assert gen.cycles_done == 1
+
+
+def test_live_rate_change_keeps_the_phase():
+    """At t_c = 3 s the rate goes from 20 to 5 oct/min: every zero crossing lies where the
+    phase of the piecewise law (the integral of f0 2^(r1 t / 60), then f_c 2^(r2 (t - t_c)
+    / 60)) is a multiple of pi, within 0.005 rad, before and after the change."""
+    rate, f0, r1, r2, tc = 20_000.0, 50.0, 20.0, 5.0, 3.0
+    gen = generator(Sweep(f0, 1000.0, r1, 10.0), rate)
+    a1 = gen.block(int(tc * rate))
+    gen.update(Sweep(f0, 1000.0, r2, 10.0))
+    a2 = gen.block(int(3.0 * rate))
+    tz = _crossings(np.concatenate([a1, a2]), rate)
+    s1, s2, ln2 = r1 / 60, r2 / 60, math.log(2)
+    fc = f0 * 2 ** (s1 * tc)
+
+    def phase(t):
+        before = 2 * math.pi * f0 * (2 ** (s1 * np.minimum(t, tc)) - 1) / (s1 * ln2)
+        after = 2 * math.pi * fc * (2 ** (s2 * np.maximum(t - tc, 0)) - 1) / (s2 * ln2)
+        return before + after
+
+    n = phase(tz) / math.pi
+    assert np.max(np.abs(n - np.round(n))) * math.pi < 5e-3
+    assert np.array_equal(np.round(n), np.arange(1, tz.size + 1))    # none missed or extra
+    assert gen.frequency == pytest.approx(fc * 2 ** (s2 * (3.0 - 1 / rate)), rel=1e-9)
+
+
+def test_linear_sweep_and_down_direction():
+    rate, r = 20_000.0, 50.0                 # 400 -> 100 Hz at 50 Hz/s, 6 s
+    gen = generator(Sweep(400.0, 100.0, r, 1.0, law='linear'), rate)
+    a = gen.block(int(7 * rate))
+    tz = _crossings(a, rate)
+    f_est, tm = 0.5 / np.diff(tz), 0.5 * (tz[1:] + tz[:-1])
+    swept = tm < 6.0 - 0.01                 # then held at 100 Hz to the zero crossing
+    assert np.max(np.abs(f_est[swept] / (400.0 - r * tm[swept]) - 1)) < 1e-3
+    assert tz[-1] == pytest.approx(6.0, abs=0.01) and gen.finished
+
+
+def test_constant_displacement_below_the_crossover():
+    """20 -> 200 Hz, 10 m/s^2 above 50 Hz: below it the displacement amplitude is
+    10 / (2 pi 50)^2 = 101.3 um (acceleration (2 pi f)^2 D), above it 10 m/s^2."""
+    rate, amp, fx = 20_000.0, 10.0, 50.0
+    sweep = Sweep(20.0, 200.0, 60.0, amp, crossover=fx)
+    assert sweep.displacement == pytest.approx(10 / (2 * math.pi * 50) ** 2, rel=1e-12)
+    a = generator(sweep, rate).block(int(sweep.traverse_time() * rate))
+    f = 20.0 * 2 ** (np.arange(a.size) / rate)         # 1 oct/s
+    envelope = np.minimum(amp, (2 * math.pi * f) ** 2 * 10 / (2 * math.pi * 50) ** 2)
+    assert np.all(np.abs(a) <= envelope * (1 + 1e-9))
+    for lo in (22.0, 30.0, 45.0, 60.0, 150.0):
+        hi = lo * 1.03                                 # one or two periods
+        m = (f > lo) & (f < hi)
+        want = amp if lo > fx else (2 * math.pi * hi) ** 2 * sweep.displacement
+        assert np.abs(a[m]).max() == pytest.approx(want, rel=0.02 if lo < fx else 1e-3)
+
+
+def test_sine_live_frequency_change_is_phase_continuous():
+    rate = 8000.0
+    gen = generator(Sine(2.0, 100.0), rate)
+    a1 = gen.block(1234)
+    gen.update(Sine(2.0, 170.0))
+    a2 = gen.block(5000)
+    k1 = np.arange(1234)
+    np.testing.assert_allclose(a1, 2.0 * np.sin(2 * math.pi * 100.0 * k1 / rate), atol=1e-12)
+    phi_c = 2 * math.pi * 100.0 * 1234 / rate
+    k2 = np.arange(5000)
+    np.testing.assert_allclose(a2, 2.0 * np.sin(phi_c + 2 * math.pi * 170.0 * k2 / rate),
+                               atol=1e-9)
+
+
+# ------------------------------------------------------------------------------ shock
+
+
+def test_half_sine_peak_duration_and_velocity_change():
+    """500 m/s^2, 11 ms every 0.25 s at 20 kHz: each pulse's peak, duration (first to last
+    non-zero sample plus one) and integral (2 A T / pi = 3.501 m/s) within 1 %."""
+    rate, peak, dur, period = 20_000.0, 500.0, 0.011, 0.25
+    gen = generator(Shock(peak, dur, period, delay=0.05), rate)
+    a = gen.block(int(1.0 * rate))
+    nz = np.flatnonzero(a)
+    pulses = np.split(nz, np.flatnonzero(np.diff(nz) > 1) + 1)
+    assert len(pulses) == 4
+    for j, idx in enumerate(pulses):
+        assert idx[0] / rate == pytest.approx(0.05 + j * period, abs=1.5 / rate)
+        assert a[idx].max() == pytest.approx(peak, rel=0.01)
+        assert (idx[-1] - idx[0] + 1) / rate == pytest.approx(dur, rel=0.01)
+        assert a[idx].sum() / rate == pytest.approx(2 * peak * dur / math.pi, rel=0.01)
+    assert Shock(peak, dur).velocity_change == pytest.approx(2 * peak * dur / math.pi)
+
+
+def test_single_shock_fires_once_and_reset_fires_it_again():
+    gen = generator(Shock(100.0, 0.005, polarity=-1), 10_000.0)
+    a = gen.block(20_000)
+    assert np.count_nonzero(a) == 49 and a.min() == pytest.approx(-100.0, rel=1e-3)
+    gen.update(Shock(200.0, 0.005))
+    assert np.count_nonzero(gen.block(20_000)) == 0
+    gen.reset()
+    assert gen.block(200).max() == pytest.approx(200.0, rel=1e-3)
+
+
+# ------------------------------------------------------------------------ sine on random
+
+
+def test_sine_on_random_has_the_tone_on_the_profile():
+    """A 700 Hz, 20 m/s^2 tone on the profile: Welch's PSD holds the tone's A^2 / 2 over its
+    bins, the bands away from it stay within 3 dB of the random profile."""
+    rate, f_tone, amp = RATE, 700.0, 20.0
+    profile = SineOnRandom(Random(PROFILE, seed=4), (Sine(amp, f_tone),))
+    a = generator(profile, rate).block(int(30 * rate))
+    f, p = signal.welch(a, rate, nperseg=int(2 * rate))
+    df = f[1] - f[0]
+    near = np.abs(f - f_tone) <= 3.0
+    tone_power = (p[near] - _target(f_tone)).sum() * df
+    assert tone_power == pytest.approx(amp ** 2 / 2, rel=0.05)
+    for lo, hi in ((100.0, 112.0), (300.0, 336.0), (1200.0, 1350.0)):
+        inside = (f >= lo) & (f < hi)
+        target = integrate.quad(_target, lo, hi)[0] / (hi - lo)
+        assert abs(10 * math.log10(p[inside].mean() / target)) < 3.0
+    assert expected_rms(profile) == pytest.approx(
+        math.sqrt(_target_mean_square() + amp ** 2 / 2), rel=1e-9)
+
+
+# ------------------------------------------------------------------------------ seams
+
+
+SEAM_CASES = {
+    'sine': Sine(10.0, 123.0),
+    'sweep': Sweep(20.0, 400.0, 120.0, 10.0, back=True, cycles=0, crossover=40.0),
+    'random': Random(PROFILE, seed=9),
+    'sine_on_random': SineOnRandom(Random(PROFILE, seed=9),
+                                   (Sine(5.0, 500.0), Sweep(30.0, 300.0, 60.0, 3.0))),
+    'shock': Shock(300.0, 0.006, 0.05, delay=0.0123),
+}
+
+
+@pytest.mark.parametrize('mode', list(SEAM_CASES))
+def test_blocks_of_any_size_give_the_same_samples_without_steps(mode):
+    """Blocks of random sizes vs one block: bitwise equal; over 30 s (sweeps turning, the
+    random's frames meeting) no step at a seam exceeds the signal's own largest step."""
+    rate, total = RATE, int(30 * RATE)
+    one = generator(SEAM_CASES[mode], rate).block(total)
+    gen = generator(SEAM_CASES[mode], rate)
+    many, seams = _in_blocks(gen, total, np.random.default_rng(42))
+    assert np.array_equal(one, many)
+    seams = set(seams.tolist())
+    inner = getattr(getattr(gen, '_random', gen), '_new', None)
+    if inner:                                     # the overlap-save frame boundaries
+        seams |= set(range(inner, total, inner))
+    seams = np.array(sorted(s for s in seams if 0 < s < total))
+    steps = np.abs(np.diff(one))
+    at_seams = np.zeros(steps.size, bool)
+    at_seams[seams - 1] = True
+    assert steps[at_seams].max() <= steps[~at_seams].max()
+    if mode != 'shock':             # mostly zeros: the seam steps have no spread to compare
+        assert steps[at_seams].std() < 1.5 * steps[~at_seams].std()
+
+
+# ------------------------------------------------------------------------- validation
+
+
+@pytest.mark.parametrize('make, field, words', [
+    (lambda: Sine(-1.0, 100.0), 'sine.amplitude', 'at least 0'),
+    (lambda: generator(Sine(1.0, 4500.0), 10_000.0), 'sine.frequency', '4000 Hz'),
+    (lambda: Sweep(100.0, 100.0, 1.0, 1.0), 'sweep.stop', 'must differ'),
+    (lambda: Sweep(100.0, 1000.0, 0.0, 1.0), 'sweep.rate', 'oct/min'),
+    (lambda: Sweep(100.0, 1000.0, 1.0, 1.0, law='exp'), 'sweep.law', "'log'"),
+    (lambda: Sweep(100.0, 1000.0, 1.0, 1.0, cycles=-1), 'sweep.cycles', '>= 0'),
+    (lambda: generator(Sweep(100.0, 5000.0, 1.0, 1.0), 10_000.0), 'sweep.stop', 'resolves'),
+    (lambda: generator(Sweep(5000.0, 100.0, 1.0, 1.0), 10_000.0), 'sweep.start', 'resolves'),
+    (lambda: generator(Random(PROFILE), 4000.0), 'psd', '2000 Hz is above'),
+    (lambda: generator(Random('0.01:1, 10:1'), 10_000.0), 'psd', 'lowest frequency'),
+    (lambda: Random(PROFILE, clip=1.0), 'random.clip', 'at least 2'),
+    (lambda: Random(PROFILE, seed=-3), 'random.seed', '>= 0'),
+    (lambda: Random('20:0.01, 10:0.02'), 'psd', 'must increase'),
+    (lambda: generator(Shock(100.0, 5e-4), 10_000.0), 'shock.duration', '10 samples'),
+    (lambda: Shock(100.0, 0.01, 0.005), 'shock.period', 'longer than'),
+    (lambda: Shock(-5.0, 0.01), 'shock.peak', 'at least 0'),
+    (lambda: SineOnRandom(Random(PROFILE), ()), 'sine_on_random.tones', 'at least one'),
+    (lambda: generator(Sine(1.0, 10.0), 0.0), 'rate', 'above 0'),
+    (lambda: generator(Sine(1.0, 10.0), 1e3).update(Sweep(1, 2, 1, 1)), 'profile', 'sine'),
+    (lambda: statistics_period(Sine(1.0, 10.0), -1.0), 'statistics_period', 'at least 0'),
+])
+def test_bad_profiles_are_refused_naming_the_field(make, field, words):
+    with pytest.raises(ExcitationError) as err:
+        make()
+    assert err.value.field == field and str(err.value).startswith(field), str(err.value)
+    assert words in str(err.value), str(err.value)
+
+
+def test_a_refused_update_keeps_the_generator_running():
+    gen = generator(Sine(1.0, 100.0), 1000.0)
+    gen.block(10)
+    with pytest.raises(ExcitationError):
+        gen.update(Sine(1.0, 450.0))
+    assert gen.profile.frequency == 100.0 and gen.block(5).size == 5
+
+
+# ------------------------------------------------------------------- statistics window
+
+
+def test_statistics_period_per_mode():
+    assert statistics_period(Sine(1.0, 500.0)) == pytest.approx(0.002)
+    sweep = Sweep(20.0, 2000.0, 1.0, 1.0)
+    assert statistics_period(sweep) == pytest.approx(1 / 20)
+    assert statistics_period(sweep, frequency=400.0) == pytest.approx(1 / 400)
+    # 10 periods of 20 Hz (0.5 s) beat 1 / (4 * 1980 Hz * 0.05^2) = 0.0505 s.
+    assert statistics_period(Random(PROFILE)) == pytest.approx(0.5)
+    # A narrow band: the RMS error bound wins, 1 / (4 * 10 Hz * 0.05^2) = 10 s.
+    assert statistics_period(Random('1000:1, 1010:1')) == pytest.approx(10.0)
+    sor = SineOnRandom(Random(PROFILE), (Sine(1.0, 10.0),))
+    assert statistics_period(sor) == pytest.approx(1.0)     # 10 periods of the 10 Hz tone
+    assert statistics_period(Shock(1.0, 0.01, 0.2)) == pytest.approx(0.2)
+    assert statistics_period(Shock(1.0, 0.01)) == pytest.approx(0.1)
+    assert statistics_period(Sine(1.0, 500.0), 0.25) == 0.25
+
+
+@pytest.mark.parametrize('profile, window', [
+    (Sine(3.0, 50.0), 1.0),
+    (Shock(100.0, 0.01, 0.2, delay=0.0), 2.0),
+    (Shock(100.0, 0.01, delay=0.02), 0.1),
+])
+def test_expected_rms_is_the_measured_rms_of_a_window(profile, window):
+    rate = 20_000.0
+    a = generator(profile, rate).block(int(window * rate))
+    measured = math.sqrt(np.mean(a ** 2))
+    assert expected_rms(profile, window) == pytest.approx(measured, rel=0.01)
