@@ -210,6 +210,14 @@ def test_log_sweep_follows_f0_two_to_the_rate_t_over_60():
     # Not the turn-around half-period, nor the last one (held at 20 Hz to the zero crossing).
     away = (np.abs(tm - leg) > 0.01) & (tm < 2 * leg - 1 / f0)
     assert np.max(np.abs(f_est[away] / expected[away] - 1)) < 1e-3
+    # The phase is continuous through the turn-around: crossing n lies where the phase of
+    # the law, 2 pi int f dt, is n pi.
+    s_, ln2 = r / 60, math.log(2)
+    phase_up = 2 * math.pi * f0 * (2 ** (s_ * np.minimum(tz, leg)) - 1) / (s_ * ln2)
+    phase_down = 2 * math.pi * f1 * (1 - 2 ** (-s_ * np.maximum(tz - leg, 0))) / (s_ * ln2)
+    n = (phase_up + phase_down) / math.pi
+    swept = tz < 2 * leg
+    assert np.max(np.abs(n[swept] - np.arange(1, tz.size + 1)[swept])) * math.pi < 5e-3
     assert tz[-1] == pytest.approx(2 * leg, abs=1.0 / f0)     # ends at a zero crossing
     assert gen.finished and np.all(a[int((tz[-1] + 1e-3) * rate):] == 0.0)
     for t, f in reported:
