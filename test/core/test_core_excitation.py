@@ -1,4 +1,5 @@
-"""The shaker's modes as base-acceleration generators (bolt_vib_ros.core.excitation), no ROS.
+"""The shaker's modes as base-acceleration generators (bolt_vib_ros.core.excitation) and their
+base motion on the integration grid (bolt_vib_ros.core.generated_base), no ROS.
 
 Each mode is checked against a computation outside the generator: scipy.signal.welch and
 scipy.stats for random (issue 18: +-3 dB in every 1/6-octave band of the profile, RMS within
@@ -16,6 +17,7 @@ import pytest
 from scipy import integrate, signal, stats
 
 from bolt_vib_ros.core.base_input import ACCEPTED, BaseInput
+from bolt_vib_ros.core.generated_base import GeneratedBase
 from bolt_vib_ros.core.excitation import (
     STANDARD_GRAVITY, ExcitationError, Psd, Random, Shock, Sine, SineOnRandom, Sweep,
     expected_rms, generator, parse_psd, statistics_period)
@@ -169,12 +171,9 @@ def test_random_displacement_through_the_base_integrator_does_not_drift():
     df) with |H|^2 = (1 + (f_c / f)^2)^-3 (base_input's high-pass), the same in the first
     and the last 10 s, with a mean near 0: no drift."""
     rate, seconds, dt, fc = 10_000.0, 60.0, 1.0e-5, 5.0
-    a = generator(Random(PROFILE, seed=2), rate).block(int(seconds * rate) + 4)
-    bi = BaseInput(fc)
-    for k, value in enumerate(a):
-        assert bi.push(k / rate, float(value), 0.0) == ACCEPTED
+    base = GeneratedBase(generator(Random(PROFILE, seed=2), rate), fc)
     chunk = 1_000_000
-    w = np.concatenate([bi.fill(i * chunk * dt, dt, chunk)[0][:-1]
+    w = np.concatenate([base.fill(i * chunk * dt, dt, chunk)[0][:-1]
                         for i in range(int(seconds / dt) // chunk)])
     expected = math.sqrt(_target_mean_square(
         lambda f: (1 + (fc / f) ** 2) ** -3 / (2 * math.pi * f) ** 4))
@@ -449,3 +448,106 @@ def test_expected_rms_is_the_measured_rms_of_a_window(profile, window):
     a = generator(profile, rate).block(int(window * rate))
     measured = math.sqrt(np.mean(a ** 2))
     assert expected_rms(profile, window) == pytest.approx(measured, rel=0.01)
+
+
+# ------------------------------------------------------------------ generated base motion
+
+
+def _fit(t, x, omega):
+    """Amplitude of x ~ s sin(omega t) + c cos(omega t) + d (least squares)."""
+    m = np.column_stack([np.sin(omega * t), np.cos(omega * t), np.ones_like(t)])
+    (s, c, _), *_ = np.linalg.lstsq(m, x, rcond=None)
+    return math.hypot(s, c)
+
+
+def test_generated_sine_gives_the_base_motion_of_its_topic_samples():
+    """A 500 Hz, 750 m/s^2 sine at 20 kHz through GeneratedBase (dt 1 us, chunks of any
+    size): the same arrays as pushing the samples by hand into BaseInput; w'' is the sine
+    (within 1e-3 of A), w has amplitude A / omega^2 times the high-pass gain."""
+    rate, amp, f, dt, fc = 20_000.0, 750.0, 500.0, 1.0e-6, 5.0
+    omega = 2 * math.pi * f
+    base = GeneratedBase(generator(Sine(amp, f), rate), fc)
+    rng = np.random.default_rng(3)
+    parts = [[], [], []]
+    total, done = 1_000_000, 0
+    while done < total:
+        n = min(int(rng.integers(1, 30_000)), total - done)
+        for out, arr in zip(parts, base.fill(done * dt, dt, n)):
+            out.append(arr[:-1])
+        done += n
+    w, wd, wdd = (np.concatenate(p) for p in parts)
+    by_hand = BaseInput(fc)
+    for k in range(int(total * dt * rate) + 4):
+        assert by_hand.push(k / rate, amp * math.sin(omega * k / rate), 0.0) == ACCEPTED
+    ref = by_hand.fill(0.0, dt, total)
+    for got, want in zip((w, wd, wdd), ref):
+        np.testing.assert_allclose(got, want[:-1], rtol=0, atol=1e-12 * np.abs(want).max())
+    t = np.arange(total) * dt
+    late = t > 0.6                      # after the high-pass transient (10 / omega_c)
+    gain = (1 + (fc / f) ** 2) ** -1.5
+    assert np.max(np.abs(wdd[late] - gain * amp * np.sin(omega * t[late] + 3 * math.atan(
+        fc / f)))) < 1e-3 * amp
+    assert _fit(t[late], w[late], omega) == pytest.approx(amp / omega ** 2 * gain, rel=2e-3)
+
+
+def test_generated_base_restart_starts_at_rest_at_the_held_displacement():
+    """A 200 m/s^2, 10 ms half-sine every 50 ms, high-pass 0.05 Hz (6 f_c T = 0.3 % of the
+    pulse lost to it): after a restart the base starts at rest where it was held, the same
+    first pulse reaches its peak in w'' and gives the velocity change 2 A T / pi in w'."""
+    peak, dur = 200.0, 0.01
+    base = GeneratedBase(generator(Shock(peak, dur, 0.05), 10_000.0), 0.05)
+    base.fill(0.0, 1e-5, 10_000)
+    w_now = base.w
+    assert w_now != 0.0
+    base.restart(0.1)
+    w, wd, wdd = base.fill(0.1, 1e-5, 1500)
+    assert w[0] == w_now and wd[0] == 0.0 and abs(wdd[0]) < 1e-12
+    assert np.max(wdd) == pytest.approx(peak, rel=1e-2)
+    assert wd[-1] == pytest.approx(2 * peak * dur / math.pi, rel=1e-2)
+
+
+# ------------------------------------------------------------------------- live changes
+
+
+def test_random_live_changes():
+    """Clipping alone changes nothing else; a PSD four times higher doubles the RMS."""
+    plain = generator(Random(PROFILE, clip=0.0, seed=8), RATE)
+    gen = generator(Random(PROFILE, clip=0.0, seed=8), RATE)
+    assert np.array_equal(gen.block(50_000), plain.block(50_000))
+    gen.update(Random(PROFILE, clip=2.5, seed=8))
+    ref = plain.block(50_000)
+    sigma = gen.profile.rms                 # checked against quadrature above
+    np.testing.assert_array_equal(gen.block(50_000), np.clip(ref, -2.5 * sigma, 2.5 * sigma))
+    louder = Psd(gen.profile.psd.frequencies, [4 * g for g in gen.profile.psd.levels])
+    gen.update(Random(louder, clip=0.0, seed=8))
+    a = gen.block(int(20 * RATE))
+    assert np.sqrt(np.mean(a ** 2)) == pytest.approx(2 * sigma, rel=0.05)
+
+
+def test_shock_live_period_change_lets_the_pulse_finish():
+    """Period 0.1 -> 0.3 s in the middle of the second pulse: that pulse keeps its velocity
+    change; the next one starts 0.3 s after it began."""
+    rate, peak, dur = 20_000.0, 100.0, 0.02
+    gen = generator(Shock(peak, dur, 0.1), rate)
+    a1 = gen.block(int(0.11 * rate))
+    gen.update(Shock(peak, dur, 0.3))
+    a = np.concatenate([a1, gen.block(int(0.63 * rate))])
+    nz = np.flatnonzero(a)
+    pulses = np.split(nz, np.flatnonzero(np.diff(nz) > 1) + 1)
+    starts = [idx[0] / rate for idx in pulses]
+    assert starts == pytest.approx([0.0, 0.1, 0.4, 0.7], abs=1.5 / rate)
+    for idx in pulses:
+        assert a[idx].sum() / rate == pytest.approx(2 * peak * dur / math.pi, rel=0.01)
+
+
+def test_sweep_live_stop_change_continues_from_the_current_frequency():
+    rate = 20_000.0
+    gen = generator(Sweep(100.0, 1000.0, 60.0, 1.0), rate)     # 1 oct/s
+    gen.block(int(1.0 * rate))
+    f_now = gen.frequency
+    assert f_now == pytest.approx(200.0, rel=1e-3)
+    gen.update(Sweep(100.0, 400.0, 60.0, 1.0))
+    gen.block(int(0.5 * rate))
+    assert gen.frequency == pytest.approx(f_now * 2 ** 0.5, rel=1e-3)
+    gen.block(int(1.0 * rate))                          # reaches 400 Hz after 1 s
+    assert gen.finished and gen.frequency == pytest.approx(400.0, rel=1e-3)
