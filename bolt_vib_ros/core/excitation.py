@@ -871,6 +871,88 @@ class ShockGenerator(_Generator):
         self._origin = max(self._fired + p.period, end + 1.0 / self.rate, now)
 
 
+# ------------------------------------------------------------------- node settings
+
+
+#: Node parameter of each profile field (the proposed names of the node's table, issue 18):
+#: :func:`profile_from_settings` raises errors that name the parameter.
+SETTING_OF_FIELD = {
+    'rate': 'excitation_rate', 'statistics_period': 'statistics_period',
+    'sine.amplitude': 'accel_amplitude', 'sine.frequency': 'frequency',
+    'sweep.start': 'sweep_start', 'sweep.stop': 'sweep_stop', 'sweep.rate': 'sweep_rate',
+    'sweep.amplitude': 'accel_amplitude', 'sweep.law': 'sweep_law', 'sweep.back': 'sweep_back',
+    'sweep.cycles': 'sweep_cycles', 'sweep.crossover': 'sweep_crossover',
+    'psd': 'psd', 'random.clip': 'random_clip', 'random.seed': 'random_seed',
+    'sine_on_random.tones': 'tones', 'shock.peak': 'shock_peak',
+    'shock.duration': 'shock_duration', 'shock.period': 'shock_period',
+}
+
+
+def parse_tones(text):
+    """Sine tones from ``'f1:A1, f2:A2'`` (Hz, m/s^2 amplitude); ``''`` gives none.
+
+    :raises ExcitationError: naming ``sine_on_random.tones``.
+    """
+    tones = []
+    for i, pair in enumerate(p.strip() for p in str(text).split(',') if p.strip()):
+        items = pair.split(':')
+        try:
+            if len(items) != 2:
+                raise ValueError
+            f, a = float(items[0]), float(items[1])
+        except ValueError:
+            raise ExcitationError('sine_on_random.tones', f'tone {i + 1} {pair!r} is not '
+                                  '"frequency:amplitude" (form \'500:10, 1200:5\', Hz and '
+                                  'm/s^2)') from None
+        try:
+            tones.append(Sine(a, f))
+        except ExcitationError as exc:
+            raise ExcitationError('sine_on_random.tones', f'tone {i + 1}: {exc}') from None
+    return tuple(tones)
+
+
+def profile_from_settings(settings):
+    """The profile of the node's settings ``{name: value}`` (``excitation`` one of
+    :data:`MODES`), checked at ``excitation_rate``; ``None`` for ``'topic'``.
+
+    Sine and sine-on-random take their (first) tone from ``accel_amplitude`` and
+    ``frequency``, the sweep its amplitude from ``accel_amplitude``; sine-on-random adds
+    the ``tones`` text (:func:`parse_tones`).
+
+    :raises ExcitationError: whose ``field`` and message name the node parameter.
+    """
+    s = settings
+    try:
+        mode = s['excitation']
+        if mode == 'topic':
+            return None
+        rate = check_rate(s['excitation_rate'])
+        if mode == 'sine':
+            profile = Sine(s['accel_amplitude'], s['frequency'])
+        elif mode == 'sweep':
+            profile = Sweep(s['sweep_start'], s['sweep_stop'], s['sweep_rate'],
+                            s['accel_amplitude'], s['sweep_law'], s['sweep_back'],
+                            s['sweep_cycles'], s['sweep_crossover'])
+        elif mode in ('random', 'sine_on_random'):
+            profile = Random(parse_psd(s['psd']), s['random_clip'], s['random_seed'])
+            if mode == 'sine_on_random':
+                profile = SineOnRandom(profile, (Sine(s['accel_amplitude'], s['frequency']),)
+                                       + parse_tones(s.get('tones', '')))
+        elif mode == 'shock':
+            profile = Shock(s['shock_peak'], s['shock_duration'], s['shock_period'])
+        else:
+            raise ExcitationError('excitation', f'must be one of topic, {", ".join(MODES)}, '
+                                  f'got {mode!r}')
+        profile.check(rate)
+        statistics_period(profile, s.get('statistics_period', 0.0))
+        return profile
+    except ExcitationError as exc:
+        name = SETTING_OF_FIELD.get(exc.field, exc.field)
+        text = str(exc)
+        raise ExcitationError(name, text[len(exc.field):].lstrip(': ') if text.startswith(
+            exc.field + ': ') else text[len(exc.field):].lstrip()) from None
+
+
 # -------------------------------------------------------------------- statistics window
 
 
@@ -936,4 +1018,5 @@ def expected_rms(profile, window=None, frequency=None):
 
 __all__ = ['ExcitationError', 'Psd', 'parse_psd', 'Sine', 'Sweep', 'Random', 'SineOnRandom',
            'Shock', 'MODES', 'generator', 'design_fir', 'statistics_period', 'expected_rms',
-           'check_rate', 'STANDARD_GRAVITY']
+           'check_rate', 'STANDARD_GRAVITY', 'parse_tones', 'profile_from_settings',
+           'SETTING_OF_FIELD']

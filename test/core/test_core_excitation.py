@@ -20,7 +20,7 @@ from bolt_vib_ros.core.base_input import ACCEPTED, BaseInput
 from bolt_vib_ros.core.generated_base import GeneratedBase
 from bolt_vib_ros.core.excitation import (
     STANDARD_GRAVITY, ExcitationError, Psd, Random, Shock, Sine, SineOnRandom, Sweep,
-    expected_rms, generator, parse_psd, statistics_period)
+    expected_rms, generator, parse_psd, parse_tones, profile_from_settings, statistics_period)
 
 G2 = 9.80665 ** 2           # (m/s^2)^2 per g^2 (standard gravity, by hand)
 #: The profile of the issue's example, in g^2/Hz (+6 dB/oct, flat, -4.8 dB/oct).
@@ -551,3 +551,49 @@ def test_sweep_live_stop_change_continues_from_the_current_frequency():
     assert gen.frequency == pytest.approx(f_now * 2 ** 0.5, rel=1e-3)
     gen.block(int(1.0 * rate))                          # reaches 400 Hz after 1 s
     assert gen.finished and gen.frequency == pytest.approx(400.0, rel=1e-3)
+
+
+# ---------------------------------------------------------------------- node settings
+
+
+SETTINGS = dict(excitation='sine', excitation_rate=20_000.0, accel_amplitude=750.0,
+                frequency=500.0, statistics_period=0.0, sweep_start=20.0, sweep_stop=2000.0,
+                sweep_rate=1.0, sweep_law='log', sweep_back=False, sweep_cycles=1,
+                sweep_crossover=0.0, psd=PROFILE, random_clip=3.0, random_seed=0, tones='',
+                shock_peak=500.0, shock_duration=0.011, shock_period=1.0)
+
+
+def test_profile_from_settings_per_mode():
+    assert profile_from_settings(dict(SETTINGS, excitation='topic')) is None
+    assert profile_from_settings(SETTINGS) == Sine(750.0, 500.0)
+    assert profile_from_settings(dict(SETTINGS, excitation='sweep', sweep_back=True)) == Sweep(
+        20.0, 2000.0, 1.0, 750.0, back=True)
+    assert profile_from_settings(dict(SETTINGS, excitation='random')) == Random(PROFILE)
+    sor = profile_from_settings(dict(SETTINGS, excitation='sine_on_random', accel_amplitude=20.0,
+                                     tones='1200:5, 1500:2.5'))
+    assert sor == SineOnRandom(Random(PROFILE), (Sine(20.0, 500.0), Sine(5.0, 1200.0),
+                                                 Sine(2.5, 1500.0)))
+    assert profile_from_settings(dict(SETTINGS, excitation='shock')) == Shock(500.0, 0.011, 1.0)
+    assert parse_tones('') == ()
+
+
+@pytest.mark.parametrize('change, name, words', [
+    (dict(excitation='sweep', sweep_stop=9000.0), 'sweep_stop', '8000 Hz'),
+    (dict(excitation='sweep', sweep_rate=-1.0), 'sweep_rate', 'oct/min'),
+    (dict(excitation='random', psd='20:0.01, 10:0.02'), 'psd', 'must increase'),
+    (dict(excitation='random', random_clip=1.5), 'random_clip', 'at least 2'),
+    (dict(excitation='sine_on_random', tones='100:1, 200'), 'tones', "tone 2 '200'"),
+    (dict(excitation='sine_on_random', tones='100:-1'), 'tones', 'at least 0'),
+    (dict(excitation='shock', shock_duration=1e-4), 'shock_duration', '10 samples'),
+    (dict(excitation='shock', shock_period=0.01), 'shock_period', 'longer than'),
+    (dict(frequency=9000.0), 'frequency', '8000 Hz'),
+    (dict(excitation_rate=0.0), 'excitation_rate', 'above 0'),
+    (dict(statistics_period=-1.0), 'statistics_period', 'at least 0'),
+    (dict(excitation='pink'), 'excitation', "'pink'"),
+])
+def test_bad_settings_are_refused_naming_the_node_parameter(change, name, words):
+    with pytest.raises(ExcitationError) as err:
+        profile_from_settings(dict(SETTINGS, **change))
+    assert err.value.field == name, str(err.value)
+    assert str(err.value).split()[0].rstrip(':') == name, str(err.value)
+    assert words in str(err.value), str(err.value)
