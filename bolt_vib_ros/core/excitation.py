@@ -856,19 +856,21 @@ class ShockGenerator(_Generator):
         return out
 
     def _update(self, old):
-        p = self.profile
-        now = self.time
-        self._old = None
-        if self._fired is not None and now <= self._fired + old.duration:
-            self._old = (self._fired, old)       # let it finish
+        p, now = self.profile, self.time
+        running = None          # (start s, profile) of the pulse under way, if any
+        if self._old is not None and now < self._old[0] + self._old[1].duration:
+            running = self._old
+        elif self._fired is not None and now < self._fired + old.duration:
+            running = (self._fired, old)
+        self._old = running
         if self._fired is None:
             self._origin = (self._origin - old.delay) + p.delay     # still in the delay
             return
         if p.period <= 0.0:
             self._origin = None
             return
-        end = self._fired + old.duration if self._old else now
-        self._origin = max(self._fired + p.period, end + 1.0 / self.rate, now)
+        end = running[0] + running[1].duration if running else now
+        self._origin = max(self._fired + p.period, end, now)
 
 
 # ------------------------------------------------------------------- node settings

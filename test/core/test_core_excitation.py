@@ -597,3 +597,19 @@ def test_bad_settings_are_refused_naming_the_node_parameter(change, name, words)
     assert err.value.field == name, str(err.value)
     assert str(err.value).split()[0].rstrip(':') == name, str(err.value)
     assert words in str(err.value), str(err.value)
+
+
+def test_shock_two_live_changes_during_one_pulse_keep_it_whole():
+    rate, peak, dur = 20_000.0, 100.0, 0.02
+    gen = generator(Shock(peak, dur, 0.1), rate)
+    parts = [gen.block(int(0.105 * rate))]
+    gen.update(Shock(2 * peak, dur / 2, 0.2))
+    parts.append(gen.block(int(0.005 * rate)))
+    gen.update(Shock(3 * peak, dur, 0.25))
+    parts.append(gen.block(int(0.3 * rate)))
+    a = np.concatenate(parts)
+    nz = np.flatnonzero(a)
+    pulses = np.split(nz, np.flatnonzero(np.diff(nz) > 1) + 1)
+    assert [idx[0] / rate for idx in pulses] == pytest.approx([0.0, 0.1, 0.35], abs=1.5 / rate)
+    for idx, p in zip(pulses, (peak, peak, 3 * peak)):
+        assert a[idx].sum() / rate == pytest.approx(2 * p * dur / math.pi, rel=0.01)
