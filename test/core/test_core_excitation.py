@@ -613,3 +613,20 @@ def test_shock_two_live_changes_during_one_pulse_keep_it_whole():
     assert [idx[0] / rate for idx in pulses] == pytest.approx([0.0, 0.1, 0.35], abs=1.5 / rate)
     for idx, p in zip(pulses, (peak, peak, 3 * peak)):
         assert a[idx].sum() / rate == pytest.approx(2 * p * dur / math.pi, rel=0.01)
+
+
+def test_sine_on_random_live_tone_change_keeps_the_random_part():
+    rate, n = RATE, 8_000                   # the new sweep takes 1 s: 0.8 s of it
+    random = Random(PROFILE, seed=12)
+    alone = generator(random, rate).block(2 * n)
+    gen = generator(SineOnRandom(random, (Sine(5.0, 300.0),)), rate)
+    first = gen.block(n)
+    gen.update(SineOnRandom(random, (Sine(5.0, 300.0), Sweep(100.0, 200.0, 60.0, 2.0))))
+    second = gen.block(n)
+    k = np.arange(2 * n)
+    np.testing.assert_allclose(first - alone[:n], 5.0 * np.sin(2 * math.pi * 300.0 * k[:n] / rate),
+                               atol=1e-9)
+    tau = k[:n] / rate                                  # the new sweep starts at the change
+    sweep = 2.0 * np.sin(2 * math.pi * 100.0 * np.expm1(math.log(2) * tau) / math.log(2))
+    np.testing.assert_allclose(
+        second - alone[n:], 5.0 * np.sin(2 * math.pi * 300.0 * k[n:] / rate) + sweep, atol=1e-8)
