@@ -3,7 +3,8 @@
 The shaker's modes (:mod:`bolt_vib_ros.core.excitation`) give base acceleration samples at
 the generator's rate; the model needs the base displacement, velocity and acceleration at
 every step boundary. :class:`GeneratedBase` feeds the generator's samples, stamped
-``t_start + k / rate`` in simulated seconds, to the drift-free integrator of
+``t_start + k / rate`` in simulated seconds (``t_start``: where the first fill, or the first
+after a hold, begins), to the drift-free integrator of
 :mod:`bolt_vib_ros.core.base_input` (the same path as the ``topic`` mode's messages:
 interpolation, high-passed double integration, no drift) just ahead of what each
 :meth:`fill` needs, so a node only swaps its input follower for it.
@@ -23,16 +24,18 @@ class GeneratedBase:
 
     :param gen: an excitation generator (``block(n)``, ``reset()``, ``rate`` in Hz).
     :param highpass: corner frequency f_c in Hz of the drift-free integrator.
-    :param t_start: simulated time in s of the generator's sample 0.
     :param w_hold: base displacement in m to start from (the base starts at rest there).
     """
 
-    def __init__(self, gen, highpass=5.0, t_start=0.0, w_hold=0.0):
+    def __init__(self, gen, highpass=5.0, w_hold=0.0):
         self.gen = gen
         self.base = BaseInput(highpass, max_gap=math.inf)
         self.base.w_hold = float(w_hold)
-        self.t_start = float(t_start)
+        #: Simulated time in s of the generator's sample 0 (set by the first fill).
+        self.t_start = None
         self._pushed = 0        # generator samples given to the integrator
+        self._sum_sq = 0.0      # of the samples pushed since the last take_rms()
+        self._count = 0
 
     @property
     def w(self):
@@ -59,6 +62,8 @@ class GeneratedBase:
         if n <= 0:
             return
         block = self.gen.block(n)
+        self._sum_sq += float(block @ block)
+        self._count += n
         sim_time = self._sample_time(self._pushed)
         for i, value in enumerate(block):
             code = self.base.push(self._sample_time(self._pushed + i), float(value), sim_time)
@@ -69,16 +74,43 @@ class GeneratedBase:
 
     def fill(self, t0, dt, n_steps):
         """Base motion ``(w, w', w'')`` at the boundaries ``t0 + i dt``, i = 0..n_steps
-        (arrays of ``n_steps + 1``); ``t0`` continues from the previous fill."""
+        (arrays of ``n_steps + 1``); ``t0`` continues from the previous fill. The first
+        fill, and the first after :meth:`hold` or :meth:`restart`, starts the generator's
+        next sample at ``t0`` with the base at rest where it is held."""
+        if not self.base.live:
+            self.t_start = t0 - self._pushed / self.gen.rate
         self._top_up(t0 + n_steps * dt)
         return self.base.fill(t0, dt, n_steps)
 
-    def restart(self, t_start, w_hold=None):
-        """Restart the generator's sequence at simulated time ``t_start`` s, the base at
-        rest at ``w_hold`` m (default: where it is now)."""
-        w = self.base.w if w_hold is None else float(w_hold)
+    def hold(self):
+        """Hold the base still where it is (pause, divergence); the next fill goes on with
+        the generator's sequence (the few samples pushed ahead are skipped).
+
+        :returns: the base jump ``(dw, dv)`` (m, m/s): the velocity drops to 0.
+        """
+        w_before, v_before = self.base.w, self.base.wd
         self.base.end_segment()
-        self.base.w_hold = w
+        return self.base.w - w_before, -v_before
+
+    def restart(self, w_hold=None):
+        """Restart the generator's sequence (from the next fill on), the base at rest at
+        ``w_hold`` m (default: where it is now).
+
+        :returns: the base jump ``(dw, dv)`` (m, m/s).
+        """
+        w_before, v_before = self.base.w, self.base.wd
+        self.base.end_segment()
+        if w_hold is not None:
+            self.base.w_hold = float(w_hold)
         self.gen.reset()
-        self.t_start = float(t_start)
         self._pushed = 0
+        return self.base.w - w_before, -v_before
+
+    def take_rms(self):
+        """RMS in m/s^2 of the base acceleration generated since the last call (``None``
+        if none), for the diagnostics window."""
+        if self._count == 0:
+            return None
+        rms = math.sqrt(self._sum_sq / self._count)
+        self._sum_sq, self._count = 0.0, 0
+        return rms

@@ -497,13 +497,32 @@ def test_generated_base_restart_starts_at_rest_at_the_held_displacement():
     peak, dur = 200.0, 0.01
     base = GeneratedBase(generator(Shock(peak, dur, 0.05), 10_000.0), 0.05)
     base.fill(0.0, 1e-5, 10_000)
-    w_now = base.w
+    w_now, v_now = base.w, base.wd
     assert w_now != 0.0
-    base.restart(0.1)
+    assert base.restart() == (0.0, -v_now)
     w, wd, wdd = base.fill(0.1, 1e-5, 1500)
     assert w[0] == w_now and wd[0] == 0.0 and abs(wdd[0]) < 1e-12
     assert np.max(wdd) == pytest.approx(peak, rel=1e-2)
     assert wd[-1] == pytest.approx(2 * peak * dur / math.pi, rel=1e-2)
+
+
+def test_generated_base_hold_and_resume_continue_the_sequence():
+    """A sine held after 0.1 s (a pause) and resumed at 0.5 s: the base is still in between,
+    then w'' goes on with the generator's sequence from the sample after those pushed
+    ahead; take_rms gives each window's RMS (A / sqrt 2)."""
+    rate, dt, amp = 10_000.0, 1e-5, 10.0
+    gen = generator(Sine(amp, 50.0), rate)
+    base = GeneratedBase(gen, 5.0)
+    base.fill(0.0, dt, 10_000)
+    assert base.take_rms() == pytest.approx(amp / math.sqrt(2), rel=0.01)
+    dw, dv = base.hold()
+    assert dw == 0.0 and base.wd == 0.0 and base.take_rms() is None
+    k = gen.samples
+    w, wd, wdd = base.fill(0.5, dt, 2000)
+    assert w[0] == base.base.w_hold and wd[0] == 0.0
+    np.testing.assert_allclose(wdd[0], amp * math.sin(2 * math.pi * 50.0 * k / rate),
+                               atol=1e-9)
+    assert base.t_start == pytest.approx(0.5 - k / rate)
 
 
 # ------------------------------------------------------------------------- live changes
