@@ -649,3 +649,26 @@ def test_sine_on_random_live_tone_change_keeps_the_random_part():
     sweep = 2.0 * np.sin(2 * math.pi * 100.0 * np.expm1(math.log(2) * tau) / math.log(2))
     np.testing.assert_allclose(
         second - alone[n:], 5.0 * np.sin(2 * math.pi * 300.0 * k[n:] / rate) + sweep, atol=1e-8)
+
+
+@pytest.mark.parametrize('profile', [Sine(10.0, 1234.5), Shock(100.0, 0.003, 0.0107)])
+def test_ten_hours_in_the_samples_are_as_exact_as_at_the_start(profile):
+    """Sample k depends on k only (sweeps: on k since the last turn-around): jumping the
+    counter 10 h ahead, the sine keeps its phase to 1e-6 rad, the pulses their integral."""
+    rate = 20_000.0
+    k = int(10 * 3600 * rate)
+    gen = generator(profile, rate)
+    gen.samples = k
+    late = gen.block(20_000)
+    if isinstance(profile, Sine):
+        shift = 2 * math.pi * profile.frequency * k / rate
+        expected = profile.amplitude * np.sin(shift + 2 * math.pi * profile.frequency
+                                              * np.arange(20_000) / rate)
+        np.testing.assert_allclose(late, expected, atol=1e-6 * profile.amplitude)
+        return
+    nz = np.flatnonzero(late)
+    pulses = np.split(nz, np.flatnonzero(np.diff(nz) > 1) + 1)
+    full = [p for p in pulses if 0 < p[0] and p[-1] < late.size - 1]
+    assert len(full) >= 90
+    for idx in full:
+        assert late[idx].sum() / rate == pytest.approx(2 * 100.0 * 0.003 / math.pi, rel=0.01)
