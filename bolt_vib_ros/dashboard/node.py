@@ -27,6 +27,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.core.parameters import PARAMETERS, ParameterSpec
 from bolt_vib_ros.dashboard.decimate import minmax
+from bolt_vib_ros.dashboard.security import check_settings, is_loopback
 from bolt_vib_ros.dashboard.server import DashboardServer
 from bolt_vib_ros.sim.changes import change_text
 from bolt_vib_ros.ros.params import LockedParameters, ParameterBridge, locked
@@ -45,6 +46,15 @@ DASHBOARD_PARAMETERS = (
     ParameterSpec('bind_address', '127.0.0.1', '', 'address the web server listens on; '
                   'loopback by default: anyone who reaches the page can pause the bolt and '
                   'change its parameters', runtime=False, group='dashboard'),
+    ParameterSpec('allowed_hosts', '', '', 'comma list of further Host names the page may be '
+                  'opened by (name: any port, name:port), beside the bind address, localhost, '
+                  '127.0.0.1 and [::1] with the port', runtime=False, group='dashboard'),
+    ParameterSpec('allowed_origins', '', '', 'comma list of further origins '
+                  '(scheme://host[:port]) whose pages may open the WebSocket, beside the '
+                  'dashboard\'s own', runtime=False, group='dashboard'),
+    ParameterSpec('token', '', '', 'access token required by every request (\'\': none on '
+                  'a loopback bind_address, else a random one, logged in the URL)',
+                  runtime=False, group='dashboard'),
     ParameterSpec('window', 10.0, 's', 'simulated time shown in the plots', 0.1, 600.0,
                   group='dashboard'),
     ParameterSpec('history', 60.0, 's', 'simulated time of samples kept (the largest window)',
@@ -54,9 +64,9 @@ DASHBOARD_PARAMETERS = (
     ParameterSpec('stale_after', 3.0, 's', 'wall time without /diagnostics from the bolt '
                   'after which its level shows STALE', 0.5, 60.0, group='dashboard'),
 )
-#: Declares, coerces and validates the dashboard's parameters (the one table; no
-#: constraint across parameters, so a valid set is just its ``{name: value}`` dict).
-BRIDGE = ParameterBridge(DASHBOARD_PARAMETERS, dict)
+#: Declares, coerces and validates the dashboard's parameters (the one table; a valid set
+#: is its ``{name: value}`` dict once the access lists and the token parse).
+BRIDGE = ParameterBridge(DASHBOARD_PARAMETERS, check_settings)
 
 #: Bolt parameters the page can set, in the bolt's own table (type from its default).
 CONTROLLED = ('preload', 'accel_amplitude', 'frequency', 'real_time_factor', 'excitation')
@@ -268,14 +278,15 @@ class DashboardNode(LockedParameters, Node):
         :raises OSError: if the address cannot be bound (the server is not left running).
         """
         s = self.settings
-        server = DashboardServer(self, s['bind_address'], s['port'])
+        server = DashboardServer(self, s['bind_address'], s['port'], {
+            name: s[name] for name in ('allowed_hosts', 'allowed_origins', 'token')})
         server.start()
         self.server = server
         where = f"namespace '{s['namespace']}'" if s['namespace'] else 'no namespace'
         self.get_logger().info(
             f'dashboard of {self.bolt} ({where}) at {server.url}'
-            + ('' if s['bind_address'] in ('127.0.0.1', 'localhost', '::1') else
-               f" (listening on {s['bind_address']}: anyone who reaches it can control "
+            + ('' if is_loopback(s['bind_address']) else
+               f" (listening on {s['bind_address']}: anyone with this URL can control "
                'the bolt)'))
 
     def destroy_node(self):

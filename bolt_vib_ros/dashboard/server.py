@@ -7,6 +7,11 @@ message (:meth:`DashboardNode.snapshot`) ``update_rate`` times a second; the pag
 ``{"op": "set", "name": ..., "value": ...}`` and gets ``{"type": "result", ...}`` back with
 the bolt's answer (its rejection reason when a parameter is refused).
 
+Every request passes :meth:`DashboardServer._guard` first (:mod:`.security`): a ``Host``
+the dashboard does not answer to, a WebSocket handshake from another ``Origin`` or, when a
+token is required, a request without it get 403. A page opened with ``?token=`` gets the
+token as a cookie (HttpOnly, SameSite=Strict), so its script, styles and socket need nothing.
+
 The asyncio loop runs in a daemon thread beside the rclpy executor; rclpy futures of the
 service calls are bridged into it with ``call_soon_threadsafe``.
 """
@@ -16,7 +21,9 @@ import json
 import os
 import threading
 
-from aiohttp import WSMsgType, web
+from aiohttp import WSMsgType, hdrs, web
+
+from bolt_vib_ros.dashboard.security import Access, header_token
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'static')
 #: Seconds to wait for the bolt to answer a service call.
@@ -31,12 +38,18 @@ class DashboardServer:
     :param node: the dashboard node (snapshot and controls).
     :param host: bind address.
     :param port: TCP port (0: any free port; :attr:`port` tells which after :meth:`start`).
+    :param access: ``{name: value}`` of ``allowed_hosts``, ``allowed_origins`` and ``token``
+        (:class:`~bolt_vib_ros.dashboard.security.Access`; :attr:`access` after :meth:`start`).
     """
 
-    def __init__(self, node, host, port):
+    def __init__(self, node, host, port, access=None):
         self.node = node
         self.host = host
         self.port = port
+        self._access_settings = dict(access or {})
+        self.access = None
+        #: Requests refused by the checks (counted; the first one logged).
+        self.refused = 0
         self.loop = None
         self._thread = None
         self._runner = None
@@ -48,8 +61,8 @@ class DashboardServer:
 
     @property
     def url(self):
-        host = f'[{self.host}]' if ':' in self.host else self.host
-        return f'http://{host}:{self.port}/'
+        """The page's address, with ``?token=`` when one is required."""
+        return self.access.url()
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -80,7 +93,7 @@ class DashboardServer:
             self.loop.close()
 
     async def _listen(self):
-        app = web.Application()
+        app = web.Application(middlewares=[self._guard])
         app.router.add_get('/', self._index)
         app.router.add_get('/ws', self._websocket)
         app.router.add_static('/static/', STATIC, show_index=False)
@@ -91,6 +104,7 @@ class DashboardServer:
         server = site._server
         if server is not None and server.sockets:
             self.port = server.sockets[0].getsockname()[1]
+        self.access = Access(self.host, self.port, **self._access_settings)
 
     async def _close(self):
         for ws in list(self._sockets):
@@ -105,6 +119,39 @@ class DashboardServer:
             self._thread.join(timeout)
 
     # ------------------------------------------------------------------ handlers
+
+    @web.middleware
+    async def _guard(self, request, handler):
+        """Host, then (socket) Origin, then token; 403 with the reason, else the handler."""
+        access = self.access
+        host = request.headers.get(hdrs.HOST)
+        reason = access.host_refusal(host)
+        socket = request.path == '/ws'
+        if reason is None and socket:
+            reason = access.origin_refusal(request.headers.get(hdrs.ORIGIN), host)
+        query = request.query.get('token')
+        if reason is None and not access.token_valid(
+                query, request.cookies.get(access.cookie),
+                header_token(request.headers.get(hdrs.AUTHORIZATION))):
+            reason = ('a valid token is required: open the address with ?token= that the '
+                      'dashboard logged at start')
+        if reason is not None:
+            self.refused += 1
+            if self.refused == 1:
+                self.node.get_logger().warning(
+                    f'refused {request.method} {request.path}: {reason} (later refusals '
+                    'counted only)')
+            return web.Response(status=403, text=f'403 Forbidden: {reason}\n')
+        response = await handler(request)
+        if not socket:
+            # Not framed by another site (clickjacking), the token never sent as a Referer.
+            response.headers['Content-Security-Policy'] = "frame-ancestors 'none'"
+            response.headers['X-Frame-Options'] = 'DENY'
+            response.headers['Referrer-Policy'] = 'no-referrer'
+            if access.token_required and query:
+                response.set_cookie(access.cookie, access.token, path='/', httponly=True,
+                                    samesite='Strict')
+        return response
 
     async def _index(self, request):
         return web.FileResponse(os.path.join(STATIC, 'index.html'))
