@@ -11,7 +11,7 @@ beyond loopback every request needs the access token. ``docs/dashboard.md`` has 
 import hmac
 import ipaddress
 import secrets
-from urllib.parse import urlsplit
+from urllib.parse import quote, urlsplit
 
 from bolt_vib_ros.core.parameters import ParameterError
 
@@ -157,7 +157,8 @@ class Access:
         host = {'0.0.0.0': '127.0.0.1', '': '127.0.0.1', '::': '::1'}.get(
             self.bind_address, self.bind_address)
         host = f'[{host}]' if ':' in host else host
-        return f'http://{host}:{self.port}/' + (f'?token={self.token}' if self.token else '')
+        query = f'?token={quote(self.token, safe="")}' if self.token else ''
+        return f'http://{host}:{self.port}/{query}'
 
     def host_refusal(self, header):
         """``None`` if the ``Host`` header names this dashboard, else the reason (text)."""

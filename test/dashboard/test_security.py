@@ -74,6 +74,8 @@ def test_a_given_token_is_required_on_loopback_too():
     assert not access.token_valid(None, None, None)
     assert not access.token_valid('s3cret-token', 's3cret-Token ', 'é')
     assert access.token_valid(None, 's3cret-Token', None)
+    # The URL quotes what a query would misread (aiohttp gives the query back unquoted).
+    assert Access('::1', PORT, token='a&b#c%').url() == 'http://[::1]:8080/?token=a%26b%23c%25'
 
 
 def test_beyond_loopback_a_random_token_is_required():
