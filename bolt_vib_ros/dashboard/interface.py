@@ -1,6 +1,7 @@
 """bolt_dashboard's interface as data: its parameter table, settings and ``--help`` text."""
 
 from bolt_vib_ros.core.parameters import ParameterSpec
+from bolt_vib_ros.dashboard.security import check_settings
 from bolt_vib_ros.ros.settings import Settings
 
 #: The dashboard's parameters (one table: name, default, unit, description, range).
@@ -14,6 +15,15 @@ DASHBOARD_PARAMETERS = (
     ParameterSpec('bind_address', '127.0.0.1', '', 'address the web server listens on; '
                   'loopback by default: anyone who reaches the page can pause the bolt and '
                   'change its parameters', runtime=False, group='dashboard'),
+    ParameterSpec('allowed_hosts', '', '', 'comma list of further Host names the page may be '
+                  'opened by (name: any port, name:port), beside the bind address, localhost, '
+                  '127.0.0.1 and [::1] with the port', runtime=False, group='dashboard'),
+    ParameterSpec('allowed_origins', '', '', 'comma list of further origins '
+                  '(scheme://host[:port]) whose pages may open the WebSocket, beside the '
+                  'dashboard\'s own', runtime=False, group='dashboard'),
+    ParameterSpec('token', '', '', 'access token required by every request (\'\': none on '
+                  'a loopback bind_address, else a random one, logged in the URL)',
+                  runtime=False, group='dashboard'),
     ParameterSpec('window', 10.0, 's', 'simulated time shown in the plots', 0.1, 600.0,
                   group='dashboard'),
     ParameterSpec('history', 60.0, 's', 'simulated time of samples kept (the largest window)',
@@ -29,9 +39,12 @@ CONTROLLED = {'preload': float, 'accel_amplitude': float, 'frequency': float,
 
 
 class DashboardSettings(Settings):
-    """The dashboard's parameter values (no rule across rows)."""
+    """The dashboard's parameter values; the access lists and the token must parse."""
 
     specs = DASHBOARD_PARAMETERS
+
+    def check(self):
+        check_settings(self.as_dict())
 
 
 ABOUT = ('The live dashboard of a virtual bolt: one web page (served by this node, nothing',

@@ -25,6 +25,7 @@ from bolt_vib_ros.core.parameters import ParameterError
 from bolt_vib_ros.dashboard import interface
 from bolt_vib_ros.dashboard.decimate import minmax
 from bolt_vib_ros.dashboard.interface import CONTROLLED, DashboardSettings
+from bolt_vib_ros.dashboard.security import is_loopback
 from bolt_vib_ros.dashboard.server import DashboardServer
 from bolt_vib_ros.ros.table_node import TableNode, main_for
 from bolt_vib_ros.ros.wire import DrainedGroup, drain, sensor_qos
@@ -218,14 +219,15 @@ class DashboardNode(TableNode):
         :raises OSError: if the address cannot be bound (the server is not left running).
         """
         s = self.settings
-        server = DashboardServer(self, s.bind_address, s.port)
+        server = DashboardServer(self, s.bind_address, s.port, {
+            name: getattr(s, name) for name in ('allowed_hosts', 'allowed_origins', 'token')})
         server.start()
         self.server = server
         where = f"namespace '{s.namespace}'" if s.namespace else 'no namespace'
         self.get_logger().info(
             f'dashboard of {self.bolt} ({where}) at {server.url}'
-            + ('' if s.bind_address in ('127.0.0.1', 'localhost', '::1') else
-               f' (listening on {s.bind_address}: anyone who reaches it can control '
+            + ('' if is_loopback(s.bind_address) else
+               f' (listening on {s.bind_address}: anyone with this URL can control '
                'the bolt)'))
 
     def destroy_node(self):
