@@ -49,9 +49,12 @@ def model_forces(b, s):
 
 def deflections(b, x, w):
     """Static deflections (delta_i, delta_h, delta_t) in m at twist x and base w, eqs 9, 7, 8
-    ('paper' deflection model: eq 9 re-evaluated with the current x and w)."""
+    ('paper' deflection model: eq 9 re-evaluated with the current x and w; 'frozen': the
+    pre-loaded delta_i = P / k_i, docs/model.md)."""
     sb = math.sin(b.beta)
-    delta_i = b.preload / b.k_i - (x - w * sb) * sb / (1.0 + b.k_i / b.k_h + b.k_i / b.k_t)
+    delta_i = b.preload / b.k_i
+    if b.deflection_model == 'paper':
+        delta_i -= (x - w * sb) * sb / (1.0 + b.k_i / b.k_h + b.k_i / b.k_t)
     delta_h = (b.k_i * delta_i - b.m_c * b.g) / b.k_h
     delta_t = (b.k_h * delta_h - b.m_b * b.g) / b.k_t * math.cos(b.beta)
     return delta_i, delta_h, delta_t
@@ -211,7 +214,8 @@ class Case:
     :ivar karnopp: the paper's case (1 both stick, 2 threads, 3 head, 4 both slip).
     :ivar thread, head: the outcome: 'stick' (below breakaway), 'break+'/'break-' (dead
         zone, at +- the static limit), 'slide+'/'slide-' (sliding, friction +- mu N), 'open'.
-    :ivar flank: 'upper', 'lower' or 'clearance' (no thread contact).
+    :ivar flank: where the bolt thread is: 'upper' (eq 6 penetration > 0), 'lower' (beyond
+        the clearance d_o) or 'clearance' (between the flanks, no thread force).
     :ivar head_closed, base_closed: whether eq 4's and eq 5's forces are positive.
     """
 
@@ -245,10 +249,11 @@ def _at(pen_t, pen_h=None, velocities=None, **kw):
 CASES = [
     # --- Case 1, both in the dead zone (eqs 10-13), the bolt moving with the base. -------
     # At rest the thread carries F = -(N_h - m_b g) sin(beta) = -0.97 N of its 4.27 N limit;
-    # a base acceleration of about 627 m/s^2 sets eq 12 to +0.5 N, and eq 13 then asks
+    # a base acceleration of 7.5 m/s^2 sets eq 12 to +0.5 N, and eq 13 then asks
     # -0.5 cos(beta) - N_t sin(beta) = -1.47 N of the head's 4.29 N: both stick.
+    # (Twisted by 10 um, the base 60 um below its mean: eqs 5, 6 and 9 see x and w.)
     Case('case1 both stick', 1, 'stick', 'stick', 'upper', True, True,
-         _case1(PEN_T, PEN_H, 0.5)),
+         _case1(PEN_T, PEN_H, 0.5, x=1e-5, w=-6e-5)),
     # Thread lighter (N_t = 9.7 N, limit 2.13 N), head 15.6 N (limit 3.43 N): eq 12 set to
     # 2.5 N breaks the thread away (F_t = +mu_ts N_t); eq 13, with the unclipped 2.5 N as
     # printed, asks -2.98 N of the head: it sticks.
@@ -294,13 +299,14 @@ CASES = [
     # The same with half the thread penetration (limit 2.0 N): 2.9 N breaks it away up.
     Case('case2 thread breaks away up, head slides', 2, 'break+', 'slide-', 'upper', True,
          True, _at(0.5 * PEN_T, PEN_H, HEAD_SLIDES_POS, wdd=-200.0)),
-    # y' = +0.01: v_h = -5e-4, F_h = +3.9 N; eq 16 about -4.9 N: beyond -4.07 N (breaks
-    # away down) at the rest thread, inside -6.1 N with 1.5 times its penetration.
+    # y' = +0.01: v_h = -5e-4, F_h = +3.9 N; eq 16 about -4.7 N: beyond the rest thread's
+    # -4.47 N (N_t 20.3 N with the rate's damping; breaks away down), inside the -6.7 N of
+    # 1.5 times its penetration.
     Case('case2 thread breaks away down, head slides the other way', 2, 'break-', 'slide+',
          'upper', True, True, _at(PEN_T, PEN_H, HEAD_SLIDES_NEG, wdd=300.0)),
     Case('case2 thread sticks, head slides the other way', 2, 'stick', 'slide+', 'upper',
          True, True, _at(1.5 * PEN_T, PEN_H, HEAD_SLIDES_NEG, wdd=300.0)),
-    # Head open: eq 16 is m_b (w'' + g) sin(beta) = 0.0024 N, the thread sticks.
+    # Head open: eq 16 is m_b (w'' + g) sin(beta) = -0.043 N, the thread sticks.
     Case('case2 head open, thread sticks', 2, 'stick', 'open', 'upper', False, True,
          _at(PEN_T, -1e-7, HEAD_SLIDES_POS, wdd=-100.0)),
     # Lower flank 0.2 um deep (N_t = -5.9 N, limit 1.29 N): eq 16's 2.9 N breaks it away.
@@ -316,13 +322,13 @@ CASES = [
     # the damping of the rate +0.01); eq 19: 4.1 cos(beta) - 20.3 sin(beta) = +3.0 N of the
     # head's 4.28 N: it sticks.
     Case('case3 thread slides, head sticks', 3, 'slide-', 'stick', 'upper', True, True,
-         _at(PEN_T, PEN_H, THREAD_SLIDES_POS, wdd=400.0)),
+         _at(PEN_T, PEN_H, THREAD_SLIDES_POS, wdd=400.0, x=-2e-5, w=5e-5)),
     # Eq 17 as printed (mu_ts for sliding, thread_slip_coefficient 'mu_ts').
     Case('case3 thread slides with mu_ts (eq 17 as printed)', 3, 'slide-', 'stick', 'upper',
          True, True, _at(PEN_T, PEN_H, THREAD_SLIDES_POS, wdd=400.0),
          params=dict(thread_slip_coefficient='mu_ts')),
     # w' = +0.01: F_t = +mu_t N_t; eq 19: -(0.2 cos(beta) + sin(beta)) N_t = -4.6 N beyond
-    # the head's 4.29 N: it breaks away down.
+    # the head's 4.31 N: it breaks away down.
     Case('case3 thread slides the other way, head breaks away down', 3, 'slide+', 'break-',
          'upper', True, True, _at(PEN_T, PEN_H, THREAD_SLIDES_NEG, wdd=-400.0)),
     # A light head (N_h 5.8 N, limit 1.28 N) against eq 19's +3.0 N: breaks away up.
@@ -356,6 +362,11 @@ CASES = [
          _at(LOWER, -1e-7, BOTH_SLIDE_NEG)),
     Case('case4 lower flank frictionless', 4, 'open', 'slide-', 'lower', True, True,
          _at(LOWER, PEN_H, BOTH_SLIDE_POS), params=dict(lower_flank_friction=False)),
+    # deflection_model 'frozen' (docs/model.md): delta_i = P / k_i whatever x and w, and
+    # F_c = k_i (w + delta_i - z); twisted by 0.1 mm.
+    Case('case4 both slide, frozen deflections', 4, 'slide-', 'slide-', 'upper', True, True,
+         _at(PEN_T, PEN_H, BOTH_SLIDE_POS, x=1e-4, w=3e-5),
+         params=dict(deflection_model='frozen')),
     Case('case4 thread in the clearance, head slides', 4, 'open', 'slide-', 'clearance', True,
          True, _at(-0.75e-5, PEN_H, BOTH_SLIDE_POS)),
 
@@ -380,10 +391,12 @@ def _check_declared_case(case, b, s, n):
     head_dead = -b.v_min <= v_h <= b.v_min
     assert (thread_dead, head_dead) == {1: (True, True), 2: (True, False),
                                         3: (False, True), 4: (False, False)}[case.karnopp]
-    flank = 'upper' if n['upper'] > 0 else 'lower' if n['lower'] > 0 else 'clearance'
-    if case.flank == 'upper' and n['pen_t'] > 0 and flank == 'clearance':
-        flank = 'upper'            # penetrated, but separating too fast to push
+    # The flank by position (a penetrated flank separating fast pushes with 0 N).
+    flank = ('upper' if n['pen_t'] > 0 else 'lower' if -n['pen_t'] - b.d_o > 0
+             else 'clearance')
     assert flank == case.flank
+    assert n['upper'] == 0.0 or flank == 'upper'
+    assert n['lower'] == 0.0 or flank == 'lower'
     assert (n['N_h'] > 0.0) == case.head_closed
     assert (n['N_i'] > 0.0) == case.base_closed
 
@@ -407,7 +420,10 @@ def test_bolt_forces_match_the_papers_equations(case):
     assert got['N_t'] == pytest.approx(n['N_t'], rel=REL, abs=0.0)
     assert got['F_t'] == pytest.approx(F_t, rel=REL, abs=0.0)
     assert got['F_h'] == pytest.approx(F_h, rel=REL, abs=0.0)
-    assert got['clamp'] == pytest.approx(b.k_i * n['delta_i'], rel=REL, abs=0.0)
+    clamp = b.k_i * n['delta_i']                                    # F_c = k_i delta_i
+    if b.deflection_model == 'frozen':
+        clamp = b.k_i * (s['w'] + n['delta_i'] - s['z'])             # docs/model.md
+    assert got['clamp'] == pytest.approx(clamp, rel=REL, abs=0.0)
     # Accelerations (eqs 1-3), relative to the forces that make them.
     want, scale = paper_accelerations(b, n, F_t, F_h)
     for key, value, sc in zip(('xdd', 'ydd', 'zdd'), want, scale):
