@@ -7,7 +7,8 @@ the head and base contacts open or closed. The expected forces are computed here
 paper's equations 1-19 (``../shared/paper/basava-hess-axial-vibration.md``) and, where the
 paper is silent, from the project's written reading (docs/model.md: the lower flank across
 ``d_o``, a contact that never pulls, ``thread_slip_coefficient``, ``lower_flank_friction``),
-never from the model's code; the model must agree to 1e-12 relative. Which case applies
+never from the model's code; the model's forces must agree to 1e-12 relative (its
+accelerations to 1e-12 of the forces that make them, over the mass). Which case applies
 is declared by hand per state and checked against the paper's conditions before the
 model is asked, so a state that drifted out of its case fails loudly rather than testing
 something else.
