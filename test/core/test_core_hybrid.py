@@ -1,37 +1,11 @@
-"""The hybrid step (coarse steps where the model is smooth) against the fixed reference."""
+"""The hybrid step (coarse steps where the model is smooth): its mechanics. Its agreement with
+the fixed step on Table 1 rows is tested on ensembles in test_core_agreement.py."""
 
 import numpy as np
 import pytest
 
-from bolt_vib_ros.core import BoltParameters, Simulator, simulate
+from bolt_vib_ros.core import BoltParameters, Simulator
 from bolt_vib_ros.core.layouts import COUNTER, CYCLE, SAMPLE
-from core_cases import fixed_reference
-
-
-# Rows where the effect is large and the outcome fragile (issue 10, item 8): tightening at
-# 17 N (+6.6 N) and 20 N (+5.1 N); loosening at 55-100 N (-7.9 to -30.4 N) and the 250 m/s^2
-# level in the slow set. The criterion is the project's goal for the default method:
-# within 0.05 N of the fixed step.
-@pytest.mark.parametrize('preload, cycles', [(17.0, 6000), (20.0, 3000)])
-def test_hybrid_matches_fixed_reference_on_tightening_rows(preload, cycles):
-    params = BoltParameters(preload=preload)
-    fixed = fixed_reference(preload, 750.0, cycles)
-    hybrid = simulate(params, cycles=cycles, method='hybrid', stop_when_settled=True)
-    assert fixed.steady.settled and hybrid.steady.settled
-    # The row really tightens by several N (so 0.05 N is about 1 % of the effect).
-    assert fixed.steady.clamp_force - preload > 4.0
-    assert abs(hybrid.steady.clamp_force - fixed.steady.clamp_force) < 0.05
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize('preload, level, cycles', [
-    (55.0, 750.0, 10000), (75.0, 750.0, 20000), (100.0, 750.0, 32000), (20.0, 250.0, 6000)])
-def test_hybrid_matches_fixed_reference_on_long_rows(preload, level, cycles):
-    params = BoltParameters(preload=preload, accel_amplitude=level)
-    fixed = fixed_reference(preload, level, cycles)
-    hybrid = simulate(params, cycles=cycles, method='hybrid', stop_when_settled=True)
-    assert abs(fixed.steady.clamp_force - preload) > 2.0
-    assert abs(hybrid.steady.clamp_force - fixed.steady.clamp_force) < 0.05
 
 
 def test_hybrid_takes_coarse_steps_where_smooth_and_keeps_statics():
