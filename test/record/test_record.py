@@ -45,6 +45,20 @@ def read_mcap(path):
     return header, summary, topics
 
 
+def read_rosbags(path):
+    """``{topic: [(log_time, message)]}`` read by rosbags (its own MCAP reader and CDR
+    deserializer, with its Jazzy type store: an implementation independent of mcap's)."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    topics = {}
+    with Reader(path) as reader:
+        for conn, log_time, raw in reader.messages():
+            topics.setdefault(conn.topic, []).append(
+                (log_time, store.deserialize_cdr(raw, conn.msgtype)))
+    return topics
+
+
 def stamp_ns(msg):
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
@@ -113,6 +127,13 @@ def test_record_10_s_of_the_node(sim_node, tmp_path):
     assert twist.name == ['bolt_twist'] and len(twist.position) == 1
     # The counts the command prints are what the file holds.
     assert f'/clamp_force {len(clamp)}' in printed
+    # rosbags, a rosbag2 reader of its own, reads the same messages and values.
+    other = read_rosbags(out)
+    assert {t: len(r) for t, r in other.items()} == {t: len(r) for t, r in topics.items()}
+    assert [m.wrench.force.z for _, m in other['/clamp_force']] == force.tolist()
+    assert [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+            for _, m in other['/clamp_force']] == stamps.tolist()
+    assert other['/bolt_twist'][0][1].name == ['bolt_twist']
 
 
 def _wait(proc, timeout):
