@@ -76,6 +76,7 @@ class BoltSimNode(TableNode):
         self.errors = diagnostics.InternalErrors(self.get_logger().error)
         create = functools.partial(self.create_publisher, event_callbacks=NO_EVENTS)
         self.outputs = Outputs(create, SAMPLE_QOS, clock_rate=s.clock_rate)
+        self.outputs.enable_clock(s.publish_clock)
         #: The main loop: the thread that runs the ticks and releases their messages.
         self.loop = MainLoop(self.outputs.publish_items, start=False,
                              on_error=functools.partial(self.errors.record, 'publishing'),
@@ -130,6 +131,7 @@ class BoltSimNode(TableNode):
             self._make_timers()
         if change.does('clock'):
             self.outputs.clock_grid.set_rate(new.clock_rate, self.sim.time)
+            self.outputs.enable_clock(new.publish_clock)
         if change.does('release'):
             self.loop.granularity = new.release_period
         self.get_logger().info(change.log_line(diverged=was_diverged))

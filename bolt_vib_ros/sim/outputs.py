@@ -131,17 +131,25 @@ _DOUBLE = struct.Struct('<d')
 
 class Outputs:
     """Publishers of :data:`CHANNELS` (QoS ``qos``) and, given ``clock_rate`` (ticks per
-    simulated s), of ``/clock``; samples -> serialized messages."""
+    simulated s), the ``/clock`` grid; samples -> serialized messages. The ``/clock``
+    publisher is made by :meth:`enable_clock`, so a bolt that never publishes the clock
+    (``publish_clock`` false, e.g. all but the first of several) is no publisher of it."""
 
     def __init__(self, create_publisher, qos, channels=CHANNELS, clock_rate=None):
         self.channels = channels
+        self._create = create_publisher
         self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
         self._work = (None, None)   # ((frame_id, inv_r), per-channel publishing work)
         self.published = 0          # samples since start
         self.clock_grid = self._pub_clock = None
         if clock_rate is not None:
             self.clock_grid = ClockGrid(clock_rate)
-            self._pub_clock = create_publisher(Clock, '/clock', PUBLISH_QOS)
+
+    def enable_clock(self, enabled):
+        """Make the ``/clock`` publisher the first time ``enabled`` is true (it is kept
+        afterwards: destroying it could race the main loop's publishing)."""
+        if enabled and self._pub_clock is None and self.clock_grid is not None:
+            self._pub_clock = self._create(Clock, '/clock', PUBLISH_QOS)
 
     def messages(self, tick, settings, start_ns, r_p):
         """One :class:`~bolt_vib_ros.sim.run.Tick`'s messages, ``[(simulated times in s,
@@ -151,7 +159,7 @@ class Outputs:
         if tick.samples.shape[0]:
             out.append((tick.samples[:, SAMPLE.t], self.encode(
                 tick.samples.tolist(), start_ns, settings.frame_id, 1.0 / r_p), 'samples'))
-        if settings.publish_clock:
+        if settings.publish_clock and self._pub_clock is not None:
             msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after, start_ns)
             out.append((np.full(len(msgs), tick.t_after), msgs, None))
         return out

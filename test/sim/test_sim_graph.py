@@ -159,3 +159,20 @@ def test_use_sim_time_at_start_exits_2():
                           text=True, timeout=60)
     assert proc.returncode == 2, proc.stderr
     assert 'use_sim_time is not supported' in proc.stderr and 'Traceback' not in proc.stderr
+
+
+def test_a_bolt_that_does_not_publish_the_clock_is_no_publisher_of_it(ros_context):
+    """Several bolts on one graph: only the one with publish_clock is a /clock publisher (as
+    ``ros2 topic info /clock`` counts them), and enabling it later makes it one."""
+    from bolt_vib_ros.sim.node import BoltSimNode
+    node = BoltSimNode('quiet_bolt', context=ros_context, parameter_overrides=[
+        Parameter('publish_clock', value=False), Parameter('real_time_factor', value=0.0)])
+    try:
+        def topics():
+            return {name for name, _ in node.get_publisher_names_and_types_by_node(
+                'quiet_bolt', '/')}
+        assert '/clamp_force' in topics() and '/clock' not in topics()
+        assert node.set_parameters([Parameter('publish_clock', value=True)])[0].successful
+        assert '/clock' in topics()
+    finally:
+        node.destroy_node()
