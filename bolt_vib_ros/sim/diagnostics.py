@@ -62,6 +62,7 @@ class Snapshot:
     target_rtf: float
     pacing_resyncs: int
     samples_published: int
+    published_until: float          # s, simulated time of the newest published sample
     dt: float
     preload: float
     accel_amplitude: float
@@ -139,6 +140,7 @@ KEYS = (
     Key('pacing_resyncs', lambda s: s.pacing_resyncs),
     Key('publish_rate', lambda s: f'{s.window.samples / s.wall:.1f}'),
     Key('samples_published', lambda s: s.samples_published),
+    Key('published_until', lambda s: f'{s.published_until:.6f}'),
     Key('dt', lambda s: f'{s.dt:g}'),
     Key('preload', lambda s: f'{s.preload:g}'),
     Key('accel_amplitude', lambda s: f'{s.accel_amplitude:g}'),

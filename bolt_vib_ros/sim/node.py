@@ -243,7 +243,8 @@ class BoltSimNode(TableNode):
             s = self.settings
             level, message, pairs = diagnostics.report(self.run.snapshot(
                 time.perf_counter(), target_rtf=s.real_time_factor,
-                samples_published=self.outputs.published, excitation=s.excitation,
+                samples_published=self.outputs.sent[0], published_until=self.outputs.sent[1],
+                excitation=s.excitation,
                 internal_errors=self.errors.count, input_timeout=s.input_timeout),
                 _INPUT_KEYS)
         return diagnostic_status(level, self.get_name(), message,

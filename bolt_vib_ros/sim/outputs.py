@@ -83,6 +83,25 @@ def set_stamp(stamp, ns):
     stamp.nanosec = ns % _NS
 
 
+def _canonical(data, msg):
+    """The CDR bytes of ``msg`` as a strict reader (rosbags) wants them: the middleware pads
+    after a trailing empty sequence of doubles (JointState's ``effort``), which a reader
+    that checks the message size refuses; that trailing padding is cut (the bytes read back
+    as the same message, checked)."""
+    from rclpy.serialization import deserialize_message
+    kind = type(msg)
+
+    def same(candidate):
+        return deserialize_message(bytes(candidate), kind) == msg
+    buf = bytearray(data)
+    fields = msg.get_fields_and_field_types()
+    last = list(fields)[-1]
+    if (fields[last].startswith('sequence<double') and not len(getattr(msg, last))
+            and len(buf) % 8 == 4 and same(buf[:-4])):
+        del buf[-4:]
+    return bytes(buf)
+
+
 class Encoder:
     """Serialized messages of one channel, written straight into a template's bytes.
 
@@ -97,7 +116,7 @@ class Encoder:
         marks = _MARKS[:len(channel.columns)]
         msg = channel.build(frame_id, *marks)
         msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NANOSEC
-        data = serialize_message(msg)
+        data = _canonical(serialize_message(msg), msg)
         self._buf = bytearray(data)
         self._stamp = self._find(data, struct.pack('<iI', _SEC, _NANOSEC))
         self._values = [self._find(data, struct.pack('<d', m)) for m in marks]
@@ -140,7 +159,9 @@ class Outputs:
         self._create = create_publisher
         self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
         self._work = (None, None)   # ((frame_id, inv_r), per-channel publishing work)
-        self.published = 0          # samples since start
+        #: ``(samples published since start, simulated time in s of the newest of them)``,
+        #: one tuple so that a reader on another thread sees both of one moment.
+        self.sent = (0, math.nan)
         self.clock_grid = self._pub_clock = None
         if clock_rate is not None:
             self.clock_grid = ClockGrid(clock_rate)
@@ -197,7 +218,8 @@ class Outputs:
         for _, msgs in encoded:
             for publish, data in zip(pubs, msgs):
                 publish(data)
-        self.published += len(encoded)
+        if encoded:
+            self.sent = (self.sent[0] + len(encoded), encoded[-1][0])
 
     def publish(self, rows, start_ns, frame_id, inv_r):
         """:meth:`encode` and :meth:`send` at once."""

@@ -88,19 +88,23 @@ def test_record_10_s_of_the_node(sim_node, tmp_path):
     print(f'record printed: {printed.strip()}')
     print('file: ' + ', '.join(f'{t} {len(r)}' for t, r in topics.items()))
     stamps = check_complete(clamp, 'clamp_force')
-    # Against the node's own count: between two of its statuses it published
-    # samples_published(2) - samples_published(1) samples. The release thread sends each
-    # sample one tick (10 ms) after it is computed and counts it when sent, so at a status
-    # up to two ticks of samples (20 at 1 kHz) stamped before it may still be queued: the
-    # counts agree within that; check_complete above already showed that none is missing.
-    diags = [(stamp_ns(d), int({kv.key: kv.value for kv in d.status[0].values}
-                               ['samples_published'])) for _, _, d, _ in topics['/diagnostics']]
+    # Against the node's own count: at each status it had published samples_published
+    # samples, the newest at simulated time published_until; so between two statuses the
+    # file must hold exactly the difference of the counts in that span of stamps (a sample
+    # at simulated time t is stamped start + t; start from the status's own stamp).
+    def published(diag):
+        values = {kv.key: kv.value for kv in diag.status[0].values}
+        start = stamp_ns(diag) - round(float(values['simulated_time']) * 1e9)
+        return (start + round(float(values['published_until']) * 1e9),
+                int(values['samples_published']))
+    diags = [published(d) for _, _, d, _ in topics['/diagnostics']]
     inside = [(s, n) for s, n in diags if stamps[0] <= s <= stamps[-1]]
     assert len(inside) >= 2, diags
     (s1, n1), (s2, n2) = inside[0], inside[-1]
-    recorded = int(np.sum((stamps > s1) & (stamps <= s2)))
+    half = PERIOD_NS // 2                   # the start's rounding is 1 us, a period 1 ms
+    recorded = int(np.sum((stamps > s1 + half) & (stamps <= s2 + half)))
     print(f'clamp_force between two statuses: published {n2 - n1}, recorded {recorded}')
-    assert abs(recorded - (n2 - n1)) <= 20, (recorded, n2 - n1)
+    assert recorded == n2 - n1, (recorded, n2 - n1)
     check_complete(topics['/bolt_twist'], 'bolt_twist')
     check_complete(topics['/contact_forces'], 'contact_forces')
     assert {r[3] for r in clamp} == {'geometry_msgs/msg/WrenchStamped'}
