@@ -11,7 +11,7 @@ a second at most: at the default 1 kHz on three topics it lags behind the node
 (the wall rate then reads below the simulated rate while no stamp is missing).
 With ``--sensor-qos`` it subscribes as ``ros2 topic echo`` / ``hz`` do
 (``qos_profile_sensor_data``: best effort, keep last 5), and the largest stamp gap shows
-the samples such a subscriber loses (``python -m bolt_vib_ros.bench.node`` measures that
+the samples such a subscriber loses (``python -m bolt_vib_ros.bench node`` measures that
 with one process per topic).
 """
 
