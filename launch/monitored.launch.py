@@ -2,7 +2,7 @@
 
 ``ros2 launch bolt_vib_ros monitored.launch.py``: every bolt runs in its own namespace:
 ``/<ns>/bolt_sim`` publishes ``/<ns>/clamp_force`` and ``/<ns>/bolt_monitor`` watches it
-(status ``bolt_monitor: /<ns>/clamp_force`` on ``/diagnostics``, summary
+(status ``/<ns>/bolt_monitor: /<ns>/clamp_force`` on ``/diagnostics``, summary
 ``/<ns>/bolt_monitor/summary``).
 
 Arguments:

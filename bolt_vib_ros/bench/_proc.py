@@ -96,14 +96,14 @@ def stamped(node, msg_type, topic, qos, clock=time.perf_counter):
 
 
 def bolt_rtf(node):
-    """Subscribe ``node`` to /diagnostics: the list each status of bolt_sim appends
+    """Subscribe ``node`` to /diagnostics: the list each status of /bolt_sim appends
     ``(time.perf_counter(), real_time_factor)`` to."""
     from diagnostic_msgs.msg import DiagnosticArray
     got = []
 
     def on_diag(msg):
         got.extend((time.perf_counter(), float(kv.value)) for st in msg.status
-                   if st.name == 'bolt_sim' for kv in st.values if kv.key == 'real_time_factor')
+                   if st.name == '/bolt_sim' for kv in st.values if kv.key == 'real_time_factor')
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
     return got
 

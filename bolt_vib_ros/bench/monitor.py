@@ -52,7 +52,7 @@ def _flag(session, timeout):
 
     def on_diag(msg):
         for st in msg.status:
-            if st.name.startswith('bolt_monitor'):
+            if st.name == '/bolt_monitor: /clamp_force':
                 stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
                 statuses.append((stamp - t0, st))
     probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
@@ -124,7 +124,7 @@ def _cpu(session, proc, rate, seconds, idle_seconds):
 
     def on_diag(msg):
         for st in msg.status:
-            if st.name == 'bolt_monitor: /bench_clamp_force':
+            if st.name == '/bolt_monitor: /bench_clamp_force':
                 last.update({v.key: v.value for v in st.values})
                 last['level'] = LEVELS[st.level]
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)

@@ -8,8 +8,9 @@ from bolt_vib_ros.ros.settings import Settings
 DASHBOARD_PARAMETERS = (
     ParameterSpec('namespace', '', '', 'namespace of the bolt\'s topics and node (\'\': none)',
                   runtime=False, group='dashboard'),
-    ParameterSpec('bolt_node', 'bolt_sim', '', 'name of the bolt node (its services, '
-                  'parameters and /diagnostics status)', runtime=False, group='dashboard'),
+    ParameterSpec('bolt_node', 'bolt_sim', '', 'name of the bolt node without namespace (its '
+                  'services, parameters and /diagnostics status, named <namespace>/<bolt_node>)',
+                  runtime=False, group='dashboard'),
     ParameterSpec('port', 8080, '', 'TCP port of the web page (0: any free port, logged)',
                   0, 65535, runtime=False, group='dashboard'),
     ParameterSpec('bind_address', '127.0.0.1', '', 'address the web server listens on; '
@@ -54,6 +55,7 @@ INTERFACE = (
     'subscribed (relative to namespace; sensor-data QoS):',
     '  clamp_force   geometry_msgs/WrenchStamped: force.z, N',
     '  bolt_twist    sensor_msgs/JointState: position[0], rad',
-    '  /diagnostics  diagnostic_msgs/DiagnosticArray: the bolt and bolt_monitor statuses',
+    "  /diagnostics  diagnostic_msgs/DiagnosticArray: the bolt's status and those of the",
+    '                monitors of its clamp_force (hardware_id <namespace>/clamp_force)',
     'calls (of bolt_node): ~/pause (std_srvs/SetBool), ~/reset (std_srvs/Trigger),',
     f'  ~/set_parameters (rcl_interfaces/SetParameters: {", ".join(CONTROLLED)})')

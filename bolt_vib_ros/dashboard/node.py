@@ -1,9 +1,10 @@
 """ROS side of the dashboard: node ``bolt_dashboard``, its buffers and controls.
 
 It takes one bolt's ``clamp_force`` and ``bolt_twist`` (best effort, so a slow page never
-holds the bolt back; read in bulk by a timer) and ``/diagnostics`` (the bolt's and every
-monitor's status), keeps ``history`` s of samples, and offers the web server (another
-thread) :meth:`DashboardNode.snapshot` and the controls (the bolt's services).
+holds the bolt back; read in bulk by a timer) and ``/diagnostics`` (the bolt's status and
+those of the monitors watching its clamp force), keeps ``history`` s of samples, and offers
+the web server (another thread) :meth:`DashboardNode.snapshot` and the controls (the bolt's
+services).
 """
 
 import math
@@ -251,13 +252,16 @@ class DashboardNode(TableNode):
                 series.extend(stamps, values)
 
     def _on_diagnostics(self, msg):
+        """Keep this bolt's status (named by the bolt's fully qualified node name,
+        ``<namespace>/<bolt_node>``) and those of the monitors watching its clamp force
+        (hardware_id ``<namespace>/clamp_force``); other bolts' and monitors' are ignored."""
         now = time.monotonic()
         with self._lock:
             for st in msg.status:
                 entry = {'name': st.name, 'level': LEVEL_TEXT.get(st.level, str(st.level)),
                          'message': st.message, 'hardware_id': st.hardware_id,
                          'values': {kv.key: kv.value for kv in st.values}}
-                if st.name == self.settings.bolt_node:
+                if st.name == self.bolt:
                     entry['values'] = {k: v for k, v in entry['values'].items()
                                        if k in STATUS_KEYS}
                     self.status = entry
@@ -269,7 +273,7 @@ class DashboardNode(TableNode):
                         t = math.nan
                     if math.isfinite(t):
                         self.sim_offset_ns = _ns(msg.header.stamp) - int(round(t * 1e9))
-                elif st.name.startswith('bolt_monitor'):
+                elif st.hardware_id == self.topics['clamp_force']:
                     self.monitors[st.name] = (entry, now)
 
     # ------------------------------------------------------------------ page data

@@ -66,7 +66,8 @@ class BoltMonitorNode(TableNode):
         'subscribed (sensor-data QoS): topic (parameter, default clamp_force)  '
         'geometry_msgs/WrenchStamped, N',
         'published: /diagnostics  diagnostic_msgs/DiagnosticArray: one status '
-        "'bolt_monitor: <watched topic>', level OK / WARN / ERROR / STALE",
+        "'<node>: <watched topic>' (e.g. '/bolt_monitor: /clamp_force'), hardware_id the "
+        'watched topic, level OK / WARN / ERROR / STALE',
         '           ~/summary     geometry_msgs/Vector3Stamped per window: x mean clamp force '
         '(N), y trend (N/s), z change (%)',
         'services: ~/reset (std_srvs/Trigger)')
@@ -102,7 +103,10 @@ class BoltMonitorNode(TableNode):
 
     @property
     def status_name(self):
-        return f'{NODE_NAME}: {self.watched_topic}'
+        """``<fully qualified node name>: <watched topic>``, e.g. ``/bolt_1/bolt_monitor:
+        /bolt_1/clamp_force``: unique on /diagnostics, as node names are, also for two
+        monitors of one topic."""
+        return f'{self.get_fully_qualified_name()}: {self.watched_topic}'
 
     # ------------------------------------------------------------------ parameters
 

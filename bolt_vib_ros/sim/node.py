@@ -50,8 +50,9 @@ class BoltSimNode(TableNode):
         'published topics (relative to the namespace; reliable, keep last 1000):',
         *(f'  {c.topic:<16} {c.msg_type.__module__.split(".")[0]}/{c.msg_type.__name__}: '
           f'{c.doc}' for c in CHANNELS),
-        '  /diagnostics     diagnostic_msgs/DiagnosticArray: contact, stick and slip '
-        'fractions, real-time factor, input state',
+        '  /diagnostics     diagnostic_msgs/DiagnosticArray: one status named by the fully '
+        'qualified node name (/<ns>/bolt_sim): contact, stick and slip fractions, '
+        'real-time factor, input state',
         '  /clock           rosgraph_msgs/Clock: simulated time (publish_clock, clock_rate)',
         'subscribed (excitation: topic): base_accel  geometry_msgs/AccelStamped or '
         'sensor_msgs/Imu (input_type, input_axis), m/s^2',
@@ -236,7 +237,12 @@ class BoltSimNode(TableNode):
 
 
     def diagnostics_status(self):
-        """Build the DiagnosticStatus of the window since the last report (and restart it)."""
+        """Build the DiagnosticStatus of the window since the last report (and restart it).
+
+        Its name is the fully qualified node name (``/bolt_1/bolt_sim``), so bolts in
+        different namespaces are told apart on ``/diagnostics``; hardware_id
+        ``bolt_vib_ros/<frame_id>``.
+        """
         with self._lock:
             s = self.settings
             level, message, pairs = diagnostics.report(self.run.snapshot(
@@ -244,7 +250,7 @@ class BoltSimNode(TableNode):
                 samples_published=self.outputs.published, excitation=s.excitation,
                 internal_errors=self.errors.count, input_timeout=s.input_timeout),
                 _INPUT_KEYS)
-        return diagnostic_status(level, self.get_name(), message,
+        return diagnostic_status(level, self.get_fully_qualified_name(), message,
                                  f'bolt_vib_ros/{s.frame_id}', pairs)
 
     @locked

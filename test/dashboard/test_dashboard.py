@@ -261,7 +261,7 @@ def test_dashboard_in_chromium(ros_context, tmp_path):
             pub = probe.publisher(DiagnosticArray, '/diagnostics')
             verdict = 'loosening: -12.5 % in 40 s, alarm in 3 min'
             msg = DiagnosticArray(status=[DiagnosticStatus(
-                level=DiagnosticStatus.WARN, name='bolt_monitor: /clamp_force',
+                level=DiagnosticStatus.WARN, name='/bolt_monitor: /clamp_force',
                 hardware_id='/clamp_force', message=verdict,
                 values=[KeyValue(key='change_percent', value='-12.5')])])
             assert _publish_until_seen(page, pub, msg)

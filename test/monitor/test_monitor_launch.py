@@ -68,13 +68,14 @@ def test_two_bolts_each_watched_in_their_namespace(ros_context):
 
     def on_diag(msg):
         for st in msg.status:
-            if st.name.startswith('bolt_monitor'):
+            if 'bolt_monitor: ' in st.name:
                 seen[st.name] = {v.key: v.value for v in st.values} | {'hw': st.hardware_id}
     probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 100)
     executor = SingleThreadedExecutor(context=ros_context)
     for node in nodes + [probe]:
         executor.add_node(node)
-    names = ['bolt_monitor: /bolt_1/clamp_force', 'bolt_monitor: /bolt_2/clamp_force']
+    names = ['/bolt_1/bolt_monitor: /bolt_1/clamp_force',
+             '/bolt_2/bolt_monitor: /bolt_2/clamp_force']
     try:
         assert spin_until(executor, lambda: all(
             seen.get(n, {}).get('window_start_s', 'n/a') not in ('n/a', '0') for n in names),

@@ -72,7 +72,7 @@ class Rig:
         """Newest monitor status (DiagnosticStatus, {key: value}) or (None, {})."""
         for msg in reversed(self.diag):
             for s in msg.status:
-                if s.name.startswith('bolt_monitor'):
+                if s.name.startswith('/bolt_monitor: '):
                     return s, {v.key: v.value for v in s.values}
         return None, {}
 
@@ -128,7 +128,7 @@ def test_bad_samples_counted_no_crash(ros_context):
         assert float(v['mean_clamp_force_N']) == 12.0 and v['window_samples'] == '70'
         assert s.level == DiagnosticStatus.ERROR and 'loosened' in s.message
         assert 'gaps over 0.1 s (largest 0.310 s)' in s.message
-        first = [st for m in rig.diag for st in m.status if st.name.startswith('bolt_monitor')
+        first = [st for m in rig.diag for st in m.status if st.name.startswith('/bolt_monitor: ')
                  and '7 bad samples' in st.message]
         assert first and first[0].level == DiagnosticStatus.WARN
         # Still alive: a clean window afterwards.
@@ -195,7 +195,7 @@ def test_parameters_declared_and_validated(ros_context):
         # A new topic resubscribes and renames the status.
         assert mon.set_parameters([Parameter('topic', value='other_bolt')])[0].successful
         assert mon.watched_topic == '/other_bolt'
-        assert mon.diagnostics_status()[1].name == 'bolt_monitor: /other_bolt'
+        assert mon.diagnostics_status()[1].name == '/bolt_monitor: /other_bolt'
         assert mon.diagnostics_status()[1].hardware_id == '/other_bolt'
     finally:
         rig.close()

@@ -35,7 +35,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 #: How a user's dashboard listens: best effort, deep enough for bursts at rtf 0.
 SENSOR_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                         reliability=ReliabilityPolicy.BEST_EFFORT)
-STATUS_NAME = 'bolt_monitor: /clamp_force'
+STATUS_NAME = '/bolt_monitor: /clamp_force'
 LEVELS = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
           DiagnosticStatus.ERROR: 'ERROR', DiagnosticStatus.STALE: 'STALE'}
 

@@ -102,7 +102,7 @@ def test_record_10_s_of_the_node(sim_node, tmp_path):
     matched = 0
     for _, _, diag, _ in topics['/diagnostics']:
         st = diag.status[0]
-        assert st.name == 'bolt_sim'
+        assert st.name == '/bolt_sim'
         values = {kv.key: kv.value for kv in st.values}
         i = int(np.searchsorted(stamps, stamp_ns(diag), side='right')) - 1
         if 0 <= i < stamps.size - 1:         # the node's last sample before the status

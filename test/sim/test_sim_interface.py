@@ -49,7 +49,7 @@ def test_topics_types_and_increasing_stamps(ros_context):
         assert c.z > 0.0, c     # the base contact never opens at 750 m/s^2
         assert any(m.vector.x != 0.0 for m in h.contact)    # thread (chatters: often 0)
         status = h.diag[-1].status[0]
-        assert status.name == 'bolt_sim' and status.hardware_id == 'bolt_vib_ros/m6_bolt'
+        assert status.name == '/bolt_sim' and status.hardware_id == 'bolt_vib_ros/m6_bolt'
         assert stamp_ns(h.diag[-1].header.stamp) >= start
     finally:
         h.close()
