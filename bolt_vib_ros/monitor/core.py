@@ -103,6 +103,22 @@ def _fmt(value, spec='.6g'):
     return format(value, spec)
 
 
+def _over(value, threshold, band, held):
+    """Whether ``value`` (%) is over ``threshold`` (%) with the dead band ``band`` (%):
+    reached at the threshold, and, when the level was raised (``held``), kept until the
+    value is back below ``threshold - band``."""
+    return value >= threshold or (held and value > threshold - band)
+
+
+def _held_text(value, threshold, band, sign):
+    """The end of the threshold's bracket: where the level is left, if only the dead band
+    holds it (``value`` below ``threshold``)."""
+    if value >= threshold:
+        return ')'
+    side = 'above' if sign == '-' else 'below'
+    return f', held until {side} {sign}{threshold - band:g} %)'
+
+
 class MonitorCore:
     """Windowed clamp-force statistics and the verdict (see the module docstring).
 
@@ -132,6 +148,9 @@ class MonitorCore:
         self.verdict = None
         self._open = None
         self._backwards_run = []
+        #: What the thresholds raised at the last verdict (for the dead band): the loss
+        #: level (OK, WARN or ERROR) and whether the gain was over tighten_warn_pct.
+        self._held = (OK, False)
 
     def configure(self, settings):
         """Apply new settings; the history is kept unless topic, component or window change."""
@@ -272,25 +291,32 @@ class MonitorCore:
         alarm = time_to_alarm = math.nan
         tta_err = math.nan
         level = OK
+        tight = False
         problems = []
+        held_loss, held_tight = self._held
+        self._held = (OK, False)
         if ref is not None:
             change = w.mean - ref
             change_pct = 100.0 * change / ref
             alarm = ref * (1.0 - s.error_loss_pct / 100.0)
             time_to_alarm, tta_err = self._time_to_alarm(w, trend, alarm)
             loss = -change_pct
-            if loss >= s.error_loss_pct:
+            against = f'{w.mean:.3f} N, {change_pct:+.1f} % against {ref:.3f} N'
+            if _over(loss, s.error_loss_pct, s.hysteresis, held_loss >= ERROR):
                 level = ERROR
-                problems.append(f'loosened: {w.mean:.3f} N, {change_pct:+.1f} % against '
-                                f'{ref:.3f} N (ERROR at -{s.error_loss_pct:g} %)')
-            elif loss >= s.warn_loss_pct:
+                problems.append(f'loosened: {against} (ERROR at -{s.error_loss_pct:g} %'
+                                + _held_text(loss, s.error_loss_pct, s.hysteresis, '-'))
+            elif _over(loss, s.warn_loss_pct, s.hysteresis, held_loss >= WARN):
                 level = WARN
-                problems.append(f'loosening: {w.mean:.3f} N, {change_pct:+.1f} % against '
-                                f'{ref:.3f} N (WARN at -{s.warn_loss_pct:g} %)')
-            elif change_pct >= s.tighten_warn_pct:
+                problems.append(f'loosening: {against} (WARN at -{s.warn_loss_pct:g} %'
+                                + _held_text(loss, s.warn_loss_pct, s.hysteresis, '-'))
+            elif _over(change_pct, s.tighten_warn_pct, s.hysteresis, held_tight):
                 level = WARN
-                problems.append(f'tightened: {w.mean:.3f} N, {change_pct:+.1f} % against '
-                                f'{ref:.3f} N (WARN at +{s.tighten_warn_pct:g} %)')
+                tight = True
+                problems.append(f'tightened: {against} (WARN at +{s.tighten_warn_pct:g} %'
+                                + _held_text(change_pct, s.tighten_warn_pct, s.hysteresis,
+                                             '+'))
+            self._held = (level, tight)
             significant = (math.isfinite(trend.stderr)
                            and trend.slope + s.trend_sigma * trend.stderr < 0.0)
             if (level < ERROR and significant and s.horizon > 0

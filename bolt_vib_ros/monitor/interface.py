@@ -34,6 +34,10 @@ MONITOR_PARAMETER_TABLE = (
     _spec('tighten_warn_pct', 20.0, '%', 'gain of clamp force against the reference that '
           'raises WARN (vibration can tighten a joint, paper Table 1)', 0.0, 1000.0,
           low_open=True),
+    _spec('hysteresis', 1.0, '%', 'dead band of the three thresholds above, in % of the '
+          'reference: a level raised at a threshold is left only once the change is back '
+          'past it by this margin (WARN at -10 % is left above -9 %); 0 disables; below '
+          'warn_loss_pct and tighten_warn_pct', 0.0, 100.0),
     _spec('horizon', 60.0, 's', 'WARN when a significant loosening trend reaches the alarm '
           'threshold within this time (stamp time); 0 disables', 0.0, 1.0e7),
     _spec('trend_sigma', 2.0, '', 'standard errors by which the trend must be below 0 to '
@@ -58,6 +62,11 @@ class MonitorSettings(Settings):
             raise ParameterError(f'trend_windows must be an integer, got {self.trend_windows!r}')
         if not self.topic.strip():
             raise ParameterError('topic must not be empty')
+        for name in ('warn_loss_pct', 'tighten_warn_pct'):
+            if self.hysteresis >= getattr(self, name):
+                raise ParameterError(
+                    f'hysteresis ({self.hysteresis:g} %) must be below {name} '
+                    f'({getattr(self, name):g} %): the level could not return to OK')
         if self.warn_loss_pct >= self.error_loss_pct:
             raise ParameterError(
                 f'warn_loss_pct ({self.warn_loss_pct:g} %) must be below error_loss_pct '

@@ -93,8 +93,8 @@ class BoltMonitorNode(TableNode):
             + (f'{s.reference:g} N' if s.reference > 0 else 'first settled window')
             + f'; WARN at -{s.warn_loss_pct:g} % or +{s.tighten_warn_pct:g} %'
             + (f' or alarm within {s.horizon:g} s' if s.horizon > 0 else '')
-            + f', ERROR at -{s.error_loss_pct:g} %, STALE after '
-            f'{s.stale_timeout:g} s')
+            + f', ERROR at -{s.error_loss_pct:g} % (dead band {s.hysteresis:g} %), STALE '
+            f'after {s.stale_timeout:g} s')
 
     @property
     def watched_topic(self):

@@ -251,3 +251,77 @@ def test_only_bad_input_is_a_warning_not_ok():
     st = core.status(103.0)
     assert st.level == WARN and 'no sample accepted for 3.0 s' in st.message
     assert core.status(106.0).level == STALE
+
+
+def steps(means, window=0.5, rate=100.0):
+    """Samples at ``rate`` Hz, constant ``means[k]`` N over window ``k``, and one sample of
+    the next window so that the last one completes too."""
+    per = int(round(window * rate))
+    out = [(k * window + i / rate, m) for k, m in enumerate(means) for i in range(per)]
+    return out + [(len(means) * window, means[-1])]
+
+
+def level_runs(verdicts):
+    """Distinct consecutive levels of the verdicts."""
+    out = []
+    for v in verdicts:
+        if not out or out[-1] != v.level:
+            out.append(v.level)
+    return out
+
+
+def test_oscillation_at_the_warn_threshold_is_one_warn():
+    """Window means alternating 89.8 / 90.2 N against 100 N: a loss of 10.2 / 9.8 % around
+    the WARN threshold of 10 %. With the default dead band of 1 % of the reference, WARN is
+    raised once and held while the loss stays above 10 - 1 = 9 %: at 90.9 N (9.1 %) it holds,
+    at 91.1 N (8.9 %) the level returns to OK, and 95 N (5 %) stays OK."""
+    core = MonitorCore(defaults(reference=100.0, settle_time=0.0, horizon=0.0))
+    oscillating = [89.8, 90.2] * 10
+    got = feed(core, steps(oscillating + [90.9, 90.9, 91.1, 95.0, 95.0]))
+    assert len(got) == 25
+    assert [round(v.change_pct, 6) for v in got[:2]] == [-10.2, -9.8]
+    assert level_runs(got[:20]) == [WARN], [v.level for v in got[:20]]
+    assert all('loosening' in v.message for v in got[:22])
+    assert got[0].message.endswith('(WARN at -10 %)')
+    assert got[1].message.endswith('(WARN at -10 %, held until above -9 %)')
+    assert [v.level for v in got[20:]] == [WARN, WARN, OK, OK, OK]
+    assert got[22].message.startswith('OK:')
+
+
+def test_without_the_dead_band_the_level_flips_each_window():
+    """hysteresis 0: the same oscillation flips WARN / OK every window (the old behaviour)."""
+    core = MonitorCore(defaults(reference=100.0, settle_time=0.0, horizon=0.0, hysteresis=0.0))
+    got = feed(core, steps([89.8, 90.2] * 5))
+    assert [v.level for v in got] == [WARN, OK] * 5
+
+
+def test_the_dead_band_does_not_lower_the_threshold_itself():
+    """Coming from OK, a loss of 9.5 % (90.5 N against 100 N) inside the dead band stays OK;
+    10.1 % (89.9 N) is the WARN."""
+    core = MonitorCore(defaults(reference=100.0, settle_time=0.0, horizon=0.0))
+    got = feed(core, steps([95.0, 90.5, 90.5, 89.9]))
+    assert [v.level for v in got] == [OK, OK, OK, WARN]
+
+
+@pytest.mark.parametrize('around, held, then, after', [
+    # ERROR at 30 % loss: 69.8 / 70.2 N (30.2 / 29.8 %) hold ERROR; 70.9 N (29.1 %) still
+    # ERROR; 71.1 N (28.9 %) leaves it, for WARN (loss above 10 %).
+    ((69.8, 70.2), ERROR, (70.9, 71.1), (ERROR, WARN)),
+    # Tightening WARN at +20 %: 120.2 / 119.8 N hold WARN; 119.1 N (+19.1 %) holds,
+    # 118.9 N (+18.9 %) is OK.
+    ((120.2, 119.8), WARN, (119.1, 118.9), (WARN, OK)),
+])
+def test_every_threshold_has_the_dead_band(around, held, then, after):
+    core = MonitorCore(defaults(reference=100.0, settle_time=0.0, horizon=0.0))
+    got = feed(core, steps(list(around) * 5 + list(then)))
+    assert [v.level for v in got[:10]] == [held] * 10
+    assert tuple(v.level for v in got[10:]) == after
+
+
+def test_dead_band_validation():
+    with pytest.raises(ParameterError, match='hysteresis .* must be below warn_loss_pct'):
+        defaults(hysteresis=10.0)
+    with pytest.raises(ParameterError, match='hysteresis .* must be below tighten_warn_pct'):
+        defaults(hysteresis=5.0, tighten_warn_pct=5.0)
+    with pytest.raises(ParameterError, match='hysteresis = -1 is outside the allowed range'):
+        defaults(hysteresis=-1.0)

@@ -183,6 +183,7 @@ def test_parameters_declared_and_validated(ros_context):
         before = mon.settings
         for name, value, reason in [
                 ('warn_loss_pct', 40.0, 'must be below error_loss_pct'),
+                ('hysteresis', 10.0, 'must be below warn_loss_pct'),
                 ('component', 'force.w', 'component must be one of'),
                 ('window', -1.0, 'window'),
                 ('trend_windows', 2, 'outside the allowed range')]:
