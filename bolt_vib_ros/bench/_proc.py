@@ -16,9 +16,8 @@ class BenchError(RuntimeError):
 
 
 def loopback_env():
-    """Set and return the environment of the bench and its children: discovery on loopback
-    only, the ``ROS_DOMAIN_ID`` given (else one from the pid, safe range 1-101), the
-    repository on ``PYTHONPATH``."""
+    """Set and return the environment of the bench and its children: loopback discovery, the
+    ``ROS_DOMAIN_ID`` given (else one from the pid, in 1-101), the repository on PYTHONPATH."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))
     path = os.environ.get('PYTHONPATH', '')
@@ -75,8 +74,7 @@ COUNT = number(int, 1)
 
 
 def folder(text):
-    """An argparse ``type=``: a folder, created if missing; refused when it cannot be
-    created or written."""
+    """An argparse ``type=``: a folder, created if missing, refused if not writable."""
     try:
         os.makedirs(text, exist_ok=True)
     except OSError as exc:
@@ -87,8 +85,7 @@ def folder(text):
 
 
 def stamped(node, msg_type, topic, qos, clock=time.perf_counter):
-    """Subscribe ``node`` to ``topic``: the list each message appends ``(clock(), header
-    stamp in ns)`` to."""
+    """Subscribe ``node`` to ``topic``: the list of ``(clock(), header stamp ns)`` per message."""
     got = []
     node.create_subscription(msg_type, topic, lambda m: got.append(
         (clock(), m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)), qos)
@@ -96,8 +93,7 @@ def stamped(node, msg_type, topic, qos, clock=time.perf_counter):
 
 
 def bolt_rtf(node):
-    """Subscribe ``node`` to /diagnostics: the list each status of bolt_sim appends
-    ``(time.perf_counter(), real_time_factor)`` to."""
+    """Subscribe ``node`` to /diagnostics: the list of bolt_sim's ``(perf_counter(), rtf)``."""
     from diagnostic_msgs.msg import DiagnosticArray
     got = []
 
@@ -110,12 +106,8 @@ def bolt_rtf(node):
 
 class Session:
     """A fresh rclpy context with one executor (optionally spun by a thread) and its nodes.
-
-    :meth:`close` (``with Session() as s:`` calls it, also on an exception) stops and joins
-    the thread, then destroys the nodes, the executor and the context, in that order: a
-    Python error ends as a Python error, never in a C++ ``terminate``. No rclpy signal
-    handler: Ctrl-C is a ``KeyboardInterrupt`` that reaches the same ``close``.
-    """
+    :meth:`close` (by ``with``, also on an error or Ctrl-C) tears them down in order, so an
+    error never ends in a C++ ``terminate``; no rclpy signal handler."""
 
     def __init__(self):
         import rclpy

@@ -1,9 +1,7 @@
 """Load figures of the dashboard (``bench dashboard [--seconds 20] [--screenshot F.png]``).
 
-sim_node (1 kHz, real time) as a process, measured from here for ``--seconds`` s: alone (its
-real-time factor from /diagnostics, the sensor-QoS loss of ``clamp_force``, its CPU), then
-with the dashboard (a process) and its page open in headless Chromium, plus the dashboard's
-CPU. Wall-clock figures: the load average is printed with them.
+sim_node's real-time factor, clamp_force loss and CPU for ``--seconds`` s alone, then with the
+dashboard process and its page open in headless Chromium (and the dashboard's CPU).
 """
 
 import argparse
@@ -68,7 +66,7 @@ def _line(name, f):
 
 
 def _shrink(path, colors=64):
-    """Re-save a screenshot as a palette PNG (a third of the size; pillow via matplotlib)."""
+    """Re-save a screenshot as a smaller palette PNG (pillow via matplotlib)."""
     from PIL import Image
     with Image.open(path) as im:
         small = im.convert('RGB').quantize(colors=colors)

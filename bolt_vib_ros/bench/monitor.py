@@ -1,11 +1,8 @@
 """Figures of the loosening monitor (``bench monitor``, ``make bench-monitor``), two parts:
 
-* ``flag``: the virtual bolt at 20 N and 100 m/s^2 (it loosens to about half) and the
-  monitor at its defaults in one executor at ``real_time_factor`` 0: the simulated time of
-  the first WARN, of the loss WARN and of the ERROR, and the projected crossing at the first
-  WARN against the crossing of the recorded clamp force;
-* ``cpu``: the monitor as a process fed WrenchStamped at ``--rate`` Hz: its CPU (one core =
-  100 %) idle and under input, and the samples it accepted against those sent.
+* ``flag``: a loosening bolt and the monitor at its defaults, as fast as possible: the
+  simulated times of its WARNs and ERROR, and the projected crossing against the recorded one;
+* ``cpu``: the monitor as a process fed at ``--rate`` Hz: its CPU idle and under input.
 """
 
 import argparse
@@ -69,8 +66,7 @@ def _flag(session, timeout):
     if not ok:
         print(f'  no ERROR within {timeout:g} s wall')
         return 1
-    warn = first(DiagnosticStatus.WARN)
-    loss = first(DiagnosticStatus.WARN, 'loosening:')
+    warn, loss = first(DiagnosticStatus.WARN), first(DiagnosticStatus.WARN, 'loosening:')
     error = first(DiagnosticStatus.ERROR)
     # The probe takes one message per executor cycle and lags behind: let it catch up.
     sim.set_parameters([Parameter('real_time_factor', value=1.0)])
@@ -137,9 +133,7 @@ def _cpu(session, proc, rate, seconds, idle_seconds):
     idle = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
     msg = WrenchStamped()
     msg.header.frame_id = 'bench'
-    sent = 0
-    stamp0 = time.time_ns()
-    period = 0.01
+    sent, stamp0, period = 0, time.time_ns(), 0.01
     batch = max(1, int(round(rate * period)))
 
     def publish():

@@ -2,14 +2,9 @@
 
     bench node --seconds 10 --rtf 1 2 --repeat 3 --ways ideal node [--json]
 
-Each way runs as a process (``--serve WAY``) at ``publish_rate`` 1000 Hz, with one listener
-process per topic (``--listen``, ``qos_profile_sensor_data``: what ``ros2 topic echo`` and
-most plotters use). Per topic: the received fraction of the stamps published in a window
-common to the listeners, from ``--warmup`` s after the last one's first message
-(:func:`window`), and the largest gap between arrivals; the node's CPU in cores. Ways:
-``node`` (sim_node as it ships) and ``ideal`` (:func:`serve_ideal`, the machine's floor).
-The old way (a tick's samples at once) is gone; its figures are in docs/speed.md.
-``--topics`` alone: the node's CPU without subscribers. Wall-clock figures, noisy under load.
+Each way (``node``: sim_node; ``ideal``: the machine's floor) runs as a process at 1000 Hz
+with one sensor-QoS listener process per topic; per topic the received fraction and largest
+arrival gap in a common window, and the node's CPU. ``--topics`` alone: CPU, no subscribers.
 """
 
 import argparse
@@ -46,11 +41,7 @@ _CONSTANT_MODULES = {'sim_node': 'bolt_vib_ros.sim.node', 'releaser': 'bolt_vib_
 
 def _constants(text):
     """``[(module.NAME, value)]`` of ``'sim_node.TICK_PERIOD=0.01;releaser.MAX_BATCH=4'``,
-    each value of the constant's own type (int or float).
-
-    :raises ValueError: for an unknown module or constant, or a value that is no number
-        of that type.
-    """
+    each of the constant's own type; ValueError for an unknown constant or a bad value."""
     out = []
     for item in filter(None, text.split(';')):
         name, _, value = item.partition('=')
@@ -81,13 +72,9 @@ def _tick_period(way):
 
 
 def serve_ideal(args, rate=1000.0):
-    """The best a Python publisher can do here (the ``ideal`` way): no simulation, a thread
-    that sleeps until each sample's own due time (``1 / rate`` apart) and publishes it on
-    the three topics, the same serialized messages and QoS as sim_node. What its listeners
-    miss, and their largest gaps, are the machine's floor for this measurement: the
-    listener processes' and the publisher's scheduling, nothing of sim_node. It publishes
-    at 1000 samples per wall second whatever ``--rtf`` says. Run and stopped as the nodes
-    are (:func:`bolt_vib_ros.ros.process.run`)."""
+    """The ``ideal`` way: no simulation, a thread publishing each sample at its own due time
+    (``1 / rate`` wall s apart, whatever ``--rtf``) with sim_node's messages and QoS, so what
+    its listeners miss is the machine's floor, nothing of sim_node."""
     import functools
     import threading
     from rclpy.node import Node
@@ -161,11 +148,8 @@ def listen(topic, seconds, out):
 
 
 def window(arrivals, warmup, seconds):
-    """The common measuring window ``(start, end)`` (wall s) of several listeners: from
-    ``warmup`` s after the last of them received its first message, ``seconds`` long (cut
-    to the earliest last arrival). A subscriber joining stalls the node's publishing to
-    the others (a 0.34 s tick in a trace, ``scripts/release_trace.py``), so no window
-    starts before every listener is there."""
+    """The common window ``(start, end)`` (wall s): from ``warmup`` s after the last listener's
+    first message (a subscriber joining stalls the others), ``seconds`` long at most."""
     start = max(a[0][0] for a in arrivals) + warmup
     return start, min(start + seconds, min(a[-1][0] for a in arrivals))
 
@@ -185,8 +169,8 @@ def figures(window, period_ns=1_000_000):
 
 def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
             params=()):
-    """Run the node one way and one listener per topic of ``topics``; return the figures
-    (dict). ``params``: more ``name:=value`` ROS parameters of sim_node (not of ``ideal``)."""
+    """Figures (dict) of the node run one way with a listener per topic; ``params``: more
+    ``name:=value`` parameters of sim_node."""
     env = loopback_env()
     if way != 'node':
         env.pop('BENCH_NODE_CONSTANTS', None)
@@ -237,11 +221,8 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
         out = {topic: figures([(w, st) for w, st in a if start <= w <= end])
                for topic, a in zip(topics, arrivals)}
         (w0, c0), (w1, c1) = [min(cpu, key=lambda wc: abs(wc[0] - t)) for t in (start, end)]
-        out['node_cpu_cores'] = (c1 - c0) / max(w1 - w0, 1e-9)
-        out['window_s'] = end - start
-        out['tick_period_s'] = _tick_period(way)
-        out['way'] = way
-        out['rtf'] = rtf
+        out.update(node_cpu_cores=(c1 - c0) / max(w1 - w0, 1e-9), window_s=end - start,
+                   tick_period_s=_tick_period(way), way=way, rtf=rtf)
         return out
     finally:
         for proc in listeners:
@@ -282,8 +263,7 @@ def report(result):
         cells = '  '.join(f'{r[t]["fraction"]:>26.2%} / {r[t]["max_gap_ms"]:5.1f}'
                           for t in topics)
         tick = '-' if r['tick_period_s'] is None else f'{1e3 * r["tick_period_s"]:.0f}'
-        lines.append(f'{key:<18}{tick:>8}{r["node_cpu_cores"]:>10.3f}  '
-                     + cells)
+        lines.append(f'{key:<18}{tick:>8}{r["node_cpu_cores"]:>10.3f}  ' + cells)
     return lines
 
 

@@ -2,13 +2,10 @@
 
     bench soak [--quick] [--load-seconds 60 --soak-seconds 600 --input-rate 10000]
 
-Each phase runs, on loopback in one ROS domain, the node (``excitation: topic``, or ``sine``
-with ``--input-rate 0``; 1000 Hz out, real time), an input publisher (``--role publisher``: a
-750 m/s^2, 500 Hz sine on ``base_accel``) and this process as the probe (reliable, depth
-10000, its own executor thread: a missing sample is the node's). A PASS/FAIL line per
-criterion (exit 1 if one fails): no lost, duplicated or out-of-order stamp; real-time
-factor 1.00 +- 2 %; soak: pacing drift < 0.1 % and RSS growth < 5 MB; clean exit on SIGINT.
-Also printed: CPU of the three processes and the node's last diagnostics (docs/node.md).
+Each phase runs the node, an input publisher (``--role publisher``, a sine on ``base_accel``;
+none with ``--input-rate 0``) and this process as a reliable deep-queue probe. A PASS/FAIL
+line per criterion (exit 1 if one fails): stamps, real-time factor, soak drift and RSS
+growth, clean exit on SIGINT; also the CPU of the processes and the node's diagnostics.
 """
 
 import argparse
@@ -166,8 +163,7 @@ def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
                 if publisher is not None and pub_cpu0 is None and now - t_start >= warmup:
                     pub_cpu0 = (now, cpu_seconds(publisher.pid))
                 if rss_start is None and now - t_start >= warmup:
-                    rss_start = samples[-1][2]
-                    cpu_start = samples[-1]
+                    rss_start, cpu_start = samples[-1][2], samples[-1]
                     probe_cpu_start = (now, time.process_time())
                 if node.poll() is not None:
                     raise BenchError(f'node exited early ({node.returncode}), see {node_log}')
@@ -187,19 +183,15 @@ def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
             result['diagnostics_level'] = (int.from_bytes(last.level, 'little')
                                            if isinstance(last.level, bytes) else int(last.level))
             t_sig = time.monotonic()
-            result['node_exit'] = stop(node)
-            result['node_exit_seconds'] = time.monotonic() - t_sig
+            result.update(node_exit=stop(node), node_exit_seconds=time.monotonic() - t_sig)
             time.sleep(1.0)              # let the probe drain its queues
         finally:
             for proc in (publisher, node):
                 if proc is not None:
                     stop(proc, signal.SIGKILL)
-    result['node_cpu'] = (end[1] - cpu_start[1]) / (end[0] - cpu_start[0])
-    result['rss_first'] = samples[0][2]
-    result['rss_start'] = rss_start
-    result['rss_end'] = end[2]
-    result['rss_max'] = max(s[2] for s in samples)
-    result['rss_growth'] = end[2] - rss_start
+    result.update(node_cpu=(end[1] - cpu_start[1]) / (end[0] - cpu_start[0]),
+                  rss_first=samples[0][2], rss_start=rss_start, rss_end=end[2],
+                  rss_max=max(s[2] for s in samples), rss_growth=end[2] - rss_start)
     with open(node_log, errors='replace') as fh:
         result['node_traceback'] = 'Traceback' in fh.read()
 
@@ -211,14 +203,10 @@ def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
     if len(window) < 2:
         raise BenchError(f'too few clamp_force samples after the warm-up, see {node_log}')
     wall = window[-1][0] - window[0][0]
-    sim = (window[-1][1] - window[0][1]) * 1e-9
-    result['rtf'] = sim / wall
-    result['measured_wall'] = wall
     late0 = statistics.median(a[0] - a[1] * 1e-9 for a in window if a[0] < window[0][0] + 5.0)
     late1 = statistics.median(a[0] - a[1] * 1e-9 for a in window if a[0] > window[-1][0] - 5.0)
-    result['lateness_start'] = late0
-    result['lateness_end'] = late1
-    result['drift'] = (late1 - late0) / wall
+    result.update(rtf=(window[-1][1] - window[0][1]) * 1e-9 / wall, measured_wall=wall,
+                  lateness_start=late0, lateness_end=late1, drift=(late1 - late0) / wall)
     return result
 
 
@@ -252,8 +240,7 @@ def report(r, soak):
         check(growth_label + f' (< {RSS_GROWTH_LIMIT_MB:g} MB)',
               r['rss_growth'] < RSS_GROWTH_LIMIT_MB)
     else:
-        lines.append('  ' + drift_label)
-        lines.append('  ' + growth_label)
+        lines += ['  ' + drift_label, '  ' + growth_label]
     cpu = f"  CPU (cores): node {r['node_cpu']:.2f}"
     if 'publisher_cpu' in r:
         cpu += f", input publisher {r['publisher_cpu']:.2f}"
