@@ -3,14 +3,9 @@
     ros2 run bolt_vib_ros record --output run.mcap [--topics T ...] [--duration S]
     python -m bolt_vib_ros.record.cli --output run.mcap --namespace bolt1 --clock
 
-Subscribes (reliable, volatile, keep last 10000: 10 s of a 1 kHz topic) to ``clamp_force``,
-``bolt_twist``, ``contact_forces`` and ``/diagnostics`` (``/clock`` with ``--clock``) and
-writes each message as it came from DDS (CDR, receive time as log time, send time as publish
-time) through :class:`bolt_vib_ros.record.mcap.McapRos2Writer`. Ctrl-C, SIGTERM or the end of
-``--duration`` close the file (summary written: a complete, valid MCAP) and print the count
-per topic. A topic without a publisher after a few seconds is named in a warning, one that
-got nothing in the summary. Exit codes: 0 done, 1 ``--require`` and a topic got nothing,
-2 bad arguments or output path.
+Writes each message as it came from DDS (reliable, deep queue); Ctrl-C, SIGTERM or the end of
+``--duration`` close the file (a complete MCAP) and print the count per topic. Exit codes: 0
+done, 1 ``--require`` and a topic got nothing, 2 bad arguments or output path.
 """
 
 import argparse
@@ -77,12 +72,7 @@ def parse_args(argv):
 
 
 class Recorder:
-    """Subscriptions of one node writing into one :class:`McapRos2Writer`.
-
-    :param node: the rclpy node to subscribe with.
-    :param writer: the open MCAP writer.
-    :param topics: ``{fully qualified topic: ROS type name}``.
-    """
+    """Subscriptions of ``node`` to ``topics`` (``{full name: type}``) writing into ``writer``."""
 
     def __init__(self, node, writer, topics):
         self.writer = writer
@@ -108,10 +98,8 @@ def message_class(typename):
 
 
 def discover_types(node, topics, timeout=DISCOVERY_TIMEOUT):
-    """``{topic: type}`` for topics not in :data:`TOPIC_TYPES`, from the ROS graph.
-
-    :raises LookupError: naming the topics that did not appear within ``timeout`` s.
-    """
+    """``{topic: type}`` of ``topics`` from the ROS graph; LookupError naming those that did
+    not appear within ``timeout`` s."""
     found = {}
     deadline = time.monotonic() + timeout
     while True:
@@ -129,11 +117,8 @@ def discover_types(node, topics, timeout=DISCOVERY_TIMEOUT):
 
 
 def main(args=None):
-    """Entry point of ``record`` (Ctrl-C and SIGTERM close the file and exit 0).
-
-    Signals are handled as in :func:`bolt_vib_ros.ros.process.run`: a signal only sets a
-    flag and wakes the executor, so a second one during shutdown cannot interrupt it.
-    """
+    """Entry point of ``record``: a signal only sets a flag and wakes the executor (as in
+    :func:`bolt_vib_ros.ros.process.run`), so a second one cannot interrupt the shutdown."""
     argv = sys.argv if args is None else args
     opts = parse_args(remove_ros_args(argv)[1:])
     context = rclpy.Context()
@@ -148,8 +133,7 @@ def main(args=None):
     try:
         node = rclpy.create_node(NODE_NAME, context=context)
         executor.add_node(node)
-        topics = {}
-        unknown = []
+        topics, unknown = {}, []
         for t in opts.topics:
             name = resolve(t, opts.namespace)
             if t in TOPIC_TYPES:
@@ -170,7 +154,7 @@ def main(args=None):
                 silent = [t for t in topics if node.count_publishers(t) == 0]
                 if silent:
                     log.warning(f'no publisher of {", ".join(silent)} after {SILENT_AFTER:g} s '
-                             '(is the bolt running, in this ROS_DOMAIN_ID and namespace?)')
+                                '(is the bolt running, in this ROS_DOMAIN_ID and namespace?)')
             executor.spin_once(timeout_sec=0.1 if not opts.duration else min(
                 0.1, max(0.0, opts.duration - (time.monotonic() - started))))
     except (LookupError, OSError) as exc:

@@ -1,20 +1,11 @@
 """MCAP files in the rosbag2 layout: the bolt's topics, live or from a core sample array.
 
-An MCAP file written here is what ``ros2 bag record -s mcap`` writes: profile ``ros2``, one
-``ros2msg`` schema per message type (the ``.msg`` text with its dependencies, as rosbag2
-concatenates them), CDR messages, and per message a log time (receive time) and a publish
-time, both in ns. ``ros2 bag info``, Foxglove and PlotJuggler open it.
-
-* :class:`McapRos2Writer`: the file (schemas, channels, messages), used by ``record`` with
-  the serialized messages exactly as they arrived from DDS.
-* :func:`write_samples`: a sample array of :func:`bolt_vib_ros.core.simulate` (rows in the
-  :data:`~bolt_vib_ros.core.layouts.SAMPLE` layout) as the node's ``clamp_force``,
-  ``bolt_twist`` and ``contact_forces`` messages, stamped in simulated time, so that an
-  offline run can be scrubbed through like a live one. The sample-to-message mapping is the
-  table :data:`SAMPLE_MESSAGES`.
-
-Schemas and the CDR of :func:`write_samples` come from ``rosbags`` (its ROS 2 Jazzy type
-store), the file container from ``mcap``; no rclpy is needed here.
+What ``ros2 bag record -s mcap`` writes (profile ``ros2``, ``ros2msg`` schemas, CDR, log and
+publish times in ns), so ``ros2 bag info``, Foxglove and PlotJuggler open it.
+:class:`McapRos2Writer` writes messages as they came from DDS (``record``); :func:`write_samples`
+writes a core sample array as the node's messages (:data:`SAMPLE_MESSAGES`), so that an
+offline run can be scrubbed through like a live one. Schemas and CDR from ``rosbags``, the
+container from ``mcap``: no rclpy here.
 """
 
 import os
@@ -64,12 +55,9 @@ def resolve(topic, namespace=''):
 
 
 class McapRos2Writer:
-    """An MCAP file in the rosbag2 layout.
-
-    :param path: output file (created or overwritten).
-    :param compression: ``'zstd'`` (rosbag2's default for MCAP), ``'lz4'`` or ``'none'``.
-    :param chunk_size: bytes per chunk; each finished chunk is written to the file at once.
-    """
+    """An MCAP file in the rosbag2 layout at ``path`` (overwritten); ``compression``: ``'zstd'``
+    (rosbag2's default), ``'lz4'`` or ``'none'``; each chunk of ``chunk_size`` bytes is written
+    at once."""
 
     def __init__(self, path, compression='zstd', chunk_size=1024 * 1024):
         self.path = os.fspath(path)
@@ -79,9 +67,7 @@ class McapRos2Writer:
         self._writer = Writer(self._stream, chunk_size=chunk_size,
                               compression=kinds[compression])
         self._writer.start(profile=Profile.ROS2, library='bolt_vib_ros (mcap)')
-        self._schemas = {}
-        self._channels = {}
-        self._sequence = {}
+        self._schemas, self._channels, self._sequence = {}, {}, {}
         #: Messages written per topic.
         self.counts = {}
         self.closed = False
@@ -99,16 +85,12 @@ class McapRos2Writer:
         metadata = {'offered_qos_profiles': offered_qos} if offered_qos else {}
         channel = self._writer.register_channel(topic, MessageEncoding.CDR, schema, metadata)
         self._channels[topic] = channel
-        self._sequence[topic] = 0
-        self.counts[topic] = 0
+        self._sequence[topic] = self.counts[topic] = 0
         return channel
 
     def write_raw(self, topic, data, log_time, publish_time=None):
-        """Append one CDR-serialized message (``bytes``) of a registered topic.
-
-        :param log_time: receive time in ns.
-        :param publish_time: send time in ns (default ``log_time``).
-        """
+        """Append one CDR-serialized message of a registered topic (receive and send times, ns;
+        ``publish_time`` defaults to ``log_time``)."""
         self._sequence[topic] += 1
         self._writer.add_message(self._channels[topic], log_time=int(log_time), data=data,
                                  publish_time=int(log_time if publish_time is None
@@ -170,8 +152,8 @@ def _contact_forces(ts, header, row, params):
                                       row[SAMPLE.base_normal_force]))
 
 
-#: How one SAMPLE row becomes the node's messages (the same fields sim_node fills):
-#: topic, type, builder ``(typestore, header, row, params) -> message``, what it carries.
+#: How one SAMPLE row becomes the node's messages (as sim_node fills them): topic, type,
+#: builder ``(typestore, header, row, params) -> message``, what it carries.
 SAMPLE_MESSAGES = (
     ('clamp_force', 'geometry_msgs/msg/WrenchStamped', _clamp_force,
      'wrench.force.z = clamp_force (N)'),
@@ -184,20 +166,9 @@ SAMPLE_MESSAGES = (
 
 def write_samples(path, samples, params, namespace='', frame_id='bolt', start_ns=0,
                   compression='zstd'):
-    """Write a core sample array as the node's topics into an MCAP file (rosbag2 layout).
-
-    :param path: output ``.mcap`` file.
-    :param samples: array ``(n, len(SAMPLE))``, rows in the SAMPLE layout (simulated time
-        in s in column ``t``, strictly increasing), e.g. ``simulate(..., sample_rate=1000)
-        .samples``.
-    :param params: the run's :class:`~bolt_vib_ros.core.BoltParameters` (``r_p`` for the
-        twist).
-    :param namespace: ROS namespace of the topics (``''``: ``/clamp_force``, ...).
-    :param frame_id: ``header.frame_id`` (the node's default ``'bolt'``).
-    :param start_ns: header stamp in ns of simulated time 0 (log and publish time too).
-    :returns: ``{topic: messages written}``.
-    :raises ValueError: if ``samples`` has the wrong shape or non-increasing times.
-    """
+    """Write ``samples`` (``(n, len(SAMPLE))``, time strictly increasing) of a run with
+    ``params`` as the node's topics under ``namespace`` into an MCAP file, simulated time 0
+    stamped ``start_ns``; ``{topic: messages written}``, ValueError for a bad array."""
     import numpy as np
     samples = np.asarray(samples, dtype=np.float64)
     if samples.ndim != 2 or samples.shape[1] < len(SAMPLE):
