@@ -25,7 +25,7 @@ WAYS = ('node', 'ideal')
 
 
 def serve(way, args):
-    """Run sim_node (``node``) or the ideal publisher (the ``--serve`` role)."""
+    """The ``--serve`` role: sim_node (``node``, ``--constant`` applied) or the ideal one."""
     if way == 'ideal':
         return serve_ideal(args)
     from bolt_vib_ros.sim import node as sim_node
@@ -81,8 +81,7 @@ def serve_ideal(args, rate=1000.0):
     from bolt_vib_ros.core.layouts import SAMPLE
     from bolt_vib_ros.ros import process
     from bolt_vib_ros.ros.wire import SAMPLE_QOS
-    from bolt_vib_ros.sim.outputs import Outputs
-    from bolt_vib_ros.sim.outputs import NO_EVENTS
+    from bolt_vib_ros.sim.outputs import NO_EVENTS, Outputs
 
     class Ideal(Node):
         def __init__(self, context):
@@ -133,8 +132,7 @@ def listen(topic, seconds, out):
     with Session() as session:
         node, got = arrival_listener(f'bench_listen_{topic}', topic, session.context)
         session.add(node)
-        deadline = None
-        started = time.perf_counter()
+        deadline, started = None, time.perf_counter()
         while session.context.ok():
             session.executor.spin_once(timeout_sec=0.05)
             now = time.perf_counter()
@@ -182,8 +180,7 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     listeners = []
     try:
-        line = ''
-        deadline = time.monotonic() + timeout
+        line, deadline = '', time.monotonic() + timeout
         while 'bolt_sim started' not in line:
             line = node.stderr.readline()
             if not line and node.poll() is not None or time.monotonic() > deadline:

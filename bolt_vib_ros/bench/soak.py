@@ -48,12 +48,10 @@ def run_publisher(rate, seconds, amplitude=750.0, frequency=500.0):
         pub = node.create_publisher(AccelStamped, 'base_accel', QoSProfile(
             depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
         clock = node.get_clock()
-        t0 = clock.now().nanoseconds
-        state = {'k': 0}
+        t0, state, omega = clock.now().nanoseconds, {'k': 0}, 2.0 * math.pi * frequency
+        end = t0 + int(seconds * 1e9)
         msg = AccelStamped()
         msg.header.frame_id = 'base'
-        omega = 2.0 * math.pi * frequency
-        end = t0 + int(seconds * 1e9)
         flag = StopFlag(session.executor.wake)
         flag.install()
 
