@@ -1,6 +1,5 @@
-"""A study's cases on Dask distributed: the client, one task per run (at dt, and at dt/2 with
-the check), each result written as it arrives (:mod:`.files`) so that an interrupted study
-keeps what was done. :func:`warm_workers` loads the numba kernels before any case.
+"""A study's cases on Dask distributed: one task per run (dt, and dt/2 with the check), each
+result written as it arrives (:mod:`.files`) so that an interrupted study keeps what was done.
 """
 
 import logging
@@ -24,8 +23,8 @@ PROGRESS_TOPIC = 'bolt_vib_ros.study.cli.progress'
 
 
 def warm_worker(method):
-    """Import the core and run two cycles (loads or compiles the kernels once per worker);
-    returns ``host``, ``pid``, ``import_s`` and ``first_run_s`` (wall s)."""
+    """Import the core and run two cycles (loads or compiles the kernels once per worker):
+    ``host``, ``pid``, ``import_s`` and ``first_run_s`` (wall s)."""
     t0 = time.perf_counter()
     from bolt_vib_ros.core import BoltParameters, simulate
     t1 = time.perf_counter()
@@ -43,9 +42,8 @@ def _result(task, **values):
 
 
 def run_one(task):
-    """Integrate one run, a Dask task (:func:`_task` in, :func:`_result` out: ``status`` ok,
-    diverged or error, ``steady`` as a dict, ``body`` the per-cycle CSV text formatted here so
-    that the client only writes it, ``samples`` an (n, len(SAMPLE)) array or None)."""
+    """Integrate one run, a Dask task (:func:`_task` in, :func:`_result` out; ``body``: the
+    per-cycle CSV text, formatted here so that the client only writes it)."""
     started = time.perf_counter()
     out = _result(task)
     try:
@@ -87,12 +85,9 @@ def run_one(task):
 
 
 def start_client(scheduler=None, workers=None, in_process=False, security=None):
-    """(client, cluster or None): connected to ``scheduler`` (``tcp://``, or ``tls://`` with
-    ``security``, a ``distributed.security.Security``), else to a local cluster on 127.0.0.1
-    of ``workers`` processes (default: one per core; threads with ``in_process``).
-
-    :raises ConnectionError: the scheduler cannot be reached or refused the connection.
-    """
+    """(client, cluster or None): connected to ``scheduler`` (``tls://`` with ``security``),
+    else to a local cluster of ``workers`` processes (threads with ``in_process``);
+    ConnectionError if the scheduler cannot be used."""
     from distributed import Client, LocalCluster
     if scheduler:
         try:
@@ -102,8 +97,7 @@ def start_client(scheduler=None, workers=None, in_process=False, security=None):
                     'its CA signed (--scheduler tls://, --tls-ca-file, --tls-cert, --tls-key)')
             raise ConnectionError(f'cannot use the Dask scheduler {scheduler}: '
                                   f'{type(exc).__name__}: {exc}{hint}') from None
-    # Worker processes start with SIGINT ignored (and keep it so): a terminal's Ctrl-C reaches
-    # the whole process group, and only this process should stop the study.
+    # Workers inherit SIGINT ignored: only this process should stop on a terminal's Ctrl-C.
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if not in_process else None
     try:
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
@@ -117,8 +111,8 @@ def start_client(scheduler=None, workers=None, in_process=False, security=None):
 
 
 def warm_workers(client, method):
-    """Run :func:`warm_worker` on one worker (which compiles if the cache is cold), then on
-    the rest; ``{address: cost dict}``."""
+    """:func:`warm_worker` on one worker (compiling if the cache is cold), then on the rest;
+    ``{address: cost dict}``."""
     addresses = sorted(client.scheduler_info(n_workers=-1)['workers'])
     if not addresses:
         client.wait_for_workers(1, timeout=60)
@@ -137,10 +131,8 @@ class Progress:
         self.stream = stream or sys.stderr
         if mode == 'auto':
             mode = 'bar' if getattr(self.stream, 'isatty', lambda: False)() else 'lines'
-        self.mode = mode
-        self.n_cases = n_cases
+        self.mode, self.n_cases, self.interval = mode, n_cases, interval
         self.n_cycles = max(int(n_cycles), 1)
-        self.interval = interval
         self.cases = self.cycles = 0
         self.started = self._last_line = time.perf_counter()
         self._bars = None
@@ -193,9 +185,8 @@ class Progress:
 
 
 def needs_full_run(case, runs, row):
-    """Whether a case's dt and dt/2 runs disagree (``converged`` false) and either stopped
-    early: an early stop can take a metastable plateau for the steady state (docs/study.md,
-    "Early stop"), so both are run again for all cycles."""
+    """Whether a case's dt and dt/2 runs disagree and either stopped early (which may take a
+    metastable plateau for the steady state): then both run again for all cycles."""
     return bool(case['early_stop'] and case['check_dt'] and row['status'] == 'ok'
                 and not row['converged'] and set(runs) == {'dt', 'dt/2'}
                 and any(r['cycles'] < case['cycles'] for r in runs.values()))
@@ -227,8 +218,8 @@ class _Book:
     """The cases still waiting for runs; a case's row is written once all its runs are in."""
 
     def __init__(self, writer, tol, param_names, mcap_rate):
-        self.writer, self.tol, self.param_names = writer, tol, param_names
-        self.mcap_rate = mcap_rate
+        self.writer, self.tol, self.param_names, self.mcap_rate = (writer, tol, param_names,
+                                                                   mcap_rate)
         self.rows = {}
         self.pending = {}     # case id -> (case, {role: result}, set of roles)
 
@@ -259,13 +250,8 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
             progress_mode='auto', progress_interval=30.0, log=print, mcap_rate=0.0,
             security=None):
     """Run every case not already finished in ``out_dir``, writing files as results arrive
-    (``mcap_rate`` Hz > 0: also mcap/<id>.mcap; the client: :func:`start_client`).
-
-    :returns: dict with ``rows`` (every case's row as text, in case order, earlier ones
-        included), ``wall``, ``startup``, ``write_s`` (s), ``simulated`` (s integrated now),
-        ``runs``, ``skipped``, ``reused_runs``, ``workers`` (start costs), ``interrupted``,
-        ``dashboard``.
-    """
+    (``mcap_rate`` Hz > 0: also mcap/<id>.mcap). Returns a dict: ``rows`` (every case's row as
+    text, earlier ones included), times, counts, ``workers`` (start costs), ``interrupted``."""
     os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     path = os.path.join(out_dir, 'results.csv')
     columns = RESULT_COLUMNS + tuple(param_names)
@@ -274,8 +260,7 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
         raise ValueError(f'{path} has other columns than this study writes; use a new --out')
     finished = {r['id'] for r in old_rows if r['status'] in FINAL_STATUSES}
     book = _Book(ResultsWriter(path, columns), tol, param_names, mcap_rate)
-    tasks = []
-    reused = 0
+    tasks, reused = [], 0
     for case in cases:
         if case['id'] in finished:
             continue
@@ -338,9 +323,7 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
     client.subscribe_topic(PROGRESS_TOPIC, on_progress)
     progress = Progress(len(book.pending), sum(t['cycles'] for t in tasks), progress_mode,
                         progress_interval)
-    by_key = {}
-    futures = []
-    ac = as_completed()
+    by_key, futures, ac = {}, [], as_completed()
 
     def submit(task, priority):
         by_key[task['key']] = task

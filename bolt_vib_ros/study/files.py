@@ -1,7 +1,6 @@
 """A study's files: ``results.csv`` (a row per case), ``cycles/<id>_dt<dt>.csv`` (a run's
 per-cycle values), ``mcap/<id>.mcap``; written as results arrive, read back by --resume and
-the report. Columns and units: docs/study.md, "What it writes".
-"""
+the report (columns and units: docs/study.md)."""
 
 import csv
 import io
@@ -35,8 +34,8 @@ FINAL_FRACTIONS = ('contact_thread', 'contact_head', 'slip_thread', 'slip_head')
 
 
 def final_window_means(series):
-    """Means of :data:`FINAL_FRACTIONS` over the steady-state detector's final window, the
-    last max(500, n / 10) cycles of a run's (n, len(CYCLE_COLUMNS)) per-cycle values."""
+    """Means of :data:`FINAL_FRACTIONS` over the last max(500, n / 10) cycles (the steady-state
+    detector's final window) of a run's (n, len(CYCLE_COLUMNS)) per-cycle values."""
     n = series.shape[0]
     if n == 0:
         return {name: float('nan') for name in FINAL_FRACTIONS}
@@ -64,8 +63,7 @@ def run_file(out_dir, case_id, dt):
 
 
 def write_run(out_dir, res):
-    """Write one run (a :func:`~bolt_vib_ros.study.execute.run_one` result): its metadata as
-    a JSON line, the header, its per-cycle text."""
+    """Write one run (a ``run_one`` result): a JSON line of metadata, header, per-cycle text."""
     meta = {k: res.get(k) for k in ('case', 'role', 'dt', 'status', 'error', 'steady',
                                     'cycles', 'final_clamp_force', 'final', 'wall', 'host',
                                     'pid')}
@@ -111,8 +109,7 @@ def saved_runs(out_dir, case, log):
 
 
 def write_mcap(out_dir, task, samples):
-    """Write a run's samples as the node's topics to ``mcap/<case id>.mcap`` (nothing when
-    ``samples`` is empty)."""
+    """Write a run's samples (if any) as the node's topics to ``mcap/<case id>.mcap``."""
     if samples is None or not len(samples):
         return
     from bolt_vib_ros.core import BoltParameters
@@ -161,8 +158,8 @@ def read_results(path):
 
 
 def rewrite_results(path, columns, rows):
-    """Rewrite results.csv with one row per case id (the last one given), in case order;
-    returns those rows as text."""
+    """Rewrite results.csv with one row per case id (the last given), in case order; those rows
+    as text."""
     text = {row['id']: {c: _fmt(row.get(c)) for c in columns} for row in rows}
     ordered = sorted(text.values(), key=lambda r: int(r['case']))
     buf = io.StringIO()
@@ -172,8 +169,7 @@ def rewrite_results(path, columns, rows):
 
 
 def typed(row, param_types):
-    """One results.csv row (text) as Python values; ``param_types``: ``{name: type}`` of the
-    parameter columns."""
+    """One results.csv row (text) as Python values; ``param_types``: ``{name: type}``."""
     out = dict(row)
     for c in RESULT_COLUMNS:
         text = row.get(c)
@@ -198,11 +194,8 @@ def read_series(out_dir, row):
 
 
 def case_row(case, runs, tol, param_names):
-    """A case's results.csv row (a dict keyed by the columns) from its runs.
-
-    :param runs: ``{'dt': result, 'dt/2': result}`` (``dt/2`` only with the check).
-    :param tol: N; the two steady clamp forces must agree within it for ``converged``.
-    """
+    """A case's results.csv row (dict) from its ``runs`` (``{'dt': result, 'dt/2': result}``);
+    ``converged`` needs the two steady clamp forces within ``tol`` N."""
     nan = float('nan')
     row = dict(case=case['index'], id=case['id'], status='ok', error='', sample=case['sample'],
                steady_clamp_force_N=nan, plusminus_N=nan, change_pct=nan, cycles_to_steady=-1,
@@ -216,9 +209,8 @@ def case_row(case, runs, tol, param_names):
         row.update(status='invalid', error=case['invalid'])
         return row
     main = runs['dt']
-    row['wall_s'] = sum(r['wall'] for r in runs.values())
-    row['cycles'] = main['cycles']
-    row['final_clamp_force_N'] = main['final_clamp_force']
+    row.update(wall_s=sum(r['wall'] for r in runs.values()), cycles=main['cycles'],
+               final_clamp_force_N=main['final_clamp_force'])
     for name, value in (main.get('final') or {}).items():
         row[name + '_final'] = value
     errors = [f"{role}: {r['error']}" for role, r in runs.items() if r['status'] == 'error']
@@ -238,9 +230,8 @@ def case_row(case, runs, tol, param_names):
             row['error'] = 'dt/2 run diverged'
         else:
             hst = half['steady']
-            row['half_dt_clamp_force_N'] = hst['clamp_force']
-            row['half_dt_diff_N'] = hst['clamp_force'] - st['clamp_force']
-            row['half_dt_settled'] = bool(hst['settled'])
-            row['converged'] = bool(st['settled'] and hst['settled']
-                                    and abs(row['half_dt_diff_N']) <= tol)
+            diff = hst['clamp_force'] - st['clamp_force']
+            row.update(half_dt_clamp_force_N=hst['clamp_force'], half_dt_diff_N=diff,
+                       half_dt_settled=bool(hst['settled']),
+                       converged=bool(st['settled'] and hst['settled'] and abs(diff) <= tol))
     return row

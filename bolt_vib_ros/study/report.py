@@ -1,8 +1,5 @@
-"""Tables, figures and checks of a study's results (typed rows of results.csv).
-
-The paper's numbers here (Table 1, the text of sections 4-5 of Basava & Hess) are only the
-references the results are compared with.
-"""
+"""Tables, figures and checks of a study's results (typed rows of results.csv); the paper's
+numbers here (Table 1, sections 4-5 of Basava & Hess) are only references to compare with."""
 
 import math
 import os
@@ -27,11 +24,10 @@ TABLE1_PAPER = {
     75.0: (57.135, 0.005, -23.9, 15500),
     100.0: (69.633, 0.004, -30.4, 26650),
 }
-#: Tolerance of the Table 1 check, N (with the sign of the change right).
+#: The Table 1 check: tolerance N (sign of the change right), the rows this transcription is
+#: known to miss (docs/notes.md), the rows that must be within the tolerance.
 TABLE1_TOL = 0.2
-#: Rows this transcription is known to miss (README, "Table 1"; docs/notes.md).
 TABLE1_KNOWN_MISSES = (12.0, 15.0)
-#: Rows that must be within the tolerance for the check to pass.
 TABLE1_MIN_HITS = 10
 
 def fmt_value(v):
@@ -71,10 +67,7 @@ def _table1_rows(rows):
 
 
 def comparison_table(rows):
-    """Markdown table of the paper's Table 1 against this study's rows at 750 m/s^2, 500 Hz.
-
-    :returns: (text, hits, count); a hit is within :data:`TABLE1_TOL` with the sign right.
-    """
+    """(Markdown table of the paper's Table 1 against this study's rows, hits, count)."""
     lines = ['| P (N) | paper F_ss (N) | this F_ss (N) | diff (N) | paper % | this % | '
              'paper cycles | this cycles | dt/2 - dt (N) | converged | within 0.2 N |',
              '|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|:---:|']
@@ -96,9 +89,8 @@ def comparison_table(rows):
             f"{r['change_pct']:+.1f} | {paper[3]} | {r['cycles_to_steady']} | "
             + ('' if math.isnan(r['half_dt_diff_N']) else f"{r['half_dt_diff_N']:+.3f}")
             + f" | {'yes' if r['converged'] else 'no'} | {'yes' if ok else 'no'}{known} |")
-    lines.append('')
-    lines.append(f'{hits} of {count} rows within {TABLE1_TOL:g} N of the paper with the sign '
-                 'of change right.')
+    lines += ['', f'{hits} of {count} rows within {TABLE1_TOL:g} N of the paper with the sign '
+                 'of change right.']
     return '\n'.join(lines), hits, count
 
 
@@ -126,32 +118,28 @@ def check_table1(rows):
     for p in misses:
         r = t1[p]
         kind = 'known miss' if p in TABLE1_KNOWN_MISSES else 'UNEXPECTED miss'
-        got = (f"{r['steady_clamp_force_N']:.3f} N" if r['status'] == 'ok'
-               else r['status'])
+        got = f"{r['steady_clamp_force_N']:.3f} N" if r['status'] == 'ok' else r['status']
         lines.append(f'{p:g} N: {kind}: {got} against the paper\'s {TABLE1_PAPER[p][0]:.3f} N')
     return not missing and len(hits) >= TABLE1_MIN_HITS and not unexpected, lines
 
 
 def check_levels(rows):
-    """The CI check of the levels preset, (passed, lines): every level ran and, in order of
-    level, the change goes from loosening to tightening once, as the paper's section 5 says
-    ("first loosening and then tightening"; it withholds its level results)."""
+    """The CI check of the levels preset, (passed, lines): every level ran and, by level, the
+    change goes from loosening to tightening once (the paper's section 5)."""
     ok = sorted((r for r in rows if r['sample'] < 0), key=lambda r: r['accel_amplitude'])
-    lines = []
     bad = [r for r in ok if r['status'] != 'ok']
-    for r in bad:
-        lines.append(f"{r['accel_amplitude']:g} m/s^2: {r['status']}: {r['error']}")
+    lines = [f"{r['accel_amplitude']:g} m/s^2: {r['status']}: {r['error']}" for r in bad]
     signs = [np.sign(r['change_pct']) for r in ok if r['status'] == 'ok']
     text = ' '.join(f"{r['accel_amplitude']:g}:{'-' if r['change_pct'] < 0 else '+'}"
                     for r in ok if r['status'] == 'ok')
     first_up = next((i for i, s in enumerate(signs) if s > 0), None)
     pattern = (first_up is not None and first_up > 0
                and all(s > 0 for s in signs[first_up:]))
-    lines.append(f'signs of the change by level (m/s^2): {text}')
-    lines.append('first loosening, then tightening as the level increases: '
-                 + ('yes' if pattern else 'NO'))
     conv = sum(r['converged'] for r in ok)
-    lines.append(f'{conv} of {len(ok)} levels converged (dt against dt/2 within the tolerance)')
+    lines += [f'signs of the change by level (m/s^2): {text}',
+              'first loosening, then tightening as the level increases: '
+              + ('yes' if pattern else 'NO'),
+              f'{conv} of {len(ok)} levels converged (dt against dt/2 within the tolerance)']
     return (not bad and pattern), lines
 
 
@@ -161,9 +149,8 @@ PERCENTILES = (5, 25, 50, 75, 95)
 
 
 def montecarlo_summary(rows, varied):
-    """The steady clamp force over one grid point's rows and its rank correlation with each
-    varied input: ``n``, ``n_ok``, ``percentiles`` ({p: N}), ``mean``, ``sd``, ``min``, ``max``
-    and ``spearman`` ({name: (rho, p-value)})."""
+    """The steady clamp force over one grid point's rows (counts, percentiles, mean, sd, min,
+    max) and its Spearman rank correlation with each varied input ({name: (rho, p)})."""
     from scipy.stats import spearmanr
     good = [r for r in rows if r['status'] == 'ok' and math.isfinite(r['steady_clamp_force_N'])]
     f = np.array([r['steady_clamp_force_N'] for r in good])
@@ -230,24 +217,16 @@ def _save(plt, fig, path):
 
 
 def plot_cycles(rows, series, names, units, path, title):
-    """Per-cycle mean clamp force against simulated time, one colour per case.
-
-    Up to 12 curves per panel with a legend; with both signs of change and more than
-    6 cases, loosening and tightening get a panel each.
-
-    :param series: ``{case id: (t_end array s, mean clamp force array N)}``.
-    """
+    """Per-cycle mean clamp force against simulated time, one colour per case (``series``:
+    ``{case id: (t_end s, mean N)}``); over 6 cases of both signs: a panel for each sign."""
     plt = _plt()
     runs = [r for r in rows if r['id'] in series]
     if not runs:
         return False
     loos = [r for r in runs if r['status'] == 'ok' and r['change_pct'] < 0]
     tight = [r for r in runs if r not in loos]
-    if len(runs) > 6 and loos and tight:
-        panels = [(tight, 'tightening or steady'), (loos, 'loosening')]
-    else:
-        panels = [(runs, '')]
-    # One colour per case, the same in every panel.
+    panels = ([(tight, 'tightening or steady'), (loos, 'loosening')]
+              if len(runs) > 6 and loos and tight else [(runs, '')])
     colour_of = dict(zip((r['id'] for r in runs), _colours(len(runs))))
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 3.6 * len(panels)), squeeze=False)
     for ax, (group, what) in zip(axes[:, 0], panels):
@@ -256,8 +235,7 @@ def plot_cycles(rows, series, names, units, path, title):
             ax.plot(t, f, color=colour_of[r['id']], linewidth=1.2,
                     label=_label({n: r[n] for n in names}, units) or f"case {r['case']}")
         ax.set_title(title + (f': {what}' if what else ''), fontsize=10)
-        ax.set_xlabel('simulated time t (s)')
-        ax.set_ylabel('clamp force F_c, cycle mean (N)')
+        ax.set(xlabel='simulated time t (s)', ylabel='clamp force F_c, cycle mean (N)')
         ax.grid(alpha=0.3)
         if len(group) <= 12:
             ax.legend(fontsize=7, ncol=2 if len(group) > 6 else 1, loc='best')
@@ -266,18 +244,12 @@ def plot_cycles(rows, series, names, units, path, title):
 
 
 def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
-    """Steady clamp force against one swept parameter (one line per value of ``other``).
-
-    Filled markers: converged (dt and dt/2 agree); open: not converged; error bars:
-    the +- of the final window; crosses: the dt/2 result.
-    """
+    """Steady clamp force against one swept parameter, a line per value of ``other``."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4))
     groups = {}
-    for r in rows:
-        if r['status'] == 'ok':
-            key = tuple(r[o] for o in other)
-            groups.setdefault(key, []).append(r)
+    for r in (r for r in rows if r['status'] == 'ok'):
+        groups.setdefault(tuple(r[o] for o in other), []).append(r)
     colours = _colours(max(len(groups), 1))
     for colour, (key, group) in zip(colours, sorted(groups.items(), key=lambda kv: str(kv[0]))):
         group.sort(key=lambda r: r[name])
@@ -294,8 +266,7 @@ def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
             ax.plot(x, half, 'x', color=colour, markersize=5)
     if log:
         ax.set_xscale('log')
-    ax.set_xlabel(f'{name} ({unit})' if unit else name)
-    ax.set_ylabel('steady clamp force F_ss (N)')
+    ax.set(xlabel=f'{name} ({unit})' if unit else name, ylabel='steady clamp force F_ss (N)')
     ax.set_title(title + '\n(filled: converged, open: not, x: dt/2 run)', fontsize=9)
     ax.grid(alpha=0.3)
     if len(groups) > 1 and len(groups) <= 12:
@@ -315,8 +286,7 @@ def plot_histogram(rows, path, title):
             ax.axvline(np.percentile(f, p), color='tab:red', linestyle=style,
                        label=f'{p}th percentile')
         ax.legend(fontsize=8)
-    ax.set_xlabel('steady clamp force F_ss (N)')
-    ax.set_ylabel('samples')
+    ax.set(xlabel='steady clamp force F_ss (N)', ylabel='samples')
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
     _save(plt, fig, path)
@@ -327,11 +297,8 @@ def figures(rows, out, sweeps, varied, units):
     swept = [s.name for s in sweeps]
     shown = [r for r in rows if r['status'] in ('ok', 'diverged')]
     if len(shown) <= 24:
-        series = {}
-        for r in shown:
-            s = read_series(out, r)
-            if s is not None and s[0].size:
-                series[r['id']] = s
+        series = {r['id']: s for r in shown
+                  if (s := read_series(out, r)) is not None and s[0].size}
         plot_cycles(shown, series, swept + varied, units, os.path.join(out, 'clamp_force.png'),
                     'Clamp force')
     for sw in sweeps:
@@ -372,8 +339,6 @@ def check(preset, rows):
         print('check: --check needs --preset table1 or levels')
         return 1
     passed, lines = (check_table1 if preset == 'table1' else check_levels)(rows)
-    print(f'\ncheck ({preset}):')
-    for line in lines:
-        print('  ' + line)
+    print(f'\ncheck ({preset}):', *('  ' + line for line in lines), sep='\n')
     print('check: ' + ('PASSED' if passed else 'FAILED'))
     return 0 if passed else 1
