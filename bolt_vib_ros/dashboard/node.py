@@ -1,9 +1,8 @@
 """ROS side of the dashboard: node ``bolt_dashboard``, its buffers and controls.
 
-It takes one bolt's ``clamp_force`` and ``bolt_twist`` (best effort, so a slow page never
-holds the bolt back; read in bulk by a timer) and ``/diagnostics`` (the bolt's and every
-monitor's status), keeps ``history`` s of samples, and offers the web server (another
-thread) :meth:`DashboardNode.snapshot` and the controls (the bolt's services).
+It reads one bolt's samples (best effort, in bulk by a timer: a slow page never holds the bolt
+back) and ``/diagnostics``, keeps ``history`` s, and gives the web server thread
+:meth:`DashboardNode.snapshot` and the controls (the bolt's services).
 """
 
 import math
@@ -34,10 +33,8 @@ NODE_NAME = 'bolt_dashboard'
 
 #: Period (s) of the timer that takes the queued samples of both topics in bulk.
 DRAIN_PERIOD = 0.02
-#: Queue depth of the sample topics (1 s at 1 kHz: 50 drain periods; every queued sample is
-#: taken each period, so none is lost to the min/max decimation below 50 kHz of samples).
+#: Queue depth of the sample topics (50 drain periods at 1 kHz).
 SAMPLE_DEPTH = 1000
-#: Subscription QoS of the sample topics: sensor data (best effort), :data:`SAMPLE_DEPTH`.
 SENSOR_QOS = sensor_qos(SAMPLE_DEPTH)
 DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
@@ -69,10 +66,9 @@ def _align(off, n):
 
 
 def parse_sample(data, kind):
-    """Stamp (ns) and value of one serialized message: ``force.z`` of a WrenchStamped
-    (``kind='clamp_force'``) or ``position[0]`` of a JointState (``'bolt_twist'``, NaN if
-    empty), read straight from little-endian CDR (cheaper than a Python message); any other
-    encoding through ``rclpy.serialization.deserialize_message``."""
+    """Stamp (ns) and value of one serialized message: ``force.z`` (``kind='clamp_force'``) or
+    ``position[0]`` (``'bolt_twist'``, NaN if empty), read straight from little-endian CDR
+    (cheaper than a Python message), else deserialized."""
     enc = data[:4]
     align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
     if align:
@@ -105,8 +101,7 @@ def parse_sample(data, kind):
 
 
 def parse_samples(messages, kind):
-    """Stamps (ns, int64 array) and values (float array) of serialized messages of one
-    ``kind`` (see :func:`parse_sample`), in order."""
+    """Stamps (ns, int64 array) and values (float array) of serialized messages of ``kind``."""
     parsed = [parse_sample(m, kind) for m in messages]
     return (np.fromiter((p[0] for p in parsed), np.int64, len(parsed)),
             np.fromiter((p[1] for p in parsed), np.float64, len(parsed)))
@@ -127,14 +122,11 @@ class Series:
         self.received = 0
 
     def extend(self, stamps, values):
-        """Samples (header stamps in ns, int64 array, and their values) in arrival order,
-        under the node's lock: a stamp not after the latest kept is dropped (the stream stays
-        sorted); one more than 1 s before it means the bolt restarted: the buffer starts
-        over with it."""
+        """Samples (stamps ns, int64 array, values) in arrival order, under the node's lock: a
+        stamp not after the latest kept is dropped; one over 1 s before it (the bolt
+        restarted) starts the buffer over."""
         while stamps.size:
             last = self.latest[0] if self.latest is not None else stamps[0] - 1
-            # Latest stamp before each sample: the running maximum (a dropped stamp is never
-            # above it, so it is also the latest one kept).
             before = np.maximum.accumulate(np.concatenate(([last], stamps[:-1])))
             restart = np.flatnonzero(stamps < before - 1_000_000_000)
             end = restart[0] if restart.size else stamps.size
@@ -150,8 +142,7 @@ class Series:
             stamps, values = stamps[end:], values[end:]
 
     def clear(self):
-        self.stamps = self.stamps[:0]
-        self.values = self.values[:0]
+        self.stamps, self.values = self.stamps[:0], self.values[:0]
         self._new.clear()
         self.latest = None
 
@@ -164,16 +155,12 @@ class Series:
         if self.stamps.size:
             cut = np.searchsorted(self.stamps, self.stamps[-1] - self.history_ns)
             if cut:
-                self.stamps = self.stamps[cut:]
-                self.values = self.values[cut:]
+                self.stamps, self.values = self.stamps[cut:], self.values[cut:]
 
 
 class DashboardNode(TableNode):
-    """Node ``bolt_dashboard`` (see the module docstring and ``docs/dashboard.md``).
-
-    :meth:`serve` starts the web server, which :meth:`destroy_node` stops; the lock guards
-    the buffers and the status too (the server reads them through :meth:`snapshot`).
-    """
+    """Node ``bolt_dashboard``: :meth:`serve` starts the web server, :meth:`destroy_node`
+    stops it; the lock guards the buffers and status the server reads via :meth:`snapshot`."""
 
     SETTINGS = DashboardSettings
     NODE_NAME, PROG, MODULE = NODE_NAME, 'dashboard', 'bolt_vib_ros.dashboard'
@@ -188,21 +175,16 @@ class DashboardNode(TableNode):
         bolt = f'{self.prefix}/{self.settings.bolt_node}'
         self.topics = {'clamp_force': f'{self.prefix}/clamp_force',
                        'bolt_twist': f'{self.prefix}/bolt_twist'}
-        self.clamp = Series(self.settings.history)
-        self.twist = Series(self.settings.history)
-        # The bolt's latest DiagnosticStatus as a dict, its wall time, statuses received;
-        # the header stamp of simulated time 0; monitors' statuses by name (dict, wall time).
+        self.clamp, self.twist = Series(self.settings.history), Series(self.settings.history)
+        # The bolt's latest status (dict) and its wall time; the stamp of simulated time 0.
         self.status = self.status_wall = self.sim_offset_ns = None
         self.status_count = 0
         self.monitors = {}
         drained = DrainedGroup()             # read by the drain timer only
-        self._samples = [
-            (self.create_subscription(WrenchStamped, self.topics['clamp_force'], _unused,
-                                      SENSOR_QOS, raw=True, callback_group=drained),
-             'clamp_force', self.clamp),
-            (self.create_subscription(JointState, self.topics['bolt_twist'], _unused,
-                                      SENSOR_QOS, raw=True, callback_group=drained),
-             'bolt_twist', self.twist)]
+        self._samples = [(self.create_subscription(kind, self.topics[topic], _unused, SENSOR_QOS,
+                                                   raw=True, callback_group=drained),
+                          topic, series) for kind, topic, series in (
+            (WrenchStamped, 'clamp_force', self.clamp), (JointState, 'bolt_twist', self.twist))]
         self.create_timer(DRAIN_PERIOD, self._drain)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  DIAG_QOS)
@@ -214,10 +196,8 @@ class DashboardNode(TableNode):
     # ------------------------------------------------------------------ web server
 
     def serve(self):
-        """Start the web server on ``bind_address``:``port`` and log its address.
-
-        :raises OSError: if the address cannot be bound (the server is not left running).
-        """
+        """Start the web server on ``bind_address``:``port`` and log its address; OSError if
+        it cannot be bound."""
         s = self.settings
         server = DashboardServer(self, s.bind_address, s.port, {
             name: getattr(s, name) for name in ('allowed_hosts', 'allowed_origins', 'token')})
@@ -260,8 +240,7 @@ class DashboardNode(TableNode):
                 if st.name == self.settings.bolt_node:
                     entry['values'] = {k: v for k, v in entry['values'].items()
                                        if k in STATUS_KEYS}
-                    self.status = entry
-                    self.status_wall = now
+                    self.status, self.status_wall = entry, now
                     self.status_count += 1
                     try:
                         t = float(entry['values'].get('simulated_time', 'nan'))
@@ -288,8 +267,7 @@ class DashboardNode(TableNode):
             monitors = [dict(e, age=round(now - w, 3)) for e, w in self.monitors.values()]
             clamp_t, clamp_v = self.clamp.stamps, self.clamp.values
             twist_t, twist_v = self.twist.stamps, self.twist.values
-            latest = self.clamp.latest
-            twist_latest = self.twist.latest
+            latest, twist_latest = self.clamp.latest, self.twist.latest
             counts = {'clamp_force': self.clamp.received, 'bolt_twist': self.twist.received,
                       'diagnostics': self.status_count}
             settings = self.settings
@@ -323,7 +301,7 @@ class DashboardNode(TableNode):
     # ------------------------------------------------------------------ controls
 
     def pause(self, paused):
-        """Call the bolt's ``~/pause``; returns an rclpy Future or a reason (text)."""
+        """Call the bolt's ``~/pause``: an rclpy Future or a reason (text)."""
         return self._call(self._pause, SetBool.Request(data=bool(paused)))
 
     def reset(self):
@@ -331,11 +309,8 @@ class DashboardNode(TableNode):
         return self._call(self._reset, Trigger.Request())
 
     def set_parameter(self, name, text):
-        """Ask the bolt to set ``name`` (one of :data:`CONTROLLED`) to ``text`` (page input).
-
-        :returns: an rclpy Future of the SetParameters response, or a reason (text) if the
-            value cannot even be sent (unknown name, not a number).
-        """
+        """Ask the bolt to set ``name`` (one of :data:`CONTROLLED`) to ``text`` (page input):
+        an rclpy Future, or a reason (text) if it cannot be sent."""
         if name not in CONTROLLED:
             return f'{name} cannot be set from the dashboard (only {", ".join(CONTROLLED)})'
         if CONTROLLED[name] is float:
@@ -357,11 +332,8 @@ class DashboardNode(TableNode):
 
 
 def serving_node(context=None, **kwargs):
-    """A :class:`DashboardNode` with its web server started.
-
-    :raises ParameterError: when ``bind_address``:``port`` cannot be listened on (the node
-        is destroyed first), so that the process exits 2 with the reason.
-    """
+    """A :class:`DashboardNode` with its web server started; ParameterError (exit 2) when
+    ``bind_address``:``port`` cannot be listened on."""
     node = DashboardNode(context=context, **kwargs)
     try:
         node.serve()

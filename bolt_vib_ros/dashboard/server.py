@@ -1,19 +1,11 @@
 """Web side of the dashboard: an aiohttp server (HTTP + WebSocket) in its own thread.
 
-``GET /`` serves the page, ``/static/`` its script, style sheet and uPlot (shipped with the
-package, nothing from a CDN), ``/ws`` is the WebSocket: the server pushes an ``update``
-message (:meth:`DashboardNode.snapshot`) ``update_rate`` times a second; the page sends
-``{"op": "view", "width": px}``, ``{"op": "pause", "value": bool}``, ``{"op": "reset"}`` and
-``{"op": "set", "name": ..., "value": ...}`` and gets ``{"type": "result", ...}`` back with
-the bolt's answer (its rejection reason when a parameter is refused).
-
-Every request passes :meth:`DashboardServer._guard` first (:mod:`.security`): a ``Host``
-the dashboard does not answer to, a WebSocket handshake from another ``Origin`` or, when a
-token is required, a request without it get 403. A page opened with ``?token=`` gets the
-token as a cookie (HttpOnly, SameSite=Strict), so its script, styles and socket need nothing.
-
-The asyncio loop runs in a daemon thread beside the rclpy executor; rclpy futures of the
-service calls are bridged into it with ``call_soon_threadsafe``.
+``GET /`` serves the page, ``/static/`` its files (shipped, no CDN), ``/ws`` the WebSocket:
+an ``update`` (:meth:`DashboardNode.snapshot`) ``update_rate`` times a second; the page sends
+``view``, ``pause``, ``reset`` and ``set`` ops and gets a ``result`` with the bolt's answer.
+Every request passes :meth:`DashboardServer._guard` (Host, Origin, token: 403 otherwise); a
+page opened with ``?token=`` gets it as an HttpOnly SameSite=Strict cookie. The rclpy futures
+of service calls are bridged into the loop's thread with ``call_soon_threadsafe``.
 """
 
 import asyncio
@@ -33,31 +25,17 @@ DEFAULT_WIDTH = 800
 
 
 class DashboardServer:
-    """The web server of one :class:`~bolt_vib_ros.dashboard.node.DashboardNode`.
-
-    :param node: the dashboard node (snapshot and controls).
-    :param host: bind address.
-    :param port: TCP port (0: any free port; :attr:`port` tells which after :meth:`start`).
-    :param access: ``{name: value}`` of ``allowed_hosts``, ``allowed_origins`` and ``token``
-        (:class:`~bolt_vib_ros.dashboard.security.Access`; :attr:`access` after :meth:`start`).
-    """
+    """The web server of one dashboard node on ``host``:``port`` (0: any free one, :attr:`port`
+    after :meth:`start`); ``access``: ``allowed_hosts``, ``allowed_origins`` and ``token``."""
 
     def __init__(self, node, host, port, access=None):
-        self.node = node
-        self.host = host
-        self.port = port
+        self.node, self.host, self.port = node, host, port
         self._access_settings = dict(access or {})
-        self.access = None
-        #: Requests refused by the checks (counted; the first one logged).
-        self.refused = 0
-        self.loop = None
-        self._thread = None
-        self._runner = None
+        self.access = self.loop = self._thread = self._runner = self._error = None
+        #: Refused requests and messages of the page not understood (the first one logged).
+        self.refused = self.bad_requests = 0
         self._sockets = set()
         self._started = threading.Event()
-        self._error = None
-        #: Messages the page sent that could not be understood (counted, logged once).
-        self.bad_requests = 0
 
     @property
     def url(self):
@@ -205,8 +183,7 @@ class DashboardServer:
             result = await self._answer(self.node.reset())
         elif op == 'set':
             name = str(req.get('name', ''))
-            answer = await self._answer(self.node.set_parameter(name, req.get('value', '')))
-            result = answer
+            result = await self._answer(self.node.set_parameter(name, req.get('value', '')))
             result['name'] = name
         else:
             self._bad(f'unknown op {op!r}')
