@@ -1,10 +1,8 @@
 """Which nodes the launch files start, without the ``launch`` packages (tested alone).
 
-One syntax names the bolts of every launch: ``bolts:=bolt_1,rig/bolt_2`` (namespaces) or
-``count:=3`` (``bolt_1`` .. ``bolt_3``). ROS 2 applies a node's ``parameters`` entries in
-order, later ones winning: the params file comes first, then only the arguments *given on
-the command line*, so a given one wins over the file and an absent one leaves it.
-"""
+Bolts are named ``bolts:=bolt_1,rig/bolt_2`` or ``count:=3``; a node's parameters are the
+params file, then only the arguments given (later entries win, so an absent one keeps the
+file's value)."""
 
 import re
 
@@ -25,9 +23,8 @@ _TOKEN = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')
 
 
 def typed(spec, text):
-    """The value of launch argument ``text`` for table row ``spec``: YAML, as ``ros2
-    launch`` reads it, numbers as floats for a float row (``preload:=40``, ``dt:=1e-6``);
-    ValueError naming the parameter for a value of the wrong kind."""
+    """The value of launch argument ``text`` for table row ``spec``, read as YAML like ``ros2
+    launch`` (numbers as floats for a float row); ValueError naming it for a wrong kind."""
     name, kind = spec.name, type(spec.default)
     try:
         value = yaml.safe_load(text)
@@ -50,9 +47,8 @@ def typed(spec, text):
 
 
 def node_parameters(params_file, arguments, specs):
-    """The ``parameters`` list of one sim_node: ``[params_file, {given ones}]`` of the
-    ``{name: text}`` MAIN_PARAMETERS ``arguments`` (``UNSET``: not given) typed by the
-    node's rows ``specs`` (by name); no dict when none is given."""
+    """``[params_file, {given ones}]`` of one sim_node: the MAIN_PARAMETERS ``arguments`` not
+    ``UNSET``, typed by ``specs`` (no dict when none is given)."""
     given = {name: typed(specs[name], text) for name, text in arguments.items()
              if text != UNSET and name in dict(MAIN_PARAMETERS)}
     return [params_file] + ([given] if given else [])
@@ -116,11 +112,9 @@ def _numbers(name, text, count):
 
 def monitored_bolts(namespaces, preloads='', accel_amplitudes='', real_time_factor='',
                     monitor=None):
-    """Plan a ``bolt_sim`` and a ``bolt_monitor`` watching its ``clamp_force`` per
-    namespace: ``[{'namespace', 'sim': {name: value}, 'monitor': {name: value}}]``.
-    ``preloads`` (N) and ``accel_amplitudes`` (m/s^2) give one value for all or one per
-    bolt, ``real_time_factor`` one for all ('' keeps a default), ``monitor`` the parameters
-    of every monitor; ValueError naming a bad argument."""
+    """A ``bolt_sim`` and its ``bolt_monitor`` per namespace: ``[{'namespace', 'sim': {...},
+    'monitor': {...}}]``; ``preloads`` (N), ``accel_amplitudes`` (m/s^2): one value or one per
+    bolt; ``real_time_factor``: one for all; ValueError naming a bad argument."""
     plan = [{'namespace': ns, 'sim': {}, 'monitor': dict(monitor or {})} for ns in namespaces]
     for key, text in (('preload', preloads), ('accel_amplitude', accel_amplitudes)):
         for entry, value in zip(plan, _numbers(key + 's', text, len(plan))):

@@ -1,10 +1,8 @@
 """Process side of a node: ``--help``, spinning until SIGINT / SIGTERM, exit codes.
 
-Not rclpy's signal handler: it raises ``KeyboardInterrupt`` wherever the main thread is, so
-a second Ctrl-C (``ros2 launch`` forwards one more) could land in ``destroy_node()``. Here a
-signal only sets a flag and wakes the executor; the node is destroyed and the context shut
-down in order. Errors from callbacks or the shutdown propagate (non-zero exit).
-"""
+Not rclpy's signal handler, whose ``KeyboardInterrupt`` could land a second Ctrl-C (``ros2
+launch`` forwards one more) in ``destroy_node()``: a signal only sets a flag and wakes the
+executor, and the node and context are shut down in order."""
 
 import signal
 import sys
@@ -31,19 +29,16 @@ class StopFlag:
 
     def __init__(self, wake=None):
         self.event = threading.Event()
-        self.signals = []
         self._wake = wake
-        self._previous = {}
 
     def __call__(self, signum, frame):
-        self.signals.append(signum)
         self.event.set()
         if self._wake is not None:
             self._wake()
 
     def install(self):
         for s in SIGNALS:
-            self._previous[s] = signal.signal(s, self)
+            signal.signal(s, self)
 
     def ignore_further(self):
         """From here on (shutdown), signals are swallowed without running Python code."""
@@ -56,10 +51,9 @@ class StopFlag:
 
 
 def run(node_factory, argv, name, help_text=None):
-    """Run ``node_factory(context=...)``'s node (or list of nodes) until SIGINT / SIGTERM
-    and return the exit code: 0; with ``--help`` in ``argv`` (``None``: ``sys.argv``) 0
-    after printing ``help_text()``; 2 for invalid start-up parameters, logged as ``name``.
-    Any other error propagates (traceback, non-zero), also one raised during shutdown."""
+    """Run ``node_factory(context=...)``'s node (or list of nodes) until SIGINT / SIGTERM: exit
+    code 0 (also after printing ``help_text()`` for ``--help``), 2 for invalid start-up
+    parameters (logged as ``name``); any other error propagates."""
     argv = sys.argv if argv is None else argv
     if help_text is not None and wants_help(argv):
         print(help_text())

@@ -11,11 +11,8 @@ def change_text(old, new, names):
 
 
 class Settings:
-    """A node's parameter values, read as attributes (``settings.window``); immutable.
-
-    A subclass sets :attr:`specs` (its table) and may override :meth:`check` for rules
-    across rows. ``Settings(values, **changes)`` fills what is not given from the defaults.
-    """
+    """A node's parameter values, read as attributes, immutable; a subclass sets :attr:`specs`
+    (its table) and may override :meth:`check`. Values not given are the defaults."""
 
     #: The table: :class:`~bolt_vib_ros.core.parameters.ParameterSpec` rows, in order.
     specs = ()
@@ -56,10 +53,8 @@ class Settings:
 
     @classmethod
     def validated(cls, values):
-        """Settings of a complete ``{name: value}`` set: each row, then :meth:`check`.
-
-        :raises ParameterError: naming the first offending parameter.
-        """
+        """Settings of a complete ``{name: value}`` set: each row, then :meth:`check`;
+        ParameterError naming the first offending parameter."""
         for spec in cls.specs:
             reason = spec.check(values[spec.name])
             if reason is not None:

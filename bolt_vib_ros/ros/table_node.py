@@ -1,10 +1,8 @@
 """The base of every node: one declarative parameter table, declared, checked and applied.
 
-A node names its :class:`~bolt_vib_ros.ros.settings.Settings` subclass (rows and the rule
-across them); :class:`TableNode` declares the rows, coerces set values (pre-set), validates
-the whole candidate set (on-set) and hands an accepted change to :meth:`TableNode.apply`
-(post-set). ``--help`` comes from the table; :func:`main_for` runs the node.
-"""
+:class:`TableNode` declares the rows of the node's Settings subclass, coerces set values
+(pre-set), validates the whole candidate set (on-set) and hands an accepted change to
+:meth:`TableNode.apply` (post-set); ``--help`` comes from the table."""
 
 import functools
 import re
@@ -21,8 +19,7 @@ from bolt_vib_ros.ros.settings import Settings, change_text
 _PARAM_TYPES = {bool: Parameter.Type.BOOL, str: Parameter.Type.STRING,
                 float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER}
 
-#: A plain decimal number: what a YAML 1.1 reader leaves as text (``1e-6``) but a person
-#: means as a number. No spaces, no ``inf`` / ``nan``, no hex.
+#: A plain decimal number that a YAML 1.1 reader leaves as text (``1e-6``); no inf, nan, hex.
 _NUMBER = re.compile(r'[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\Z')
 
 
@@ -98,17 +95,13 @@ def locked(method):
 
 
 class TableNode(Node):
-    """A node whose parameters are its :attr:`SETTINGS` table (see the module docstring).
-
-    :attr:`settings` changes only after rclpy stored an accepted change; set_parameters as a
-    whole holds the re-entrant ``_lock``, as should every callback that touches the node's
-    state (:func:`locked`).
-    """
+    """A node whose parameters are its :attr:`SETTINGS` table; :attr:`settings` changes only
+    after rclpy stored an accepted change; set_parameters holds the re-entrant ``_lock``, as
+    should every callback that touches the node's state (:func:`locked`)."""
 
     #: The node's Settings subclass, and guards of rclpy's own parameters (``use_sim_time``).
     SETTINGS, GUARDS = Settings, {}
-    #: ``--help``: executable, ``python -m`` module, what the node is and its interface
-    #: (lines), where the full reference is.
+    #: ``--help``: executable, module, what the node is and its interface (lines), reference.
     PROG = MODULE = REFERENCE = ''
     ABOUT = INTERFACE = ()
 
@@ -182,9 +175,7 @@ class TableNode(Node):
 
 
 def main_for(cls, factory=None):
-    """The ``main(args=None, node_factory=...)`` of a node class: ``--help`` from its table,
-    Ctrl-C and SIGTERM exit 0 (also repeated), a bad start-up parameter exits 2 with its
-    name and reason (:func:`bolt_vib_ros.ros.process.run`)."""
+    """The ``main(args=None, node_factory=...)`` of a node class (:func:`process.run`)."""
     def main(args=None, node_factory=factory or cls):
         return process.run(node_factory, args, cls.NODE_NAME, cls.usage)
     main.__doc__ = f'Entry point of {cls.PROG} (see :func:`main_for`).'

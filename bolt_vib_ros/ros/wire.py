@@ -13,9 +13,8 @@ PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
-#: The sample topics keep 1000 (1 s at 1 kHz) for retransmission to reliable subscribers:
-#: a sample lost on the way is resent only while still in the history (the depths tried:
-#: docs/node.md, "Reliability").
+#: The sample topics keep 1 s at 1 kHz: a lost sample is resent to reliable subscribers only
+#: while still in the history.
 SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
@@ -40,14 +39,9 @@ def diagnostic_status(level, name, message, hardware_id, pairs):
 
 
 def read_header(data):
-    """The std_msgs/Header at the start of a serialized message, read straight from CDR.
-
-    :returns: ``(stamp in ns, frame_id bytes, offset of the next field, alignment of
-        doubles)``, the offset counted from the start of ``data`` and aligned for a double;
-        ``None`` if ``data`` is not little-endian XCDR1 / XCDR2 (the caller then
-        deserializes it).
-    :raises struct.error: if ``data`` is too short for a header.
-    """
+    """The std_msgs/Header at the start of a serialized message, read straight from CDR:
+    ``(stamp ns, frame_id bytes, offset of the next field aligned for a double, alignment)``;
+    ``None`` if not little-endian XCDR1/2, struct.error if too short."""
     align = _ALIGN.get(bytes(data[:4]))
     if align is None:
         return None
