@@ -179,10 +179,14 @@ def test_raising_the_frequency_while_running_keeps_the_node_publishing(ros_conte
         with h.node._lock:              # no tick between the two reads (the main loop ticks)
             cycles, t_fast = h.node.run.cycles, h.node.sim.time
         assert h.spin_until(lambda: h.node.sim.time > t_fast + 0.2, 8.0)
-        # One cycle of 2 ms per 2 ms of simulated time (and the cycle that ended).
+        # One cycle of 2 ms per 2 ms of simulated time, the 1 Hz cycle closed by the first
+        # step at 500 Hz counted or not (a tick may run before the read): within one. The
+        # two counters are read together; a tick between two unlocked reads (its chunk is
+        # larger on a loaded machine) is what made 96 of 0.207 s (issue 19), and how the
+        # chunks are cut changes no cycle (test_core_chunking.py).
         with h.node._lock:
             counted, elapsed = h.node.run.cycles - cycles, h.node.sim.time - t_fast
-        assert abs(counted - elapsed / 2e-3) <= 4, (counted, elapsed)
+        assert abs(counted - elapsed / 2e-3) <= 1, (counted, elapsed)
         assert not h.node.diverged
         assert np.isfinite([m.wrench.force.z for m in h.clamp[-100:]]).all()
     finally:
