@@ -16,6 +16,7 @@ The expected values come from the model's own stream (the clamp force the probe
 records) or from the paper (Table 1), never from the monitor.
 """
 
+import bisect
 import math
 import time
 
@@ -78,6 +79,25 @@ class VirtualBoltBench:
             self.executor.add_node(node)
         #: Stamp (s) of simulated time 0.
         self.t0 = self.sim.start_stamp_ns * 1e-9
+        #: The test's own account of what the monitor saw: the monotonic time (s) at which
+        #: it took each sample, and (monotonic s, DiagnosticStatus level) of each status it
+        #: computed.
+        self.intake, self.computed = [], []
+        core, push = self.monitor.core, self.monitor.core.push
+        status = self.monitor.diagnostics_status
+
+        def taken(*args, **kwargs):
+            self.intake.append(time.monotonic())
+            return push(*args, **kwargs)
+
+        def computed():
+            now = time.monotonic()
+            verdict, msg = status()
+            self.computed.append((now, msg.level))      # the DiagnosticStatus that goes out
+            return verdict, msg
+
+        core.push = taken
+        self.monitor.diagnostics_status = computed
 
     def _on_diag(self, msg):
         for st in msg.status:
@@ -106,6 +126,26 @@ class VirtualBoltBench:
             if not out or out[-1] != name:
                 out.append(name)
         return out
+
+    def stale_gaps(self, margin=0.1):
+        """Check every status the monitor computed against the gaps in the samples it took
+        (a loaded machine may pause the stream: then STALE is right): STALE only after more
+        than ``stale_timeout`` without a sample, never after less (within ``margin`` s of
+        wall time between the monitor's clock reads and the test's). Returns the gaps (s)
+        behind the STALE statuses, for the report."""
+        timeout = self.monitor.settings.stale_timeout
+        gaps = []
+        for now, level in self.computed:
+            i = bisect.bisect_right(self.intake, now)
+            gap = now - self.intake[i - 1] if i else math.inf
+            if level == DiagnosticStatus.STALE:
+                assert gap > timeout - margin, (f'STALE after {gap:.3f} s without a sample '
+                                                f'(timeout {timeout:g} s)')
+                gaps.append(gap)
+            else:
+                assert gap <= timeout + margin, (f'{LEVELS[level]} after {gap:.3f} s without '
+                                                 f'a sample (timeout {timeout:g} s)')
+        return gaps
 
     def last_raw_time(self):
         """Simulated time (s) of the newest recorded clamp_force sample (-inf if none)."""
@@ -176,7 +216,7 @@ def check_loosening(bench, loss_pct, tolerance):
     first_warn = bench.first(DiagnosticStatus.WARN)
     first_error = bench.first(DiagnosticStatus.ERROR)
     assert first_warn is not None and first_warn[0] < first_error[0], levels
-    assert 'STALE' not in levels
+    stale = bench.stale_gaps()
     t, f = bench.clamp_series()
     real = crossing_time(t, f, threshold)
     t_warn, st = first_warn
@@ -187,7 +227,8 @@ def check_loosening(bench, loss_pct, tolerance):
           f'\n  projected crossing of {threshold:g} N at {projected:.2f} s, recorded at '
           f'{real:.2f} s (error {projected - real:+.2f} s = '
           f'{100 * (projected - real) / remaining:+.1f} % of the {remaining:.2f} s left)'
-          f'\n  first ERROR at {first_error[0]:.2f} s simulated: "{first_error[1].message}"')
+          f'\n  first ERROR at {first_error[0]:.2f} s simulated: "{first_error[1].message}"'
+          f'\n  STALE after the stream paused (load) for {stale} s')
     assert math.isfinite(real) and remaining > 0
     assert abs(projected - real) <= tolerance * remaining
     # ERROR is raised by the first window (0.5 s) whose mean is below the threshold: it
@@ -197,16 +238,22 @@ def check_loosening(bench, loss_pct, tolerance):
 
 
 def test_loosening_45n_750_ms2_never_errors(ros_context):
-    """45 N at 750 m/s^2 settles at 42.135 N, -6.4 % (paper, Table 1): never ERROR."""
+    """45 N at 750 m/s^2 settles at 42.135 N, -6.4 % (paper, Table 1): never ERROR.
+
+    STALE only where the stream the monitor took really paused for longer than its timeout
+    (a loaded machine can pause it: issue 19), never otherwise (:meth:`stale_gaps`)."""
     bench = VirtualBoltBench(ros_context, {'preload': 45.0},
                              {'reference': 45.0, 'diagnostics_rate': 5.0})
     try:
         assert bench.spin_until(lambda: bench.sim_time() > 5.0, 120.0), bench.levels()
         levels = bench.levels()
-        last = kv(bench.status[-1][1])
+        last = kv(next(st for _, st in reversed(bench.status)
+                       if st.level != DiagnosticStatus.STALE))
+        stale = bench.stale_gaps()
         print(f'\n  levels {levels}; at {bench.sim_time():.2f} s: '
-              f"{last['mean_clamp_force_N']} N, {last['change_percent']} %")
-        assert 'ERROR' not in levels and 'STALE' not in levels
+              f"{last['mean_clamp_force_N']} N, {last['change_percent']} %; "
+              f'STALE after the stream paused for {stale} s')
+        assert 'ERROR' not in levels
         assert float(last['change_percent']) == pytest.approx(-6.4, abs=0.5)
         assert float(last['mean_clamp_force_N']) == pytest.approx(42.135, abs=0.1)
     finally:
@@ -253,5 +300,6 @@ def test_stopped_bolt_goes_stale(ros_context):
         assert elapsed <= timeout + 1.0 / rate + 0.5
         assert st.hardware_id == '/clamp_force' and st.name == STATUS_NAME
         assert 'no sample' in st.message
+        bench.stale_gaps()
     finally:
         bench.close()
