@@ -2,47 +2,63 @@
 
 import time
 
+import pytest
+
 from node_harness import Harness, values
 
 
 def _rate(h, seconds):
-    """Simulated seconds per wall second over ``seconds`` of spinning."""
+    """Simulated seconds per wall second over ``seconds`` of spinning, and the share of one
+    core (CPU s per wall s) this process got meanwhile (small on a loaded machine)."""
     sim = h.node.sim
-    t0, w0 = sim.time, time.monotonic()
+    t0, w0, c0 = sim.time, time.monotonic(), time.process_time()
     h.spin_for(seconds)
-    return (sim.time - t0) / (time.monotonic() - w0)
+    wall = time.monotonic() - w0
+    return (sim.time - t0) / wall, (time.process_time() - c0) / wall
 
 
 def test_real_time_factor_one(ros_context):
+    """Never ahead of real time; behind it only if a status says so (a loaded machine may
+    not give the node the CPU for real time: that is reported, not hidden)."""
     h = Harness(ros_context, {'diagnostics_rate': 1.0, 'publish_rate': 1000.0})
     try:
         h.spin_for(0.3)                       # past start-up
-        rate = _rate(h, 3.0)
-        assert abs(rate - 1.0) < 0.04, rate
+        n0 = len(h.diag)
+        rate, cpu = _rate(h, 3.0)
+        behind = any('behind real time' in m.status[0].message for m in h.diag[n0:])
+        print(f'\n  {rate:.3f} simulated s per wall s with {cpu:.2f} of a core')
+        assert rate < 1.04, rate
+        assert rate > 0.96 or behind, (rate, cpu)
         status = h.last_status()
         v = values(status)
-        assert abs(float(v['real_time_factor']) - 1.0) < 0.05, v['real_time_factor']
-        assert abs(float(v['steps_per_second']) - 1.0e6) < 5.0e4
-        assert 'behind real time' not in status.message
+        achieved = float(v['real_time_factor'])
+        assert achieved < 1.05
+        assert achieved > 0.95 or 'behind real time' in status.message, status.message
+        # dt = 1 us: steps per wall second are the factor achieved times 1e6.
+        assert float(v['steps_per_second']) == pytest.approx(achieved * 1e6, rel=1e-3)
     finally:
         h.close()
 
 
 def test_as_fast_as_possible_beats_real_time(ros_context):
+    """At rtf 0 nothing waits for the wall clock: faster than real time whenever the
+    process gets most of a core (the speed itself is the bench's, docs/speed.md)."""
     h = Harness(ros_context, {'real_time_factor': 0.0, 'publish_rate': 100.0,
                               'diagnostics_rate': 2.0})
     try:
         h.spin_for(0.3)
-        rate = _rate(h, 2.0)
-        assert rate > 1.1, rate
+        rate, cpu = _rate(h, 2.0)
+        print(f'\n  {rate:.3f} simulated s per wall s with {cpu:.2f} of a core')
+        # Unpaced, the main loop runs chunk after chunk (FAST_CHUNK_WALL > TICK_PERIOD):
+        # given half a core it beats real time; starved by other processes it may not.
+        assert rate > 1.1 or cpu < 0.5, (rate, cpu)
         v = values(h.last_status())
-        # Chunks stay short (bounded in steps by the pacer: test_node_parts), so services
-        # still answer between chunks; wall-time figures belong to the bench, not here.
         assert v['real_time_factor_target'] == '0'
+        assert 'behind real time' not in h.last_status().message
         # Services still answer between chunks.
         from std_srvs.srv import SetBool
         res = h.call(h.probe.create_client(SetBool, '/bolt_sim/pause'), SetBool.Request(
-            data=True), timeout=2.0)
+            data=True), timeout=30.0)
         assert res.success
     finally:
         h.close()

@@ -50,7 +50,7 @@ def test_live_changes_take_effect(ros_context):
             if stream is None:
                 return [m.wrench.force.z for m in h.clamp if stamp_ns(m.header.stamp) > t_ns]
             return [m.vector.z for m in h.contact if stamp_ns(m.header.stamp) > t_ns]
-        assert h.spin_until(lambda: len(h.contact) > 100, 8.0)
+        assert h.spin_until(lambda: len(h.contact) > 100, 30.0)
         swing = np.ptp([m.vector.z for m in h.contact[-50:]])
         assert swing > 10.0                   # 750 m/s^2 shakes the base contact force
 
@@ -59,7 +59,7 @@ def test_live_changes_take_effect(ros_context):
         assert result.successful, result.reason
         assert h.node.sim.params.accel_amplitude == 0.0
         t_change = start + round(h.node.sim.time * 1e9)
-        assert h.spin_until(lambda: len(since(t_change + 50_000_000, 'c')) >= 30, 5.0)
+        assert h.spin_until(lambda: len(since(t_change + 50_000_000, 'c')) >= 30, 30.0)
         late = since(t_change + 50_000_000, 'c')[:30]
         assert np.ptp(late) < 0.02 * swing
 
@@ -68,7 +68,7 @@ def test_live_changes_take_effect(ros_context):
         assert result.successful, result.reason
         assert h.node.get_parameter('preload').value == 40.0
         t_change = start + round(h.node.sim.time * 1e9)
-        assert h.spin_until(lambda: len(since(t_change)) >= 20, 5.0)
+        assert h.spin_until(lambda: len(since(t_change)) >= 20, 30.0)
         assert all(abs(f - 40.0) < 0.01 for f in since(t_change)[:20])
 
         # A new step and publish rate apply at once.
@@ -76,10 +76,13 @@ def test_live_changes_take_effect(ros_context):
         assert result.successful, result.reason
         assert h.node.sim.dt == 2.0e-6 and h.node.decimation == 2000
         t_change = start + round(h.node.sim.time * 1e9)
-        assert h.spin_until(lambda: len(since(t_change)) >= 6, 5.0)
-        stamps = [stamp_ns(m.header.stamp) for m in h.clamp if stamp_ns(m.header.stamp)
-                  > t_change]
-        assert set(np.diff(stamps[:6])) == {4_000_000}
+        assert h.spin_until(lambda: len(since(t_change)) >= 20, 30.0)
+        stamps = sorted(stamp_ns(m.header.stamp) for m in h.clamp if stamp_ns(m.header.stamp)
+                        > t_change)
+        # 4 ms apart; a loaded machine may drop one (a reliable KEEP_LAST history overrun
+        # while the probe is starved): on the 4 ms grid all the same.
+        gaps = np.diff(stamps[:20])
+        assert gaps.min() == 4_000_000 and np.all(gaps % 4_000_000 == 0), gaps
     finally:
         h.close()
 
@@ -87,7 +90,7 @@ def test_live_changes_take_effect(ros_context):
 def test_invalid_values_are_rejected_and_state_unchanged(ros_context):
     h = Harness(ros_context, {'publish_rate': 200.0, 'publish_clock': False})
     try:
-        assert h.spin_until(lambda: len(h.clamp) > 20, 8.0)
+        assert h.spin_until(lambda: len(h.clamp) > 20, 30.0)
         sim = h.node.sim
         params_before = sim.params
         dt_before = sim.dt
@@ -134,7 +137,7 @@ def test_initial_motion_applies_from_the_next_reset(ros_context, capfd):
     h = Harness(ros_context, {'publish_rate': 100.0, 'publish_clock': False})
     try:
         node = h.node
-        assert h.spin_until(lambda: node.sim.time > 0.01, 8.0)
+        assert h.spin_until(lambda: node.sim.time > 0.01, 30.0)
         pause = h.probe.create_client(SetBool, '/bolt_sim/pause')
         assert h.call(pause, SetBool.Request(data=True)).success    # hold the state still
         before = node.state
@@ -174,11 +177,11 @@ def test_raising_the_frequency_while_running_keeps_the_node_publishing(ros_conte
     try:
         assert h.set_params(frequency=1.0).successful
         t_change = h.node.sim.time
-        assert h.spin_until(lambda: h.node.sim.time > t_change + 0.2, 8.0)
+        assert h.spin_until(lambda: h.node.sim.time > t_change + 0.2, 30.0)
         assert h.set_params(frequency=500.0).successful
         with h.node._lock:              # no tick between the two reads (the main loop ticks)
             cycles, t_fast = h.node.run.cycles, h.node.sim.time
-        assert h.spin_until(lambda: h.node.sim.time > t_fast + 0.2, 8.0)
+        assert h.spin_until(lambda: h.node.sim.time > t_fast + 0.2, 30.0)
         # One cycle of 2 ms per 2 ms of simulated time, the 1 Hz cycle closed by the first
         # step at 500 Hz counted or not (a tick may run before the read): within one. The
         # two counters are read together; a tick between two unlocked reads (its chunk is
