@@ -23,8 +23,13 @@ _CHILD = textwrap.dedent('''
     sys.path.insert(0, sys.argv[2])
     import user_kernel
     user_kernel.double(2.0)
+    # The folder install() chose at import (cache_dir() now would hash the sources again:
+    # another one if core was edited meanwhile: what failed a test-bounds run, issue 19).
+    chosen = _cache.ProjectCacheLocator._dir
+    assert os.path.dirname(chosen) == _cache.cache_base(), chosen
+    assert os.path.basename(chosen).startswith('core-'), chosen
     project = sorted(os.path.basename(p) for p in glob.glob(
-        os.path.join(_cache.cache_dir(), '*', '*.nbi')))
+        os.path.join(chosen, '*', '*.nbi')))
     user = sorted(os.path.basename(p) for p in glob.glob(
         os.path.join(sys.argv[2], '__pycache__', '*.nbi')))
     print(repr(before), repr(numba.config.CACHE_DIR))
