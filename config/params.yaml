@@ -26,6 +26,22 @@
     g: 9.81
     dt: 1.0e-6
     excitation: sine
+    excitation_rate: 20000.0
+    statistics_period: 0.0
+    sweep_start: 20.0
+    sweep_stop: 2000.0
+    sweep_rate: 1.0
+    sweep_law: log
+    sweep_back: false
+    sweep_cycles: 0
+    sweep_crossover: 0.0
+    psd: '20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz'
+    random_clip: 3.0
+    random_seed: 0
+    tones: ''
+    shock_peak: 500.0
+    shock_duration: 0.011
+    shock_period: 0.0
     real_time_factor: 1.0
     publish_rate: 1000.0
     diagnostics_rate: 1.0

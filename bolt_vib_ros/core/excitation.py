@@ -34,6 +34,7 @@ from typing import ClassVar
 import numpy as np
 from scipy import signal
 
+from bolt_vib_ros.core.base_input import MAX_ACCEL
 from bolt_vib_ros.core.parameters import ParameterError
 
 #: Standard gravity in m/s^2 (g^2/Hz levels are converted with it).
@@ -913,6 +914,35 @@ def parse_tones(text):
     return tuple(tones)
 
 
+#: Peak of an unclipped random signal counted in its RMS (Gaussian: exceeded with a
+#: probability of 2e-9 per sample).
+UNCLIPPED_PEAK_SIGMA = 6.0
+
+
+def peak(profile):
+    """Largest base acceleration in m/s^2 the profile may give: the amplitude (sine,
+    sweep), the clipping level, or :data:`UNCLIPPED_PEAK_SIGMA` RMS unclipped (random),
+    the sum of the parts (sine-on-random), the peak (shock)."""
+    if isinstance(profile, (Sine, Sweep)):
+        return profile.amplitude
+    if isinstance(profile, Random):
+        return (profile.clip or UNCLIPPED_PEAK_SIGMA) * profile.rms
+    if isinstance(profile, SineOnRandom):
+        return peak(profile.random) + sum(peak(t) for t in profile.tones)
+    return profile.peak
+
+
+def _check_peak(profile):
+    """Refuse a profile whose peak exceeds what the base integrator accepts."""
+    top = peak(profile)
+    if top > MAX_ACCEL:
+        field = {Random: 'psd', SineOnRandom: 'psd', Shock: 'shock.peak'}.get(
+            type(profile), profile.mode + '.amplitude')
+        raise ExcitationError(field, f'the base acceleration may reach {top:.6g} m/s^2 '
+                              f'(clip or {UNCLIPPED_PEAK_SIGMA:g} x RMS, plus the tones), above '
+                              f'the {MAX_ACCEL:g} m/s^2 the base integrator accepts')
+
+
 def profile_from_settings(settings):
     """The profile of the node's settings ``{name: value}`` (``excitation`` one of
     :data:`MODES`), checked at ``excitation_rate``; ``None`` for ``'topic'``.
@@ -946,6 +976,7 @@ def profile_from_settings(settings):
             raise ExcitationError('excitation', f'must be one of topic, {", ".join(MODES)}, '
                                   f'got {mode!r}')
         profile.check(rate)
+        _check_peak(profile)
         statistics_period(profile, s.get('statistics_period', 0.0))
         return profile
     except ExcitationError as exc:

@@ -32,7 +32,8 @@ class ParameterSpec:
     :ivar high: highest allowed value (numbers), or ``None``.
     :ivar choices: allowed values (text), or ``None``.
     :ivar runtime: whether the value may change while the node runs.
-    :ivar group: 'model' (part of :class:`BoltParameters`), 'run' (dt) or the node's name.
+    :ivar group: 'model' (part of :class:`BoltParameters`), 'run' (dt), 'excitation'
+        (the shaker's modes, :mod:`bolt_vib_ros.core.excitation`) or 'node'.
     :ivar low_open: ``True`` if ``low`` itself is excluded.
     """
 
@@ -84,6 +85,10 @@ class ParameterSpec:
                 shown = repr(value)
             return f'{self.name} = {shown} is outside the allowed range {self.range_text()}'
         return None
+
+
+#: Values of ``excitation``; ``'topic'`` (base_accel messages) exists in the ROS node only.
+EXCITATIONS = ('sine', 'sweep', 'random', 'sine_on_random', 'shock', 'topic')
 
 
 def _spec(*args, **kwargs):
@@ -148,10 +153,53 @@ PARAMETER_TABLE = (
           'stretches take 8 steps at once, docs/model.md); '
           'must also satisfy the stability bound of docs/model.md', 1.0e-9, 1.0e-4,
           group='run'),
+    # Excitation: the shaker's modes (docs/excitation.md); sine, sweep and the first tone of
+    # sine-on-random take accel_amplitude and frequency above.
+    _spec('excitation', 'sine', '', "base excitation: 'sine' (analytic), 'sweep', 'random', "
+          "'sine_on_random', 'shock' (generated, docs/excitation.md) or 'topic' (base_accel "
+          'samples, the ROS node only)', choices=EXCITATIONS, group='excitation'),
+    _spec('excitation_rate', 20000.0, 'Hz', 'sample rate of the generated base acceleration '
+          '(sweep, random, sine_on_random, shock); at least 2.5, better 8, samples per period '
+          'of the highest frequency', 1000.0, 200000.0, group='excitation'),
+    _spec('statistics_period', 0.0, 's', 'length of one statistics window (cycle); 0: the '
+          "mode's own (sine and sweep one period, random 10 periods of the lowest frequency, "
+          'shock the repetition period), docs/excitation.md', 0.0, 3600.0, group='excitation'),
+    _spec('sweep_start', 20.0, 'Hz', 'swept sine: frequency at the start of each cycle',
+          0.1, 50000.0, group='excitation'),
+    _spec('sweep_stop', 2000.0, 'Hz', 'swept sine: frequency at the end of each cycle (down if '
+          'below sweep_start)', 0.1, 50000.0, group='excitation'),
+    _spec('sweep_rate', 1.0, 'oct/min or Hz/s', 'swept sine: rate, octaves per minute (log) or '
+          'Hz per second (linear)', 0.0, 1.0e6, group='excitation', low_open=True),
+    _spec('sweep_law', 'log', '', "swept sine: 'log' (f = f_0 2^(rate t / 60)) or 'linear' "
+          '(f = f_0 + rate t)', choices=('log', 'linear'), group='excitation'),
+    _spec('sweep_back', False, '', 'swept sine: each cycle goes back to sweep_start (up and '
+          'down)', group='excitation'),
+    _spec('sweep_cycles', 0, '', 'swept sine: number of cycles, 0 endless; after the last the '
+          'base is still', 0, 1000000, group='excitation'),
+    _spec('sweep_crossover', 0.0, 'Hz', 'swept sine: below it constant displacement '
+          'accel_amplitude / (2 pi crossover)^2; 0 none', 0.0, 50000.0, group='excitation'),
+    _spec('psd', '20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz', '', 'random: the PSD '
+          "breakpoints 'f:level, ...' (Hz), levels in m2/s3 or with ' g2/Hz' after them, "
+          'straight lines in log-log between them', group='excitation'),
+    _spec('random_clip', 3.0, 'sigma', 'random: clip at this many times the RMS; 0 none, else '
+          '>= 2', 0.0, 20.0, group='excitation'),
+    _spec('random_seed', 0, '', 'random: seed of the Gaussian noise (the same seed, the same '
+          'samples; ~/reset restarts the sequence)', 0, 2 ** 31 - 1, group='excitation'),
+    _spec('tones', '', '', "sine_on_random: more sine tones 'f:A, ...' (Hz, m/s^2) besides "
+          'accel_amplitude at frequency', group='excitation'),
+    _spec('shock_peak', 500.0, 'm/s^2', 'shock: half-sine peak acceleration', 0.0, 1.0e5,
+          group='excitation'),
+    _spec('shock_duration', 0.011, 's', 'shock: half-sine duration T (at least 10 samples)',
+          0.0, 10.0, group='excitation', low_open=True),
+    _spec('shock_period', 0.0, 's', 'shock: pulse start to pulse start; 0: one pulse', 0.0,
+          3600.0, group='excitation'),
 )
 
 #: Table rows by name.
 PARAMETERS = {spec.name: spec for spec in PARAMETER_TABLE}
+
+#: Names of the rows that shape the excitation (group 'excitation').
+EXCITATION_NAMES = tuple(s.name for s in PARAMETER_TABLE if s.group == 'excitation')
 
 #: Names of the model parameters that make up :class:`BoltParameters`.
 MODEL_PARAMETER_NAMES = tuple(s.name for s in PARAMETER_TABLE if s.group == 'model')

@@ -175,7 +175,7 @@ class Simulator:
         self._p = params.to_array()
         self.state[STATE.k1_valid] = 0.0
 
-    def advance(self, n_steps, decimation=0, base=None):
+    def advance(self, n_steps, decimation=0, base=None, period=None):
         """Integrate ``n_steps`` steps in one jitted call.
 
         :param n_steps: number of steps of ``self.dt``.
@@ -183,6 +183,9 @@ class Simulator:
         :param base: ``None`` for the sine excitation, or a tuple of three arrays
             (w in m, w' in m/s, w'' in m/s^2) of length ``n_steps + 1`` giving the base
             motion at the step boundaries.
+        :param period: length in s of a statistics cycle (window); ``None``: one excitation
+            period ``1 / frequency`` (a sweep, random or shock has no period of its own:
+            :func:`bolt_vib_ros.core.excitation.statistics_period`).
         :returns: :class:`Chunk`.
         """
         n_steps = int(n_steps)
@@ -192,7 +195,9 @@ class Simulator:
             return Chunk(np.zeros((0, len(SAMPLE))), np.zeros((0, len(CYCLE))), 0, True)
         decimation = int(decimation)
         n_sample_cap = n_steps // decimation + 1 if decimation > 0 else 1
-        period = self.params.period
+        period = self.params.period if period is None else float(period)
+        if not period > 0.0:
+            raise ValueError(f'period must be > 0 s, got {period!r}')
         n_cycle_cap = int(n_steps * self.dt / period) + 2
         samples = np.empty((n_sample_cap, len(SAMPLE)))
         cycles = np.empty((n_cycle_cap, len(CYCLE)))

@@ -73,6 +73,9 @@ class Snapshot:
     input: object = None            # InputFollower, or None without excitation topic
     input_window: dict = field(default_factory=dict)
     input_timeout: float = 0.0
+    #: excitation_frequency (Hz), base_accel_rms, base_accel_rms_profile (m/s^2) and
+    #: statistics_period (s) as text; a missing one shows 'n/a'.
+    excitation_values: dict = field(default_factory=dict)
 
     def __post_init__(self):
         k, k0 = self.counters, self.window.counters
@@ -147,6 +150,9 @@ KEYS = (
     Key('paused', lambda s: s.paused),
     Key('diverged', lambda s: s.diverged),
     Key('internal_errors', lambda s: s.internal_errors),
+    *(Key(n, lambda s, n=n: s.excitation_values.get(n, 'n/a')) for n in (
+        'excitation_frequency', 'base_accel_rms', 'base_accel_rms_profile',
+        'statistics_period')),
 )
 
 
@@ -214,7 +220,8 @@ def start_line(v, dt, decimation):
             + (f" ({v.accel_amplitude:g} m/s^2 at {v.frequency:g} Hz)"
                if v.excitation == 'sine' else
                f" (base_accel {v.input_type} axis {v.input_axis}, high-pass "
-               f"{v.input_highpass:g} Hz)")
+               f"{v.input_highpass:g} Hz)" if v.excitation == 'topic' else
+               f' (generated at {v.excitation_rate:g} Hz, high-pass {v.input_highpass:g} Hz)')
             + f", preload {v.preload:g} N, dt {dt:g} s, real_time_factor "
             + (f'{rtf:g}' if rtf > 0 else '0 (as fast as possible)')
             + f', publishing at {1.0 / (decimation * dt):g} Hz of simulated time'

@@ -1,16 +1,15 @@
 """sim_node's parameters as data: its own rows (pacing, publishing, input), declared here
-once, after the core's model and integration rows, and its settings. No rclpy, so other
-packages (studies, launch files) may read the table."""
+once, after the core's model, integration and excitation rows, and its settings. No rclpy,
+so other packages (studies, launch files) may read the table."""
 
 from bolt_vib_ros.core.parameters import (MODEL_PARAMETER_NAMES, PARAMETER_TABLE, BoltParameters,
                                           ParameterSpec)
+from bolt_vib_ros.core.excitation import profile_from_settings
 from bolt_vib_ros.ros.settings import Settings
 
 _spec = ParameterSpec
 #: The node's own rows (group 'node').
 NODE_ROWS = (
-    _spec('excitation', 'sine', '', "base excitation: 'sine' (generated) or 'topic' "
-          '(base_accel samples)', choices=('sine', 'topic'), group='node'),
     _spec('real_time_factor', 1.0, '', 'simulated seconds per wall second; 0 means as fast '
           'as possible', 0.0, 1000.0, group='node'),
     _spec('publish_rate', 1000.0, 'Hz', 'rate (in simulated time) of clamp_force, bolt_twist '
@@ -64,4 +63,14 @@ class SimSettings(Settings):
 
     def check(self):
         self.model().check_dt(self.dt)
+        self.profile()
+
+    def profile(self):
+        """The excitation profile of these settings (``None``: sine or topic; the sine stays
+        analytic), checked at ``excitation_rate``.
+
+        :raises ~bolt_vib_ros.core.excitation.ExcitationError: naming the parameter.
+        """
+        profile = profile_from_settings(self.as_dict())
+        return None if self.excitation == 'sine' else profile
 

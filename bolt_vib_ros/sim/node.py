@@ -2,9 +2,9 @@
 
 The wiring of the parts (reference: docs/node.md). One tick, on the main loop's thread:
 the pacer says how many steps are due, the run advances the core over them (the base from
-the sine or the base_accel follower), the outputs encode the samples, the main loop
-releases them at their wall times; the executor serves services, parameters and
-``/diagnostics``. Run with ``ros2 run bolt_vib_ros sim_node`` (``--help`` for the table).
+the sine, a generated excitation or the base_accel follower), the outputs encode the
+samples, the main loop releases them at their wall times; the executor serves services,
+parameters and ``/diagnostics``. Run with ``ros2 run bolt_vib_ros sim_node`` (``--help`` for the table).
 """
 
 import functools
@@ -88,6 +88,7 @@ class BoltSimNode(TableNode):
         self.decimation = decimation(s.publish_rate, s.dt)
         if s.excitation == 'topic':
             self._start_input()
+        self.run.set_excitation(s, s.profile(), 0.0)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.loop.start(self._tick, tick_period)
@@ -122,6 +123,7 @@ class BoltSimNode(TableNode):
             self._start_input()
         elif change.input == 'stop':
             self._stop_input()
+        self.run.set_excitation(new, new.profile(), base_before[0])
         if self.run.apply(change, new.model(), new.dt, base_before, time.perf_counter()):
             self._reset_done('parameter change')
         if change.does('decimation'):

@@ -1,6 +1,7 @@
 """The run of the virtual bolt: the simulator advanced in chunks the pacer says are due.
 
-No ROS: :class:`Run` owns the simulator, the pacer, the base_accel follower (topic mode),
+No ROS: :class:`Run` owns the simulator, the pacer, the base_accel follower (topic mode) or
+the generated excitation's (sweep, random, sine-on-random, shock),
 the diagnostics window and the run state (paused, diverged, cycles, last sample). The
 caller passes wall times and settings and gets back a :class:`Tick` of plain values; a
 :class:`Change` says what an accepted parameter change does.
@@ -18,6 +19,7 @@ from bolt_vib_ros.core.parameters import MODEL_PARAMETER_NAMES
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.ros.settings import change_text
 from bolt_vib_ros.sim import diagnostics
+from bolt_vib_ros.sim.generated import GeneratedFollower
 from bolt_vib_ros.sim.input import InputFollower
 
 #: What a change does to the running node, by effect: the parameters that cause it.
@@ -106,6 +108,10 @@ class Run:
         self.pacer = pacer
         #: The base_accel :class:`~bolt_vib_ros.sim.input.InputFollower` (``None``: sine).
         self.input = None
+        #: The :class:`~bolt_vib_ros.sim.generated.GeneratedFollower` (``None``: sine, topic).
+        self.generated = None
+        #: Settings of the sine's statistics window: ``statistics_period`` s (0: one period).
+        self.statistics_request = 0.0
         self.paused = self.diverged = False
         #: Statistics cycles completed and the mean clamp force (N) of the latest one.
         self.cycles = 0
@@ -130,11 +136,51 @@ class Run:
         """Back to the sine."""
         self.input = None
 
+    @property
+    def follower(self):
+        """What gives the base motion: the topic or the generated follower, ``None`` for
+        the (analytic) sine."""
+        return self.input if self.input is not None else self.generated
+
+    def set_excitation(self, settings, profile, w_hold):
+        """Follow the generated ``profile`` of ``settings`` (``None``: none, the sine or
+        the topic): a change of the same mode and rate goes on live, anything else starts a
+        new follower with the base at rest at ``w_hold`` m, where it was (the caller applies
+        the jump)."""
+        self.statistics_request = settings.statistics_period
+        gen = self.generated
+        if profile is None:
+            self.generated = None
+        elif (gen is not None and type(gen.profile) is type(profile)
+              and gen.rate == settings.excitation_rate):
+            gen.update(settings, profile)
+        else:
+            self.generated = GeneratedFollower(settings, profile, w_hold)
+
     def base_now(self):
         """Base displacement (m) and velocity (m/s) now: the follower's, or the sine's."""
-        if self.input is not None:
-            return self.input.base_now
+        if self.follower is not None:
+            return self.follower.base_now
         return tuple(self.sim.base_motion(self.sim.time)[:2])
+
+    def statistics_period(self):
+        """The statistics window in s for the next chunk (``None``: the sine's period)."""
+        if self.generated is not None:
+            return self.generated.period()
+        return self.statistics_request or None
+
+    def excitation_values(self):
+        """The excitation's diagnostics values (closes the generated window's RMS)."""
+        gen = self.generated
+        if gen is not None:
+            gen.take_window()
+            return gen.values()
+        if self.input is not None:
+            return {}
+        p = self.sim.params
+        return dict(excitation_frequency=f'{p.frequency:.6g}',
+                    base_accel_rms_profile=f'{p.accel_amplitude / math.sqrt(2.0):.6g}',
+                    statistics_period=f'{self.statistics_request or p.period:.6g}')
 
     def snapshot(self, now, **node_values):
         """The diagnostics Snapshot of the window up to ``now``, with the node's values; a
@@ -147,7 +193,7 @@ class Run:
             dt=sim.dt, preload=p.preload, accel_amplitude=p.accel_amplitude,
             frequency=p.frequency, paused=self.paused, diverged=self.diverged,
             input=follower, input_window=follower.take_window() if follower else {},
-            **node_values)
+            excitation_values=self.excitation_values(), **node_values)
 
     def status_line(self, now, target_rtf):
         """The periodic status log line, with the factor achieved since the previous one."""
@@ -192,8 +238,10 @@ class Run:
         self.paused = paused
         if not paused:
             self.pacer.reanchor(now, self.sim.time)
-        elif self.input is not None and self.input.live:
-            self.input.end_segment()
+        elif self.follower is not None and self.follower.live:
+            jump = self.follower.end_segment()
+            if self.generated is not None:
+                self.shift(jump)
 
     def shift(self, jump):
         """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""
@@ -208,7 +256,11 @@ class Run:
             shift_assembly(self.sim, 0.0, wd - self.sim.state[5])
 
     def reset(self, now, w, wd):
-        """Restart from the pre-loaded state at base ``(w, wd)``; clears divergence."""
+        """Restart from the pre-loaded state at base ``(w, wd)``; clears divergence. A
+        generated excitation restarts its sequence, the base at rest at 0."""
+        if self.generated is not None:
+            self.generated.restart(0.0)
+            w, wd = 0.0, 0.0
         self.sim.reset()
         self.retighten(w, wd)
         self.diverged = False
@@ -221,7 +273,7 @@ class Run:
     def tick(self, now, rtf, decimation):
         """Advance the chunk due at ``now`` (``rtf`` the target factor, ``decimation`` steps
         per sample); ``None`` if nothing ran."""
-        sim, win, follower = self.sim, self.window, self.input
+        sim, win, follower = self.sim, self.window, self.follower
         if self.paused or self.diverged:
             win.paused = True
             self.pacer.reanchor(now, sim.time)
@@ -244,7 +296,7 @@ class Run:
                 return None
         t_before = sim.time
         k0 = time.perf_counter()
-        chunk = sim.advance(n_steps, decimation, base)
+        chunk = sim.advance(n_steps, decimation, base, period=self.statistics_period())
         win.kernel_wall += time.perf_counter() - k0
         win.steps += chunk.steps
         if chunk.cycles.shape[0]:

@@ -22,7 +22,7 @@ def test_descriptors_show_unit_range_and_description(ros_context):
         by_name = {d.name: d for d in res.descriptors}
         assert set(by_name) == set(names)
         kinds = {bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING,
-                 float: ParameterType.PARAMETER_DOUBLE}
+                 float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER}
         for spec in NODE_SPECS:
             d = by_name[spec.name]
             assert d.type == kinds[type(spec.default)], spec.name
