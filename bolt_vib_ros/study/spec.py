@@ -25,8 +25,24 @@ class SpecError(ValueError):
     """A study option that cannot be used; the message names the option and the parameter."""
 
 
+#: sim_node's own settings (bolt_vib_ros/sim/interface.py's NODE_ROWS; a study may not import
+#: another product, test/study/test_study_spec.py holds the two equal): named as such when
+#: given to a study.
+NODE_SETTINGS = frozenset((
+    'real_time_factor', 'publish_rate', 'diagnostics_rate', 'release_period', 'publish_clock',
+    'clock_rate', 'frame_id', 'input_type', 'input_axis', 'input_timeout', 'input_highpass',
+    'status_period'))
+
+
 def _spec_of(name, option):
     spec = PARAMETERS.get(name)
+    if name in NODE_SETTINGS:
+        raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
+                        f'the study parameters are {", ".join(STUDY_NAMES)}')
+    if spec is not None and spec.group == 'excitation':
+        raise SpecError(f'{option}: {name} is a setting of the ROS node for now: the study '
+                        'runs the analytic sine of accel_amplitude and frequency (the '
+                        "shaker's generated modes are not in the study yet, issue 18)")
     if spec is None:
         close = difflib.get_close_matches(name, STUDY_NAMES, n=3)
         hint = f' (did you mean {", ".join(close)}?)' if close else ''

@@ -244,3 +244,13 @@ def test_final_window_means_use_the_detectors_window():
     s[-601, col] = 1.0
     assert final_window_means(s)['contact_head'] == 0.5
     assert math.isnan(final_window_means(np.zeros((0, len(CYCLE_COLUMNS))))['contact_head'])
+
+
+def test_node_settings_named_as_such():
+    # The study's list of node settings is sim_node's own rows (a study does not import sim).
+    from bolt_vib_ros.sim.interface import NODE_ROWS
+    from bolt_vib_ros.study.spec import NODE_SETTINGS, SpecError, parse_value
+    assert NODE_SETTINGS == {s.name for s in NODE_ROWS}
+    for name, text in (('real_time_factor', '0'), ('excitation', 'random'), ('psd', '20:1')):
+        with pytest.raises(SpecError, match=f'{name} is a setting of the ROS node'):
+            parse_value(name, text)
