@@ -4,7 +4,8 @@ The wiring of the parts (reference: docs/node.md). One tick, on the main loop's 
 the pacer says how many steps are due, the run advances the core over them (the base from
 the sine, a generated excitation or the base_accel follower), the outputs encode the
 samples, the main loop releases them at their wall times; the executor serves services,
-parameters and ``/diagnostics``. Run with ``ros2 run bolt_vib_ros sim_node`` (``--help`` for the table).
+parameters and ``/diagnostics``. Run with ``ros2 run bolt_vib_ros sim_node`` (``--help``
+for the table).
 """
 
 import functools
