@@ -228,6 +228,7 @@ class SimulationResult:
     :ivar steady: :class:`~bolt_vib_ros.core.steady.SteadyState` or ``None``.
     :ivar diverged: True if the integration diverged.
     :ivar wall_time: wall time in s.
+    :ivar window: statistics cycle in s.
     """
 
     params: BoltParameters
@@ -237,6 +238,8 @@ class SimulationResult:
     steady: object
     diverged: bool
     wall_time: float
+    #: Length in s of one statistics cycle (window): the excitation period for the sine.
+    window: float = None
 
     @property
     def cycle_clamp_force(self):
@@ -244,9 +247,41 @@ class SimulationResult:
         return self.cycles[:, CYCLE.mean_clamp_force]
 
 
+#: Most integration steps per jitted call with a generated base (three float64 arrays of
+#: this length: 24 MB).
+MAX_TABLE_STEPS = 1_000_000
+#: Corner frequency f_c in Hz of the drift-free integrator of a generated base (the node's
+#: ``input_highpass`` default).
+GENERATED_HIGHPASS = 5.0
+
+
+def excitation_of(params, excitation):
+    """The profile and statistics window of ``excitation`` (``{name: value}`` of the table's
+    'excitation' rows, the rest their defaults; sine, sweep and the first tone take
+    ``params``' amplitude and frequency): ``(profile, rate Hz, window s)``, profile ``None``
+    for the analytic sine. A sweep's window is ``statistics_period`` or one period of
+    ``sweep_start`` (a study's cycles have one length).
+
+    :raises ParameterError: naming the parameter (``topic`` is the ROS node's only).
+    """
+    from bolt_vib_ros.core.excitation import profile_from_settings, statistics_period
+    values = {n: s.default for n, s in PARAMETERS.items() if s.group == 'excitation'}
+    values.update(excitation or {}, accel_amplitude=params.accel_amplitude,
+                  frequency=params.frequency)
+    if values['excitation'] == 'sine':      # analytic: no generator rate to resolve it
+        return None, 0.0, statistics_period(None, values['statistics_period']) if values[
+            'statistics_period'] > 0 else params.period
+    if values['excitation'] == 'topic':
+        raise ParameterError("excitation 'topic' follows base_accel messages: the ROS node's "
+                             'only; give one of sine, sweep, random, sine_on_random, shock')
+    profile = profile_from_settings(values)
+    window = statistics_period(profile, values['statistics_period'])
+    return profile, float(values['excitation_rate']), window
+
+
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
              progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None,
-             method=None, coarse=DEFAULT_COARSE):
+             method=None, coarse=DEFAULT_COARSE, excitation=None):
     """Integrate from the pre-loaded state for a number of excitation cycles.
 
     :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
@@ -260,11 +295,24 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
         (after ``min_cycles``, once it has held for a quarter of the cycles it
         took to reach it and at least 1,000 cycles).
     :param method, coarse: integration method, see :class:`Simulator`.
+    :param excitation: ``None`` (the analytic sine) or ``{name: value}`` of the table's
+        'excitation' rows (:func:`excitation_of`): a generated base from rest through the
+        drift-free integrator (corner :data:`GENERATED_HIGHPASS`), and "cycles" of
+        ``statistics_period`` (the mode's own window when 0).
     :returns: :class:`SimulationResult`.
     """
     params = params if params is not None else BoltParameters()
     sim = Simulator(params, dt, method=method, coarse=coarse)
-    steps_per_cycle = params.period / sim.dt
+    profile, rate, window = excitation_of(params, excitation)
+    base = None
+    if profile is not None:
+        from bolt_vib_ros.core.excitation import generator
+        from bolt_vib_ros.core.generated_base import GeneratedBase
+        base = GeneratedBase(generator(profile, rate), GENERATED_HIGHPASS)
+    period = None if window == params.period else window
+    steps_per_cycle = window / sim.dt
+    if base is not None:
+        chunk_cycles = max(1, min(chunk_cycles, int(MAX_TABLE_STEPS / steps_per_cycle)))
     decimation = 0
     if sample_rate > 0:
         decimation = max(1, int(round(1.0 / (sample_rate * sim.dt))))
@@ -278,7 +326,8 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
         n = min(chunk_cycles, total - done)
         target_steps = int(round((done + n) * steps_per_cycle)) - int(
             round(done * steps_per_cycle))
-        chunk = sim.advance(target_steps, decimation)
+        table = None if base is None else base.fill(sim.time, sim.dt, target_steps)
+        chunk = sim.advance(target_steps, decimation, table, period=period)
         cycle_rows.append(chunk.cycles)
         if decimation:
             sample_rows.append(chunk.samples)
@@ -289,7 +338,7 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
             break
         if stop_when_settled and done >= min_cycles:
             series = np.concatenate(cycle_rows)[:, CYCLE.mean_clamp_force]
-            st = detect_steady_state(series, params.preload, params.period, settle_window)
+            st = detect_steady_state(series, params.preload, window, settle_window)
             held = series.size - st.cycles_to_steady
             if st.settled and held >= max(0.25 * st.cycles_to_steady, 1000):
                 break
@@ -298,6 +347,6 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
                    else np.zeros((0, len(SAMPLE))))
     if all_cycles.shape[0] and not sim.diverged:
         steady = detect_steady_state(all_cycles[:, CYCLE.mean_clamp_force], params.preload,
-                                     params.period, settle_window)
+                                     window, settle_window)
     return SimulationResult(params, sim.dt, all_cycles, all_samples, steady, sim.diverged,
-                            time.perf_counter() - started)
+                            time.perf_counter() - started, window)

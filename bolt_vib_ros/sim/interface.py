@@ -71,6 +71,7 @@ class SimSettings(Settings):
 
         :raises ~bolt_vib_ros.core.excitation.ExcitationError: naming the parameter.
         """
-        profile = profile_from_settings(self.as_dict())
-        return None if self.excitation == 'sine' else profile
+        if self.excitation in ('sine', 'topic'):    # no generator
+            return None
+        return profile_from_settings(self.as_dict())
 

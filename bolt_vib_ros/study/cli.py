@@ -17,8 +17,8 @@ from bolt_vib_ros.study import execute, report
 from bolt_vib_ros.study.files import STATUSES, typed
 from bolt_vib_ros.study.report import TABLE1_PAPER  # noqa: F401 - scripts import it from here
 from bolt_vib_ros.study.spec import (
-    PRESETS, STUDY_NAMES, SpecError, build_cases, parse_set, parse_sweep, parse_value,
-    parse_vary)
+    EXCITATION_STUDY_NAMES, PRESETS, STUDY_NAMES, SpecError, build_cases, case_value, columns,
+    parse_set, parse_sweep, parse_value, parse_vary)
 
 #: Options that only say how to run (allowed beside --resume).
 EXECUTION_OPTIONS = ('workers', 'scheduler', 'tls_ca_file', 'tls_cert', 'tls_key',
@@ -35,7 +35,7 @@ def build_parser():
         prog='python -m bolt_vib_ros.study',
         description='Studies of the Basava-Hess bolt model: the paper\'s Table 1 and level '
                     'sweep, any parameter grid, Monte Carlo; cases run on Dask distributed. '
-                    'Parameters: ' + ', '.join(STUDY_NAMES) + ' (units and ranges: '
+                    'Parameters: ' + ', '.join(STUDY_NAMES + EXCITATION_STUDY_NAMES) + ' (units and ranges: '
                     'docs/node.md, core/parameters.py).')
     what = parser.add_argument_group('what to run')
     what.add_argument('--preset', choices=sorted(PRESETS), help='table1 or levels')
@@ -259,14 +259,15 @@ def main(argv=None):
               'it or another --out')
     swept = [s.name for s in sweeps]
     varied = [d.name for d in dists]
+    names = columns(cases)
     meta = dict(
         argv=saved_argv, started=datetime.datetime.now(datetime.timezone.utc).isoformat(),
         git_commit=_git_commit(), method=args.method, cycles=cycles,
         check_dt=not args.no_check_dt, early_stop=not args.no_early_stop,
         converged_tol_N=args.converged_tol,
-        base={n: cases[0]['dt'] if n == 'dt' else cases[0]['params'][n]
-              for n in STUDY_NAMES if n not in swept and n not in varied},
-        units={n: PARAMETERS[n].unit for n in STUDY_NAMES},
+        base={n: case_value(cases[0], n)
+              for n in names if n not in swept and n not in varied},
+        units={n: PARAMETERS[n].unit for n in names},
         sweeps={s.name: s.values for s in sweeps},
         distributions={d.name: d.text() for d in dists}, samples=args.samples,
         seed=args.seed, cases=len(cases))
@@ -282,7 +283,7 @@ def main(argv=None):
           f"{'dt and dt/2' if not args.no_check_dt else 'dt only'}, up to {cycles} cycles, "
           f'{len(cases) * (1 if args.no_check_dt else 2)} runs; output {out}', flush=True)
     try:
-        res = execute.execute(cases, out, args.converged_tol, STUDY_NAMES,
+        res = execute.execute(cases, out, args.converged_tol, names,
                               scheduler=args.scheduler, security=security,
                               workers=args.workers, in_process=args.in_process,
                               progress_mode='off' if args.quiet else args.progress,
@@ -292,7 +293,7 @@ def main(argv=None):
     except KeyboardInterrupt:
         print(f'\nstudy: interrupted while starting; continue with --resume {out}', flush=True)
         return 130
-    types = {n: type(PARAMETERS[n].default) for n in STUDY_NAMES}
+    types = {n: type(PARAMETERS[n].default) for n in names}
     rows = [typed(r, types) for r in res['rows']]
     wall, simulated = res['wall'], res['simulated']
     busy = wall - res['startup']

@@ -66,7 +66,9 @@ def run_one(task):
         result = simulate(BoltParameters(**task['params']), cycles=task['cycles'],
                           dt=task['dt'], progress=progress,
                           stop_when_settled=task['early_stop'], method=task['method'],
-                          sample_rate=task['sample_rate'])
+                          sample_rate=task['sample_rate'],
+                          excitation=task.get('excitation') or None)
+        out['window'] = result.window
         if task['sample_rate'] > 0:
             out['samples'] = result.samples
         series = np.ascontiguousarray(result.cycles[:, [CYCLE.index(n) for n in CYCLE_COLUMNS]])
@@ -206,7 +208,8 @@ def _task(case, role, dt, early_stop, mcap_rate):
     key = f"bolt-{case['id']}-{role.replace('/', '')}" + ('' if early_stop else '-full')
     return dict(key=key, case=case['id'], role=role, params=case['params'], dt=dt,
                 cycles=case['cycles'], method=case['method'], early_stop=early_stop,
-                sample_rate=mcap_rate if role == 'dt' else 0.0)
+                sample_rate=mcap_rate if role == 'dt' else 0.0,
+                excitation=case.get('excitation') or None)
 
 
 def _describe(case, row):
@@ -370,7 +373,8 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
                     log(f"study: {task['case']}: MCAP not written: {exc}")
                 result['write_s'] += time.perf_counter() - t_write
                 result['runs'] += 1
-                result['simulated'] += res['cycles'] / task['params']['frequency']
+                result['simulated'] += res['cycles'] * res.get(
+                    'window', 1.0 / task['params']['frequency'])
                 with lock:
                     done_cycles[task['key']] = task['cycles']
                 case, have, _ = book.pending[task['case']]

@@ -211,7 +211,8 @@ def case_row(case, runs, tol, param_names):
                converged=False, wall_s=0.0,
                **{name + '_final': nan for name in FINAL_FRACTIONS})
     for name in param_names:
-        row[name] = case['dt'] if name == 'dt' else case['params'][name]
+        row[name] = (case['dt'] if name == 'dt' else case['params'][name]
+                     if name in case['params'] else case.get('excitation', {}).get(name))
     if case['invalid'] is not None:
         row.update(status='invalid', error=case['invalid'])
         return row

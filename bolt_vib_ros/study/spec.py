@@ -13,12 +13,20 @@ import re
 import numpy as np
 
 from bolt_vib_ros.core import BoltParameters, PARAMETERS, ParameterError
-from bolt_vib_ros.core.simulate import DEFAULT_DT
+from bolt_vib_ros.core.parameters import EXCITATION_NAMES, EXCITATIONS
+from bolt_vib_ros.core.simulate import DEFAULT_DT, excitation_of
 from bolt_vib_ros.study.report import TABLE1_PAPER, fmt_value
 
 #: Parameters a case is made of: the model's and the integration step ``dt``.
 MODEL_NAMES = tuple(s.name for s in PARAMETERS.values() if s.group == 'model')
 STUDY_NAMES = MODEL_NAMES + ('dt',)
+#: And the excitation's (docs/excitation.md): in a case's ``excitation`` when given, and a
+#: column of the results only in a study that gives them.
+EXCITATION_STUDY_NAMES = EXCITATION_NAMES
+#: Settings whose values are tables 'f:level, ...': ``--sweep`` separates them by ';'.
+TABLE_TEXTS = ('psd', 'tones')
+#: What a study takes of ``excitation`` ('topic' follows base_accel messages: the node's).
+STUDY_EXCITATIONS = tuple(e for e in EXCITATIONS if e != 'topic')
 
 
 class SpecError(ValueError):
@@ -38,19 +46,17 @@ def _spec_of(name, option):
     spec = PARAMETERS.get(name)
     if name in NODE_SETTINGS:
         raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
-                        f'the study parameters are {", ".join(STUDY_NAMES)}')
+                        f'the study parameters are {", ".join(STUDY_NAMES + EXCITATION_STUDY_NAMES)}')
     if spec is not None and spec.group == 'excitation':
-        raise SpecError(f'{option}: {name} is a setting of the ROS node for now: the study '
-                        'runs the analytic sine of accel_amplitude and frequency (the '
-                        "shaker's generated modes are not in the study yet, issue 18)")
+        return spec
     if spec is None:
-        close = difflib.get_close_matches(name, STUDY_NAMES, n=3)
+        close = difflib.get_close_matches(name, STUDY_NAMES + EXCITATION_STUDY_NAMES, n=3)
         hint = f' (did you mean {", ".join(close)}?)' if close else ''
         raise SpecError(f'{option}: unknown parameter {name!r}{hint}; the study parameters '
-                        f'are {", ".join(STUDY_NAMES)}')
+                        f'are {", ".join(STUDY_NAMES + EXCITATION_STUDY_NAMES)}')
     if spec.name not in STUDY_NAMES:
         raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
-                        f'the study parameters are {", ".join(STUDY_NAMES)}')
+                        f'the study parameters are {", ".join(STUDY_NAMES + EXCITATION_STUDY_NAMES)}')
     return spec
 
 
@@ -73,6 +79,15 @@ def parse_value(name, text, option='--set'):
             raise SpecError(f'{option}: {name} must be true or false, got {text!r}')
     elif kind is str:
         value = text
+        if name == 'excitation' and value == 'topic':
+            raise SpecError(f"{option}: excitation is a setting of the ROS node when 'topic' "
+                            '(it follows base_accel messages); a study takes '
+                            f'{", ".join(STUDY_EXCITATIONS)}')
+    elif kind is int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise SpecError(f'{option}: {name} must be a whole number, got {text!r}') from None
     else:
         try:
             value = float(text)
@@ -121,6 +136,8 @@ def parse_sweep(text):
     """Parse one ``--sweep`` argument (``v1,v2,...``, ``start:stop:num[:log]``)."""
     name, rest = _split_assignment(text, '--sweep')
     spec = _spec_of(name, '--sweep')
+    if name in TABLE_TEXTS:         # 'f:A, ...' texts: the values separated by ';'
+        return _listed(name, rest.split(';'))
     if ':' in rest:
         if type(spec.default) is not float:
             raise SpecError(f'--sweep: {name} is not a number; list its values with commas')
@@ -143,7 +160,11 @@ def parse_sweep(text):
         else:
             values = np.linspace(start, stop, num)
         return Sweep(name, [_checked(spec, float(v), '--sweep') for v in values], log)
-    values = [parse_value(name, v, '--sweep') for v in rest.split(',') if v.strip()]
+    return _listed(name, rest.split(','))
+
+
+def _listed(name, texts):
+    values = [parse_value(name, v, '--sweep') for v in texts if v.strip()]
     if not values:
         raise SpecError(f'--sweep: {name} has no values')
     if len(set(values)) != len(values):
@@ -221,6 +242,8 @@ PRESETS = {
 def case_id(case):
     """Stable 12-hex-digit id of a case's inputs (same inputs -> same id, for --resume)."""
     keys = ('params', 'dt', 'cycles', 'method', 'early_stop', 'check_dt')
+    if case.get('excitation'):      # a sine study keeps the ids it had before
+        keys += ('excitation',)
     blob = json.dumps({k: case[k] for k in keys}, sort_keys=True)
     return hashlib.sha1(blob.encode()).hexdigest()[:12]
 
@@ -261,10 +284,11 @@ def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=500
             varied = {name: draws[name][k] for name in draws}
             values = dict(defaults, **base, **point, **varied)
             dt = float(values.pop('dt'))
+            excitation = {n: values.pop(n) for n in EXCITATION_STUDY_NAMES if n in values}
             case = dict(params=values, dt=dt, cycles=int(cycles), method=method,
                         early_stop=bool(early_stop), check_dt=bool(check_dt),
                         swept=dict(point), varied=varied, sample=k if distributions else -1,
-                        invalid=None)
+                        invalid=None, excitation=excitation)
             case['invalid'] = validate_case(case)
             if case['invalid'] is not None and not varied:
                 where = ', '.join(f'{n} = {fmt_value(v)}' for n, v in point.items())
@@ -275,6 +299,23 @@ def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=500
     return cases
 
 
+def case_value(case, name):
+    """The value of ``name`` in ``case``: dt, a model parameter or an excitation setting
+    (its default when the study does not give it)."""
+    if name == 'dt':
+        return case['dt']
+    if name in case['params']:
+        return case['params'][name]
+    return case.get('excitation', {}).get(name, PARAMETERS[name].default)
+
+
+def columns(cases):
+    """The parameter columns of a study: the model's and dt, then the excitation settings
+    that any case gives."""
+    given = set().union(*(c.get('excitation', {}) for c in cases)) if cases else set()
+    return STUDY_NAMES + tuple(n for n in EXCITATION_STUDY_NAMES if n in given)
+
+
 def validate_case(case):
     """Return ``None`` if the case can run, else the reason (naming the parameter)."""
     try:
@@ -282,6 +323,7 @@ def validate_case(case):
         params.check_dt(case['dt'])
         if case['check_dt']:
             params.check_dt(case['dt'] / 2.0)
+        excitation_of(params, case.get('excitation'))
     except (ParameterError, TypeError) as exc:
         return str(exc)
     return None

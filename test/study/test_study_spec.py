@@ -251,6 +251,28 @@ def test_node_settings_named_as_such():
     from bolt_vib_ros.sim.interface import NODE_ROWS
     from bolt_vib_ros.study.spec import NODE_SETTINGS, SpecError, parse_value
     assert NODE_SETTINGS == {s.name for s in NODE_ROWS}
-    for name, text in (('real_time_factor', '0'), ('excitation', 'random'), ('psd', '20:1')):
+    for name, text in (('real_time_factor', '0'), ('input_highpass', '1'),
+                       ('excitation', 'topic')):
         with pytest.raises(SpecError, match=f'{name} is a setting of the ROS node'):
             parse_value(name, text)
+    assert parse_value('excitation', 'random') == 'random'
+    assert parse_value('random_seed', '3') == 3 and type(parse_value('random_seed', '3')) is int
+
+
+def test_excitation_cases():
+    # The excitation rows go into a case's 'excitation'; a sine case keeps its former id.
+    from bolt_vib_ros.study.spec import Sweep, build_cases, case_id, columns, STUDY_NAMES
+    sine = build_cases({'preload': 20.0})[0]
+    assert sine['excitation'] == {}
+    keys = ('params', 'dt', 'cycles', 'method', 'early_stop', 'check_dt')
+    import hashlib
+    import json
+    blob = json.dumps({k: sine[k] for k in keys}, sort_keys=True)
+    assert case_id(sine) == hashlib.sha1(blob.encode()).hexdigest()[:12]
+    cases = build_cases({'excitation': 'random', 'psd': '100:50, 1000:50'},
+                        [Sweep('random_seed', [1, 2, 3])])
+    assert [c['excitation']['random_seed'] for c in cases] == [1, 2, 3]
+    assert 'psd' not in cases[0]['params'] and len({c['id'] for c in cases}) == 3
+    assert columns(cases) == STUDY_NAMES + ('excitation', 'psd', 'random_seed')
+    with pytest.raises(SpecError, match='psd'):
+        build_cases({'excitation': 'random', 'psd': '100:50, 90:50'})
