@@ -35,8 +35,9 @@ def build_parser():
         prog='python -m bolt_vib_ros.study',
         description='Studies of the Basava-Hess bolt model: the paper\'s Table 1 and level '
                     'sweep, any parameter grid, Monte Carlo; cases run on Dask distributed. '
-                    'Parameters: ' + ', '.join(STUDY_NAMES + EXCITATION_STUDY_NAMES) + ' (units and ranges: '
-                    'docs/node.md, core/parameters.py).')
+                    'Parameters: ' + ', '.join(STUDY_NAMES + EXCITATION_STUDY_NAMES)
+                    + ' (units and ranges: docs/node.md, core/parameters.py; the excitation '
+                    'modes: docs/excitation.md).')
     what = parser.add_argument_group('what to run')
     what.add_argument('--preset', choices=sorted(PRESETS), help='table1 or levels')
     what.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',

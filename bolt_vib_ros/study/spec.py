@@ -23,6 +23,8 @@ STUDY_NAMES = MODEL_NAMES + ('dt',)
 #: And the excitation's (docs/excitation.md): in a case's ``excitation`` when given, and a
 #: column of the results only in a study that gives them.
 EXCITATION_STUDY_NAMES = EXCITATION_NAMES
+#: Every name a study takes.
+ALL_NAMES = STUDY_NAMES + EXCITATION_STUDY_NAMES
 #: Settings whose values are tables 'f:level, ...': ``--sweep`` separates them by ';'.
 TABLE_TEXTS = ('psd', 'tones')
 #: What a study takes of ``excitation`` ('topic' follows base_accel messages: the node's).
@@ -46,17 +48,17 @@ def _spec_of(name, option):
     spec = PARAMETERS.get(name)
     if name in NODE_SETTINGS:
         raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
-                        f'the study parameters are {", ".join(STUDY_NAMES + EXCITATION_STUDY_NAMES)}')
+                        f'the study parameters are {", ".join(ALL_NAMES)}')
     if spec is not None and spec.group == 'excitation':
         return spec
     if spec is None:
-        close = difflib.get_close_matches(name, STUDY_NAMES + EXCITATION_STUDY_NAMES, n=3)
+        close = difflib.get_close_matches(name, ALL_NAMES, n=3)
         hint = f' (did you mean {", ".join(close)}?)' if close else ''
         raise SpecError(f'{option}: unknown parameter {name!r}{hint}; the study parameters '
-                        f'are {", ".join(STUDY_NAMES + EXCITATION_STUDY_NAMES)}')
+                        f'are {", ".join(ALL_NAMES)}')
     if spec.name not in STUDY_NAMES:
         raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
-                        f'the study parameters are {", ".join(STUDY_NAMES + EXCITATION_STUDY_NAMES)}')
+                        f'the study parameters are {", ".join(ALL_NAMES)}')
     return spec
 
 

@@ -7,8 +7,9 @@ from bolt_vib_ros.study import cli as study
 
 #: Flat 100-1000 Hz: RMS sqrt(level x 900 Hz).
 PSD = '100:50, 1000:50'
-COMMON = ['--set', 'accel_amplitude=300', '--set', 'initial_motion=base', '--set', 'statistics_period=0.002', '--cycles', '60',
-          '--no-check-dt', '--no-early-stop', '--no-plot', '--quiet', '--workers', '1']
+COMMON = ['--set', 'accel_amplitude=300', '--set', 'initial_motion=base', '--set',
+          'statistics_period=0.002', '--cycles', '60', '--no-check-dt', '--no-early-stop',
+          '--no-plot', '--quiet', '--workers', '1']
 
 
 def _rows(path):
