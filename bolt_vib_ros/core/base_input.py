@@ -293,6 +293,43 @@ class BaseInput:
         self.accepted += 1
         return ACCEPTED
 
+    def push_many(self, stamps, accels, sim_time):
+        """Offer samples in order (float64 arrays; a generator's), as :meth:`push` one by
+        one would, but at array speed when they all pass its checks (finite, in range,
+        increasing within the jump bound); otherwise one by one.
+
+        :returns: ``ACCEPTED``, or the first ``DROPPED_*`` code (the rest still offered).
+        """
+        stamps = np.asarray(stamps, dtype=np.float64)
+        accels = np.asarray(accels, dtype=np.float64)
+        if stamps.size == 0:
+            return ACCEPTED
+        first = self.push(float(stamps[0]), float(accels[0]), sim_time)
+        rest_t, rest_a = stamps[1:], accels[1:]
+        steps = np.diff(stamps)
+        if (first != ACCEPTED or not np.all(np.isfinite(rest_t)) or not np.all(
+                np.isfinite(rest_a)) or np.any(np.abs(rest_a) > self.max_accel)
+                or np.any(steps <= 0.0) or np.any(steps > max(self.max_gap, MIN_JUMP))):
+            code = first
+            for t, a in zip(rest_t, rest_a):
+                c = self.push(float(t), float(a), sim_time)
+                code = c if code == ACCEPTED else code
+            return code
+        m = rest_t.size
+        while self._n + m > self._ts.size:
+            before = self._ts.size
+            self._compact(grow=True)
+            if self._ts.size == before and self._n + m > self._ts.size:
+                self._ts = np.concatenate([self._ts, np.zeros(self._ts.size)])
+                self._acc = np.concatenate([self._acc, np.zeros(self._acc.size)])
+        self._ts[self._n:self._n + m] = rest_t + self.offset
+        self._acc[self._n:self._n + m] = rest_a
+        self._n += m
+        if m:
+            self.last_stamp = float(rest_t[-1])
+        self.accepted += m
+        return ACCEPTED
+
     def _compact(self, grow=False):
         """Drop samples the integration no longer needs (keeps k - 2 for the slope)."""
         keep_from = max(0, self._k - 2)

@@ -12,6 +12,8 @@ interpolation, high-passed double integration, no drift) just ahead of what each
 
 import math
 
+import numpy as np
+
 from bolt_vib_ros.core.base_input import ACCEPTED, DROP_REASONS, BaseInput
 
 #: Samples pushed beyond the end of a fill (the integrator's interval [t_k, t_k+1] needs
@@ -65,11 +67,12 @@ class GeneratedBase:
         self._sum_sq += float(block @ block)
         self._count += n
         sim_time = self._sample_time(self._pushed)
-        for i, value in enumerate(block):
-            code = self.base.push(self._sample_time(self._pushed + i), float(value), sim_time)
-            if code != ACCEPTED:
-                raise ValueError(f'generated base acceleration {value!r} m/s^2 refused by '
-                                 f'the integrator ({DROP_REASONS[code]})')
+        stamps = self.t_start + np.arange(self._pushed, need, dtype=np.float64) / rate
+        code = self.base.push_many(stamps, block, sim_time)
+        if code != ACCEPTED:
+            bad = block[~(np.isfinite(block) & (np.abs(block) <= self.base.max_accel))]
+            raise ValueError(f'generated base acceleration {bad[:1]} m/s^2 refused by the '
+                             f'integrator ({DROP_REASONS[code]})')
         self._pushed = need
 
     def fill(self, t0, dt, n_steps):

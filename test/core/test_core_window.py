@@ -39,3 +39,23 @@ def test_a_profile_whose_peak_exceeds_the_integrator_is_refused():
     with pytest.raises(ExcitationError, match='^psd: .*100000 m/s') as info:
         profile_from_settings(dict(settings, random_clip=8.0))
     assert info.value.field == 'psd'
+
+
+def test_push_many_is_push_one_by_one():
+    # The generator's block path gives the integrator the same samples, bit for bit, as
+    # push() one by one, and falls back to it for a block with a bad sample.
+    from bolt_vib_ros.core.base_input import ACCEPTED, BaseInput
+    rng = np.random.default_rng(3)
+    t = 0.25 + np.arange(5000) / 20000.0
+    a = rng.standard_normal(5000) * 50.0
+    one, many = BaseInput(5.0, np.inf), BaseInput(5.0, np.inf)
+    for k in range(5000):
+        assert one.push(float(t[k]), float(a[k]), 0.25) == ACCEPTED
+    for k in range(0, 5000, 700):
+        assert many.push_many(t[k:k + 700], a[k:k + 700], 0.25) == ACCEPTED
+    for x, y in zip(one.fill(0.25, 1e-6, 200000), many.fill(0.25, 1e-6, 200000)):
+        assert np.array_equal(x, y)
+    bad = a[:10].copy()
+    bad[4] = np.nan
+    fresh = BaseInput(5.0, np.inf)
+    assert fresh.push_many(t[:10], bad, 0.0) != ACCEPTED and fresh.accepted == 9
