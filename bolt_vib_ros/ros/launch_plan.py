@@ -15,7 +15,8 @@ MAIN_PARAMETERS = (
     ('preload', 'initial pre-load P in N'),
     ('accel_amplitude', 'base acceleration amplitude in m/s^2'),
     ('frequency', 'excitation frequency in Hz'),
-    ('excitation', "'sine' or 'topic' (base_accel)"),
+    ('excitation', "'sine', 'sweep', 'random', 'sine_on_random', 'shock' or 'topic' "
+                   '(base_accel); docs/excitation.md'),
     ('real_time_factor', 'simulated s per wall s; 0 = as fast as possible'),
 )
 #: Launch-argument default that means "not given".
