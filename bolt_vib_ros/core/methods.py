@@ -24,7 +24,7 @@ from numba import njit
 
 from bolt_vib_ros.core.layouts import COUNTER as K, STATE as X
 from bolt_vib_ros.core.model import A_REGIME, ALL_BITS, P_COS_B, P_OMEGA
-from bolt_vib_ros.core.recorder import record
+from bolt_vib_ros.core.recorder import T_DECIM, close_tally, open_tally, record
 from bolt_vib_ros.core.stepper import (
     ALL_STAGES, BASE_SINE, N_STAGES, base_at, derivative, rk_step)
 from bolt_vib_ros.core.switches import crossed_between
@@ -46,7 +46,6 @@ MAX_TWIST_DISPLACEMENT = 1.0
 #: Grid steps after which sin and cos of omega t are recomputed instead of rotated.
 RESYNC_STEPS = 1024
 
-_K_DECIM = K.decim
 _K_ACCEPTED = K.accepted
 _K_COARSE_OK = K.coarse_accepted
 _K_COARSE_BAD = K.coarse_rejected
@@ -135,12 +134,15 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     status = STATUS_OK
     # After a failed try: grid steps up to this index.
     plain_until = 0
+    # Counted in locals, added to ``counters`` at the end (whole numbers: bitwise the same).
+    accepted = coarse_ok = coarse_bad = coarse_between = 0
+    tally = open_tally(counters, cycle_acc)
 
     while index < end:
         n = index - index0
         k = 1
         if index >= plain_until:
-            k = _try_size(index, size, end, decimation, counters[_K_DECIM],
+            k = _try_size(index, size, end, decimation, tally[T_DECIM],
                           origin + (index + size) * dt,
                           state[_X_CYCLE_T0] + period + 0.5 * dt)
         if k > 1:
@@ -153,14 +155,14 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
                                         table_wd, table_wdd)
                 if crossed_between(p, s, K[0], w0, wd0, wdd0, y, K[last], w, wd, wdd,
                                    dt * k):
-                    counters[_K_COARSE_BETWEEN] += 1.0
+                    coarse_between += 1
                     ok = False
             elif stage != ALL_STAGES:
-                counters[_K_COARSE_BAD] += 1.0
+                coarse_bad += 1
             if not ok:
                 plain_until = index + k
                 continue
-            counters[_K_COARSE_OK] += 1.0
+            coarse_ok += 1
         else:
             stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt, base_mode, sn, cs, rot_c[1],
                                              rot_s[1], float(n), 1.0, table_w, table_wd,
@@ -180,10 +182,16 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
         else:
             sn, cs = (sn * rot_c[k, last] + cs * rot_s[k, last],
                       cs * rot_c[k, last] - sn * rot_s[k, last])
-        counters[_K_ACCEPTED] += 1.0
-        n_samples, n_cycles = record(state, counters, cycle_acc, samples, cycles, n_samples,
-                                     n_cycles, aux, s, w, t, dt, period, decimation, float(k))
+        accepted += 1
+        n_samples, n_cycles, tally = record(state, counters, cycle_acc, samples, cycles,
+                                            n_samples, n_cycles, tally, aux, s, w, t, dt,
+                                            period, decimation, k)
 
+    close_tally(counters, cycle_acc, tally)
+    counters[_K_ACCEPTED] += accepted
+    counters[_K_COARSE_OK] += coarse_ok
+    counters[_K_COARSE_BAD] += coarse_bad
+    counters[_K_COARSE_BETWEEN] += coarse_between
     for c in range(6):
         state[c] = s[c]
         state[_X_K1 + c] = K[0, c]
