@@ -6,6 +6,11 @@ are cached in ``core-<hash of every .py of core>`` under ``$NUMBA_CACHE_DIR`` (e
 ``$XDG_CACHE_HOME/bolt_vib_ros``, ``~/.cache/bolt_vib_ros``): any edit compiles afresh. The
 locator answers only for files of core, so a user's kernels keep numba's default location.
 Directories of other builds are pruned (:func:`prune`).
+
+The cache is keyed by content only, not by where the sources lie or when they were written
+(numba's own key is the file's folder, mtime and size): a checkout, a colcon build and a pip
+install of the same sources share one cache, so ``python -m bolt_vib_ros.core.warm`` run
+from any of them makes the others' first run warm (issue 20).
 """
 
 import hashlib
@@ -62,14 +67,20 @@ def is_project_file(path):
 
 
 class ProjectCacheLocator(caching.UserProvidedCacheLocator):
-    """numba cache locator for the project's kernels only."""
+    """numba cache locator for the project's kernels only, keyed by their content."""
 
     _dir = None
+    _stamp = None
 
     def __init__(self, py_func, py_file):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
-        self._cache_path = os.path.join(self._dir, self.get_suitable_cache_subpath(py_file))
+        # One folder for every copy of these sources (the core is one package folder).
+        self._cache_path = os.path.join(self._dir, 'kernels')
+
+    def get_source_stamp(self):
+        """The hash of the core's sources, not numba's (mtime, size) of this file."""
+        return self._stamp
 
     @classmethod
     def from_function(cls, py_func, py_file):
@@ -119,6 +130,7 @@ def install():
     except OSError:
         return None
     ProjectCacheLocator._dir = path
+    ProjectCacheLocator._stamp = os.path.basename(path)
     classes = caching.CacheImpl._locator_classes
     if ProjectCacheLocator not in classes:
         classes.insert(0, ProjectCacheLocator)

@@ -1,0 +1,53 @@
+"""Compile the core's kernels into the numba cache ahead of the first run (issue 20).
+
+Without it, the first ``ros2 run`` (or study, or bench) after a build waits for numba to
+compile the stepper before its first tick. This runs every kernel signature the node, the
+studies and the benches call: :func:`.methods.advance` (one signature for both methods, the
+sine and the table base), the base-input filter (:func:`.base_input.fill_base`), the
+accumulator reset and ``bolt_forces`` called from Python (``Simulator.clamp_force``). The
+cache is keyed by the core's content (:mod:`._cache`), so a warm-up from a checkout serves a
+colcon build or pip install of the same sources too.
+
+    python -m bolt_vib_ros.core.warm       # prints the cache folder and the time taken
+
+Run by ``make venv`` and ``make run``; failing to warm never fails them (the first run
+then compiles).
+"""
+
+import argparse
+import sys
+import time
+
+from bolt_vib_ros.core import _cache
+from bolt_vib_ros.core.base_input import BaseInput
+from bolt_vib_ros.core.parameters import BoltParameters
+from bolt_vib_ros.core.simulate import METHODS, Simulator
+
+
+def warm():
+    """Compile or load every kernel signature the package calls (a few grid steps each)."""
+    params = BoltParameters()
+    for method in METHODS:
+        sim = Simulator(params, method=method)
+        sim.advance(16, 1)
+        sim.clamp_force()
+        base = BaseInput()
+        for i in range(6):
+            base.push(i * 1e-4, 0.0, 0.0)
+        sim.advance(16, 1, base.fill(sim.time, sim.dt, 16))
+
+
+def main(argv=None):
+    """Warm the cache; exit 0 (also when there is nothing to compile)."""
+    parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.core.warm',
+                                     description=__doc__.splitlines()[0])
+    parser.parse_args(argv)
+    started = time.perf_counter()
+    warm()
+    print(f'bolt_vib_ros kernels ready in {_cache.cache_dir() or "numba default"} '
+          f'({time.perf_counter() - started:.1f} s)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
