@@ -40,6 +40,7 @@ $(VENV)/.installed: requirements.txt
 	$(VENV)/bin/pip install -q --upgrade pip
 	$(VENV)/bin/pip install -q -r requirements.txt
 	touch $@
+	-$(VENV)/bin/python -m bolt_vib_ros.core.warm
 
 venv: $(STAMP)
 ## tools: set up .venv (ROS 2 Jazzy wheels, numba, the test tools); the other targets do it first
@@ -48,6 +49,7 @@ venv: $(STAMP)
 run: $(STAMP)
 ## run: the bolt (sim_node) with config/params.yaml until Ctrl-C; ARGS='-p preload:=45.0' to change it
 	@echo "sim_node on ROS_DOMAIN_ID=$(ROS_DOMAIN_ID), discovery $(ROS_AUTOMATIC_DISCOVERY_RANGE) (make run ROS_DOMAIN_ID=N to choose)"
+	@$(PY) -m bolt_vib_ros.core.warm || echo 'kernel warm-up failed: the node compiles them'
 	$(PY) -m bolt_vib_ros.sim_node --ros-args --params-file $(PARAMS) $(ARGS)
 
 run-monitored: $(STAMP)

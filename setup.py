@@ -1,10 +1,61 @@
-"""ament_python package setup of bolt_vib_ros."""
+"""ament_python package setup of bolt_vib_ros.
+
+``install`` and ``develop`` (what ``colcon build`` and ``pip install`` run) end by compiling
+the numba kernels into the user's cache (``python -m bolt_vib_ros.core.warm``, docs/speed.md),
+so that the first ``ros2 run`` does not wait for it. Warming is best effort: if it fails or
+``BOLT_VIB_ROS_NO_WARM=1`` is set, the install still succeeds and the first run compiles.
+"""
 
 from glob import glob
+import os
+import subprocess
+import sys
 
 from setuptools import find_packages, setup
+from setuptools.command.develop import develop
+from setuptools.command.install import install
 
 package_name = 'bolt_vib_ros'
+_HERE = os.path.dirname(os.path.abspath(__file__))
+#: Seconds the warm-up may take before the install goes on without it.
+WARM_TIMEOUT_S = 900
+
+
+def warm_kernels():
+    """Run the core's warm-up in a subprocess from these sources; never raises."""
+    if os.environ.get('BOLT_VIB_ROS_NO_WARM') == '1':
+        return
+    print('bolt_vib_ros: compiling the numba kernels into the cache (once per source change)',
+          flush=True)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [_HERE] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
+    try:
+        r = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.core.warm'], env=env,
+                           cwd=_HERE, timeout=WARM_TIMEOUT_S, capture_output=True, text=True)
+        message = (r.stdout or r.stderr).strip().splitlines()[-1:] or ['']
+        if r.returncode != 0:
+            message = [f'warning: warm-up failed (exit {r.returncode}), the first run will '
+                       f'compile: {message[0]}']
+    except (OSError, subprocess.SubprocessError) as e:
+        message = [f'warning: warm-up not run, the first run will compile: {e}']
+    print(f'bolt_vib_ros: {message[0]}', flush=True)
+
+
+class InstallAndWarm(install):
+    """``install``, then :func:`warm_kernels`."""
+
+    def run(self):
+        super().run()
+        warm_kernels()
+
+
+class DevelopAndWarm(develop):
+    """``develop`` (colcon's ``--symlink-install``), then :func:`warm_kernels`."""
+
+    def run(self):
+        super().run()
+        warm_kernels()
+
 
 setup(
     name=package_name,
@@ -26,6 +77,7 @@ setup(
     description='A virtual bolt for ROS 2 (Basava-Hess single-bolt assembly model).',
     license='Apache-2.0',
     tests_require=['pytest'],
+    cmdclass={'install': InstallAndWarm, 'develop': DevelopAndWarm},
     entry_points={
         'console_scripts': [
             'sim_node = bolt_vib_ros.sim.node:main',

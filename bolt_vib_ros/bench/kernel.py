@@ -47,7 +47,8 @@ TARGETS = {
     'kernel_rtf': 25.0,            # >= 25x real time at Table-1 accuracy
     'node_cpu_fraction_rtf1': 0.15,  # <= 15 % of one core at rtf 1
     'node_fast_vs_kernel': 0.80,   # as fast as possible >= 80 % of the kernel
-    'warm_start_s': 3.0,           # <= 3 s to the first clamp_force sample
+    'warm_start_s': 1.0,           # <= 1 s to the first clamp_force sample, warm cache
+    'cold_start_s': 10.0,          # <= 10 s with an empty numba cache (issue 20)
 }
 
 
@@ -245,8 +246,25 @@ def jit_figures(repeats):
     return dict(cold_compile_s=_median(cold), warm_load_s=_median(warm))
 
 
-def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
-    """Run the node as a subprocess and probe it over rclpy (see the module docstring)."""
+def _node_env(path=None, **extra):
+    """The environment of a node subprocess: this one, with the checkout ``path`` (else
+    this package) first on ``PYTHONPATH``."""
+    env = dict(os.environ, **extra)
+    if path:
+        env['PYTHONPATH'] = os.pathsep.join([path] + [
+            p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    return env
+
+
+#: The node's command: the forwarder module, the same in every checkout since issue 17.
+NODE_MODULE = 'bolt_vib_ros.sim_node'
+
+
+def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0, path=None):
+    """Run the node as a subprocess and probe it over rclpy (see the module docstring).
+
+    :param path: a checkout to run the node of (``--baseline``), else this package.
+    """
     from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import qos_profile_sensor_data
     with Session() as session:
@@ -261,8 +279,9 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
             spin(1.0)                           # drop messages of a previous node
             n0, started = len(arrivals), time.perf_counter()
             proc = subprocess.Popen(
-                [sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args', '-p',
-                 f'real_time_factor:={rtf}'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                [sys.executable, '-m', NODE_MODULE, '--ros-args', '-p',
+                 f'real_time_factor:={rtf}'], env=_node_env(path), stdout=subprocess.DEVNULL,
+                stderr=subprocess.PIPE)
             try:
                 if not session.spin_until(lambda: len(arrivals) > n0 or proc.poll() is not None,
                                           timeout, 0.05):
@@ -289,6 +308,113 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0):
         out[name] = dict(error=bad[0]) if bad else {
             k: _median([r[k] for r in runs]) for k in runs[0]}
     return out
+
+
+def first_sample_figures(path=None, command=None, timeout=300.0):
+    """Seconds from starting sim_node to its first clamp_force sample at a sensor-QoS
+    subscriber: ``cold`` with an empty ``NUMBA_CACHE_DIR`` (numba compiles), then ``warm``
+    with the same folder. The wall time includes the ROS wheels' re-exec of Python.
+
+    :param path: a checkout to run the node of (``--baseline``), else this package.
+    :param command: the node's command line (default ``python -m`` :data:`NODE_MODULE`;
+        e.g. the ``sim_node`` script of a colcon install, what ``ros2 run`` starts).
+    """
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import qos_profile_sensor_data
+    command = command or [sys.executable, '-m', NODE_MODULE]
+    out = {}
+    with tempfile.TemporaryDirectory() as cache, Session() as session:
+        probe = session.node('bolt_vib_bench_first_sample')
+        arrivals = stamped(probe, WrenchStamped, 'clamp_force', qos_profile_sensor_data)
+        for name in ('cold', 'warm'):
+            session.spin_until(lambda: False, 1.0, 0.05)    # drop a previous node's messages
+            n0, started = len(arrivals), time.perf_counter()
+            proc = subprocess.Popen(command, env=_node_env(path, NUMBA_CACHE_DIR=cache),
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            try:
+                session.spin_until(lambda: len(arrivals) > n0 or proc.poll() is not None,
+                                   timeout, 0.01)
+                if len(arrivals) > n0:
+                    out[f'{name}_s'] = arrivals[n0][0] - started
+                else:
+                    out['error'] = (f'{name}: no clamp_force sample within {timeout:g} s'
+                                    if proc.poll() is None else
+                                    f'{name}: the node exited with code {proc.returncode}')
+                    break
+            finally:
+                stop(proc, signal.SIGTERM)
+    return out
+
+
+#: A figure is labelled "loaded" when the 1-min load average at its start or end is above
+#: this (the bench itself is one job; the reference machine has 2 cores).
+LOADED_ABOVE = 1.5
+
+
+def _measured(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` and the 1-min load average before and after it."""
+    before = os.getloadavg()[0]
+    value = fn(*args, **kwargs)
+    return value, (before, os.getloadavg()[0])
+
+
+def _load_note(load):
+    return (f'load {load[0]:.1f}-{load[1]:.1f}'
+            + (' LOADED' if max(load) > LOADED_ABOVE else ''))
+
+
+def issue_table(result):
+    """The rows of issue 20's table from a bench ``result``: ``(measure, this, baseline,
+    goal)``, each figure a text with the load average it was measured at."""
+    k, loads = result['kernels'], result['loads']
+
+    def kernel_cell(name):
+        return (f'{k[name]["rtf"]:.2f}x ({_load_note(loads[name])})' if name in k else '-')
+
+    def node_cell(key):
+        node = result.get(key) or {}
+        if not node.get('available'):
+            return node.get('reason', '-')
+        fast, rt1, load = node.get('fast', {}), node.get('rtf1', {}), loads[key]
+        ratio = (f'{node["fast_vs_kernel"]:.0%} ({fast["achieved_rtf"]:.2f}x; '
+                 f'{_load_note(load)})' if 'fast_vs_kernel' in node else
+                 fast.get('error', '-'))
+        cpu = (f'{rt1["cpu_fraction"]:.1%} ({_load_note(load)})' if 'cpu_fraction' in rt1
+               else rt1.get('error', '-'))
+        return ratio, cpu
+
+    def start_cell(key):
+        start = result.get(key)
+        if start is None:
+            return 'skipped'
+        if 'error' in start:
+            return start['error']
+        return (f'{start["cold_s"]:.1f} s / {start["warm_s"]:.2f} s '
+                f'({_load_note(loads[key])})')
+
+    this_node, base_node = node_cell('node'), node_cell('baseline_node')
+    this_node = this_node if isinstance(this_node, tuple) else (this_node, this_node)
+    base_node = base_node if isinstance(base_node, tuple) else (base_node, base_node)
+    return [
+        (f'default integrator, {BENCH_PRELOAD:g} N / 750 m/s^2, rtf', kernel_cell('default'),
+         kernel_cell('baseline_hybrid'), f'>= {TARGETS["kernel_rtf"]:g}x'),
+        ('node as fast as possible / kernel', this_node[0], base_node[0],
+         f'>= {TARGETS["node_fast_vs_kernel"]:.0%}'),
+        ('node at rtf 1, CPU of one core', this_node[1], base_node[1],
+         f'<= {TARGETS["node_cpu_fraction_rtf1"]:.0%}'),
+        ('first sample after start, cold / warm cache', start_cell('first_sample'),
+         start_cell('baseline_first_sample'),
+         f'<= {TARGETS["cold_start_s"]:g} s / <= {TARGETS["warm_start_s"]:g} s'),
+    ]
+
+
+def _print_issue_table(rows, baseline):
+    print(f'issue 20 table (this checkout | {baseline or "no --baseline"}); LOADED: 1-min '
+          f'load average above {LOADED_ABOVE:g} while measured')
+    widths = [max(len(r[i]) for r in rows + [('measure', 'this', 'baseline', 'goal')])
+              for i in range(4)]
+    for row in [('measure', 'this', 'baseline', 'goal')] + rows:
+        print(' | '.join(f'{c:<{w}s}' for c, w in zip(row, widths)))
 
 
 def accuracy_table(methods, cycles=5000):
@@ -460,16 +586,18 @@ def main(argv=None):
               + ' (criterion 0.05 N)')
         return 0
 
-    kernels = {}
-    kernels['default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
+    kernels, loads = {}, {}
+    result['loads'] = loads
+    kernels['default'], loads['default'] = _measured(kernel_figure, DEFAULT_METHOD,
+                                                     DEFAULT_DT, cycles, repeats)
     kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
     kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
     kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
     if args.baseline:
         for method in ('fixed', 'hybrid'):
-            kernels[f'baseline_{method}'] = baseline_figure(args.baseline, method, 1e-6,
-                                                            cycles, repeats)
+            kernels[f'baseline_{method}'], loads[f'baseline_{method}'] = _measured(
+                baseline_figure, args.baseline, method, 1e-6, cycles, repeats)
         kernels['again_default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
         kernels['again_fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['python_rk5'] = python_figure(200 if args.smoke else 1000, repeats)
@@ -484,12 +612,21 @@ def main(argv=None):
     if args.smoke or args.no_node:
         result['node'] = dict(available=False, reason='skipped (--smoke/--no-node)')
     else:
-        result['node'] = _node_rows(repeats)
-        if result['node'].get('available') and 'achieved_rtf' in result['node'].get('fast', {}):
-            result['node']['fast_vs_kernel'] = result['node']['fast']['achieved_rtf'] / base
+        result['node'], loads['node'] = _measured(_node_rows, repeats)
+        result['first_sample'], loads['first_sample'] = _measured(first_sample_figures)
+        if args.baseline:
+            result['baseline_node'], loads['baseline_node'] = _measured(
+                node_figures, repeats, path=args.baseline)
+            result['baseline_first_sample'], loads['baseline_first_sample'] = _measured(
+                first_sample_figures, path=args.baseline)
+        for key, kernel in (('node', 'default'), ('baseline_node', 'baseline_hybrid')):
+            node = result.get(key, {})
+            if node.get('available') and 'achieved_rtf' in node.get('fast', {}):
+                node['fast_vs_kernel'] = node['fast']['achieved_rtf'] / kernels[kernel]['rtf']
     if not args.smoke:
         result['jit'] = jit_figures(1 if repeats < 3 else 2)
     result['loadavg_end'] = os.getloadavg()
+    result['issue_table'] = issue_table(result)
 
     if args.json:
         print(json.dumps(result, indent=1))
@@ -534,4 +671,5 @@ def main(argv=None):
     if 'jit' in result:
         print(f'JIT: cold cache import + compile {result["jit"]["cold_compile_s"]:.1f} s, '
               f'warm cache {result["jit"]["warm_load_s"]:.2f} s')
+    _print_issue_table(result['issue_table'], args.baseline)
     return 0
