@@ -1,6 +1,7 @@
 """The numba cache is scoped to the project's kernels (issue 10, item 13), no rclpy."""
 
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -68,3 +69,35 @@ def test_stale_build_caches_are_pruned(tmp_path):
     removed = _cache.prune(str(tmp_path), 'core-current', now=now)
     assert removed == [str(tmp_path / 'core-old')]
     assert sorted(os.listdir(tmp_path)) == ['core-current', 'core-recent', 'other-old']
+
+
+_COPY_CHILD = textwrap.dedent('''
+    import sys
+    sys.path.insert(0, sys.argv[1])
+    import bolt_vib_ros.core as core
+    assert core.__file__.startswith(sys.argv[1]), core.__file__
+    from bolt_vib_ros.core import BoltParameters
+    from bolt_vib_ros.core.model import bolt_forces
+    bolt_forces(BoltParameters().to_array(), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    print(sum(bolt_forces.stats.cache_hits.values()),
+          sum(bolt_forces.stats.cache_misses.values()))
+''')
+
+
+def test_copies_of_the_same_sources_share_one_cache(tmp_path):
+    """A checkout, a colcon build and a pip install of the same core (other folders, other
+    mtimes) load what one of them compiled: the warm-up of issue 20 serves them all."""
+    package = os.path.dirname(os.path.dirname(os.path.abspath(_cache.__file__)))
+    env = {k: v for k, v in os.environ.items() if k not in ('PYTHONPATH',)}
+    env['NUMBA_CACHE_DIR'] = str(tmp_path / 'cache')
+    counts = []
+    for name in ('first', 'second'):
+        shutil.copytree(package, tmp_path / name / 'bolt_vib_ros',
+                        ignore=shutil.ignore_patterns('__pycache__'))
+        time.sleep(0.01)                     # the second copy: other mtimes too
+        r = subprocess.run([sys.executable, '-c', _COPY_CHILD, str(tmp_path / name)],
+                           env=env, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+        counts.append(tuple(int(v) for v in r.stdout.split()))
+    assert counts[0] == (0, 1)              # compiled once, in the first copy
+    assert counts[1] == (1, 0)              # loaded, not compiled, in the second
