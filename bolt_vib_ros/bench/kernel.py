@@ -386,7 +386,7 @@ def issue_table(result):
     def start_cell(key):
         start = result.get(key)
         if start is None:
-            return 'skipped'
+            return '-'
         if 'error' in start:
             return start['error']
         return (f'{start["cold_s"]:.1f} s / {start["warm_s"]:.2f} s '
