@@ -133,3 +133,43 @@ def test_coarse_step_stays_within_the_stability_bound():
     sim = Simulator(params.replace(accel_amplitude=0.0), dt=4e-6, method='hybrid', coarse=64)
     sim.advance(100000)
     assert not sim.diverged and abs(sim.clamp_force() - params.preload) < 1e-6
+
+
+def test_counters_and_cycle_rows_match_the_per_step_samples_in_any_chunking():
+    """The recorder books in locals and writes at contact changes and chunk ends (issue 20):
+    read back from a sample per step (an independent count), the step counters, separations,
+    transitions and the cycle means agree, also across chunks of 997 steps."""
+    params = BoltParameters(preload=20.0, accel_amplitude=1000.0)
+    sim = Simulator(params, method='fixed')
+    chunks = [sim.advance(997, decimation=1) for _ in range(40)]
+    samples = np.concatenate([c.samples for c in chunks])
+    cycles = np.concatenate([c.cycles for c in chunks])
+    thread = samples[:, SAMPLE.thread_mode]
+    head = samples[:, SAMPLE.head_mode]
+    base = samples[:, SAMPLE.base_normal_force] > 0.0
+    k = sim.counters
+    assert k[COUNTER.steps] == samples.shape[0] == 39880
+    for name, mask in (('stick_thread', thread == 1), ('slip_thread', thread == 2),
+                       ('stick_head', head == 1), ('slip_head', head == 2),
+                       ('contact_thread', thread != 0), ('contact_head', head != 0),
+                       ('contact_base', base)):
+        assert k[COUNTER.index(name)] == np.count_nonzero(mask), name
+    # The previous step before the first is 'touching, sticking' (Simulator.reset).
+    prev_t, prev_h = np.r_[1.0, thread[:-1]], np.r_[1.0, head[:-1]]
+    prev_b = np.r_[True, base[:-1]]
+    opened = {'separations_thread': (thread == 0) & (prev_t != 0),
+              'separations_head': (head == 0) & (prev_h != 0),
+              'separations_base': ~base & prev_b,
+              'transitions_thread': (thread != prev_t) & (thread != 0) & (prev_t != 0),
+              'transitions_head': (head != prev_h) & (head != 0) & (prev_h != 0)}
+    for name, mask in opened.items():
+        assert k[COUNTER.index(name)] == np.count_nonzero(mask), name
+    assert k[COUNTER.transitions_thread] + k[COUNTER.separations_head] > 0  # contacts change
+    steps = int(round(params.period / sim.dt))
+    clamp = samples[:cycles.shape[0] * steps, SAMPLE.clamp_force].reshape(-1, steps)
+    np.testing.assert_allclose(cycles[:, CYCLE.mean_clamp_force], clamp.mean(axis=1),
+                               rtol=1e-12)
+    np.testing.assert_array_equal(cycles[:, CYCLE.min_clamp_force], clamp.min(axis=1))
+    np.testing.assert_array_equal(cycles[:, CYCLE.max_clamp_force], clamp.max(axis=1))
+    np.testing.assert_array_equal(cycles[:, CYCLE.stick_thread],
+                                  (thread[:clamp.size] == 1).reshape(-1, steps).mean(axis=1))
