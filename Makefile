@@ -49,7 +49,6 @@ venv: $(STAMP)
 run: $(STAMP)
 ## run: the bolt (sim_node) with config/params.yaml until Ctrl-C; ARGS='-p preload:=45.0' to change it
 	@echo "sim_node on ROS_DOMAIN_ID=$(ROS_DOMAIN_ID), discovery $(ROS_AUTOMATIC_DISCOVERY_RANGE) (make run ROS_DOMAIN_ID=N to choose)"
-	@$(PY) -m bolt_vib_ros.core.warm || echo 'kernel warm-up failed: the node compiles them'
 	$(PY) -m bolt_vib_ros.sim_node --ros-args --params-file $(PARAMS) $(ARGS)
 
 run-monitored: $(STAMP)
