@@ -520,6 +520,11 @@ def test_signal_while_streaming_topic_input(ros_context, tmp_path, sig):
                      'diagnostics_rate:=10.0'],
                     cwd=REPO, env=_env(), stdout=subprocess.DEVNULL, stderr=fh)
             try:
+                # Count only this process's samples: the previous one's may still be queued
+                # at the probe, and a signal before the handlers are installed kills the node.
+                assert spin_until(executor, lambda: 'bolt_sim started' in err.read_text()
+                                  or proc.poll() is not None, 60.0), err.read_text()
+                got.clear()
                 assert spin_until(executor, lambda: len(got) >= 200 or proc.poll() is not None,
                                   60.0), err.read_text()
                 spin_until(executor, lambda: False, delay)
