@@ -149,9 +149,10 @@ PARAMETER_TABLE = (
           "thread's c_t, like the upper flank) or 'none' (elastic k_t only)",
           choices=('c_t', 'none')),
     _spec('thread_normal_sign', 'physical', '', "how the thread normal force N_it enters eqs "
-          "10-19 on the lower flank: 'physical' (signed N_t in eqs 12, 13, 19, |N_t| in the "
-          "limits), 'magnitude' (|N_t| in eqs 12, 13, 19 too) or 'printed' (signed N_t in "
-          'the limits as printed: sliding and breakaway friction reverse on the lower flank)',
+          "10-19 on the lower flank: 'physical' (signed N_t in eqs 12, 13, 19, its size in the "
+          "limits), 'magnitude' (the size of N_t in eqs 12, 13, 19 too) or 'printed' (signed "
+          'N_t in the limits as printed: sliding and breakaway friction reverse on the lower '
+          'flank)',
           choices=('physical', 'magnitude', 'printed')),
     _spec('karnopp_open_contact', 'eq12', '', "case 1 of the Karnopp friction (both dead "
           "zones) with one contact open: 'eq12' (eqs 12-13 as printed) or 'reduced' (the "
