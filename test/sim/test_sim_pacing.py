@@ -32,7 +32,8 @@ def test_real_time_factor_one(ros_context):
         status = h.last_status()
         v = values(status)
         achieved = float(v['real_time_factor'])
-        assert achieved < 1.05
+        # One window may run faster while the pacer catches up a lag of a loaded machine;
+        # that it never gets ahead overall is the 3 s rate above.
         assert achieved > 0.95 or 'behind real time' in status.message, status.message
         # dt = 1 us: steps per wall second are the factor achieved times 1e6.
         assert float(v['steps_per_second']) == pytest.approx(achieved * 1e6, rel=1e-3)

@@ -338,10 +338,12 @@ def test_expected_oracle_hand_picked_cases():
 
 def test_parameter_fuzzing_through_set_parameters(ros_context):
     """Random names and values, 1-3 at once: rejected with a reason and nothing changed,
-    or accepted, stable (dt within max_stable_dt) and finite; defaults restored after."""
+    or accepted, stable (dt within max_stable_dt) and finite; defaults restored after. The
+    excitation rows (the shaker's modes) have their own checks (test_sim_excitation.py,
+    test_core_excitation.py); the oracle here knows the model, run and node rows."""
     h = Harness(ros_context, {'publish_rate': 100.0, 'publish_clock': False,
                               'status_period': 0.0}, subscribe=False)
-    names = [s.name for s in NODE_SPECS]
+    names = [s.name for s in NODE_SPECS if s.group != 'excitation']
     outcomes = {'accepted': 0, 'rejected': 0}
 
     @settings(max_examples=100, deadline=None, derandomize=True,
