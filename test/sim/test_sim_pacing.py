@@ -17,17 +17,32 @@ def _rate(h, seconds):
     return (sim.time - t0) / wall, (time.process_time() - c0) / wall
 
 
+def _ahead(node):
+    """How far (s) the simulated time is ahead of the wall clock since the pacer's anchor."""
+    with node._lock:
+        pacer = node.pacer
+        return node.sim.time - pacer.anchor_sim - (time.perf_counter() - pacer.anchor_wall)
+
+
 def test_real_time_factor_one(ros_context):
     """Never ahead of real time; behind it only if a status says so (a loaded machine may
-    not give the node the CPU for real time: that is reported, not hidden)."""
+    not give the node the CPU for real time: that is reported, not hidden). Ahead is
+    measured against the wall clock since the pacer's anchor: over a window of a few
+    seconds a node that fell behind during start-up may rightly run faster to catch up."""
     h = Harness(ros_context, {'diagnostics_rate': 1.0, 'publish_rate': 1000.0})
     try:
         h.spin_for(0.3)                       # past start-up
         n0 = len(h.diag)
+        most_ahead = -1.0
+        for _ in range(30):
+            h.spin_for(0.1)
+            most_ahead = max(most_ahead, _ahead(h.node))
         rate, cpu = _rate(h, 3.0)
         behind = any('behind real time' in m.status[0].message for m in h.diag[n0:])
-        print(f'\n  {rate:.3f} simulated s per wall s with {cpu:.2f} of a core')
-        assert rate < 1.04, rate
+        print(f'\n  {rate:.3f} simulated s per wall s with {cpu:.2f} of a core, at most '
+              f'{most_ahead * 1e3:.1f} ms ahead')
+        # A tick computes up to one tick period and the release margin ahead (sim/pacer.py).
+        assert most_ahead < 0.05, most_ahead
         assert rate > 0.96 or behind, (rate, cpu)
         status = h.last_status()
         v = values(status)
