@@ -45,7 +45,7 @@ from bolt_vib_ros.core.simulate import (
 QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
 
 TARGETS = {
-    'kernel_rtf': 25.0,            # goal (issue 20): at least 25 times real time at Table-1 accuracy
+    'kernel_rtf': 25.0,            # goal: 25 times real time, Table-1 accuracy
     'node_cpu_fraction_rtf1': 0.15,  # <= 15 % of one core at rtf 1
     'node_fast_vs_kernel': 0.80,   # as fast as possible >= 80 % of the kernel
     'warm_start_s': 1.0,           # <= 1 s to the first clamp_force sample, warm cache
