@@ -28,9 +28,13 @@ F = 500.0
 
 
 class SinePublisher:
-    """Publishes a base_accel sine stamped on the probe's clock, in real time."""
+    """Publishes a base_accel sine stamped on the probe's clock, in real time.
 
-    def __init__(self, probe, kind='accel', axis='z', rate=RATE):
+    ``limit`` (optional, a function giving seconds): the sine stops that far past the
+    stamp of the first sample, so a caller can pace it on the node's simulated time.
+    """
+
+    def __init__(self, probe, kind='accel', axis='z', rate=RATE, limit=None):
         from geometry_msgs.msg import AccelStamped
         from sensor_msgs.msg import Imu
         from rclpy.qos import QoSProfile
@@ -43,6 +47,7 @@ class SinePublisher:
         self.t0 = self.clock.now().nanoseconds
         self.k = 0
         self.enabled = True
+        self.limit = limit
         self.timer = probe.create_timer(0.005, self.publish_due)
 
     def stamp(self, k):
@@ -62,6 +67,8 @@ class SinePublisher:
         if not self.enabled:
             return
         now = self.clock.now().nanoseconds
+        if self.limit is not None:
+            now = min(now, self.t0 + int(self.limit() * 1e9))
         while self.stamp(self.k) <= now:
             t = self.k / self.rate
             self.pub.publish(self.message(self.stamp(self.k), -A * math.sin(2 * math.pi * F * t)))
@@ -85,13 +92,20 @@ def _run_topic(ros_context, kind, axis):
               'input_timeout': 5.0}
     h = Harness(ros_context, params)
     try:
-        src = SinePublisher(h.probe, kind, axis)
         node = h.node
+
+        def lead():
+            # A node slower than real time (CI, busy machine: RTF 0.4 seen) fell more than
+            # 1 s behind a wall-clock sine and restarted its input segment; paced on the
+            # node's simulated time the sine stays 0.1 s ahead of it on any machine.
+            first = node.input.segment_t0
+            return 0.1 if first is None else node.sim.time - first + 0.1
+        src = SinePublisher(h.probe, kind, axis, limit=lead)
 
         def reached():
             first = node.input.segment_t0      # the first sample that arrived
             return first is not None and node.sim.time > first + 1.0
-        assert h.spin_until(reached, 15.0), (node.sim.time, node.input.accepted)
+        assert h.spin_until(reached, 30.0), (node.sim.time, node.input.accepted)
         assert node.input.segments == 1
         t_first = node.start_stamp_ns + round(node.input.segment_t0 * 1e9)
         v = values(h.last_status())
