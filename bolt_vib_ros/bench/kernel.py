@@ -8,6 +8,7 @@ Usage (``bench`` is the console script, or ``python -m bolt_vib_ros.bench``)::
     bench --accuracy           # Table 1 quick rows: methods vs fixed dt = 1e-6
     bench --ensemble           # sensitive rows, pre-load perturbed by 1e-9
     bench --baseline /tmp/before   # + another checkout's kernels
+    bench --studies            # + the wall time of the CI studies step (several minutes)
 
 Every figure is the median of ``--repeats`` runs. Every kernel row runs the node's load
 case (its default pre-load, 750 m/s^2, a sample per 1 ms of simulated time); speeds are in
@@ -50,6 +51,7 @@ TARGETS = {
     'node_fast_vs_kernel': 0.80,   # as fast as possible >= 80 % of the kernel
     'warm_start_s': 1.0,           # <= 1 s to the first clamp_force sample, warm cache
     'cold_start_s': 10.0,          # <= 10 s with an empty numba cache (issue 20)
+    'ci_studies_s': 60.0,          # make ci-studies (Table 1 and levels, checked), 2 cores
 }
 
 
@@ -347,6 +349,28 @@ def first_sample_figures(path=None, command=None, timeout=300.0):
     return out
 
 
+#: The CI studies step (``make ci-studies``): each preset run and checked against the paper.
+STUDY_PRESETS = ('table1', 'levels')
+
+
+def studies_figure(path=None):
+    """Wall s of ``make ci-studies``'s two commands (``study --preset P --check``, a fresh
+    output folder, the numba cache warm as in CI), for this package or the checkout ``path``;
+    ``ok`` is False when a check failed."""
+    walls, ok = {}, True
+    with tempfile.TemporaryDirectory() as out:
+        for preset in STUDY_PRESETS:
+            started = time.perf_counter()
+            r = subprocess.run(
+                [sys.executable, '-m', 'bolt_vib_ros.study', '--preset', preset, '--out',
+                 os.path.join(out, preset), '--check', '--progress', 'off'],
+                env=_node_env(path), cwd=path or None, stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL)
+            walls[preset] = time.perf_counter() - started
+            ok = ok and r.returncode == 0
+    return dict(wall_s=sum(walls.values()), ok=ok, **{f'{p}_s': w for p, w in walls.items()})
+
+
 #: A figure is labelled "loaded" when the 1-min load average at its start or end is above
 #: this (the bench itself is one job; the reference machine has 2 cores).
 LOADED_ABOVE = 1.5
@@ -393,6 +417,13 @@ def issue_table(result):
         return (f'{start["cold_s"]:.1f} s / {start["warm_s"]:.2f} s '
                 f'({_load_note(loads[key])})')
 
+    def studies_cell(key):
+        st = result.get(key)
+        if st is None:
+            return '- (--studies)'
+        return (f'{st["wall_s"]:.0f} s{"" if st["ok"] else " CHECK FAILED"} '
+                f'({_load_note(loads[key])})')
+
     this_node, base_node = node_cell('node'), node_cell('baseline_node')
     this_node = this_node if isinstance(this_node, tuple) else (this_node, this_node)
     base_node = base_node if isinstance(base_node, tuple) else (base_node, base_node)
@@ -403,6 +434,8 @@ def issue_table(result):
          f'>= {TARGETS["node_fast_vs_kernel"]:.0%}'),
         ('node at rtf 1, CPU of one core', this_node[1], base_node[1],
          f'<= {TARGETS["node_cpu_fraction_rtf1"]:.0%}'),
+        ('make ci-studies wall time', studies_cell('studies'), studies_cell('baseline_studies'),
+         f'<= {TARGETS["ci_studies_s"]:g} s'),
         ('first sample after start, cold / warm cache', start_cell('first_sample'),
          start_cell('baseline_first_sample'),
          f'<= {TARGETS["cold_start_s"]:g} s / <= {TARGETS["warm_start_s"]:g} s'),
@@ -542,6 +575,9 @@ def main(argv=None):
                     help='the sensitive rows with the pre-load perturbed by 1e-9: fixed '
                          'and default')
     ap.add_argument('--workers', type=COUNT, default=2, help='processes for --ensemble, >= 1')
+    ap.add_argument('--studies', action='store_true',
+                    help='also time the CI studies step (make ci-studies; with --baseline '
+                         'for both checkouts)')
     ap.add_argument('--baseline', metavar='PATH', default=None, type=_checkout,
                     help='also time the fixed and hybrid kernels of another checkout '
                          '(e.g. git worktree add /tmp/before <commit>) in the same run')
@@ -624,6 +660,11 @@ def main(argv=None):
             node = result.get(key, {})
             if node.get('available') and 'achieved_rtf' in node.get('fast', {}):
                 node['fast_vs_kernel'] = node['fast']['achieved_rtf'] / kernels[kernel]['rtf']
+    if args.studies:
+        result['studies'], loads['studies'] = _measured(studies_figure)
+        if args.baseline:
+            result['baseline_studies'], loads['baseline_studies'] = _measured(
+                studies_figure, args.baseline)
     if not args.smoke:
         result['jit'] = jit_figures(1 if repeats < 3 else 2)
     result['loadavg_end'] = os.getloadavg()

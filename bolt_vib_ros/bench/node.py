@@ -153,16 +153,19 @@ def window(arrivals, warmup, seconds):
 
 
 def figures(window, period_ns=1_000_000):
-    """Received fraction and largest arrival gap of ``[(wall s, stamp ns)]``."""
+    """Received fraction, largest arrival gap and achieved real-time factor (simulated s
+    of the stamps per wall s of their arrivals) of ``[(wall s, stamp ns)]``."""
     if len(window) < 2:
-        return dict(received=len(window), expected=0, fraction=0.0, max_gap_ms=float('nan'))
+        return dict(received=len(window), expected=0, fraction=0.0, max_gap_ms=float('nan'),
+                    achieved_rtf=float('nan'))
     stamps = sorted({s for _, s in window})
     expected = (stamps[-1] - stamps[0]) // period_ns + 1
     walls = [w for w, _ in window]
     gaps = [b - a for a, b in zip(walls, walls[1:])]
     return dict(received=len(stamps), expected=int(expected),
                 fraction=len(stamps) / expected, max_gap_ms=1e3 * max(gaps),
-                wall_s=walls[-1] - walls[0])
+                wall_s=walls[-1] - walls[0],
+                achieved_rtf=(stamps[-1] - stamps[0]) * 1e-9 / max(walls[-1] - walls[0], 1e-9))
 
 
 def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
@@ -249,7 +252,7 @@ def report(result):
     lines = [f'sim_node to sensor-QoS subscribers (best effort, keep last 5), publish_rate '
              f'1000 Hz; load average {result["loadavg_start"][0]:.2f} -> '
              f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus',
-             f'{"run":<18}{"tick ms":>8}{"node cpu":>10}  ' + '  '.join(
+             f'{"run":<18}{"tick ms":>8}{"node cpu":>10}{"sim/wall":>10}  ' + '  '.join(
                  f'{t + " recv / max gap ms":>34}' for t in topics)]
     for key, r in result.items():
         if not key.startswith('rtf'):
@@ -260,7 +263,9 @@ def report(result):
         cells = '  '.join(f'{r[t]["fraction"]:>26.2%} / {r[t]["max_gap_ms"]:5.1f}'
                           for t in topics)
         tick = '-' if r['tick_period_s'] is None else f'{1e3 * r["tick_period_s"]:.0f}'
-        lines.append(f'{key:<18}{tick:>8}{r["node_cpu_cores"]:>10.3f}  ' + cells)
+        achieved = r[topics[0]]['achieved_rtf'] if topics else float('nan')
+        lines.append(f'{key:<18}{tick:>8}{r["node_cpu_cores"]:>10.3f}{achieved:>10.3f}  '
+                     + cells)
     return lines
 
 

@@ -23,6 +23,8 @@ def test_figures_of_hand_made_arrivals():
     assert got['received'] == 8
     assert got['fraction'] == pytest.approx(8 / 9)
     assert got['max_gap_ms'] == pytest.approx(7.5)
+    # 8 ms of stamps arrived over 13.5 ms of wall time.
+    assert got['achieved_rtf'] == pytest.approx(8.0 / 13.5)
 
 
 def test_window_starts_after_the_last_listener_joined():
@@ -45,6 +47,7 @@ def test_ideal_publisher_stamps_one_ms_apart_at_the_wall_rate():
     fig = run['clamp_force']
     assert fig['expected'] == pytest.approx(1e3 * fig['wall_s'], rel=0.05)
     assert fig['fraction'] > 0.8
+    assert fig['achieved_rtf'] == pytest.approx(1.0, rel=0.05)   # one stamp ms per wall ms
     assert run['tick_period_s'] is None
     assert 0.0 < run['node_cpu_cores'] < 2.0
 
