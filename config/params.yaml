@@ -60,8 +60,3 @@
     initial_motion: rest
     lower_flank_friction: true
     # Readings of the lower flank and the head contact (docs/fidelity.md):
-    lower_flank_damping: c_t
-    thread_normal_sign: physical
-    karnopp_open_contact: eq12
-    contact_tension: clip
-    lower_flank_reference: current

@@ -200,7 +200,7 @@ PARAMETER = Layout('packed parameter', [
     ('g', 'm/s^2', 'gravity'),
     ('v_min', 'm/s', 'Karnopp dead-zone half width'),
     ('twist_gain', '1', 'sin(beta) / (1 + k_i/k_h + k_i/k_t), eq 9'),
-    ('frozen', '1', "deflection_model: 0.0 'paper', 1.0 'frozen', 2.0 'output'"),
+    ('frozen', '1', "1.0 for deflection_model 'frozen', 0.0 for 'paper'"),
     ('omega', 'rad/s', 'excitation angular frequency'),
     ('w0', 'm', 'base displacement amplitude A / omega^2'),
     ('accel', 'm/s^2', 'base acceleration amplitude A'),
@@ -211,13 +211,6 @@ PARAMETER = Layout('packed parameter', [
     ('inv_m_c', '1/kg', '1 / m_c'),
     ('delta_i0', 'm', 'P / k_i, the component-base deflection at rest (eq 9)'),
     ('lower_friction', '1', '1.0: the lower flank carries friction like the upper one'),
-    ('c_lower', 'N s/m^2', "lower-flank damping (c_t, or 0 for lower_flank_damping 'none')"),
-    ('lower_sign', '1', "thread_normal_sign: 0 'physical', 1 'magnitude', 2 'printed'"),
-    ('open_stick', '1', "1.0 for karnopp_open_contact 'reduced', 0.0 for 'eq12'"),
-    ('tension', '1', "1.0 for contact_tension 'printed' (eqs 4-6 may pull), 0.0 for 'clip'"),
-    ('lower_fixed', '1', "1.0 for lower_flank_reference 'preload' (the lower flank stays where "
-     "the pre-load put it), 0.0 for 'current'"),
-    ('delta_t0', 'm', 'thread deflection delta_t of the pre-loaded state at rest (eq 8)'),
 ])
 
 #: What :func:`.model.bolt_forces` returns for one state (a tuple: the kernels index it with

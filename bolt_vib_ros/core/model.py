@@ -29,9 +29,6 @@ P_TWIST_GAIN, P_FROZEN, P_LOWER_FRICTION = _P.twist_gain, _P.frozen, _P.lower_fr
 P_OMEGA, P_W0, P_ACCEL = _P.omega, _P.w0, _P.accel
 P_INV_K_H, P_INV_K_T, P_INV_SIN_B = _P.inv_k_h, _P.inv_k_t, _P.inv_sin_beta
 P_INV_M_B, P_INV_M_C, P_DELTA_I0 = _P.inv_m_b, _P.inv_m_c, _P.delta_i0
-# The readings of issue 21 (docs/fidelity.md), packed as numbers.
-P_C_LOWER, P_LOWER_SIGN, P_OPEN_STICK = _P.c_lower, _P.lower_sign, _P.open_stick
-P_TENSION, P_LOWER_FIXED, P_DELTA_T0 = _P.tension, _P.lower_fixed, _P.delta_t0
 
 # Indices of the bolt_forces tuple, from its declaration (layouts.AUX).
 A_XDD, A_YDD, A_ZDD = AUX.xdd, AUX.ydd, AUX.zdd
@@ -97,15 +94,6 @@ def _contact(penetration, rate, stiffness, damping):
 
 
 @njit(cache=True, inline='always')
-def _contact_printed(penetration, rate, stiffness, damping):
-    """Eqs 4-6 as printed (contact_tension 'printed'): N = pen (k + c pen') while the
-    penetration is positive, negative (a pull) on a separation faster than k / c."""
-    if penetration <= 0.0:
-        return 0.0
-    return penetration * (stiffness + damping * rate)
-
-
-@njit(cache=True, inline='always')
 def _clip(value, limit):
     """Limit a stick friction force to +- limit (eqs 10, 11, 15, 18)."""
     if value > limit:
@@ -147,88 +135,44 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     (delta_i, thread_pen, thread_rate, head_pen, head_rate, base_pen, base_rate, thread_vel,
      head_vel) = kinematics(p, x, y, z, xd, yd, zd, w, wd)
 
-    # Normal forces, eqs 4-6, and the lower flank across the clearance d_o. Its penetration
-    # (lower_flank_reference 'preload': the flank stays where the pre-load put it, the
-    # upper flank's delta_t of eq 8 moving away from delta_t0 does not move it).
-    lower_pen = -thread_pen - p[P_D_O]
-    if p[P_LOWER_FIXED] != 0.0:
-        delta_h = (k_i * delta_i - p[P_M_C] * g) * p[P_INV_K_H]
-        delta_t = (k_h * delta_h - m_b * g) * p[P_INV_K_T] * cb
-        lower_pen = -(thread_pen - delta_t + p[P_DELTA_T0]) - p[P_D_O]
-    if p[P_TENSION] == 0.0:
-        head_normal = _contact(head_pen, head_rate, k_h, p[P_C_H])
-        base_normal = _contact(base_pen, base_rate, k_i, p[P_C_I])
-        upper = _contact(thread_pen, thread_rate, k_t, p[P_C_T])
-        lower = _contact(lower_pen, -thread_rate, k_t, p[P_C_LOWER])
-        thread_normal = upper - lower            # N_t, acting along -y on the bolt
-        thread_abs = upper + lower * p[P_LOWER_FRICTION]   # |N_t| for the friction limits
-        head_abs = head_normal
-    else:
-        head_normal = _contact_printed(head_pen, head_rate, k_h, p[P_C_H])
-        base_normal = _contact_printed(base_pen, base_rate, k_i, p[P_C_I])
-        upper = _contact_printed(thread_pen, thread_rate, k_t, p[P_C_T])
-        lower = _contact_printed(lower_pen, -thread_rate, k_t, p[P_C_LOWER])
-        thread_normal = upper - lower
-        thread_abs = abs(upper) + abs(lower) * p[P_LOWER_FRICTION]
-        head_abs = abs(head_normal)
-    # N_it of eqs 12, 13 and 19: signed N_t ('physical', 'printed') or |N_t| ('magnitude').
-    stick_normal = thread_normal
-    if p[P_LOWER_SIGN] == 1.0:
-        stick_normal = abs(thread_normal)
-    # 'printed': eqs 10, 15 and 17 with a negative N_it give the limit the wrong sign.
-    reverse = p[P_LOWER_SIGN] == 2.0 and lower != 0.0
+    # Normal forces, eqs 4-6, and the lower flank across the clearance d_o.
+    head_normal = _contact(head_pen, head_rate, k_h, p[P_C_H])
+    base_normal = _contact(base_pen, base_rate, k_i, p[P_C_I])
+    upper = _contact(thread_pen, thread_rate, k_t, p[P_C_T])
+    lower = _contact(-thread_pen - p[P_D_O], -thread_rate, k_t, p[P_C_T])
+    thread_normal = upper - lower            # N_t, acting along -y on the bolt
+    thread_abs = upper + lower * p[P_LOWER_FRICTION]   # |N_t| for the friction limits
 
     # Karnopp friction, eqs 10-19.
     v_min = p[P_V_MIN]
     thread_dead = -v_min <= thread_vel <= v_min
     head_dead = -v_min <= head_vel <= v_min
     thread_limit = p[P_MU_TS] * thread_abs
-    head_limit = p[P_MU_HS] * head_abs
+    head_limit = p[P_MU_HS] * head_normal
     thread_stick_force = 0.0
     head_stick_force = 0.0
-    open_stick = p[P_OPEN_STICK] != 0.0
-    if thread_dead and head_dead and open_stick and head_limit == 0.0:
-        # Case 1 with the head open ('reduced'): the threads stick by eq 16 with F_h = 0.
-        head_friction = 0.0
-        thread_stick_force = m_b * wdd * sb - head_normal * sb + m_b * g * sb
-        thread_friction = _clip(thread_stick_force, thread_limit)
-        if reverse and thread_friction != thread_stick_force:
-            thread_friction = -thread_friction
-    elif thread_dead and head_dead and open_stick and thread_limit == 0.0:
-        # Case 1 with the threads open ('reduced'): the head sticks by eq 19 with F_t = 0.
-        thread_friction = 0.0
-        head_stick_force = -stick_normal * sb
-        head_friction = _clip(head_stick_force, head_limit)
-    elif thread_dead and head_dead:
+    if thread_dead and head_dead:
         # Case 1, both stick: eqs 10-13.
-        thread_stick_force = ((m_b * wdd - head_normal + stick_normal * cb + m_b * g)
+        thread_stick_force = ((m_b * wdd - head_normal + thread_normal * cb + m_b * g)
                               * p[P_INV_SIN_B])
         thread_friction = _clip(thread_stick_force, thread_limit)
-        if reverse and thread_friction != thread_stick_force:
-            thread_friction = -thread_friction
-        head_stick_force = -thread_stick_force * cb - stick_normal * sb
+        head_stick_force = -thread_stick_force * cb - thread_normal * sb
         head_friction = _clip(head_stick_force, head_limit)
     elif thread_dead:
         # Case 2, only the threads stick: eqs 14-16.
-        head_friction = _slip(head_vel, p[P_MU_H] * head_abs)
+        head_friction = _slip(head_vel, p[P_MU_H] * head_normal)
         thread_stick_force = (m_b * wdd * sb - head_normal * sb - head_friction * cb
                               + m_b * g * sb)
         thread_friction = _clip(thread_stick_force, thread_limit)
-        if reverse and thread_friction != thread_stick_force:
-            thread_friction = -thread_friction
     elif head_dead:
         # Case 3, only the head sticks: eqs 17-19.
         thread_friction = _slip(thread_vel, p[P_MU_T_SLIP] * thread_abs)
-        if reverse:
-            thread_friction = -thread_friction
-        head_stick_force = -thread_friction * cb - stick_normal * sb
+        head_stick_force = -thread_friction * cb - thread_normal * sb
         head_friction = _clip(head_stick_force, head_limit)
     else:
         # Case 4, both slip: eqs 14 and 17.
-        head_friction = _slip(head_vel, p[P_MU_H] * head_abs)
+        head_friction = _slip(head_vel, p[P_MU_H] * head_normal)
         thread_friction = _slip(thread_vel, p[P_MU_T_SLIP] * thread_abs)
-        if reverse:
-            thread_friction = -thread_friction
 
     # Equations of motion, eqs 1-3.
     inv_m_b = p[P_INV_M_B]
@@ -236,12 +180,9 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     xdd = (thread_friction + head_normal * sb + head_friction * cb) * inv_m_b - g * sb
     zdd = (-head_normal + base_normal) * p[P_INV_M_C] - g
 
-    # Clamp force F_c = k_i delta_i (paper), eq 9 as the output of the frozen dynamics
-    # (output), or the spring part of N_i (frozen).
+    # Clamp force F_c = k_i delta_i (paper), or the spring part of N_i (frozen).
     if p[P_FROZEN] == 0.0:
         clamp_force = k_i * delta_i
-    elif p[P_FROZEN] == 2.0:
-        clamp_force = k_i * (p[P_DELTA_I0] - (x - w * sb) * p[P_TWIST_GAIN])
     else:
         clamp_force = k_i * (w + delta_i - z)
 
@@ -251,13 +192,13 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
         thread_mode = MODE_STICK
     else:
         thread_mode = MODE_SLIP
-    if head_abs <= 0.0:
+    if head_normal <= 0.0:
         head_mode = MODE_OPEN
     elif head_dead and -head_limit < head_stick_force < head_limit:
         head_mode = MODE_STICK
     else:
         head_mode = MODE_SLIP
-    lower_flank = 1.0 if lower != 0.0 else 0.0
+    lower_flank = 1.0 if lower > 0.0 else 0.0
     # Which branch of every switch the state is on (R_* bits). The slip direction is a
     # switch only outside the dead zone (inside it the force does not depend on the sign).
     regime = ((R_THREAD_DEAD if thread_dead else 0)
@@ -268,9 +209,9 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
                  else 0)
               | (R_THREAD_ABOVE if thread_vel > v_min else 0)
               | (R_HEAD_ABOVE if head_vel > v_min else 0)
-              | (R_UPPER if upper != 0.0 else 0)
-              | (R_LOWER if lower != 0.0 else 0)
-              | (R_HEAD if head_normal != 0.0 else 0)
-              | (R_BASE if base_normal != 0.0 else 0))
+              | (R_UPPER if upper > 0.0 else 0)
+              | (R_LOWER if lower > 0.0 else 0)
+              | (R_HEAD if head_normal > 0.0 else 0)
+              | (R_BASE if base_normal > 0.0 else 0))
     return (xdd, ydd, zdd, clamp_force, thread_normal, head_normal, base_normal,
             thread_friction, head_friction, thread_mode, head_mode, lower_flank, regime)

@@ -138,10 +138,8 @@ PARAMETER_TABLE = (
     # Transcription choices (see docs/model.md).
     _spec('deflection_model', 'paper', '', "'paper': eq 9 re-evaluated with the current x "
           "and w at every evaluation and F_c = k_i delta_i (reproduces Table 1); 'frozen': "
-          'static deflections fixed at the pre-loaded state and F_c = k_i (w + delta_i - z)'
-          "; 'output': the dynamics of 'frozen' (the twist enters once, through eq 4) and "
-          'the clamp force of eq 9 as the output, F_c = k_i delta_i(x, w)',
-          choices=('paper', 'frozen', 'output')),
+          'static deflections fixed at the pre-loaded state and F_c = k_i (w + delta_i - z)',
+          choices=('paper', 'frozen')),
     _spec('thread_slip_coefficient', 'mu_t', '', "coefficient used in eq 17 for thread "
           "sliding: 'mu_t' (the text's sliding coefficient) or 'mu_ts' (as eq 17 prints it)",
           choices=('mu_t', 'mu_ts')),
@@ -150,28 +148,6 @@ PARAMETER_TABLE = (
           '(bolt and component moving with the base at t = 0)', choices=('rest', 'base')),
     _spec('lower_flank_friction', True, '', 'whether the lower thread flank (reached across '
           'd_o, not written in the paper) carries Karnopp friction like the upper flank'),
-    # Readings of the lower flank and the head contact (issue 21, docs/fidelity.md).
-    _spec('lower_flank_damping', 'c_t', '', "damping of the lower thread flank: 'c_t' (the "
-          "thread's c_t, like the upper flank) or 'none' (elastic k_t only)",
-          choices=('c_t', 'none')),
-    _spec('thread_normal_sign', 'physical', '', "how the thread normal force N_it enters eqs "
-          "10-19 on the lower flank: 'physical' (signed N_t in eqs 12, 13, 19, its size in the "
-          "limits), 'magnitude' (the size of N_t in eqs 12, 13, 19 too) or 'printed' (signed "
-          'N_t in the limits as printed: sliding and breakaway friction reverse on the lower '
-          'flank)',
-          choices=('physical', 'magnitude', 'printed')),
-    _spec('karnopp_open_contact', 'eq12', '', "case 1 of the Karnopp friction (both dead "
-          "zones) with one contact open: 'eq12' (eqs 12-13 as printed) or 'reduced' (the "
-          'closed contact sticks by eq 16 or eq 19 with the open one carrying no friction)',
-          choices=('eq12', 'reduced')),
-    _spec('contact_tension', 'clip', '', "eqs 4-6 on a fast separation: 'clip' (a contact "
-          "never pulls) or 'printed' (pen (k + c rate) as printed while the penetration is "
-          'positive, also when negative; friction limits use its magnitude)',
-          choices=('clip', 'printed')),
-    _spec('lower_flank_reference', 'current', '', "where the lower thread flank is: "
-          "'current' (d_o beyond the upper flank's unloaded position with eq 8's current "
-          "delta_t) or 'preload' (fixed where the pre-load put it, delta_t at rest)",
-          choices=('current', 'preload')),
     # Integration.
     _spec('dt', 1.0e-6, 's', 'integration time step (fifth-order Runge-Kutta grid; smooth '
           'stretches take 8 steps at once, docs/model.md); '
@@ -266,11 +242,6 @@ class BoltParameters:
     thread_slip_coefficient: str = PARAMETERS['thread_slip_coefficient'].default
     initial_motion: str = PARAMETERS['initial_motion'].default
     lower_flank_friction: bool = PARAMETERS['lower_flank_friction'].default
-    lower_flank_damping: str = PARAMETERS['lower_flank_damping'].default
-    thread_normal_sign: str = PARAMETERS['thread_normal_sign'].default
-    karnopp_open_contact: str = PARAMETERS['karnopp_open_contact'].default
-    contact_tension: str = PARAMETERS['contact_tension'].default
-    lower_flank_reference: str = PARAMETERS['lower_flank_reference'].default
 
     def __post_init__(self):
         for f in fields(self):
@@ -363,19 +334,12 @@ class BoltParameters:
             mu_hs=self.mu_hs, mu_ts=self.mu_ts, sin_beta=sb, cos_beta=math.cos(self.beta),
             d_o=self.d_o, g=self.g, v_min=self.v_min,
             twist_gain=sb / (1.0 + self.k_i / self.k_h + self.k_i / self.k_t),
-            frozen={'paper': 0.0, 'frozen': 1.0, 'output': 2.0}[self.deflection_model],
+            frozen=1.0 if self.deflection_model == 'frozen' else 0.0,
             omega=self.omega, w0=self.w0, accel=self.accel_amplitude,
             inv_k_h=1.0 / self.k_h, inv_k_t=1.0 / self.k_t, inv_sin_beta=1.0 / sb,
             inv_m_b=1.0 / self.m_b, inv_m_c=1.0 / self.m_c,
             delta_i0=self.preload / self.k_i,
-            lower_friction=1.0 if self.lower_flank_friction else 0.0,
-            c_lower=self.c_t if self.lower_flank_damping == 'c_t' else 0.0,
-            lower_sign={'physical': 0.0, 'magnitude': 1.0,
-                        'printed': 2.0}[self.thread_normal_sign],
-            open_stick=1.0 if self.karnopp_open_contact == 'reduced' else 0.0,
-            tension=1.0 if self.contact_tension == 'printed' else 0.0,
-            lower_fixed=1.0 if self.lower_flank_reference == 'preload' else 0.0,
-            delta_t0=self.static_deflections()[2])
+            lower_friction=1.0 if self.lower_flank_friction else 0.0)
 
     def to_array(self):
         """Pack the parameters, and derived constants, for the jitted kernel.

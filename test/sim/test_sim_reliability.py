@@ -253,14 +253,10 @@ FLOAT_RANGES = {
     'input_timeout': (0.001, 3600.0, False), 'input_highpass': (0.01, 1000.0, False),
     'status_period': (0.0, 3600.0, False), 'release_period': (0.0005, 0.01, False),
 }
-CHOICES = {'deflection_model': ('paper', 'frozen', 'output'),
+CHOICES = {'deflection_model': ('paper', 'frozen'),
            'thread_slip_coefficient': ('mu_t', 'mu_ts'),
            'initial_motion': ('rest', 'base'), 'excitation': ('sine', 'topic'),
-           'input_axis': ('x', 'y', 'z'), 'input_type': ('accel_stamped', 'imu'),
-           'lower_flank_damping': ('c_t', 'none'),
-           'thread_normal_sign': ('physical', 'magnitude', 'printed'),
-           'karnopp_open_contact': ('eq12', 'reduced'), 'contact_tension': ('clip', 'printed'),
-           'lower_flank_reference': ('current', 'preload')}
+           'input_axis': ('x', 'y', 'z'), 'input_type': ('accel_stamped', 'imu')}
 BOOLS = {'lower_flank_friction', 'publish_clock'}
 TEXT = {'frame_id'}
 READ_ONLY = {'input_type'}
