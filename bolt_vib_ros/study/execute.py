@@ -112,6 +112,20 @@ def start_client(scheduler=None, workers=None, in_process=False, security=None):
     return Client(cluster), cluster
 
 
+def close_client(client, cluster, log=print):
+    """Close the client, then the local cluster; a failure to close (a timeout on a loaded
+    machine, seen after a Ctrl-C) is logged, not raised: every result is on disk by then, and
+    the study's exit code must say what happened to the study, not to the teardown."""
+    for part in (client, cluster):
+        if part is None:
+            continue
+        try:
+            part.close()
+        except Exception as exc:        # noqa: BLE001 (any teardown error, logged)
+            log(f'study: closing the Dask {type(part).__name__} failed ({type(exc).__name__}: '
+                f'{exc}); the results are written')
+
+
 def warm_workers(client, method):
     """:func:`warm_worker` on one worker (compiling if the cache is cold), then on the rest;
     ``{address: cost dict}``."""
@@ -287,9 +301,7 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
                 _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log,
                          result, started)
             finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+                close_client(client, cluster, log)
     finally:
         book.writer.close()
     result['wall'] = time.perf_counter() - started

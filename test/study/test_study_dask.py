@@ -134,6 +134,30 @@ def test_failing_case_is_recorded_and_resume_reruns_only_it(tmp_path, monkeypatc
     assert (np.ptp(img, axis=-1) > 0.3).sum() > 200
 
 
+def test_a_teardown_that_times_out_does_not_fail_the_study(tmp_path, monkeypatch, capsys):
+    """Closing the local cluster timed out on a loaded machine (TimeoutError is an OSError,
+    which the command reports as a failed study): the study ran to the end, so it exits 0
+    with every row written and says that closing failed."""
+    from bolt_vib_ros.study import execute
+    real = execute.start_client
+
+    def slow_to_close(*args, **kwargs):
+        client, cluster = real(*args, **kwargs)
+        close = cluster.close
+
+        def timing_out():
+            close()
+            raise TimeoutError('cluster did not close within 1 s')
+        cluster.close = timing_out
+        return client, cluster
+    monkeypatch.setattr(execute, 'start_client', slow_to_close)
+    out = tmp_path / 'out'
+    argv = ['--preloads', '20,40', '--workers', '1', '--in-process', '--out', str(out)]
+    assert study.main(argv + SMALL) == 0
+    assert [r['status'] for r in _rows(out / 'results.csv')] == ['ok', 'ok']
+    assert 'closing the Dask LocalCluster failed (TimeoutError' in capsys.readouterr().out
+
+
 def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
     out = tmp_path / 'out'
     cmd = [sys.executable, '-m', 'bolt_vib_ros.study.cli', '--preloads', '20,25,30,35,40,45',
