@@ -79,10 +79,11 @@ def test_live_changes_take_effect(ros_context):
         assert h.spin_until(lambda: len(since(t_change)) >= 20, 30.0)
         stamps = sorted(stamp_ns(m.header.stamp) for m in h.clamp if stamp_ns(m.header.stamp)
                         > t_change)
-        # 4 ms apart; a loaded machine may drop one (a reliable KEEP_LAST history overrun
-        # while the probe is starved): on the 4 ms grid all the same.
+        # 4 ms apart; a starved probe loses some (a reliable KEEP_LAST history overrun; under
+        # a load of 4 on 2 cores the 19 gaps were 8-36 ms), so the grid is the gaps' greatest
+        # common divisor: 4 ms, not 2 (500 Hz) or 8 (125 Hz).
         gaps = np.diff(stamps[:20])
-        assert gaps.min() == 4_000_000 and np.all(gaps % 4_000_000 == 0), gaps
+        assert np.gcd.reduce(gaps) == 4_000_000, gaps
     finally:
         h.close()
 

@@ -479,7 +479,9 @@ def test_reset_and_parameters_during_ticks_multithreaded(ros_context):
         probe.destroy_node()
     print(f'hammering for 3 s: {calls}, {len(got)} clamp_force samples')
     assert not errors, errors
-    assert calls['service_reset'] > 20 and calls['direct_set'] > 100, calls
+    # Quiet: about 300 direct sets in 3 s; under a load of 4 on 2 cores 96 (the hammer's
+    # thread starved too). Enough for the point: calls landed all through the streaming.
+    assert calls['service_reset'] > 20 and calls['direct_set'] > 50, calls
     assert np.isfinite(node.state).all() and not node.diverged
     stamps = [stamp_ns(m.header.stamp) for m in got]
     forces = np.array([m.wrench.force.z for m in got])

@@ -160,8 +160,13 @@ def test_a_teardown_that_times_out_does_not_fail_the_study(tmp_path, monkeypatch
 
 def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
     out = tmp_path / 'out'
-    cmd = [sys.executable, '-m', 'bolt_vib_ros.study.cli', '--preloads', '20,25,30,35,40,45',
-           '--cycles', '3000', '--no-early-stop', '--no-check-dt', '--workers', '1',
+    # Ten cases of about 1.3 s each: with six, under a load of 4 on 2 cores, the worker had
+    # finished them all while the starved client wrote its first row, and the Ctrl-C came after
+    # the study had ended (exit 0, every row written).
+    preloads = [20.0 + 3.0 * i for i in range(10)]
+    cmd = [sys.executable, '-m', 'bolt_vib_ros.study.cli', '--preloads',
+           ','.join(f'{p:g}' for p in preloads), '--cycles', '3000', '--no-early-stop',
+           '--no-check-dt', '--workers', '1',
            '--progress', 'lines', '--progress-interval', '1', '--out', str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=_env(), cwd=REPO, start_new_session=True)
@@ -184,12 +189,12 @@ def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
     assert f'continue with --resume {out}' in stdout
     assert 'Traceback' not in stderr, stderr
     kept = [r for r in _rows(out / 'results.csv') if r['status'] == 'ok']
-    assert 1 <= len(kept) < 6
+    assert 1 <= len(kept) < len(preloads)
     # Plain progress lines in a log, never carriage-return fragments.
     assert '\r' not in stderr and 'study: ' in stderr
     assert study.main(['--resume', str(out), '--in-process', '--quiet']) == 0
     final = _rows(out / 'results.csv')
-    assert [float(r['preload']) for r in final] == [20.0, 25.0, 30.0, 35.0, 40.0, 45.0]
+    assert [float(r['preload']) for r in final] == preloads
     assert all(r['status'] == 'ok' for r in final)
     by_id = {r['id']: r for r in final}
     for r in kept:
