@@ -178,6 +178,12 @@ def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
                 break
             time.sleep(0.1)
         assert proc.poll() is None, proc.communicate()
+        # What the study had written and how it handles SIGINT when the signal left (for the
+        # message if it does not stop: twice in loaded suites it ran to the end, exit 0).
+        with open(f'/proc/{proc.pid}/status') as fh:
+            seen = dict(rows=len((out / 'results.csv').read_text().splitlines()) - 1,
+                        **{k: v.strip() for k, v in (line.split(':', 1) for line in fh)
+                           if k in ('SigBlk', 'SigIgn', 'SigCgt')})
         # Ctrl-C in a terminal: SIGINT to the whole process group (workers too).
         os.killpg(proc.pid, signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=60)
@@ -185,7 +191,7 @@ def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert proc.returncode == 130, (stdout, stderr)
+    assert proc.returncode == 130, (seen, stdout[-1500:], stderr[-1500:])
     assert f'continue with --resume {out}' in stdout
     assert 'Traceback' not in stderr, stderr
     kept = [r for r in _rows(out / 'results.csv') if r['status'] == 'ok']
