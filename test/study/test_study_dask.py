@@ -164,7 +164,14 @@ def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
     # finished them all while the starved client wrote its first row, and the Ctrl-C came after
     # the study had ended (exit 0, every row written).
     preloads = [20.0 + 3.0 * i for i in range(10)]
-    cmd = [sys.executable, '-m', 'bolt_vib_ros.study.cli', '--preloads',
+    # A terminal starts a foreground command with SIGINT at its default. This process may not
+    # have it so: in whole-suite runs its SIGINT and SIGQUIT were ignored at the OS level
+    # (SigIgn 0x81001006 in the child; Python's own table still said default_int_handler),
+    # the child inherited that and ran to the end. So the child resets it first, as a shell.
+    cmd = [sys.executable, '-c', 'import runpy, signal, sys; '
+           'signal.signal(signal.SIGINT, signal.default_int_handler); '
+           'sys.argv[0] = "study"; runpy.run_module("bolt_vib_ros.study.cli", '
+           'run_name="__main__")', '--preloads',
            ','.join(f'{p:g}' for p in preloads), '--cycles', '3000', '--no-early-stop',
            '--no-check-dt', '--workers', '1',
            '--progress', 'lines', '--progress-interval', '1', '--out', str(out)]
