@@ -214,8 +214,11 @@ def test_other_component_and_topic(ros_context):
         rig.close()
 
 
+# A ROS string is UTF-8 without NUL: no NUL and no lone surrogate (category Cs, which rclpy
+# cannot serialize: a draw of '\ud800' failed a suite run).
 @settings(max_examples=40, deadline=None)
-@given(frame=st.text(st.characters(min_codepoint=1), max_size=20), z=st.floats(allow_nan=False),
+@given(frame=st.text(st.characters(min_codepoint=1, exclude_categories=('Cs',)), max_size=20),
+       z=st.floats(allow_nan=False),
        sec=st.integers(0, 2**31 - 1),
        nanosec=st.integers(0, 999_999_999))
 def test_parse_wrench_matches_rclpy(frame, z, sec, nanosec):
