@@ -1,4 +1,4 @@
-"""Load figures of the dashboard (``bench dashboard [--seconds 20] [--screenshot F.png]``).
+"""The load of the dashboard and its page on sim_node (``bench dashboard``; docs/dashboard.md).
 
 sim_node's real-time factor, clamp_force loss and CPU for ``--seconds`` s alone, then with the
 dashboard process and its page open in headless Chromium (and the dashboard's CPU).

@@ -1,24 +1,9 @@
 """Speed benchmark of the bolt model: kernel, comparison integrators, node, start-up.
 
-Usage (``bench`` is the console script, or ``python -m bolt_vib_ros.bench``)::
-
-    bench [kernel]             # full table (a few minutes)
-    bench --smoke              # kernel and comparison rows only (< 60 s)
-    bench --json               # one JSON object with the same figures
-    bench --accuracy           # Table 1 quick rows: methods vs fixed dt = 1e-6
-    bench --ensemble           # sensitive rows, pre-load perturbed by 1e-9
-    bench --baseline /tmp/before   # + another checkout's kernels
-    bench --studies            # + the wall time of the CI studies step (several minutes)
-
-Every figure is the median of ``--repeats`` runs. Every kernel row runs the node's load
-case (its default pre-load, 750 m/s^2, a sample per 1 ms of simulated time); speeds are in
-grid steps of simulated time (1e-6 s) per wall second whatever the method, and the steps a
-method took (accepted, rejected) are per 2 ms cycle in their own columns, from
-the kernel's counters. "rtf" is the real-time factor, simulated seconds per wall second;
-"x default" is the rtf relative to the default method. SciPy is compared over the same
-span from the same state, with the end clamp-force error of each against a fine fixed step.
-The node rows: warm start, rtf and CPU of a node subprocess, and its sensor-QoS reception
-(``bench node``). See docs/speed.md.
+Every figure is the median of ``--repeats`` runs; every kernel row runs the node's load case
+(its defaults, 750 m/s^2, a sample per 1 ms simulated). Speeds are grid steps of the row's dt
+per wall second, whatever steps the method took; "rtf" is simulated s per wall s, "x default"
+the rtf over the default method's. Options: ``bench kernel --help``; figures: docs/speed.md.
 """
 
 import argparse
@@ -45,12 +30,13 @@ from bolt_vib_ros.core.simulate import (
 #: Table 1 rows that settle within 5,000 cycles (750 m/s^2).
 QUICK_ROWS = (17.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
 
+#: The goals of issue 20's table (:func:`issue_table`).
 TARGETS = {
-    'kernel_rtf': 25.0,            # goal: 25 times real time, Table-1 accuracy
+    'kernel_rtf': 25.0,            # 25 times real time, Table-1 accuracy
     'node_cpu_fraction_rtf1': 0.15,  # <= 15 % of one core at rtf 1
     'node_fast_vs_kernel': 0.80,   # as fast as possible >= 80 % of the kernel
     'warm_start_s': 1.0,           # <= 1 s to the first clamp_force sample, warm cache
-    'cold_start_s': 10.0,          # <= 10 s with an empty numba cache (issue 20)
+    'cold_start_s': 10.0,          # <= 10 s with an empty numba cache
     'ci_studies_s': 60.0,          # make ci-studies (Table 1 and levels, checked), 2 cores
 }
 
@@ -69,12 +55,9 @@ _COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_be
 
 def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, warm_cycles=50,
                   coarse=DEFAULT_COARSE, rate_hz=BENCH_DECIMATION_HZ):
-    """Time :meth:`Simulator.advance` after a warm-up; returns a dict of figures.
-
-    Speeds are in grid steps of ``dt`` of simulated time per wall second, for every method;
-    the steps the method actually took (accepted, rejected) are per 2 ms cycle in their own
-    fields, from the kernel's counters (``layouts.COUNTER``).
-    """
+    """Time :meth:`Simulator.advance` over ``cycles`` cycles after a warm-up: a dict of
+    figures, speeds in grid steps of ``dt`` per wall s, ``per_cycle`` the steps the method
+    took per 2 ms cycle (from ``layouts.COUNTER``)."""
     params = BoltParameters(preload=preload)
     sim = Simulator(params, dt, method=method, coarse=coarse)
     steps_per_cycle = int(round(params.period / dt))
@@ -176,12 +159,9 @@ def _run_span(params, method, dt, t0, y0, span):
 
 def span_figures(cycles, repeats, solvers=(('RK45', 1e-3, 1e-7), ('RK45', 1e-5, 1e-9),
                                            ('DOP853', 1e-5, 1e-9))):
-    """The default method, the fixed step and SciPy over the same span from the same state.
-
-    From the state after 20 cycles, each integrates ``cycles`` cycles; the error is the end
-    clamp force against the fixed step at dt = 2.5e-7 s, so SciPy's speed is read at the
-    accuracy the project's methods reach, over the same simulated span.
-    """
+    """The default method, the fixed step and SciPy over ``cycles`` cycles from the state
+    after 20; each row's error is its end clamp force against the fixed step at dt = 2.5e-7 s,
+    so SciPy's speed is read at the accuracy the project's methods reach."""
     from scipy.integrate import solve_ivp
     params = BoltParameters(preload=BENCH_PRELOAD)
     t0, y0 = _warm_state()
@@ -259,12 +239,13 @@ def _node_env(path=None, **extra):
     return env
 
 
-#: The node's command: the forwarder module, the same in every checkout since issue 17.
+#: The node's module: the forwarder, which a ``--baseline`` checkout has too.
 NODE_MODULE = 'bolt_vib_ros.sim_node'
 
 
 def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0, path=None):
-    """Run the node as a subprocess and probe it over rclpy (see the module docstring).
+    """Warm start, achieved rtf and CPU of the node as a subprocess, as fast as possible
+    (``fast``) and at rtf 1 (``rtf1``), probed over rclpy.
 
     :param path: a checkout to run the node of (``--baseline``), else this package.
     """

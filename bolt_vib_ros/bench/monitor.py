@@ -1,8 +1,8 @@
-"""Figures of the loosening monitor (``bench monitor``, ``make bench-monitor``), two parts:
+"""How fast the loosening monitor flags a loosening bolt, and its CPU (``bench monitor``).
 
-* ``flag``: a loosening bolt and the monitor at its defaults, as fast as possible: the
+* ``--part flag``: a loosening bolt and the monitor at its defaults, as fast as possible: the
   simulated times of its WARNs and ERROR, and the projected crossing against the recorded one;
-* ``cpu``: the monitor as a process fed at ``--rate`` Hz: its CPU idle and under input.
+* ``--part cpu``: the monitor as a process fed at ``--rate`` Hz: its CPU idle and under input.
 """
 
 import argparse

@@ -140,7 +140,7 @@ def listen(topic, seconds, out):
                 deadline = now + seconds
             if deadline is not None and now > deadline or now - started > 60.0 + seconds:
                 break
-        with open(out + '.part', 'w') as f:     # before the teardown (which once hung)
+        with open(out + '.part', 'w') as f:     # before the teardown, which can hang
             json.dump(got, f)
         os.replace(out + '.part', out)
 

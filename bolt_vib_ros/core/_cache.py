@@ -1,16 +1,11 @@
 """Where numba caches the project's compiled kernels, keyed by their source.
 
-numba's ``cache=True`` invalidates a cached function only when its own file changes, not
-when a function it inlines from another file does. So the kernels of ``bolt_vib_ros.core``
-are cached in ``core-<hash of every .py of core>`` under ``$NUMBA_CACHE_DIR`` (else
-``$XDG_CACHE_HOME/bolt_vib_ros``, ``~/.cache/bolt_vib_ros``): any edit compiles afresh. The
-locator answers only for files of core, so a user's kernels keep numba's default location.
-Directories of other builds are pruned (:func:`prune`).
-
-The cache is keyed by content only, not by where the sources lie or when they were written
-(numba's own key is the file's folder, mtime and size): a checkout, a colcon build and a pip
-install of the same sources share one cache, so ``python -m bolt_vib_ros.core.warm`` run
-from any of them makes the others' first run warm (issue 20).
+numba's ``cache=True`` misses a change to a function inlined from another file, so the
+kernels of ``bolt_vib_ros.core`` are cached in ``core-<hash of every .py of core>`` under
+``$NUMBA_CACHE_DIR`` (else ``$XDG_CACHE_HOME/bolt_vib_ros``, ``~/.cache/bolt_vib_ros``). The
+key is the content only, not numba's folder, mtime and size: a checkout, a colcon build and a
+pip install of the same sources share one cache (:mod:`.warm` fills it for all of them). A
+user's kernels keep numba's default location; other builds' directories are pruned.
 """
 
 import hashlib

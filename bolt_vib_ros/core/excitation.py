@@ -1,30 +1,13 @@
 """The shaker's modes as base-acceleration generators: sine, swept sine, random, mixed, shock.
 
-A *profile* (a frozen dataclass per mode, validated on construction, with the fields named
-in every error) says what the base is given; :func:`generator` makes a stateful generator
-of it at a sample rate ``rate`` (Hz), whose ``block(n)`` returns the next ``n`` base
-acceleration samples in m/s^2 (sample k at time k / rate), continuing exactly where the
-previous block ended: any split into blocks gives the same samples, bit for bit.
-``reset()`` restarts the same sequence; ``update(profile)`` changes the profile live.
-
-- :class:`Sine`: ``a = A sin(phi)``, ``phi' = 2 pi f``.
-- :class:`Sweep` (IEC 60068-2-6): ``f`` from ``start`` to ``stop`` (and back), log
-  (octaves per minute, ``f = f_0 2^(rate t / 60)``) or linear (Hz/s); constant
-  acceleration, or constant displacement below a crossover frequency.
-- :class:`Random` (IEC 60068-2-64): Gaussian, one-sided PSD from a breakpoint table
-  (:class:`Psd`, log-log straight lines), optional clipping at k sigma, a seed.
-- :class:`SineOnRandom` (IEC 60068-2-80): sine or swept tones on top of a random profile.
-- :class:`Shock`: half-sine pulses ``A sin(pi tau / T)``, single or repeated.
-
-The sine and sweep phase is integrated exactly: within a *leg* (from the last live change,
-turn-around or cycle start) it is the leg's start phase plus the closed-form integral of
-``2 pi f(t)`` over the time since the leg began, counted in whole samples; a live change or
-a turn-around starts a new leg at the current phase and frequency, so the phase never
-jumps. Random: white noise from ``numpy.random.Generator(PCG64(seed))`` through an FIR
-filter (``scipy.signal.firwin2``) applied by FFT overlap-save in fixed frames (see
-docs/excitation.md for the reasons). :func:`statistics_period` gives the window of the
-per-window statistics where a mode has no single period; :func:`parse_psd` reads a PSD
-given as a parameter (two lists or one text).
+A *profile* (a frozen dataclass, validated on construction, errors naming the field) says
+what the base is given: :class:`Sine`, :class:`Sweep` (IEC 60068-2-6), :class:`Random`
+from a one-sided :class:`Psd` (IEC 60068-2-64), :class:`SineOnRandom` (IEC 60068-2-80) or
+half-sine :class:`Shock` pulses. :func:`generator` makes of it a stateful generator at
+``rate`` Hz whose ``block(n)`` returns the next ``n`` base accelerations in m/s^2 (sample k
+at k / rate); any split into blocks gives the same samples, bit for bit. ``reset()``
+restarts the same sequence, ``update(profile)`` changes the profile live without a phase
+jump. Design reasons: docs/excitation.md.
 """
 
 from dataclasses import dataclass
@@ -587,8 +570,12 @@ class SineGenerator(_Generator):
 class SweepGenerator(_Generator):
     """:class:`Sweep`; phase continuous through the sweep, turn-arounds and live changes.
 
-    State of the current leg: it began at sample ``k0 + frac`` (``frac`` in [0, 1)) at
-    frequency ``fa`` and phase ``phi0``, goes towards ``fb`` and lasts ``span`` s.
+    The phase is integrated exactly per *leg* (from the last live change, turn-around or
+    cycle start): the leg's start phase plus the closed-form integral of ``2 pi f(t)`` over
+    the time since the leg began, counted in whole samples. A leg began at sample
+    ``k0 + frac`` (``frac`` in [0, 1)) at frequency ``fa`` and phase ``phi0``, goes towards
+    ``fb`` and lasts ``span`` s; a live change or turn-around starts a new leg at the current
+    phase and frequency.
     """
 
     def _start(self):
@@ -708,6 +695,10 @@ class SweepGenerator(_Generator):
 
 class RandomGenerator(_Generator):
     """:class:`Random`: white Gaussian noise through the PSD's FIR, overlap-save in frames.
+
+    The noise comes from ``numpy.random.Generator(PCG64(seed))``; the FIR
+    (:func:`design_fir`) is applied by FFT overlap-save in fixed frames, whatever the block
+    sizes (the reasons: docs/excitation.md).
 
     :ivar taps: the FIR (``sum(taps^2)`` is the PSD's mean square).
     """
@@ -877,8 +868,8 @@ class ShockGenerator(_Generator):
 # ------------------------------------------------------------------- node settings
 
 
-#: Node parameter of each profile field (the proposed names of the node's table, issue 18):
-#: :func:`profile_from_settings` raises errors that name the parameter.
+#: Node parameter of each profile field: :func:`profile_from_settings` raises errors that
+#: name the parameter.
 SETTING_OF_FIELD = {
     'rate': 'excitation_rate', 'statistics_period': 'statistics_period',
     'sine.amplitude': 'accel_amplitude', 'sine.frequency': 'frequency',

@@ -1,13 +1,11 @@
 """Base motion (w, w', w'') on the integration grid from an excitation generator.
 
-The shaker's modes (:mod:`bolt_vib_ros.core.excitation`) give base acceleration samples at
-the generator's rate; the model needs the base displacement, velocity and acceleration at
-every step boundary. :class:`GeneratedBase` feeds the generator's samples, stamped
-``t_start + k / rate`` in simulated seconds (``t_start``: where the first fill, or the first
-after a hold, begins), to the drift-free integrator of
-:mod:`bolt_vib_ros.core.base_input` (the same path as the ``topic`` mode's messages:
-interpolation, high-passed double integration, no drift) just ahead of what each
-:meth:`fill` needs, so a node only swaps its input follower for it.
+:class:`GeneratedBase` stamps the base acceleration samples of a shaker mode
+(:mod:`bolt_vib_ros.core.excitation`) ``t_start + k / rate`` in simulated seconds
+(``t_start``: where the first fill, or the first after a hold, begins) and feeds them, just
+ahead of what each :meth:`fill` needs, to the drift-free integrator of
+:mod:`bolt_vib_ros.core.base_input`, the ``topic`` mode's path: a node only swaps its input
+follower for it.
 """
 
 import math

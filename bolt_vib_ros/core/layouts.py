@@ -1,12 +1,11 @@
-"""Array layouts of the core, each declared once: state, samples, cycles, counters, cycle
-accumulators, packed parameters and the model's output tuple.
+"""The core's array layouts, each declared once: state, samples, cycles, counters, parameters.
 
-A :class:`Layout` is an ordered tuple of :class:`Field` (name, unit, description); the column
-index (``SAMPLE.clamp_force`` is an ``int``), CSV headers (``SAMPLE.names``) and the docs'
-tables (:meth:`Layout.markdown`) derive from it. Jitted kernels cannot read attributes, so
-they use module constants assigned from these layouts (``S_CLAMP = SAMPLE.clamp_force``),
-never literals. Units are SI; ``1`` marks a dimensionless value, ``steps`` a count of grid
-steps of ``dt``.
+A :class:`Layout` (also of the cycle accumulators and the model's output) is an ordered
+tuple of :class:`Field` (name, unit, description); the column index (``SAMPLE.clamp_force`` is
+an ``int``), CSV headers (``SAMPLE.names``) and the docs' tables (:meth:`Layout.markdown`)
+derive from it. Jitted kernels cannot read attributes, so they use module constants assigned
+from these layouts (``S_CLAMP = SAMPLE.clamp_force``), never literals. Units are SI; ``1``
+marks a dimensionless value, ``steps`` a count of grid steps of ``dt``.
 """
 
 from typing import NamedTuple
@@ -60,7 +59,7 @@ class Layout:
         return tuple(f.name for f in self.fields)
 
     def markdown(self):
-        """A Markdown table of the columns (the docs' tables are checked against this)."""
+        """A Markdown table of the columns, in the form of docs/model.md's layout tables."""
         lines = ['| column | unit | description |', '|---|---|---|']
         lines += [f'| `{f.name}` | {f.unit} | {f.description} |' for f in self.fields]
         return '\n'.join(lines)

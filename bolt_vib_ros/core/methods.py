@@ -37,9 +37,8 @@ HYBRID = 1
 STATUS_OK = 0
 STATUS_DIVERGED = 1
 
-#: Largest |y - w cos(beta)| or |z - w| in m accepted as physical (the bolt or component
-#: moved more than 10 mm away from the base: the joint fell apart or the integration
-#: diverged).
+#: Largest |y - w cos(beta)| or |z - w| in m accepted as physical (beyond it the joint fell
+#: apart or the integration diverged).
 MAX_RELATIVE_DISPLACEMENT = 1.0e-2
 #: Largest |x| in m accepted (a circumferential travel of 1 m).
 MAX_TWIST_DISPLACEMENT = 1.0

@@ -1,17 +1,10 @@
 """The one table of parameters, and the validated model parameter set.
 
-Every model and run setting of bolt_vib_ros is declared once, in
-:data:`PARAMETER_TABLE`: name, default, SI unit, description, allowed range and
-whether it may change while the node runs. The ROS node declares its
-parameters from this table and :class:`BoltParameters` validates against it,
-so the two can never disagree.
-
-Defaults are the values of section 3 of Basava & Hess ("Bolted joint clamping
-force variation due to axial vibration"): omega = 2 pi 500 rad/s,
-m_b = 0.0096 kg, m_c = 0.049 kg, k_h = 2.025e7 N/m, k_i = 7.578e4 N/m,
-k_t = 2.80e7 N/m, c_h = 8.0e6 N s/m^2, c_i = 1.80e4 N s/m^2, c_t = 1.3e8 N s/m^2,
-mu_h = mu_t = 0.2, mu_hs = mu_ts = 0.22, r_p = 3.17 mm, beta = 0.05 rad,
-d_o = 0.015 mm, g = 9.81 m/s^2, v_min = 1e-4 m/s; 750 m/s^2 and 20 N.
+Every model and run setting is declared once, in :data:`PARAMETER_TABLE` (name, default, SI
+unit, description, allowed range, whether it may change while the node runs): the ROS node
+declares its parameters from it and :class:`BoltParameters` validates against it, so the two
+cannot disagree. The model defaults are the values of section 3 of Basava & Hess ("Bolted
+joint clamping force variation due to axial vibration"), load case 750 m/s^2 and P = 20 N.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -289,12 +282,11 @@ class BoltParameters:
     def max_stable_dt(self):
         """Largest step in s that the fifth-order Runge-Kutta method can survive.
 
-        The stiffest motion is the bolt mass between thread and head contacts,
-        with angular frequency omega_b = sqrt((k_t + k_h) / m_b), and the component
-        between head and base, omega_c = sqrt((k_h + k_i) / m_c). The Dormand-Prince
-        method is stable for h |lambda| below about 3.3 on the imaginary axis;
-        with the contact damping at the static penetration added as a real part
-        (c delta / m) and a safety factor of 1/2 the bound is
+        The stiffest motions are the bolt between thread and head contacts,
+        omega_b = sqrt((k_t + k_h) / m_b), and the component between head and base,
+        omega_c = sqrt((k_h + k_i) / m_c). Dormand-Prince is stable for h |lambda| below
+        about 3.3 on the imaginary axis; with the contact damping at the static penetration
+        as a real part (c delta / m) and a safety factor of 1/2 the bound is
         ``1.6 / (omega_max + damping_rate_max)``.
         """
         delta_i, delta_h, delta_t = self.static_deflections()

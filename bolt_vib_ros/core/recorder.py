@@ -11,11 +11,9 @@ times, so rows fall on the grid ``t_origin + k dt``.
 Per step, only locals change: a *tally* tuple (:func:`open_tally`) carries the weighted sums,
 the extrema, the steps since the last sample and the run of steps with one contact
 *signature* (thread and head mode, base contact, lower flank). The arrays are written when
-the signature changes (the run's step counts, separations, transitions), at a cycle end and
-at the chunk end (:func:`close_tally`). The step counts are whole numbers below 2**53, so
-adding a run at once gives bitwise the sums of adding its steps one by one; the weighted
-sums are added step by step in the same order as before, so every array is bitwise what a
-per-step write gave (docs/speed.md).
+the signature changes, at a cycle end and at the chunk end (:func:`close_tally`). The step
+counts, added a run at a time, are whole numbers below 2**53 and the weighted sums are added
+step by step, so every array is bitwise what writing each step would give (docs/speed.md).
 """
 
 import numpy as np
@@ -72,8 +70,7 @@ T_MIN_N = (7, 8, 9)
 
 @njit(cache=True, inline='always')
 def _lower(value, least):
-    """``value`` if it is below ``least``, else ``least`` (ties keep ``least``, also its
-    sign of zero: what the per-step ``if value < least`` kept)."""
+    """``value`` if below ``least``, else ``least`` (ties keep ``least``, its sign of zero too)."""
     return value if value < least else least
 
 
@@ -224,10 +221,9 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, tal
         reset_accumulators(cycle_acc)
         state[_X_CYCLE_T0] += period
         if t >= state[_X_CYCLE_T0] + period - 0.5 * dt:
-            # More than a period behind (the period was shortened while a cycle ran, e.g.
-            # a frequency change of a running node): the next cycle starts now instead of
-            # closing one cycle per step until it caught up (which also overran the
-            # caller's capacity of n_steps dt / period + 2 rows).
+            # More than a period behind (the period was shortened while a cycle ran): start
+            # the next cycle now, not one cycle per step until caught up, which would overrun
+            # the caller's n_steps dt / period + 2 rows.
             state[_X_CYCLE_T0] = t
         tally = _open_cycle(signature, decim)
 

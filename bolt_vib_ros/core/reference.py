@@ -1,9 +1,8 @@
 """Plain-Python reference integrator: the same tableau, one Python call per stage.
 
-This is the slow, obviously-correct counterpart of the jitted kernel of
-:mod:`bolt_vib_ros.core.methods`: tests compare the two on the bolt model
-and check the method's convergence order on problems with an exact answer,
-and the benchmark times it.
+The slow, obviously-correct counterpart of the jitted kernel of :mod:`.methods`: tests
+compare the two on the bolt model and check the convergence order on problems with an exact
+answer; the benchmark times it.
 """
 
 import math
@@ -46,8 +45,7 @@ def bolt_rhs(params, jitted=False):
     """Right-hand side ``f(t, s)`` of the bolt model with the sine base.
 
     :param params: :class:`~bolt_vib_ros.core.parameters.BoltParameters`.
-    :param jitted: call the compiled ``bolt_forces`` (for SciPy comparisons)
-        instead of its plain-Python source.
+    :param jitted: call the compiled ``bolt_forces`` (for SciPy comparisons), not its source.
     :returns: callable on the state ``s = (x, y, z, x', y', z')``.
     """
     p = params.to_array()

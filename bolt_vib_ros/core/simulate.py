@@ -94,11 +94,10 @@ class Simulator:
     def step_quantum(self):
         """Steps per call that keep chunked runs identical to one call.
 
-        This is also the hybrid method's coarse factor: ``coarse`` rounded down
-        to a power of two and to the stability bound ``max_stable_dt() / dt``.
-        The hybrid method never lets a coarse step cross the end of an
-        :meth:`advance` call: calls of a multiple of this many steps (and runs
-        started on the grid) give bitwise the same result as one long call.
+        The hybrid method's coarse factor: ``coarse`` rounded down to a power of two and to
+        the stability bound ``max_stable_dt() / dt``. No coarse step crosses the end of an
+        :meth:`advance` call, so calls of a multiple of this many steps (runs started on the
+        grid) give bitwise the same result as one long call.
         """
         if self.method != 'hybrid':
             return 1
@@ -228,7 +227,7 @@ class SimulationResult:
     :ivar steady: :class:`~bolt_vib_ros.core.steady.SteadyState` or ``None``.
     :ivar diverged: True if the integration diverged.
     :ivar wall_time: wall time in s.
-    :ivar window: statistics cycle in s.
+    :ivar window: length in s of one statistics cycle (the excitation period for the sine).
     """
 
     params: BoltParameters
@@ -238,7 +237,6 @@ class SimulationResult:
     steady: object
     diverged: bool
     wall_time: float
-    #: Length in s of one statistics cycle (window): the excitation period for the sine.
     window: float = None
 
     @property

@@ -1,12 +1,10 @@
 """One explicit Runge-Kutta step of the bolt model, driven by the tableau as data.
 
-The step is written once for any explicit first-same-as-last tableau (the coefficient arrays
-of :mod:`bolt_vib_ros.core.tableau`, as SciPy's ``_ivp/rk.py`` does it): stage ``i`` is
-evaluated at ``s + h sum_j A[i, j] K[j]`` and time ``t + C[i] h``; the last row of ``A`` is
-the weights ``B``, so the last stage state is the new state and its derivative is the next
-step's first stage. Every stage reports the model's switch regime (``bolt_forces``,
-``regime``), and a step can be asked to stop at the first stage whose regime differs from
-the start's (the hook that the hybrid method of :mod:`.methods` builds on).
+Written once for any explicit first-same-as-last tableau (:mod:`.tableau`, as SciPy's
+``_ivp/rk.py``): stage ``i`` is evaluated at ``s + h sum_j A[i, j] K[j]`` and time
+``t + C[i] h``; the last row of ``A`` is ``B``, so the last stage state is the new state and
+its derivative the next step's first stage. A step can stop at the first stage whose switch
+regime (``bolt_forces``, ``regime``) differs from the start's: the hook of :mod:`.methods`.
 
 Arrays: ``s`` (6,) state ``x, y, z, x', y', z'`` (m, m/s); ``K`` (N_STAGES, 6) stage
 derivatives, ``K[0]`` the derivative at ``s`` on entry; ``ys`` (6,) scratch, the new state on

@@ -20,10 +20,9 @@ N_SWITCHING = 8
 def switching(p, x, y, z, xd, yd, zd, w, wd):
     """The model's switching functions at one state, and their time derivatives' main part.
 
-    Each function changes sign exactly where the right-hand side switches form: the four
-    Karnopp band edges ``v_t -+ v_min``, ``v_h -+ v_min`` and the four contact penetrations
-    (upper flank, lower flank ``-thread_pen - d_o``, head, base). The friction limits and
-    the ``k + c rate < 0`` clip have no closed-form switching function; the stage regime
+    The four Karnopp band edges ``v_t -+ v_min``, ``v_h -+ v_min`` and the four contact
+    penetrations (upper flank, lower flank ``-thread_pen - d_o``, head, base). The friction
+    limits and the ``k + c rate < 0`` clip have none in closed form; the stage regime
     (:func:`.model.bolt_forces`, ``regime``) covers them.
 
     :returns: ``(g, rate)``, two ``N_SWITCHING``-tuples: values (m/s for the band edges,

@@ -1,17 +1,10 @@
 """Butcher tableau of the fifth-order Runge-Kutta method used by the integrator.
 
-The method is the fifth-order solution of the explicit 5(4) pair of Dormand and
-Prince, used as a fixed-step method (the embedded fourth-order weights, which only
-an error-controlled method would need, are not used and not kept here).
-
-Reference: J. R. Dormand and P. J. Prince, "A family of embedded Runge-Kutta
-formulae", Journal of Computational and Applied Mathematics 6 (1980) 19-26.
-The coefficients are the same as SciPy's ``scipy/integrate/_ivp/rk.py``
-(class ``RK45``).
-
-The last row of ``A`` equals ``B``: the seventh stage is evaluated at the new
-state and is the first stage of the next step (first same as last, FSAL), so a
-step costs six right-hand-side evaluations.
+The fifth-order solution of the explicit 5(4) pair of J. R. Dormand and P. J. Prince ("A
+family of embedded Runge-Kutta formulae", J. Comput. Appl. Math. 6 (1980) 19-26; the
+coefficients of SciPy's ``_ivp/rk.py``, ``RK45``) with a fixed step, so the embedded
+fourth-order weights are not kept. The last row of ``A`` equals ``B``: the seventh stage, at
+the new state, is the next step's first (FSAL), so a step costs six right-hand-side calls.
 """
 
 import numpy as np

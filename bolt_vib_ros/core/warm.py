@@ -1,17 +1,12 @@
-"""Compile the core's kernels into the numba cache ahead of the first run (issue 20).
+"""Compile the core's kernels into the numba cache ahead of the first run.
 
-Without it, the first ``ros2 run`` (or study, or bench) after a build waits for numba to
-compile the stepper before its first tick. This runs every kernel signature the node, the
-studies and the benches call: :func:`.methods.advance` (one signature for both methods, the
-sine and the table base), the base-input filter (:func:`.base_input.fill_base`), the
-accumulator reset and ``bolt_forces`` called from Python (``Simulator.clamp_force``). The
-cache is keyed by the core's content (:mod:`._cache`), so a warm-up from a checkout serves a
-colcon build or pip install of the same sources too.
+Else the first ``ros2 run``, study or bench after a build waits for numba to compile the
+stepper. :func:`warm` runs every kernel signature the package calls (:func:`.methods.advance`
+for both methods and bases, :func:`.base_input.fill_base`, the accumulator reset,
+``bolt_forces`` from Python); the content-keyed cache (:mod:`._cache`) serves every build of
+the same sources. ``make venv`` and ``make run`` call it and never fail on it::
 
     python -m bolt_vib_ros.core.warm       # prints the cache folder and the time taken
-
-Run by ``make venv`` and ``make run``; failing to warm never fails them (the first run
-then compiles).
 """
 
 import argparse

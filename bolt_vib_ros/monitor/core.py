@@ -1,12 +1,10 @@
 """Loosening monitor logic without ROS: windows, reference, trend, verdict, stream health.
 
 The ``bolt_monitor`` node feeds every clamp-force sample into a :class:`MonitorCore` and
-publishes what it returns; nothing here imports rclpy, so the arithmetic is tested on
-synthetic series. Time is the samples' own header stamp (integer ns), never their arrival,
-so a verdict does not depend on the source's speed; inside, seconds since the first
-accepted stamp after the last restart (``origin``). Windows, reference, change, trend
-(least squares with its standard error), time to the alarm threshold: docs/monitor.md,
-"What it computes"; the verdict and bad input: its "Verdict" and "Bad input".
+publishes what it returns; without rclpy here, the arithmetic is tested on synthetic series.
+Time is the samples' header stamp (integer ns), never their arrival, so a verdict does not
+depend on the source's speed; inside, seconds since the first accepted stamp after the last
+restart (``origin``). docs/monitor.md: "What it computes", "Verdict", "Bad input".
 """
 
 from collections import deque
@@ -185,7 +183,7 @@ class MonitorCore:
         :param stamp_ns: header stamp in integer ns.
         :param value: clamp force in N.
         :param arrival: arrival time in s of the caller's monotonic clock (for STALE only).
-        :param wrong_field: the caller found the value in another field (see module doc).
+        :param wrong_field: the value is in another field (docs/monitor.md, "Bad input").
         :returns: a :class:`Verdict` if the sample completed a window, else ``None``; the
             rejection is counted in :attr:`rejected`.
         """

@@ -1,11 +1,10 @@
 """MCAP files in the rosbag2 layout: the bolt's topics, live or from a core sample array.
 
 What ``ros2 bag record -s mcap`` writes (profile ``ros2``, ``ros2msg`` schemas, CDR, log and
-publish times in ns), so ``ros2 bag info``, Foxglove and PlotJuggler open it.
-:class:`McapRos2Writer` writes messages as they came from DDS (``record``); :func:`write_samples`
-writes a core sample array as the node's messages (:data:`SAMPLE_MESSAGES`), so that an
-offline run can be scrubbed through like a live one. Schemas and CDR from ``rosbags``, the
-container from ``mcap``: no rclpy here.
+publish times in ns), so ``ros2 bag info``, Foxglove and PlotJuggler open it: messages as they
+came from DDS (:class:`McapRos2Writer`, ``record``) or a core sample array as the node's
+messages (:func:`write_samples`), so an offline run scrubs like a live one. No rclpy: schemas
+and CDR from ``rosbags``, the container from ``mcap``.
 """
 
 import os

@@ -1,5 +1,5 @@
-"""A node's parameter values as one immutable object, and the log line of a change (no
-rclpy: a product's ROS-free logic, such as the monitor's core, reads the same object)."""
+"""A node's parameter values as one immutable object, and the log line of a change.
+No rclpy: a product's ROS-free logic, such as the monitor's core, reads the same object."""
 
 from bolt_vib_ros.core.parameters import ParameterError
 

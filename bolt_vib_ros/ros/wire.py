@@ -1,5 +1,5 @@
-"""What the nodes share on the wire: QoS profiles, the CDR header, bulk intake, the
-DiagnosticStatus message. No node: functions take the subscription or bytes they work on."""
+"""What the nodes share on the wire: QoS profiles, CDR header, bulk intake, DiagnosticStatus.
+No node: functions take the subscription or bytes they work on."""
 
 import struct
 

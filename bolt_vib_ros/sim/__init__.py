@@ -1,2 +1,1 @@
-"""The bolt node (``sim_node``): the wiring in :mod:`.node`, each part one job, no part imports
-the node."""
+"""The bolt node ``sim_node``: wiring in :mod:`.node`, one job per part, none imports the node."""

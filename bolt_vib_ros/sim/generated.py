@@ -1,5 +1,4 @@
-"""The shaker's generated modes (sweep, random, sine-on-random, shock) -> base motion over
-the steps of a tick.
+"""The shaker's generated modes (sweep, random, sine-on-random, shock) -> a tick's base motion.
 
 A drop-in for the topic mode's :class:`~bolt_vib_ros.sim.input.InputFollower` as the run
 uses it (``steps``, ``end_segment``, ``base_now``, ``live``, ``update``), built on
@@ -42,8 +41,7 @@ class GeneratedFollower:
 
     @property
     def frequency(self):
-        """Instantaneous frequency in Hz of the last sample (sweep, sine tones), else
-        ``None``."""
+        """Instantaneous frequency in Hz of the last sample (sweep, sine tones), or ``None``."""
         return self.gen.frequency
 
     def period(self):

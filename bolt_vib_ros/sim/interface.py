@@ -1,6 +1,6 @@
-"""sim_node's parameters as data: its own rows (pacing, publishing, input), declared here
-once, after the core's model, integration and excitation rows, and its settings. No rclpy,
-so other packages (studies, launch files) may read the table."""
+"""sim_node's parameters as data: its own rows (pacing, publishing, input) and settings.
+The table is the core's model, integration and excitation rows, then these. No rclpy, so
+other packages (studies, launch files) may read it."""
 
 from bolt_vib_ros.core.parameters import (MODEL_PARAMETER_NAMES, PARAMETER_TABLE, BoltParameters,
                                           ParameterSpec)
@@ -71,7 +71,7 @@ class SimSettings(Settings):
 
         :raises ~bolt_vib_ros.core.excitation.ExcitationError: naming the parameter.
         """
-        if self.excitation in ('sine', 'topic'):    # no generator
+        if self.excitation in ('sine', 'topic'):
             return None
         return profile_from_settings(self.as_dict())
 

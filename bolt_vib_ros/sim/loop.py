@@ -1,13 +1,12 @@
-"""The node's main loop: one thread runs the simulation ticks and releases each message at
-its own wall time.
+"""The node's main loop: one thread runs the ticks and releases each message at its wall time.
 
 A tick's chunk is computed at once, but its samples leave one by one at
 ``wall_of(t) + tick + margin`` (:meth:`~bolt_vib_ros.sim.pacer.Pacer.release_times`): a
 burst per chunk overflows best-effort subscribers' queues. Ticks run at a release wake-up,
-after its publishing, so they add no wake-ups; the executor keeps services, parameters and
-diagnostics. The thread sleeps at least :attr:`MainLoop.granularity` s (``release_period``)
-between wake-ups and catches up a backlog in bounded batches. Measurements: docs/node.md,
-"Pacing". No ROS here: the caller passes the publishing function.
+after its publishing, so they add no wake-ups; wake-ups are at least
+:attr:`MainLoop.granularity` s (``release_period``) apart, a backlog drains in bounded
+batches; the executor keeps services, parameters and diagnostics. No ROS: the caller passes
+the publishing function. Measurements: docs/node.md, "Pacing".
 """
 
 import bisect

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Period in s (wall) of the simulation tick, run by the main loop
-#: (:class:`bolt_vib_ros.sim.loop.MainLoop`), which releases a tick's samples one by one
-#: over the next tick; the choice is argued in docs/node.md, "Pacing".
+#: Wall period in s of the simulation tick (run by :class:`bolt_vib_ros.sim.loop.MainLoop`,
+#: which releases its samples one by one over the next tick); why: docs/node.md, "Pacing".
 TICK_PERIOD = 0.005
 #: A tick runs at most the wall time since the previous tick plus this many tick periods
 #: (times the target factor): a lag left by a capped or late tick is caught up over the

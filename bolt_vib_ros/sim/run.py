@@ -1,10 +1,9 @@
 """The run of the virtual bolt: the simulator advanced in chunks the pacer says are due.
 
-No ROS: :class:`Run` owns the simulator, the pacer, the base_accel follower (topic mode) or
-the generated excitation's (sweep, random, sine-on-random, shock),
-the diagnostics window and the run state (paused, diverged, cycles, last sample). The
-caller passes wall times and settings and gets back a :class:`Tick` of plain values; a
-:class:`Change` says what an accepted parameter change does.
+No ROS: :class:`Run` owns the simulator, the pacer, the base follower (base_accel in topic
+mode, or a generated excitation), the diagnostics window and the run state (paused,
+diverged, cycles, last sample). The caller passes wall times and settings and gets back a
+:class:`Tick` of plain values; a :class:`Change` says what an accepted parameter change does.
 """
 
 import math

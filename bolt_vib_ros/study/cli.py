@@ -15,7 +15,7 @@ from bolt_vib_ros.core import PARAMETERS
 from bolt_vib_ros.core.simulate import DEFAULT_DT, DEFAULT_METHOD, METHODS
 from bolt_vib_ros.study import execute, report
 from bolt_vib_ros.study.files import STATUSES, typed
-from bolt_vib_ros.study.report import TABLE1_PAPER  # noqa: F401 - scripts import it from here
+from bolt_vib_ros.study.report import TABLE1_PAPER  # noqa: F401 - scripts, tests import it here
 from bolt_vib_ros.study.spec import (
     EXCITATION_STUDY_NAMES, PRESETS, STUDY_NAMES, SpecError, build_cases, case_value, columns,
     parse_set, parse_sweep, parse_value, parse_vary)

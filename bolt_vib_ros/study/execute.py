@@ -113,9 +113,8 @@ def start_client(scheduler=None, workers=None, in_process=False, security=None):
 
 
 def close_client(client, cluster, log=print):
-    """Close the client, then the local cluster; a failure to close (a timeout on a loaded
-    machine, seen after a Ctrl-C) is logged, not raised: every result is on disk by then, and
-    the study's exit code must say what happened to the study, not to the teardown."""
+    """Close the client, then the local cluster. A failure to close (a timeout) is logged, not
+    raised: every result is on disk by then, and the exit code is about the study alone."""
     for part in (client, cluster):
         if part is None:
             continue
@@ -127,8 +126,8 @@ def close_client(client, cluster, log=print):
 
 
 def warm_workers(client, method):
-    """:func:`warm_worker` on one worker (compiling if the cache is cold), then on the rest;
-    ``{address: cost dict}``."""
+    """:func:`warm_worker` on one worker (it compiles a cold kernel cache), then on the rest
+    (they load that cache); ``{address: cost dict}``."""
     addresses = sorted(client.scheduler_info(n_workers=-1)['workers'])
     if not addresses:
         client.wait_for_workers(1, timeout=60)

@@ -244,7 +244,7 @@ PRESETS = {
 def case_id(case):
     """Stable 12-hex-digit id of a case's inputs (same inputs -> same id, for --resume)."""
     keys = ('params', 'dt', 'cycles', 'method', 'early_stop', 'check_dt')
-    if case.get('excitation'):      # a sine study keeps the ids it had before
+    if case.get('excitation'):      # only if given: a study without it keeps its ids (--resume)
         keys += ('excitation',)
     blob = json.dumps({k: case[k] for k in keys}, sort_keys=True)
     return hashlib.sha1(blob.encode()).hexdigest()[:12]
