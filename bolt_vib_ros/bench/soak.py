@@ -85,18 +85,16 @@ class Probe:
     """Reliable deep-queue subscriber of the node's outputs, spun by the session's thread:
     ``arrivals[topic]`` lists ``(wall time.time(), stamp ns)``, ``diag`` the node's status."""
 
-    TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
-
     def __init__(self, session):
         from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import Vector3Stamped, WrenchStamped
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import JointState
+
+        from bolt_vib_ros.sim.outputs import CHANNELS
 
         node = session.node('soak_probe')
         qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
-        self.arrivals = {t: stamped(node, kind, t, qos, time.time) for t, kind in zip(
-            self.TOPICS, (WrenchStamped, JointState, Vector3Stamped))}
+        self.arrivals = {c.topic: stamped(node, c.msg_type, c.topic, qos, time.time)
+                         for c in CHANNELS}
         self.diag = []
         node.create_subscription(DiagnosticArray, '/diagnostics',
                                  lambda m: self.diag.append(m.status[0]), qos)

@@ -84,8 +84,7 @@ class ParameterSpec:
 EXCITATIONS = ('sine', 'sweep', 'random', 'sine_on_random', 'shock', 'topic')
 
 
-def _spec(*args, **kwargs):
-    return ParameterSpec(*args, **kwargs)
+_spec = ParameterSpec
 
 
 #: The model and integration rows, in declaration order (each node declares its own rows in

@@ -9,9 +9,6 @@ the new state, is the next step's first (FSAL), so a step costs six right-hand-s
 
 import numpy as np
 
-#: Order of the solution that advances the state.
-ORDER = 5
-
 #: Number of stages (including the FSAL stage).
 N_STAGES = 7
 

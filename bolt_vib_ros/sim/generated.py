@@ -17,9 +17,6 @@ class GeneratedFollower:
     """Base motion from the excitation ``profile`` of the node's ``settings``, the base at
     rest at ``w_hold`` (m) until the first tick."""
 
-    #: Shown in the status line, as the topic follower's state.
-    state = 'generated'
-
     def __init__(self, settings, profile, w_hold=0.0):
         self.rate = settings.excitation_rate
         self.profile = profile

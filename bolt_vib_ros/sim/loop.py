@@ -49,11 +49,7 @@ class MainLoop:
         self._cond = threading.Condition()
         self._stopped = False
         self._thread = None
-        #: Largest number of items published at one wake-up, since start.
-        self.max_batch = 0
-        #: Errors raised by ``publish`` (the last one kept in :attr:`last_error`).
-        self.errors = 0
-        self.last_error = self._tick = self._schedule = self._last_release = None
+        self._tick = self._schedule = self._last_release = None
         if start:
             self.start()
 
@@ -87,7 +83,6 @@ class MainLoop:
                 budget += k - bisect.bisect_right(dues, since, i, k)
                 if k < len(dues):
                     break
-            done = 0
             while q:
                 dues, items, tag, i = q[0]
                 k = bisect.bisect_right(dues, now, i)
@@ -95,7 +90,6 @@ class MainLoop:
                     k = max(i + budget, bisect.bisect_right(dues, now - MAX_LATE, i))
                 if k > i:
                     self._publish(tag, items[i:k])
-                    done += k - i
                     budget -= k - i
                 if k < len(items):
                     q[0][3] = k
@@ -103,7 +97,6 @@ class MainLoop:
                 q.popleft()
                 if budget <= 0:
                     break
-            self.max_batch = max(self.max_batch, done)
             if not q:
                 return None
             return q[0][0][q[0][3]]
@@ -155,9 +148,7 @@ class MainLoop:
     def _release(self):
         try:
             return self.release_due(self._clock())
-        except Exception as exc:    # counted, and surfaced by the caller's on_error
-            self.errors += 1
-            self.last_error = exc
+        except Exception:    # surfaced by the caller's on_error
             with self._cond:
                 self._queue.clear()
             if self._on_error is not None:

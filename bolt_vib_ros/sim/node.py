@@ -35,11 +35,8 @@ _INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 
 
 class BoltSimNode(TableNode):
-    """The virtual bolt node (see the module docstring and ``docs/node.md``).
-
-    :param tick_period: wall period in s of the simulation tick (default :data:`TICK_PERIOD`,
-        read at construction so that a bench may set it).
-    """
+    """The virtual bolt node (see the module docstring and ``docs/node.md``); its tick period
+    is :data:`TICK_PERIOD`, read at construction so that a bench may set it."""
 
     SETTINGS = SimSettings
     GUARDS = interface.GUARDS
@@ -60,9 +57,9 @@ class BoltSimNode(TableNode):
         'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)')
     REFERENCE = 'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys).'
 
-    def __init__(self, node_name=NODE_NAME, *, tick_period=None, **kwargs):
+    def __init__(self, node_name=NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        tick_period = TICK_PERIOD if tick_period is None else tick_period
+        tick_period = TICK_PERIOD
         s = self.settings
         model = s.model()
         warm(model, s.dt, s.input_highpass)

@@ -40,11 +40,10 @@ class Pacer:
     """Paces the integration against the wall clock (``now`` in s) at a target real-time
     factor, for ticks every ``tick_period`` wall s."""
 
-    def __init__(self, tick_period=TICK_PERIOD, now=0.0, catch_up_ticks=CATCH_UP_TICKS):
+    def __init__(self, tick_period=TICK_PERIOD, now=0.0):
         self.tick_period = float(tick_period)
         #: Extra wall s of release latency beyond one tick.
         self.release_margin = RELEASE_MARGIN
-        self.catch_up_ticks = float(catch_up_ticks)
         #: Wall s per step (kernel and publishing), adapted from the measured ticks.
         self.step_cost = 1.0e-6
         self.anchor_wall = now
@@ -91,7 +90,7 @@ class Pacer:
                 lag = min(lag, self.tick_period * rtf)
             n_steps = int(lag / dt)
             cap = min(int(MAX_CHUNK_WALL / self.step_cost),
-                      int((elapsed + self.catch_up_ticks * self.tick_period) * rtf / dt))
+                      int((elapsed + CATCH_UP_TICKS * self.tick_period) * rtf / dt))
             if n_steps > cap:
                 n_steps = cap
                 behind = True
