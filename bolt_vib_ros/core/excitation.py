@@ -15,7 +15,6 @@ import math
 from typing import ClassVar
 
 import numpy as np
-from scipy import signal
 
 from bolt_vib_ros.core.base_input import MAX_ACCEL
 from bolt_vib_ros.core.parameters import ParameterError
@@ -767,6 +766,10 @@ def design_fir(psd, rate):
     the table), windowed (Hann) over an odd length of :data:`TAPS_PER_PERIOD` periods of
     the lowest frequency, then scaled to give exactly the PSD's mean square.
     """
+    # Imported here: scipy.signal is most of a node's start-up import and only the random
+    # modes need it (docs/speed.md, "The warm start").
+    from scipy import signal
+
     ntaps = int(math.ceil(TAPS_PER_PERIOD * rate / psd.f_min)) | 1
     nfreqs = 1 + 2 ** int(math.ceil(math.log2(ntaps)))
     f = np.linspace(0.0, rate / 2.0, nfreqs)
