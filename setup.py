@@ -60,7 +60,8 @@ class DevelopAndWarm(develop):
 setup(
     name=package_name,
     version='0.1.0',
-    packages=find_packages(exclude=['test']),
+    # The dashboard's page and scripts are a package of data files (setuptools' own advice).
+    packages=find_packages(exclude=['test']) + ['bolt_vib_ros.dashboard.static'],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -69,7 +70,7 @@ setup(
         ('share/' + package_name + '/dashboard/static', glob('bolt_vib_ros/dashboard/static/*')),
     ],
     install_requires=['setuptools', 'numpy', 'numba'],
-    package_data={'bolt_vib_ros.dashboard': ['static/*']},
+    package_data={'bolt_vib_ros.dashboard.static': ['*']},
     include_package_data=True,
     zip_safe=False,
     maintainer='bolt_vib_ros developers',
