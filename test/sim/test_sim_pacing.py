@@ -17,6 +17,22 @@ def _rate(h, seconds):
     return (sim.time - t0) / wall, (time.process_time() - c0) / wall
 
 
+def _paced_rate(h, seconds, every=0.1):
+    """Simulated s per wall s over ``seconds``, from how far the node is ahead of the wall
+    clock (:func:`_ahead`, whose slope is the rate minus 1): the best point of the first and
+    of the last second, so a momentary lag at one end (the GIL held by this process's
+    subscribers, one slow tick) is not read as a rate, while a node slower than real time
+    loses ``1 - rate`` s per s at every point. Also the share of one core this process got."""
+    points, c0, w0 = [], time.process_time(), time.monotonic()
+    while time.monotonic() - w0 < seconds:
+        h.spin_for(every)
+        points.append((time.monotonic() - w0, _ahead(h.node)))
+    cpu = (time.process_time() - c0) / (time.monotonic() - w0)
+    first = max((p for p in points if p[0] <= 1.0), key=lambda p: p[1])
+    last = max((p for p in points if p[0] >= seconds - 1.0), key=lambda p: p[1])
+    return 1.0 + (last[1] - first[1]) / (last[0] - first[0]), cpu
+
+
 def _ahead(node):
     """How far (s) the simulated time is ahead of the wall clock since the pacer's anchor."""
     with node._lock:
@@ -37,7 +53,7 @@ def test_real_time_factor_one(ros_context):
         for _ in range(30):
             h.spin_for(0.1)
             most_ahead = max(most_ahead, _ahead(h.node))
-        rate, cpu = _rate(h, 3.0)
+        rate, cpu = _paced_rate(h, 3.0)
         behind = any('behind real time' in m.status[0].message for m in h.diag[n0:])
         print(f'\n  {rate:.3f} simulated s per wall s with {cpu:.2f} of a core, at most '
               f'{most_ahead * 1e3:.1f} ms ahead')
