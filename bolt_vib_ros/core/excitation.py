@@ -767,7 +767,7 @@ def design_fir(psd, rate):
     the lowest frequency, then scaled to give exactly the PSD's mean square.
     """
     # Imported here: scipy.signal is most of a node's start-up import and only the random
-    # modes need it (docs/speed.md, "The warm start").
+    # modes need it (docs/speed.md, "The warm start, by part").
     from scipy import signal
 
     ntaps = int(math.ceil(TAPS_PER_PERIOD * rate / psd.f_min)) | 1
