@@ -463,23 +463,24 @@ ENSEMBLE_METHODS = (('fixed', dict(method='fixed')), ('default', dict()))
 
 
 def _ensemble_run(task):
-    (preload, level, dt), eps, kw = task
+    (preload, level, dt), eps, kw, early_stop = task
     r = simulate(BoltParameters(preload=preload * (1.0 + eps), accel_amplitude=level), dt=dt,
-                 cycles=40000, stop_when_settled=True, **kw)
+                 cycles=40000, stop_when_settled=early_stop, **kw)
     return r.steady.clamp_force
 
 
-def ensemble_table(workers=2):
-    """Steady clamp force of each method on ``ENSEMBLE_ROWS`` with the pre-load perturbed
-    by ``ENSEMBLE_EPS``: how far the fixed reference itself moves under a perturbation of
-    1e-9, and whether a method's mean stays on the reference's mean."""
+def ensemble_table(workers=2, rows=ENSEMBLE_ROWS, early_stop=True):
+    """Steady clamp force of each method on ``rows`` ((pre-load N, level m/s^2, dt s)) with
+    the pre-load perturbed by ``ENSEMBLE_EPS``: how far the fixed reference itself moves
+    under a perturbation of 1e-9, and whether a method's mean stays on the reference's mean
+    (``early_stop`` False: every run for all its 40,000 cycles)."""
     from multiprocessing import Pool
-    tasks = [(row, eps, kw) for row in ENSEMBLE_ROWS for _, kw in ENSEMBLE_METHODS
+    tasks = [(row, eps, kw, early_stop) for row in rows for _, kw in ENSEMBLE_METHODS
              for eps in ENSEMBLE_EPS]
     with Pool(workers) as pool:
         values = pool.map(_ensemble_run, tasks, chunksize=1)
     out, i = [], 0
-    for row in ENSEMBLE_ROWS:
+    for row in rows:
         entry = dict(preload=row[0], level=row[1], dt=row[2])
         for name, _ in ENSEMBLE_METHODS:
             entry[name] = values[i:i + len(ENSEMBLE_EPS)]

@@ -20,16 +20,18 @@ def _rate(h, seconds):
 def _paced_rate(h, seconds, every=0.1):
     """Simulated s per wall s over ``seconds``, from how far the node is ahead of the wall
     clock (:func:`_ahead`, whose slope is the rate minus 1): the best point of the first and
-    of the last second, so a momentary lag at one end (the GIL held by this process's
-    subscribers, one slow tick) is not read as a rate, while a node slower than real time
-    loses ``1 - rate`` s per s at every point. Also the share of one core this process got."""
+    of the last third of the points (at least 6), so a momentary lag at one end (the GIL held
+    by this process's subscribers, one slow tick) is not read as a rate, while a node slower
+    than real time loses ``1 - rate`` s per s at every point. Also the share of one core this
+    process got."""
     points, c0, w0 = [], time.process_time(), time.monotonic()
-    while time.monotonic() - w0 < seconds:
+    while time.monotonic() - w0 < seconds or len(points) < 6:
         h.spin_for(every)
         points.append((time.monotonic() - w0, _ahead(h.node)))
     cpu = (time.process_time() - c0) / (time.monotonic() - w0)
-    first = max((p for p in points if p[0] <= 1.0), key=lambda p: p[1])
-    last = max((p for p in points if p[0] >= seconds - 1.0), key=lambda p: p[1])
+    third = len(points) // 3                # about the first and the last second
+    first = max(points[:third], key=lambda p: p[1])
+    last = max(points[-third:], key=lambda p: p[1])
     return 1.0 + (last[1] - first[1]) / (last[0] - first[0]), cpu
 
 
