@@ -1,10 +1,9 @@
 """The core's array layouts, each declared once: state, samples, cycles, counters, parameters.
 
-A :class:`Layout` (also of the cycle accumulators and the model's output) is an ordered
-tuple of :class:`Field` (name, unit, description); the column index (``SAMPLE.clamp_force`` is
-an ``int``), CSV headers (``SAMPLE.names``) and the docs' tables (:meth:`Layout.markdown`)
-derive from it. Jitted kernels cannot read attributes, so they use module constants assigned
-from these layouts (``S_CLAMP = SAMPLE.clamp_force``), never literals. Units are SI; ``1``
+A :class:`Layout` is an ordered tuple of :class:`Field` (name, unit, description): column
+indices (``SAMPLE.clamp_force`` is an ``int``), CSV headers (``SAMPLE.names``) and the docs'
+tables (:meth:`Layout.markdown`) derive from it. Jitted kernels cannot read attributes, so
+they use module constants assigned from these layouts, never literals. Units are SI; ``1``
 marks a dimensionless value, ``steps`` a count of grid steps of ``dt``.
 """
 
@@ -20,11 +19,7 @@ class Field(NamedTuple):
 
 
 class Layout:
-    """An ordered, named set of array columns.
-
-    :param title: what one row is, for docs and errors.
-    :param fields: the columns, in array order.
-    """
+    """An ordered, named set of array columns; ``title`` says what one row is."""
 
     def __init__(self, title, fields):
         self.title = title

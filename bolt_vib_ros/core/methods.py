@@ -1,20 +1,13 @@
 """Integration methods of the bolt model: which step to try, and whether to keep it.
 
-One jitted :func:`advance` integrates a chunk of ``n_steps`` grid steps of ``dt`` in place
-(Python is never called per step). Every step is taken by :func:`.stepper.rk_step` and booked
-by :func:`.recorder.record`; the two methods differ only in the step they try:
-
-* ``FIXED``: every step is one grid step ``dt`` (the reference of the tests).
-* ``HYBRID`` (the default): on every multiple of ``coarse`` grid steps, one step of
-  ``coarse dt`` is tried where it fits before the chunk end, the next sample and the cycle
-  end. It is kept only if every stage stayed in the start's switch regime and no switching
-  function crossed zero and back inside it (:mod:`.switches`); after a failed try the block
-  is crossed with grid steps, so every switch is crossed with ``dt``. No try crosses a block,
-  so chunks of whole blocks give bitwise the same run (docs/speed.md).
-
-Arrays: ``state`` (``len(STATE)``,), ``counters`` float64 (``len(COUNTER)``,),
-``cycle_acc`` (``len(ACCUMULATOR)``,), ``samples`` (capacity, ``len(SAMPLE)``), ``cycles``
-(capacity, ``len(CYCLE)``); layouts in :mod:`.layouts`.
+The jitted :func:`advance` integrates ``n_steps`` grid steps of ``dt`` in place, each step by
+:func:`.stepper.rk_step`, booked by :func:`.recorder.record`. ``FIXED``: every step is one
+grid step (the tests' reference). ``HYBRID`` (the default): on every multiple of ``coarse``
+grid steps, one step of ``coarse dt`` is tried where it fits before the chunk end, the next
+sample and the cycle end; it is kept only if every stage stayed in the start's switch regime
+and no switching function crossed zero and back (:mod:`.switches`), else the block is
+crossed with grid steps. No try crosses a block, so chunks of whole blocks give bitwise the
+same run (docs/speed.md). Array layouts: :mod:`.layouts`.
 """
 
 import math
@@ -33,9 +26,8 @@ from bolt_vib_ros.core.tableau import C as _C
 FIXED = 0
 HYBRID = 1
 
-# Kernel status codes.
 STATUS_OK = 0
-STATUS_DIVERGED = 1
+STATUS_DIVERGED = 1     #: the state became non-finite or unphysical
 
 #: Largest |y - w cos(beta)| or |z - w| in m accepted as physical (beyond it the joint fell
 #: apart or the integration diverged).
@@ -67,9 +59,8 @@ def _physical(y, w, cb):
 
 @njit(cache=True, inline='always')
 def _try_size(index, size, end, decimation, decim, t_end, cycle_end):
-    """The hybrid policy's try: ``size`` grid steps if the block starts at ``index`` and
-    ends by the chunk end ``end``, the next sample and the cycle end (``t_end`` its end time
-    in s), else one grid step. With ``size`` 1 this is the fixed step."""
+    """The step to try: ``size`` grid steps if the block starts at ``index`` and ends by the
+    chunk end ``end``, the next sample and the cycle end (``t_end``: its end in s), else 1."""
     if (size > 1 and index % size == 0 and index + size <= end
             and (decimation == 0 or decim + size <= decimation) and t_end <= cycle_end):
         return size
@@ -81,14 +72,13 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
             table_wdd, counters, cycle_acc, samples, cycles, method, coarse):
     """Integrate ``n_steps`` grid steps of ``dt`` (s) in place.
 
-    :param p: packed parameters (``BoltParameters.to_array()``, layout ``PARAMETER``).
+    :param p: packed parameters (``BoltParameters.to_array()``).
     :param period: length of a statistics cycle in s.
     :param decimation: a sample row every ``decimation`` grid steps (0: none).
     :param base_mode: ``BASE_SINE`` or ``BASE_TABLE`` (``table_*``: base at the
         ``n_steps + 1`` grid boundaries, m, m/s, m/s^2).
-    :param method: ``FIXED`` or ``HYBRID``.
-    :param coarse: hybrid: grid steps per block, the coarse try (a power of two; 1: the
-        fixed step).
+    :param method, coarse: ``FIXED`` or ``HYBRID``, grid steps per hybrid block (a power of
+        two).
     :returns: ``(grid steps done, sample rows, cycle rows, status)``. On ``STATUS_DIVERGED``
         the state is left at the last finite, physical step.
     """

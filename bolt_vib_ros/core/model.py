@@ -1,18 +1,10 @@
 """Equations of motion of the Basava-Hess single-bolt assembly (paper section 2).
 
-Coordinates (all in m, velocities in m/s):
-
-* ``x``: circumferential displacement of the bolt along the thread incline at
-  the pitch radius (theta = x / r_p; positive x is loosening, it unloads the
-  joint through eq 9);
-* ``y``: bolt displacement normal to the thread incline;
-* ``z``: axial displacement of the clamped component;
-* ``w``: axial base motion, ``w = w_0 sin(omega t)`` for the sine excitation.
-
-The state vector is ``s = (x, y, z, x', y', z')``. :func:`bolt_forces`
-evaluates eqs 1-19 for one state; every choice that the transcription leaves
-open is listed, with these function and constant names, in ``docs/model.md``.
-The switching functions built on :func:`kinematics` are in :mod:`.switches`.
+Coordinates (m, m/s): ``x`` circumferential bolt displacement along the thread incline at the
+pitch radius (theta = x / r_p; positive x loosens, unloading the joint through eq 9), ``y``
+bolt displacement normal to the incline, ``z`` axial displacement of the clamped component,
+``w`` axial base motion; the state is ``s = (x, y, z, x', y', z')``. :func:`bolt_forces`
+evaluates eqs 1-19 at one state; the transcription's choices are listed in docs/model.md.
 """
 
 from numba import njit
@@ -112,6 +104,16 @@ def _slip(velocity, limit):
 
 
 @njit(cache=True, inline='always')
+def _mode(normal, dead, stick_force, limit):
+    """Friction mode (``MODE_*``) of one interface."""
+    if normal <= 0.0:
+        return MODE_OPEN
+    if dead and -limit < stick_force < limit:
+        return MODE_STICK
+    return MODE_SLIP
+
+
+@njit(cache=True, inline='always')
 def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     """Evaluate the model at one state.
 
@@ -186,18 +188,8 @@ def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     else:
         clamp_force = k_i * (w + delta_i - z)
 
-    if thread_abs <= 0.0:
-        thread_mode = MODE_OPEN
-    elif thread_dead and -thread_limit < thread_stick_force < thread_limit:
-        thread_mode = MODE_STICK
-    else:
-        thread_mode = MODE_SLIP
-    if head_normal <= 0.0:
-        head_mode = MODE_OPEN
-    elif head_dead and -head_limit < head_stick_force < head_limit:
-        head_mode = MODE_STICK
-    else:
-        head_mode = MODE_SLIP
+    thread_mode = _mode(thread_abs, thread_dead, thread_stick_force, thread_limit)
+    head_mode = _mode(head_normal, head_dead, head_stick_force, head_limit)
     lower_flank = 1.0 if lower > 0.0 else 0.0
     # Which branch of every switch the state is on (R_* bits). The slip direction is a
     # switch only outside the dead zone (inside it the force does not depend on the sign).

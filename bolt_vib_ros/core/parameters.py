@@ -7,27 +7,22 @@ cannot disagree. The model defaults are the values of section 3 of Basava & Hess
 joint clamping force variation due to axial vibration"), load case 750 m/s^2 and P = 20 N.
 """
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields, make_dataclass, replace
 import math
 
 import numpy as np
+
+from bolt_vib_ros.core.layouts import PARAMETER
 
 
 @dataclass(frozen=True)
 class ParameterSpec:
     """One row of the parameter table.
 
-    :ivar name: parameter name (the paper's symbol where it has one).
-    :ivar default: default value; its Python type is the parameter's type.
-    :ivar unit: SI unit ('' for dimensionless or text).
-    :ivar description: one line for ``ros2 param describe``.
-    :ivar low: lowest allowed value (numbers), or ``None``.
-    :ivar high: highest allowed value (numbers), or ``None``.
-    :ivar choices: allowed values (text), or ``None``.
-    :ivar runtime: whether the value may change while the node runs.
-    :ivar group: 'model' (part of :class:`BoltParameters`), 'run' (dt), 'excitation'
-        (the shaker's modes, :mod:`bolt_vib_ros.core.excitation`) or 'node'.
-    :ivar low_open: ``True`` if ``low`` itself is excluded.
+    The type of ``default`` is the parameter's; ``unit`` is SI ('' for none); ``description``
+    is the line of ``ros2 param describe``; ``low``/``high`` bound numbers (``low`` excluded
+    if ``low_open``) and ``choices`` text; ``runtime``: may change while the node runs;
+    ``group``: 'model' (a :class:`BoltParameters` field), 'run' (dt), 'excitation' or 'node'.
     """
 
     name: str
@@ -201,48 +196,22 @@ class ParameterError(ValueError):
     """A parameter value that the model cannot use; the message names it and its range."""
 
 
-@dataclass(frozen=True)
-class BoltParameters:
+class _ModelParameters:
     """Model parameters of the single-bolt assembly, SI units, paper defaults.
 
-    Construct with keyword arguments to change any of them, e.g.
-    ``BoltParameters(preload=45.0)``; invalid values raise
-    :class:`ParameterError` naming the parameter and its allowed range.
+    One field per 'model' row of the table; keyword arguments change any of them, e.g.
+    ``BoltParameters(preload=45.0)``; invalid values raise :class:`ParameterError` naming the
+    parameter and its allowed range.
     """
-
-    preload: float = PARAMETERS['preload'].default
-    accel_amplitude: float = PARAMETERS['accel_amplitude'].default
-    frequency: float = PARAMETERS['frequency'].default
-    v_min: float = PARAMETERS['v_min'].default
-    m_b: float = PARAMETERS['m_b'].default
-    m_c: float = PARAMETERS['m_c'].default
-    k_h: float = PARAMETERS['k_h'].default
-    k_i: float = PARAMETERS['k_i'].default
-    k_t: float = PARAMETERS['k_t'].default
-    c_h: float = PARAMETERS['c_h'].default
-    c_i: float = PARAMETERS['c_i'].default
-    c_t: float = PARAMETERS['c_t'].default
-    mu_h: float = PARAMETERS['mu_h'].default
-    mu_t: float = PARAMETERS['mu_t'].default
-    mu_hs: float = PARAMETERS['mu_hs'].default
-    mu_ts: float = PARAMETERS['mu_ts'].default
-    r_p: float = PARAMETERS['r_p'].default
-    beta: float = PARAMETERS['beta'].default
-    d_o: float = PARAMETERS['d_o'].default
-    g: float = PARAMETERS['g'].default
-    deflection_model: str = PARAMETERS['deflection_model'].default
-    thread_slip_coefficient: str = PARAMETERS['thread_slip_coefficient'].default
-    initial_motion: str = PARAMETERS['initial_motion'].default
-    lower_flank_friction: bool = PARAMETERS['lower_flank_friction'].default
 
     def __post_init__(self):
         for f in fields(self):
-            reason = PARAMETERS[f.name].check(getattr(self, f.name))
+            value = getattr(self, f.name)
+            reason = PARAMETERS[f.name].check(value)
             if reason is not None:
                 raise ParameterError(reason)
-            if isinstance(getattr(self, f.name), int) and not isinstance(
-                    getattr(self, f.name), bool):
-                object.__setattr__(self, f.name, float(getattr(self, f.name)))
+            if isinstance(value, int) and not isinstance(value, bool):
+                object.__setattr__(self, f.name, float(value))
         # The pre-loaded state must be a compression at every contact (eqs 7, 8).
         if self.preload <= self.m_c * self.g + self.m_b * self.g:
             raise ParameterError(
@@ -268,27 +237,18 @@ class BoltParameters:
         """Excitation period 1 / f in s."""
         return 1.0 / self.frequency
 
-    def static_deflections(self):
-        """Return (delta_i, delta_h, delta_t) in m of the pre-loaded state at rest (eqs 7-9).
+    def max_stable_dt(self):
+        """Largest step in s that the fifth-order Runge-Kutta method can survive.
 
-        At x = 0 and w = 0 eq 9 gives delta_i = P / k_i.
+        The stiffest motions are the bolt between thread and head, omega_b = sqrt((k_t + k_h)
+        / m_b), and the component between head and base, omega_c = sqrt((k_h + k_i) / m_c).
+        Dormand-Prince is stable for h |lambda| below about 3.3 on the imaginary axis; with
+        the damping at the static deflections of the pre-loaded state at rest (eqs 7-9) as a
+        real part (c delta / m) and a safety factor of 1/2: ``1.6 / (omega + c delta / m)``.
         """
         delta_i = self.preload / self.k_i
         delta_h = (self.k_i * delta_i - self.m_c * self.g) / self.k_h
         delta_t = (self.k_h * delta_h - self.m_b * self.g) / self.k_t * math.cos(self.beta)
-        return delta_i, delta_h, delta_t
-
-    def max_stable_dt(self):
-        """Largest step in s that the fifth-order Runge-Kutta method can survive.
-
-        The stiffest motions are the bolt between thread and head contacts,
-        omega_b = sqrt((k_t + k_h) / m_b), and the component between head and base,
-        omega_c = sqrt((k_h + k_i) / m_c). Dormand-Prince is stable for h |lambda| below
-        about 3.3 on the imaginary axis; with the contact damping at the static penetration
-        as a real part (c delta / m) and a safety factor of 1/2 the bound is
-        ``1.6 / (omega_max + damping_rate_max)``.
-        """
-        delta_i, delta_h, delta_t = self.static_deflections()
         omega_b = math.sqrt((self.k_t + self.k_h) / self.m_b)
         omega_c = math.sqrt((self.k_h + self.k_i) / self.m_c)
         damping_b = (self.c_t * abs(delta_t) + self.c_h * abs(delta_h)) / self.m_b
@@ -311,14 +271,13 @@ class BoltParameters:
                 f'dt = {dt:g} s is more than 1/20 of the excitation period {self.period:g} s')
         return float(dt)
 
-    def packed(self):
-        """The values of the packed parameter array by name (layout ``layouts.PARAMETER``).
+    def to_array(self):
+        """Pack the parameters, and the constants derived from them once, for the kernels.
 
-        :returns: dict ``{field name: float}``, the model parameters and the constants
-            derived from them once per parameter set.
+        :returns: float64 array in the order of ``layouts.PARAMETER``.
         """
         sb = math.sin(self.beta)
-        return dict(
+        values = dict(
             m_b=self.m_b, m_c=self.m_c, k_h=self.k_h, k_i=self.k_i, k_t=self.k_t,
             c_h=self.c_h, c_i=self.c_i, c_t=self.c_t, mu_h=self.mu_h,
             mu_t_slip=self.mu_t if self.thread_slip_coefficient == 'mu_t' else self.mu_ts,
@@ -331,19 +290,14 @@ class BoltParameters:
             inv_m_b=1.0 / self.m_b, inv_m_c=1.0 / self.m_c,
             delta_i0=self.preload / self.k_i,
             lower_friction=1.0 if self.lower_flank_friction else 0.0)
-
-    def to_array(self):
-        """Pack the parameters, and derived constants, for the jitted kernel.
-
-        :returns: float64 array in the order of ``layouts.PARAMETER`` (a field missing from
-            :meth:`packed`, or a value nothing reads, raises ``KeyError``).
-        """
-        from bolt_vib_ros.core.layouts import PARAMETER
-        values = self.packed()
-        extra = set(values) - set(PARAMETER.names)
-        if extra:
-            raise KeyError(f'packed parameters not in layouts.PARAMETER: {sorted(extra)}')
         return np.array([values[name] for name in PARAMETER.names], dtype=np.float64)
+
+
+#: The model parameters' dataclass: its fields and defaults are the table's 'model' rows.
+BoltParameters = make_dataclass(
+    'BoltParameters', [(n, type(PARAMETERS[n].default), PARAMETERS[n].default)
+                       for n in MODEL_PARAMETER_NAMES], bases=(_ModelParameters,),
+    frozen=True, namespace={'__module__': __name__, '__doc__': _ModelParameters.__doc__})
 
 
 def defaults():

@@ -1,19 +1,12 @@
 """The per-step bookkeeping of every integration method: counters, cycle statistics, samples.
 
-:func:`record` books one accepted step that ends at time ``t`` and stands for ``weight`` grid
-steps of ``dt`` (1 for a plain step, the coarse factor for a hybrid coarse step): running
-counters (``layouts.COUNTER``), the open cycle's accumulators (``layouts.ACCUMULATOR``, means
-weighted by time with the value at the step end), one ``layouts.CYCLE`` row when ``t``
-reaches the cycle end, and one ``layouts.SAMPLE`` row when ``decimation`` grid steps have
-passed since the last one. The methods make every step end exactly on sample and cycle
-times, so rows fall on the grid ``t_origin + k dt``.
-
-Per step, only locals change: a *tally* tuple (:func:`open_tally`) carries the weighted sums,
-the extrema, the steps since the last sample and the run of steps with one contact
-*signature* (thread and head mode, base contact, lower flank). The arrays are written when
-the signature changes, at a cycle end and at the chunk end (:func:`close_tally`). The step
-counts, added a run at a time, are whole numbers below 2**53 and the weighted sums are added
-step by step, so every array is bitwise what writing each step would give (docs/speed.md).
+:func:`record` books one accepted step ending at ``t`` that stands for ``weight`` grid steps:
+the counters (``layouts.COUNTER``), the open cycle's accumulators (``ACCUMULATOR``, weighted by
+time with the value at the step end), a ``CYCLE`` row at the cycle end and a ``SAMPLE`` row
+every ``decimation`` grid steps. Per step only a *tally* of locals changes (sums, extrema,
+sample phase, and the run of steps of one contact *signature*); the arrays are written when
+the signature changes, at a cycle end and at the chunk end, bitwise what writing each step
+would give (docs/speed.md).
 """
 
 import numpy as np
@@ -26,22 +19,34 @@ from bolt_vib_ros.core.model import (
     A_THREAD_N, MODE_OPEN, MODE_SLIP, MODE_STICK)
 
 # The kernels cannot read Layout attributes: module constants, from the layouts.
-_K_DECIM, _K_STEPS = K.decim, K.steps
-_K_CONTACT = (K.contact_thread, K.contact_head, K.contact_base)
+_K_DECIM, _K_STEPS, _K_LOWER = K.decim, K.steps, K.lower_flank
 _K_SEP = (K.separations_thread, K.separations_head, K.separations_base)
 _K_PREV = (K.prev_thread, K.prev_head, K.prev_base)
-_K_STICK_T, _K_SLIP_T, _K_STICK_H, _K_SLIP_H = (K.stick_thread, K.slip_thread, K.stick_head,
-                                                K.slip_head)
-_K_LOWER = K.lower_flank
-_K_TRANS_T, _K_TRANS_H = K.transitions_thread, K.transitions_head
+_K_TRANS = (K.transitions_thread, K.transitions_head)
 _A_N, _A_SUM_CLAMP, _A_MIN_CLAMP, _A_MAX_CLAMP, _A_SUM_X = (A.n, A.sum_clamp, A.min_clamp,
                                                              A.max_clamp, A.sum_x)
 _A_MIN_N = (A.min_thread_n, A.min_head_n, A.min_base_n)
-_A_CONTACT = (A.contact_thread, A.contact_head, A.contact_base)
-_A_STICK_T, _A_SLIP_T, _A_STICK_H, _A_SLIP_H = (A.stick_thread, A.slip_thread, A.stick_head,
-                                                A.slip_head)
 _A_INDEX = A.cycle_index
 _X_CYCLE_T0 = X.cycle_t0
+#: Step counts kept under one name by the counters and the accumulators; the cycle row has
+#: them as fractions of the cycle.
+_COUNTED = ('contact_thread', 'contact_head', 'contact_base', 'stick_thread', 'slip_thread',
+            'stick_head', 'slip_head')
+_K_COUNTED = tuple(K.index(n) for n in _COUNTED)
+_A_COUNTED = tuple(A.index(n) for n in _COUNTED)
+#: Cycle row columns: (column, accumulator) copied, and divided by the steps booked.
+_Y_COPY = tuple((Y.index(y), A.index(a)) for y, a in (
+    ('cycle', 'cycle_index'), ('min_clamp_force', 'min_clamp'), ('max_clamp_force', 'max_clamp'),
+    ('min_thread_normal_force', 'min_thread_n'), ('min_head_normal_force', 'min_head_n'),
+    ('min_base_normal_force', 'min_base_n')))
+_Y_MEAN = ((Y.mean_clamp_force, A.sum_clamp), (Y.mean_x, A.sum_x)) + tuple(
+    (Y.index(n), A.index(n)) for n in _COUNTED)
+_Y_T_END, _Y_END_CLAMP = Y.t_end, Y.end_clamp_force
+#: Sample row columns, in the order :func:`record` lists their values.
+_S_COLUMNS = tuple(S.index(n) for n in (
+    't', 'clamp_force', 'x', 'x_dot', 'y', 'z', 'w', 'thread_normal_force', 'head_normal_force',
+    'base_normal_force', 'thread_friction_force', 'head_friction_force', 'thread_mode',
+    'head_mode'))
 
 
 @njit(cache=True)
@@ -54,12 +59,6 @@ def reset_accumulators(cycle_acc):
     cycle_acc[_A_MAX_CLAMP] = -np.inf
     for c in range(3):
         cycle_acc[_A_MIN_N[c]] = np.inf
-
-
-@njit(cache=True, inline='always')
-def _mode_change(mode, prev):
-    return ((mode == MODE_STICK and prev == MODE_SLIP)
-            or (mode == MODE_SLIP and prev == MODE_STICK))
 
 
 # The tally (a tuple of locals, see the module docstring): its fields, by position.
@@ -91,23 +90,13 @@ def _book_run(counters, cycle_acc, signature, run):
     head_mode = (signature // 3) % 3
     counters[_K_STEPS] += u
     cycle_acc[_A_N] += u
-    touching = (thread_mode != MODE_OPEN, head_mode != MODE_OPEN, (signature // 9) % 2 == 1)
-    for c in range(3):
-        if touching[c]:
-            counters[_K_CONTACT[c]] += u
-            cycle_acc[_A_CONTACT[c]] += u
-    if thread_mode == MODE_STICK:
-        counters[_K_STICK_T] += u
-        cycle_acc[_A_STICK_T] += u
-    elif thread_mode == MODE_SLIP:
-        counters[_K_SLIP_T] += u
-        cycle_acc[_A_SLIP_T] += u
-    if head_mode == MODE_STICK:
-        counters[_K_STICK_H] += u
-        cycle_acc[_A_STICK_H] += u
-    elif head_mode == MODE_SLIP:
-        counters[_K_SLIP_H] += u
-        cycle_acc[_A_SLIP_H] += u
+    counted = (thread_mode != MODE_OPEN, head_mode != MODE_OPEN, (signature // 9) % 2 == 1,
+               thread_mode == MODE_STICK, thread_mode == MODE_SLIP, head_mode == MODE_STICK,
+               head_mode == MODE_SLIP)     # in the order of _COUNTED
+    for c in range(len(_COUNTED)):
+        if counted[c]:
+            counters[_K_COUNTED[c]] += u
+            cycle_acc[_A_COUNTED[c]] += u
     if signature >= 18:
         counters[_K_LOWER] += u
 
@@ -118,13 +107,12 @@ def _book_change(counters, thread_mode, head_mode, base_touching):
     modes (``counters`` ``prev_*``), then make this step the previous one."""
     now = (float(thread_mode), float(head_mode), 1.0 if base_touching else 0.0)
     for c in range(3):
-        if now[c] == 0.0 and counters[_K_PREV[c]] != 0.0:
+        prev = counters[_K_PREV[c]]
+        if now[c] == 0.0 and prev != 0.0:
             counters[_K_SEP[c]] += 1.0
-    if _mode_change(thread_mode, counters[_K_PREV[0]]):
-        counters[_K_TRANS_T] += 1.0
-    if _mode_change(head_mode, counters[_K_PREV[1]]):
-        counters[_K_TRANS_H] += 1.0
-    for c in range(3):
+        # Modes are 0 open, 1 stick, 2 slip: two different ones, neither open, are a change.
+        if c < 2 and now[c] != prev and now[c] != MODE_OPEN and prev != MODE_OPEN:
+            counters[_K_TRANS[c]] += 1.0
         counters[_K_PREV[c]] = now[c]
 
 
@@ -200,22 +188,13 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, tal
     if t >= state[_X_CYCLE_T0] + period - 0.5 * dt and n_cycles < cycles.shape[0]:
         _book_run(counters, cycle_acc, signature, run)
         _store_cycle(cycle_acc, tally)
-        nn = cycle_acc[_A_N]
         row = cycles[n_cycles]
-        row[Y_INDEX] = cycle_acc[_A_INDEX]
-        row[Y_T_END] = t
-        row[Y_MEAN_CLAMP] = cycle_acc[_A_SUM_CLAMP] / nn
-        row[Y_MIN_CLAMP] = cycle_acc[_A_MIN_CLAMP]
-        row[Y_MAX_CLAMP] = cycle_acc[_A_MAX_CLAMP]
-        row[Y_END_CLAMP] = clamp
-        row[Y_MEAN_X] = cycle_acc[_A_SUM_X] / nn
-        for c in range(3):
-            row[Y_MIN_N[c]] = cycle_acc[_A_MIN_N[c]]
-            row[Y_CONTACT[c]] = cycle_acc[_A_CONTACT[c]] / nn
-        row[Y_STICK_T] = cycle_acc[_A_STICK_T] / nn
-        row[Y_SLIP_T] = cycle_acc[_A_SLIP_T] / nn
-        row[Y_STICK_H] = cycle_acc[_A_STICK_H] / nn
-        row[Y_SLIP_H] = cycle_acc[_A_SLIP_H] / nn
+        row[_Y_T_END] = t
+        row[_Y_END_CLAMP] = clamp
+        for y, a in _Y_COPY:
+            row[y] = cycle_acc[a]
+        for y, a in _Y_MEAN:
+            row[y] = cycle_acc[a] / cycle_acc[_A_N]
         n_cycles += 1
         cycle_acc[_A_INDEX] += 1.0
         reset_accumulators(cycle_acc)
@@ -228,35 +207,11 @@ def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, tal
         tally = _open_cycle(signature, decim)
 
     if sample:
-        row = samples[n_samples]
-        row[S_T] = t
-        row[S_CLAMP] = clamp
-        row[S_X] = s[0]
-        row[S_XD] = s[3]
-        row[S_Y] = s[1]
-        row[S_Z] = s[2]
-        row[S_W] = w
-        row[S_THREAD_N] = aux[A_THREAD_N]
-        row[S_HEAD_N] = aux[A_HEAD_N]
-        row[S_BASE_N] = aux[A_BASE_N]
-        row[S_THREAD_F] = aux[A_THREAD_F]
-        row[S_HEAD_F] = aux[A_HEAD_F]
-        row[S_THREAD_MODE] = thread_mode
-        row[S_HEAD_MODE] = head_mode
+        values = (t, clamp, s[0], s[3], s[1], s[2], w, aux[A_THREAD_N], aux[A_HEAD_N],
+                  aux[A_BASE_N], aux[A_THREAD_F], aux[A_HEAD_F], float(thread_mode),
+                  float(head_mode))
+        for c in range(len(_S_COLUMNS)):
+            samples[n_samples, _S_COLUMNS[c]] = values[c]
         n_samples += 1
     return n_samples, n_cycles, tally
 
-
-Y_INDEX, Y_T_END, Y_MEAN_CLAMP, Y_MIN_CLAMP, Y_MAX_CLAMP, Y_END_CLAMP, Y_MEAN_X = (
-    Y.cycle, Y.t_end, Y.mean_clamp_force, Y.min_clamp_force, Y.max_clamp_force,
-    Y.end_clamp_force, Y.mean_x)
-Y_MIN_N = (Y.min_thread_normal_force, Y.min_head_normal_force, Y.min_base_normal_force)
-Y_CONTACT = (Y.contact_thread, Y.contact_head, Y.contact_base)
-Y_STICK_T, Y_SLIP_T, Y_STICK_H, Y_SLIP_H = (Y.stick_thread, Y.slip_thread, Y.stick_head,
-                                            Y.slip_head)
-S_T, S_CLAMP, S_X, S_XD, S_Y, S_Z, S_W = (S.t, S.clamp_force, S.x, S.x_dot, S.y, S.z, S.w)
-S_THREAD_N, S_HEAD_N, S_BASE_N = (S.thread_normal_force, S.head_normal_force,
-                                  S.base_normal_force)
-S_THREAD_F, S_HEAD_F, S_THREAD_MODE, S_HEAD_MODE = (S.thread_friction_force,
-                                                    S.head_friction_force, S.thread_mode,
-                                                    S.head_mode)

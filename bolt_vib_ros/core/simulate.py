@@ -6,9 +6,8 @@ Example (no ROS needed)::
     result = simulate(BoltParameters(preload=45.0), cycles=3000)
     print(result.steady.clamp_force, result.steady.change_pct)
 
-Initial condition (not stated in the paper, see docs/model.md): the assembly
-is at rest in its pre-loaded static equilibrium, x = y = z = 0 and zero
-velocities, when the base starts to move with w = w_0 sin(omega t) at t = 0.
+Initial condition (not stated in the paper, docs/model.md): the assembly at rest in its
+pre-loaded equilibrium, x = y = z = 0, when the base starts to move at t = 0.
 """
 
 from dataclasses import dataclass
@@ -28,9 +27,8 @@ from bolt_vib_ros.core.steady import detect_steady_state
 #: Default integration step in s (the parameter table's ``dt``; docs/model.md).
 DEFAULT_DT = PARAMETERS['dt'].default
 
-#: Integration methods (:mod:`.methods`): ``'hybrid'`` (the default: the fixed step that takes
-#: ``coarse`` steps at once while no switch of the model is crossed) and ``'fixed'``
-#: (fixed-step RK5, the reference of the tests); docs/speed.md.
+#: Integration methods (:mod:`.methods`, docs/speed.md): ``'hybrid'`` (the default: the grid
+#: step, ``coarse`` at once while no switch is crossed) and ``'fixed'`` (the tests' reference).
 METHODS = ('fixed', 'hybrid')
 _METHOD_CODES = {'fixed': methods.FIXED, 'hybrid': methods.HYBRID}
 DEFAULT_METHOD = 'hybrid'
@@ -41,13 +39,9 @@ DEFAULT_COARSE = 8
 
 @dataclass
 class Chunk:
-    """Output of one :meth:`Simulator.advance` call.
-
-    :ivar samples: (n, len(SAMPLE)) rows, columns ``layouts.SAMPLE``.
-    :ivar cycles: (m, len(CYCLE)) completed cycles, columns ``layouts.CYCLE``.
-    :ivar steps: steps actually taken.
-    :ivar diverged: True if the integration stopped on a non-finite or unphysical state.
-    """
+    """Output of one :meth:`Simulator.advance` call: the ``SAMPLE`` rows, the rows of the
+    completed cycles (``CYCLE``), the steps taken and whether it stopped on a non-finite or
+    unphysical state."""
 
     samples: np.ndarray
     cycles: np.ndarray
@@ -65,29 +59,23 @@ class Simulator:
     :param coarse: grid steps merged by the hybrid method where the model is smooth
         (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
 
-    ``state`` (layout ``STATE``), ``counters`` (float64, ``COUNTER``) and ``cycle_acc``
-    (``ACCUMULATOR``) are the kernel's in-place arrays.
+    ``state`` (``STATE``), ``counters`` (``COUNTER``) and ``cycle_acc`` (``ACCUMULATOR``)
+    are the kernel's in-place arrays.
     """
 
     def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None,
                  coarse=DEFAULT_COARSE):
-        method = DEFAULT_METHOD if method is None else method
-        if method not in METHODS:
+        self.method = DEFAULT_METHOD if method is None else method
+        if self.method not in METHODS:
             raise ParameterError(f'method must be one of {METHODS}, not {method!r}')
-        self.method = method
         if int(coarse) < 1:
             raise ParameterError(f'coarse must be a positive integer, not {coarse!r}')
         self.coarse = int(coarse)
-        self.params = params if params is not None else BoltParameters()
-        if not isinstance(self.params, BoltParameters):
-            raise ParameterError('params must be a BoltParameters instance')
-        self.dt = self.params.check_dt(dt)
-        self._p = self.params.to_array()
         self.state = np.zeros(len(STATE))
         self.counters = np.zeros(len(COUNTER))
         self.cycle_acc = np.zeros(len(ACCUMULATOR))
         self._empty = np.zeros(1)
-        self.diverged = False
+        self.set_params(BoltParameters() if params is None else params, dt)
         self.reset(t0)
 
     @property
@@ -102,10 +90,7 @@ class Simulator:
         if self.method != 'hybrid':
             return 1
         limit = max(1, min(self.coarse, int(self.params.max_stable_dt() / self.dt)))
-        q = 1
-        while q * 2 <= limit:
-            q *= 2
-        return q
+        return 1 << (limit.bit_length() - 1)
 
     @property
     def time(self):
@@ -134,25 +119,17 @@ class Simulator:
         self.state[:] = 0.0
         self.state[STATE.t] = t
         self.state[STATE.cycle_t0] = t
-        w = 0.0
-        if t != 0.0:
-            w = self.base_motion(t)[0]
-        self.retighten(w)
+        self.retighten(self.base_motion(t)[0])
         self.counters[:] = 0
-        self.counters[COUNTER.prev_thread] = 1
-        self.counters[COUNTER.prev_head] = 1
-        self.counters[COUNTER.prev_base] = 1
+        self.counters[[COUNTER.prev_thread, COUNTER.prev_head, COUNTER.prev_base]] = 1
         self.cycle_acc[:] = 0.0
         reset_accumulators(self.cycle_acc)
-        self.diverged = False
 
     def retighten(self, w=0.0):
         """Put the joint back to its pre-loaded state (F_c = P) without changing time.
 
-        The bolt and component are placed at the pre-loaded position relative
-        to a base at displacement ``w`` (m): x = w sin(beta), y = w cos(beta),
-        z = w, with zero velocity (``initial_motion = 'rest'``) or the base
-        velocity of the sine at the current time (``'base'``).
+        Relative to a base at ``w`` (m): x = w sin(beta), y = w cos(beta), z = w, at rest
+        (``initial_motion = 'rest'``) or with the sine base's velocity now (``'base'``).
         """
         p = self.params
         sb = math.sin(p.beta)
@@ -179,12 +156,10 @@ class Simulator:
 
         :param n_steps: number of steps of ``self.dt``.
         :param decimation: one sample row every ``decimation`` steps (0: none).
-        :param base: ``None`` for the sine excitation, or a tuple of three arrays
-            (w in m, w' in m/s, w'' in m/s^2) of length ``n_steps + 1`` giving the base
-            motion at the step boundaries.
-        :param period: length in s of a statistics cycle (window); ``None``: one excitation
-            period ``1 / frequency`` (a sweep, random or shock has no period of its own:
-            :func:`bolt_vib_ros.core.excitation.statistics_period`).
+        :param base: ``None`` for the sine excitation, or three arrays (w in m, w' in m/s,
+            w'' in m/s^2) of the base at the ``n_steps + 1`` step boundaries.
+        :param period: length in s of a statistics cycle; ``None``: ``1 / frequency``
+            (others: :func:`bolt_vib_ros.core.excitation.statistics_period`).
         :returns: :class:`Chunk`.
         """
         n_steps = int(n_steps)
@@ -218,16 +193,9 @@ class Simulator:
 
 @dataclass
 class SimulationResult:
-    """Result of :func:`simulate`.
-
-    :ivar params: the parameters simulated.
-    :ivar dt: step in s.
-    :ivar cycles: (n_cycles, len(CYCLE)) per-cycle statistics.
-    :ivar samples: (n, len(SAMPLE)) decimated samples (may be empty).
-    :ivar steady: :class:`~bolt_vib_ros.core.steady.SteadyState` or ``None``.
-    :ivar diverged: True if the integration diverged.
-    :ivar wall_time: wall time in s.
-    :ivar window: length in s of one statistics cycle (the excitation period for the sine).
+    """Result of :func:`simulate`: rows of ``CYCLE`` and ``SAMPLE``, the
+    :class:`~bolt_vib_ros.core.steady.SteadyState` (``None`` if diverged), the wall time and
+    the statistics window in s (the excitation period for the sine).
     """
 
     params: BoltParameters
@@ -266,15 +234,14 @@ def excitation_of(params, excitation):
     values = {n: s.default for n, s in PARAMETERS.items() if s.group == 'excitation'}
     values.update(excitation or {}, accel_amplitude=params.accel_amplitude,
                   frequency=params.frequency)
+    requested = values['statistics_period']
     if values['excitation'] == 'sine':      # analytic: no generator rate to resolve it
-        return None, 0.0, statistics_period(None, values['statistics_period']) if values[
-            'statistics_period'] > 0 else params.period
+        return None, 0.0, statistics_period(None, requested) if requested > 0 else params.period
     if values['excitation'] == 'topic':
         raise ParameterError("excitation 'topic' follows base_accel messages: the ROS node's "
                              'only; give one of sine, sweep, random, sine_on_random, shock')
     profile = profile_from_settings(values)
-    window = statistics_period(profile, values['statistics_period'])
-    return profile, float(values['excitation_rate']), window
+    return profile, float(values['excitation_rate']), statistics_period(profile, requested)
 
 
 def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
@@ -302,24 +269,20 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     params = params if params is not None else BoltParameters()
     sim = Simulator(params, dt, method=method, coarse=coarse)
     profile, rate, window = excitation_of(params, excitation)
+    period = None if window == params.period else window
+    steps_per_cycle = window / sim.dt
     base = None
     if profile is not None:
         from bolt_vib_ros.core.excitation import generator
         from bolt_vib_ros.core.generated_base import GeneratedBase
         base = GeneratedBase(generator(profile, rate), GENERATED_HIGHPASS)
-    period = None if window == params.period else window
-    steps_per_cycle = window / sim.dt
-    if base is not None:
         chunk_cycles = max(1, min(chunk_cycles, int(MAX_TABLE_STEPS / steps_per_cycle)))
-    decimation = 0
-    if sample_rate > 0:
-        decimation = max(1, int(round(1.0 / (sample_rate * sim.dt))))
+    decimation = max(1, int(round(1.0 / (sample_rate * sim.dt)))) if sample_rate > 0 else 0
     started = time.perf_counter()
-    cycle_rows = []
-    sample_rows = []
+    cycle_rows = [np.zeros((0, len(CYCLE)))]
+    sample_rows = [np.zeros((0, len(SAMPLE)))]
     done = 0
     total = int(cycles)
-    steady = None
     while done < total:
         n = min(chunk_cycles, total - done)
         target_steps = int(round((done + n) * steps_per_cycle)) - int(
@@ -327,8 +290,7 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
         table = None if base is None else base.fill(sim.time, sim.dt, target_steps)
         chunk = sim.advance(target_steps, decimation, table, period=period)
         cycle_rows.append(chunk.cycles)
-        if decimation:
-            sample_rows.append(chunk.samples)
+        sample_rows.append(chunk.samples)
         done += n
         if progress is not None:
             progress(done, total)
@@ -340,11 +302,10 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
             held = series.size - st.cycles_to_steady
             if st.settled and held >= max(0.25 * st.cycles_to_steady, 1000):
                 break
-    all_cycles = np.concatenate(cycle_rows) if cycle_rows else np.zeros((0, len(CYCLE)))
-    all_samples = (np.concatenate(sample_rows) if sample_rows
-                   else np.zeros((0, len(SAMPLE))))
+    all_cycles = np.concatenate(cycle_rows)
+    steady = None
     if all_cycles.shape[0] and not sim.diverged:
         steady = detect_steady_state(all_cycles[:, CYCLE.mean_clamp_force], params.preload,
                                      window, settle_window)
-    return SimulationResult(params, sim.dt, all_cycles, all_samples, steady, sim.diverged,
-                            time.perf_counter() - started, window)
+    return SimulationResult(params, sim.dt, all_cycles, np.concatenate(sample_rows), steady,
+                            sim.diverged, time.perf_counter() - started, window)

@@ -1,14 +1,9 @@
-"""One explicit Runge-Kutta step of the bolt model, driven by the tableau as data.
+"""One explicit first-same-as-last Runge-Kutta step of the bolt model, the tableau as data.
 
-Written once for any explicit first-same-as-last tableau (:mod:`.tableau`, as SciPy's
-``_ivp/rk.py``): stage ``i`` is evaluated at ``s + h sum_j A[i, j] K[j]`` and time
-``t + C[i] h``; the last row of ``A`` is ``B``, so the last stage state is the new state and
-its derivative the next step's first stage. A step can stop at the first stage whose switch
-regime (``bolt_forces``, ``regime``) differs from the start's: the hook of :mod:`.methods`.
-
-Arrays: ``s`` (6,) state ``x, y, z, x', y', z'`` (m, m/s); ``K`` (N_STAGES, 6) stage
-derivatives, ``K[0]`` the derivative at ``s`` on entry; ``ys`` (6,) scratch, the new state on
-return; ``rot_c, rot_s`` (N_STAGES,) cos and sin of ``omega C[i] h``.
+Stage ``i`` is evaluated at ``s + h sum_j A[i, j] K[j]`` and time ``t + C[i] h``; the last
+row of ``A`` is ``B``, so the last stage is the new state and its derivative the next step's
+first. Arrays: ``s``, ``ys`` (6,) states ``x, y, z, x', y', z'`` (m, m/s); ``K``
+(N_STAGES, 6) stage derivatives; ``rot_c, rot_s`` (N_STAGES,) cos and sin of ``omega C h``.
 """
 
 from numba import njit
@@ -17,9 +12,8 @@ from bolt_vib_ros.core import tableau
 from bolt_vib_ros.core.model import (
     A_REGIME, A_XDD, A_YDD, A_ZDD, P_ACCEL, P_OMEGA, P_W0, bolt_forces)
 
-#: Base motion sources.
-BASE_SINE = 0    #: w = w_0 sin(omega t) generated inside the kernel
-BASE_TABLE = 1   #: w, w', w'' given at every grid step boundary, linear in between
+BASE_SINE = 0    #: base w = w_0 sin(omega t) generated inside the kernel
+BASE_TABLE = 1   #: base w, w', w'' given at every grid step boundary, linear in between
 
 _A = tableau.A
 _C = tableau.C
@@ -33,11 +27,9 @@ ALL_STAGES = N_STAGES
 def base_at(mode, p, sn, cs, rc, rs, pos, tw, twd, twdd):
     """Base (w, w', w'') in (m, m/s, m/s^2) at one stage.
 
-    :param sn, cs: sin and cos of omega t at the step start (sine base).
-    :param rc, rs: cos and sin of omega c h for this stage (sine base): no trigonometric
-        function is evaluated per stage.
-    :param pos: the stage time in grid steps from the first table entry (table base),
-        interpolated linearly between its neighbouring entries.
+    Sine base: rotate ``sn, cs`` (sin, cos of omega t at the step start) by ``rc, rs`` (cos,
+    sin of omega c h), no trigonometric call per stage. Table base: interpolate linearly at
+    ``pos``, the stage time in grid steps from the first entry.
     """
     if mode == BASE_SINE:
         s = sn * rc + cs * rs
@@ -69,18 +61,15 @@ def derivative(p, y, K, i, w, wd, wdd):
 @njit(cache=True)
 def rk_step(p, s, K, ys, h, mode, sn, cs, rot_c, rot_s, pos0, span, tw, twd, twdd, regime,
             mask):
-    """One Runge-Kutta step of size ``h`` (s) from ``s``.
+    """One Runge-Kutta step of size ``h`` (s) from ``s``, ``K[0]`` given.
 
-    :param K: stage derivatives, ``K[0]`` given; on return ``K[N_STAGES - 1]`` is the
-        derivative at the new state.
-    :param ys: (6,) scratch; on return the new state.
-    :param pos0, span: step start and length in grid steps (table base).
-    :param regime, mask: the step stops at the first stage whose ``regime & mask`` differs
-        from ``regime & mask`` (``mask = 0``: never).
-    :returns: ``(stage, aux, w, wd, wdd)``: ``ALL_STAGES`` if every stage kept the regime
-        (then ``aux`` is the :func:`bolt_forces` tuple at the new state and ``w, wd, wdd``
-        the base there), else the index of the first stage that changed (its ``aux``, base
-        and state ``ys``).
+    ``pos0, span``: step start and length in grid steps (table base). The step stops at the
+    first stage whose ``regime & mask`` differs from the start's (``mask = 0``: never).
+
+    :returns: ``(stage, aux, w, wd, wdd)``: ``ALL_STAGES`` if every stage kept the regime,
+        then ``ys`` is the new state, ``K[N_STAGES - 1]`` its derivative, ``aux`` the
+        :func:`bolt_forces` tuple and ``w, wd, wdd`` the base there; else the first stage
+        that changed, with its state ``ys``, ``aux`` and base.
     """
     want = regime & mask
     for i in range(1, N_STAGES):

@@ -1,9 +1,8 @@
 """The model's switching functions, and the test that a step crossed none of them.
 
-A switching function changes sign exactly where the right-hand side of the model switches
-form (a Karnopp band edge or a contact opening). The hybrid method keeps a coarse step only
-if every stage stayed in the start's regime and no switching function crossed zero and back
-inside it (:func:`crossed_between`), so a switch is always crossed with the grid step.
+A switching function changes sign where the model's right-hand side switches form (a Karnopp
+band edge, a contact opening). The hybrid method keeps a coarse step only if no switching
+function crossed zero and back inside it (:func:`crossed_between`).
 """
 
 import math
@@ -18,17 +17,14 @@ N_SWITCHING = 8
 
 @njit(cache=True)
 def switching(p, x, y, z, xd, yd, zd, w, wd):
-    """The model's switching functions at one state, and their time derivatives' main part.
+    """The model's switching functions at one state, and the velocity part of their rates.
 
-    The four Karnopp band edges ``v_t -+ v_min``, ``v_h -+ v_min`` and the four contact
-    penetrations (upper flank, lower flank ``-thread_pen - d_o``, head, base). The friction
-    limits and the ``k + c rate < 0`` clip have none in closed form; the stage regime
-    (:func:`.model.bolt_forces`, ``regime``) covers them.
+    The Karnopp band edges ``v_t -+ v_min``, ``v_h -+ v_min`` (m/s) and the contact
+    penetrations (upper flank, lower flank ``-thread_pen - d_o``, head, base; m). The friction
+    limits and the ``k + c rate < 0`` clip have no closed form; the stage regime covers them.
 
-    :returns: ``(g, rate)``, two ``N_SWITCHING``-tuples: values (m/s for the band edges,
-        m for the penetrations) and the rate of each function that follows from the
-        velocities alone (m/s for the penetrations; 0 for the band edges, whose rate is an
-        acceleration, see :func:`switching_rates`).
+    :returns: ``(g, rate)``, two ``N_SWITCHING``-tuples; ``rate`` is 0 for the band edges
+        (an acceleration, :func:`switching_rates`).
     """
     ki = kinematics(p, x, y, z, xd, yd, zd, w, wd)
     v = p[P_V_MIN]
@@ -40,12 +36,8 @@ def switching(p, x, y, z, xd, yd, zd, w, wd):
 
 @njit(cache=True, inline='always')
 def switching_rates(p, rate, xdd, ydd, wdd):
-    """Complete the rates of :func:`switching` with the accelerations of the band edges.
-
-    :param rate: the ``rate`` tuple of :func:`switching`.
-    :param xdd, ydd: bolt accelerations (m/s^2); ``wdd`` base acceleration.
-    :returns: the ``N_SWITCHING`` time derivatives.
-    """
+    """The ``N_SWITCHING`` rates: ``rate`` of :func:`switching` with the band edges' from the
+    accelerations ``xdd, ydd`` (bolt) and ``wdd`` (base), m/s^2."""
     sb = p[P_SIN_B]
     cb = p[P_COS_B]
     at = xdd - wdd * sb
