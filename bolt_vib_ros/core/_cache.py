@@ -1,11 +1,10 @@
 """Where numba caches the project's compiled kernels, keyed by their source.
 
-numba's ``cache=True`` misses a change to a function inlined from another file, so the
-kernels of ``bolt_vib_ros.core`` are cached in ``core-<hash of every .py of core>`` under
-``$NUMBA_CACHE_DIR`` (else ``$XDG_CACHE_HOME/bolt_vib_ros``, ``~/.cache/bolt_vib_ros``). The
-key is the content only, not numba's folder, mtime and size: a checkout, a colcon build and a
-pip install of the same sources share one cache (:mod:`.warm` fills it for all of them). A
-user's kernels keep numba's default location; other builds' directories are pruned.
+numba's ``cache=True`` misses a change to a function inlined from another file, so the core's
+kernels are cached in ``core-<hash of every .py of core>`` under ``$NUMBA_CACHE_DIR`` (else
+``$XDG_CACHE_HOME/bolt_vib_ros``, ``~/.cache/bolt_vib_ros``): a checkout, a colcon build and a
+pip install of the same sources share it. Other kernels keep numba's default location; other
+builds' directories are pruned.
 """
 
 import hashlib
@@ -23,19 +22,13 @@ KEEP = 8
 _CORE_DIR = os.path.dirname(os.path.abspath(__file__))
 
 
-def _kernel_sources():
-    names = sorted(n for n in os.listdir(_CORE_DIR) if n.endswith('.py'))
-    return [os.path.join(_CORE_DIR, n) for n in names]
-
-
 def source_hash():
     """Return a short hash of the source files of the project's kernels."""
     digest = hashlib.sha1()
-    for path in _kernel_sources():
-        if os.path.exists(path):
-            digest.update(os.path.basename(path).encode())
-            with open(path, 'rb') as fh:
-                digest.update(fh.read())
+    for name in sorted(n for n in os.listdir(_CORE_DIR) if n.endswith('.py')):
+        digest.update(name.encode())
+        with open(os.path.join(_CORE_DIR, name), 'rb') as fh:
+            digest.update(fh.read())
     return digest.hexdigest()[:12]
 
 
@@ -53,14 +46,6 @@ def cache_dir():
     return os.path.join(cache_base(), 'core-' + source_hash())
 
 
-def is_project_file(path):
-    """Whether ``path`` is a source file of ``bolt_vib_ros.core`` (where the kernels are)."""
-    try:
-        return os.path.commonpath([os.path.abspath(path), _CORE_DIR]) == _CORE_DIR
-    except ValueError:     # different drives
-        return False
-
-
 class ProjectCacheLocator(caching.UserProvidedCacheLocator):
     """numba cache locator for the project's kernels only, keyed by their content."""
 
@@ -70,7 +55,6 @@ class ProjectCacheLocator(caching.UserProvidedCacheLocator):
     def __init__(self, py_func, py_file):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
-        # One folder for every copy of these sources (the core is one package folder).
         self._cache_path = os.path.join(self._dir, 'kernels')
 
     def get_source_stamp(self):
@@ -79,7 +63,11 @@ class ProjectCacheLocator(caching.UserProvidedCacheLocator):
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        if cls._dir is None or not is_project_file(py_file) or not os.path.exists(py_file):
+        try:
+            in_core = os.path.commonpath([os.path.abspath(py_file), _CORE_DIR]) == _CORE_DIR
+        except ValueError:     # different drives
+            in_core = False
+        if cls._dir is None or not in_core or not os.path.exists(py_file):
             return None
         locator = cls(py_func, py_file)
         try:
@@ -90,11 +78,8 @@ class ProjectCacheLocator(caching.UserProvidedCacheLocator):
 
 
 def prune(base, keep_name, now=None):
-    """Remove the ``core-*`` directories under ``base`` other than ``keep_name`` that are
-    stale (unused for ``STALE_DAYS``, or for a day and beyond the ``KEEP`` most recent).
-
-    :returns: list of the removed paths.
-    """
+    """Remove and return the ``core-*`` directories under ``base`` other than ``keep_name``
+    unused for ``STALE_DAYS``, or for a day and beyond the ``KEEP`` most recent."""
     now = time.time() if now is None else now
     try:
         entries = [e for e in os.scandir(base) if e.is_dir() and e.name.startswith('core-')
@@ -113,11 +98,8 @@ def prune(base, keep_name, now=None):
 
 
 def install():
-    """Direct the project's kernels to :func:`cache_dir` (before any of them compiles).
-
-    :returns: the cache directory, or ``None`` if it cannot be created (numba then uses its
-        default locations for the project's kernels too).
-    """
+    """Direct the project's kernels to :func:`cache_dir` (before any of them compiles); return
+    it, or ``None`` if it cannot be created (numba's default locations then)."""
     path = cache_dir()
     try:
         os.makedirs(path, exist_ok=True)

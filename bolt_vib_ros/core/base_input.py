@@ -1,15 +1,12 @@
 """Drift-free double integrator that turns base acceleration samples into base motion.
 
 The node's ``excitation = topic`` mode receives base acceleration samples ``(t_k, a_k)`` at
-irregular times (a few kHz); the model needs ``(w, w', w'')`` at every step boundary of the
-integration grid. :func:`fill_base` gives them in one jitted call per chunk: the samples are
-interpolated by cubic Hermite curves (slopes from the polynomial through the five
-neighbouring samples, so two samples of look-ahead) and double-integrated through the
-high-pass ``H(s) = (s / (s + omega_c))^3`` (``omega_c = 2 pi input_highpass``) as one
-third-order state, so ``w, w', w''`` are exact derivatives of each other and no offset
-makes the displacement drift. Samples form a *segment* while they keep arriving; a segment
-starts with the base at rest at the held displacement (:func:`rest_state`) and when the
-input falls silent the base is held. Gains, phase and the start transient: docs/node.md.
+irregular times; the model needs ``(w, w', w'')`` at every grid step boundary.
+:func:`fill_base` interpolates the samples by cubic Hermite curves (slopes from the
+polynomial through five neighbours: two samples of look-ahead) and double-integrates them
+through the high-pass ``H(s) = (s / (s + omega_c))^3`` as one third-order state, so no offset
+makes the displacement drift. A *segment* of samples starts with the base at rest at the held
+displacement and, when the input falls silent, the base is held (docs/node.md).
 """
 
 import math
@@ -19,43 +16,28 @@ from numba import njit
 
 from bolt_vib_ros.core import _cache  # noqa: F401  (caches these kernels with the core's)
 
-#: Result codes of :meth:`BaseInput.push`.
-ACCEPTED = 0
-DROPPED_NONFINITE = 1
-DROPPED_OUT_OF_ORDER = 2
-DROPPED_DUPLICATE = 3
-DROPPED_OUT_OF_RANGE = 4
-DROPPED_STAMP_JUMP = 5
-#: Not returned by :meth:`BaseInput.push`: a message that could not be read at all
-#: (counted by the node's input follower under the same scheme).
-DROPPED_MALFORMED = 6
+#: Result codes of :meth:`BaseInput.push`, and ``DROPPED_MALFORMED``: a message that could not
+#: be read at all (counted by the node's input follower under the same scheme).
+(ACCEPTED, DROPPED_NONFINITE, DROPPED_OUT_OF_ORDER, DROPPED_DUPLICATE, DROPPED_OUT_OF_RANGE,
+ DROPPED_STAMP_JUMP, DROPPED_MALFORMED) = range(7)
 DROP_REASONS = {DROPPED_NONFINITE: 'non-finite', DROPPED_OUT_OF_ORDER: 'out-of-order',
                 DROPPED_DUPLICATE: 'duplicate', DROPPED_OUT_OF_RANGE: 'out-of-range',
                 DROPPED_STAMP_JUMP: 'stamp-jump', DROPPED_MALFORMED: 'malformed'}
 
-#: Largest |acceleration| in m/s^2 a sample may have (5 times the upper end, 20000 m/s^2,
-#: of ``accel_amplitude`` in the parameter table); larger ones are dropped as out-of-range.
+#: Largest |acceleration| in m/s^2 of a sample (5 times the table's top ``accel_amplitude``).
 MAX_ACCEL = 1.0e5
-#: Consecutive samples that agree on a jumped stamp clock (each more than the jump bound
-#: away from the open segment, at most that after the previous one) after which
-#: the segment is given up (:attr:`BaseInput.resync`) and the next sample starts anew.
+#: Consecutive samples that agree on a jumped stamp clock (each beyond the jump bound from the
+#: open segment, within it of the previous one) that give the segment up (``resync``).
 RESYNC_SAMPLES = 8
-#: Smallest stamp distance in s from the open segment that counts as a stamp jump (the
-#: jump bound is ``max(max_gap, MIN_JUMP)``, so slow inputs with a short timeout still pass).
+#: Smallest stamp distance in s from the open segment that counts as a jump (the bound is
+#: ``max(max_gap, MIN_JUMP)``, so slow inputs with a short timeout still pass).
 MIN_JUMP = 1.0
-
-# Filter state (q, q', q''): q in m s, w = q' (m), w' = q'' (m/s).
-F_W = 1
-F_WD = 2
 
 
 @njit(cache=True)
 def _tangent(ts, acc, n, k):
-    """Slope of the acceleration at sample k.
-
-    The derivative at t_k of the polynomial through samples k-2 .. k+2 (those
-    that exist): fourth-order accurate inside a segment, on any spacing.
-    """
+    """Slope of the acceleration at sample k: the derivative at t_k of the polynomial through
+    samples k-2 .. k+2 (those that exist), fourth-order accurate on any spacing."""
     lo = max(0, k - 2)
     hi = min(n - 1, k + 2)
     if hi <= lo:
@@ -99,15 +81,27 @@ def _rhs(f, a, wc):
     return f[1], f[2], q3
 
 
+@njit(cache=True, inline='always')
+def _accel(ts, acc, n, k, seg, t):
+    """Acceleration at t, with k moved on to t's interval: ``(k, seg, value)``. ``seg`` caches
+    the Hermite data of interval ``seg[0]``: (index, t_k, length, a_k, a_k+1, scaled slopes)."""
+    while k + 3 < n and t > ts[k + 1]:
+        k += 1
+    if k != seg[0]:
+        h = ts[k + 1] - ts[k]
+        seg = (k, ts[k], h, acc[k], acc[k + 1], _tangent(ts, acc, n, k) * h,
+               _tangent(ts, acc, n, k + 1) * h)
+    return k, seg, _hermite(seg[3], seg[4], seg[5], seg[6], seg[1], seg[2], t)
+
+
 @njit(cache=True)
 def fill_base(ts, acc, n, k, fstate, wc, t0, dt, n_steps, i_start, w_hold,
               out_w, out_wd, out_wdd):
     """Base motion at the step boundaries t0 + i dt, i = 0 .. n_steps.
 
-    Boundaries before ``i_start`` get the held base ``(w_hold, 0, 0)``; at
-    ``i_start`` the filter starts from ``fstate`` and follows the samples.
-    The caller guarantees ``ts[k] <= t0 + i_start dt`` and
-    ``t0 + n_steps dt <= ts[n - 3]`` (see :meth:`BaseInput.horizon`).
+    Boundaries before ``i_start`` get the held base ``(w_hold, 0, 0)``; from ``i_start`` the
+    filter starts from ``fstate`` and follows the samples (the caller guarantees ``ts[k] <=
+    t0 + i_start dt`` and ``t0 + n_steps dt <= ts[n - 3]``, :meth:`BaseInput.horizon`).
 
     :returns: the interval index at the end (to resume from).
     """
@@ -122,42 +116,14 @@ def fill_base(ts, acc, n, k, fstate, wc, t0, dt, n_steps, i_start, w_hold,
     f2 = fstate[2]
     wc2 = wc * wc
     wc3 = wc2 * wc
-    # The current interval [ts[k], ts[k + 1]] and its Hermite data.
-    kc = -1
-    ta = tb = a0 = a1 = m0 = m1 = 0.0
     h = dt
-    a = a_mid = a_end = 0.0
+    seg = (-1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    k, seg, a = _accel(ts, acc, n, k, seg, t0 + i_start * dt)
     for i in range(i_start, n_steps + 1):
-        for sub in range(3):
-            if i == i_start:
-                if sub > 0:
-                    break
-                t = t0 + i * dt
-            elif sub == 0:
-                continue
-            elif sub == 1:
-                t = t0 + (i - 0.5) * dt
-            else:
-                t = t0 + i * dt
-            while k + 3 < n and t > ts[k + 1]:
-                k += 1
-            if k != kc:
-                kc = k
-                ta = ts[k]
-                tb = ts[k + 1]
-                a0 = acc[k]
-                a1 = acc[k + 1]
-                m0 = _tangent(ts, acc, n, k) * (tb - ta)
-                m1 = _tangent(ts, acc, n, k + 1) * (tb - ta)
-            value = _hermite(a0, a1, m0, m1, ta, tb - ta, t)
-            if i == i_start:
-                a = value
-            elif sub == 1:
-                a_mid = value
-            else:
-                a_end = value
         if i > i_start:
             # One classical Runge-Kutta step from boundary i - 1 to i.
+            k, seg, a_mid = _accel(ts, acc, n, k, seg, t0 + (i - 0.5) * dt)
+            k, seg, a_end = _accel(ts, acc, n, k, seg, t0 + i * dt)
             s = (f0, f1, f2)
             k1 = _rhs(s, a, wc)
             k2 = _rhs((f0 + 0.5 * h * k1[0], f1 + 0.5 * h * k1[1], f2 + 0.5 * h * k1[2]),
@@ -178,25 +144,14 @@ def fill_base(ts, acc, n, k, fstate, wc, t0, dt, n_steps, i_start, w_hold,
     return k
 
 
-def rest_state(w_hold, wc):
-    """Filter state (q, q', q'') of a base at rest at ``w_hold`` m (corner ``wc`` rad/s).
-
-    ``w = q' = w_hold``, ``w' = q'' = 0`` and ``w'' = a - 3 wc q'' - 3 wc^2 q' - wc^3 q``
-    equal to the input ``a``: ``q = -3 w_hold / wc``.
-    """
-    return (-3.0 * w_hold / wc, w_hold, 0.0)
-
-
 class BaseInput:
     """Buffer of base acceleration samples and the drift-free integrator.
 
-    Times are simulated seconds of the node (the sample's header stamp minus
-    the node's start stamp, plus :attr:`offset`).
+    Times are simulated seconds (header stamp minus the node's start stamp, plus ``offset``).
 
     :param highpass: corner frequency f_c in Hz.
-    :param max_gap: largest lead in s of the first sample of a segment over the
-        simulated time that keeps the stamp mapping; a segment that starts
-        further ahead, or in the simulated past, is re-anchored to start now.
+    :param max_gap: largest lead in s of a segment's first sample over the simulated time
+        that keeps the stamp mapping; one further ahead, or in the past, is re-anchored to now.
     """
 
     def __init__(self, highpass=5.0, max_gap=0.5):
@@ -206,7 +161,7 @@ class BaseInput:
         self._acc = np.zeros(4096)
         self._n = 0             # valid samples in the buffer
         self._k = 0             # current interval index
-        self.fstate = np.zeros(3)
+        self.fstate = np.zeros(3)   # filter state (q, q', q''): q in m s, w = q', w' = q''
         self.live = False       # a segment is open
         self.started = False    # the open segment has reached the simulated time
         self.w_hold = 0.0
@@ -233,12 +188,12 @@ class BaseInput:
     @property
     def w(self):
         """Current base displacement in m."""
-        return float(self.fstate[F_W]) if self.live and self.started else self.w_hold
+        return float(self.fstate[1]) if self.live and self.started else self.w_hold
 
     @property
     def wd(self):
         """Current base velocity in m/s."""
-        return float(self.fstate[F_WD]) if self.live and self.started else 0.0
+        return float(self.fstate[2]) if self.live and self.started else 0.0
 
     def push(self, stamp, accel, sim_time):
         """Offer one sample.
@@ -284,8 +239,7 @@ class BaseInput:
             self.segment_t0 = stamp + self.offset
             self._n = 0
             self._k = 0
-        if self._n == self._ts.size:
-            self._compact(grow=True)
+        self._reserve(1)
         self._ts[self._n] = stamp + self.offset
         self._acc[self._n] = accel
         self._n += 1
@@ -306,22 +260,16 @@ class BaseInput:
             return ACCEPTED
         first = self.push(float(stamps[0]), float(accels[0]), sim_time)
         rest_t, rest_a = stamps[1:], accels[1:]
-        steps = np.diff(stamps)
-        if (first != ACCEPTED or not np.all(np.isfinite(rest_t)) or not np.all(
-                np.isfinite(rest_a)) or np.any(np.abs(rest_a) > self.max_accel)
-                or np.any(steps <= 0.0) or np.any(steps > max(self.max_gap, MIN_JUMP))):
+        steps = np.diff(stamps)        # NaN and inf fail both tests
+        if (first != ACCEPTED or not np.all(np.abs(rest_a) <= self.max_accel)
+                or not np.all((steps > 0.0) & (steps <= max(self.max_gap, MIN_JUMP)))):
             code = first
             for t, a in zip(rest_t, rest_a):
                 c = self.push(float(t), float(a), sim_time)
                 code = c if code == ACCEPTED else code
             return code
         m = rest_t.size
-        while self._n + m > self._ts.size:
-            before = self._ts.size
-            self._compact(grow=True)
-            if self._ts.size == before and self._n + m > self._ts.size:
-                self._ts = np.concatenate([self._ts, np.zeros(self._ts.size)])
-                self._acc = np.concatenate([self._acc, np.zeros(self._acc.size)])
+        self._reserve(m)
         self._ts[self._n:self._n + m] = rest_t + self.offset
         self._acc[self._n:self._n + m] = rest_a
         self._n += m
@@ -330,7 +278,7 @@ class BaseInput:
         self.accepted += m
         return ACCEPTED
 
-    def _compact(self, grow=False):
+    def _compact(self):
         """Drop samples the integration no longer needs (keeps k - 2 for the slope)."""
         keep_from = max(0, self._k - 2)
         if keep_from > 0:
@@ -339,7 +287,12 @@ class BaseInput:
             self._acc[:m] = self._acc[keep_from:self._n]
             self._n = m
             self._k -= keep_from
-        if grow and self._n == self._ts.size:
+
+    def _reserve(self, m):
+        """Room for ``m`` more samples: compact when full, then double the buffer as needed."""
+        if self._n + m > self._ts.size:
+            self._compact()
+        while self._n + m > self._ts.size:
             self._ts = np.concatenate([self._ts, np.zeros(self._ts.size)])
             self._acc = np.concatenate([self._acc, np.zeros(self._acc.size)])
 
@@ -373,9 +326,7 @@ class BaseInput:
 
     def hold(self, n_steps):
         """Held base for ``n_steps`` steps: arrays of ``n_steps + 1`` values."""
-        w = np.full(n_steps + 1, self.w_hold)
-        z = np.zeros(n_steps + 1)
-        return w, z, z.copy()
+        return np.full(n_steps + 1, self.w_hold), np.zeros(n_steps + 1), np.zeros(n_steps + 1)
 
     def fill(self, t0, dt, n_steps):
         """Base motion (w, w', w'') at the boundaries t0 + i dt, i = 0..n_steps.
@@ -383,24 +334,20 @@ class BaseInput:
         Boundaries before the start of a new segment hold the base; the caller
         limits ``t0 + n_steps dt`` to :meth:`horizon`.
         """
-        out_w = np.empty(n_steps + 1)
-        out_wd = np.empty(n_steps + 1)
-        out_wdd = np.empty(n_steps + 1)
+        out_w, out_wd, out_wdd = (np.empty(n_steps + 1) for _ in range(3))
         i_start = 0
         if not self.started:
             t_first = float(self._ts[0])
             i_start = max(0, int(math.ceil((t_first - t0) / dt - 1e-9)))
             if i_start <= n_steps:
-                self.fstate[:] = rest_state(self.w_hold, self.wc)
+                # At rest at w_hold: w = q' = w_hold, w' = q'' = 0 and w'' = a - 3 wc q''
+                # - 3 wc^2 q' - wc^3 q equal to the input a, so q = -3 w_hold / wc.
+                self.fstate[:] = (-3.0 * self.w_hold / self.wc, self.w_hold, 0.0)
                 self.started = True
             self._k = 0
-        if self.started or i_start <= n_steps:
-            self._k = fill_base(self._ts, self._acc, self._n, self._k, self.fstate, self.wc,
-                                t0, dt, n_steps, i_start, self.w_hold, out_w, out_wd, out_wdd)
-        else:
-            out_w[:] = self.w_hold
-            out_wd[:] = 0.0
-            out_wdd[:] = 0.0
+        # Not started: i_start > n_steps, and fill_base holds the base at every boundary.
+        self._k = fill_base(self._ts, self._acc, self._n, self._k, self.fstate, self.wc, t0, dt,
+                            n_steps, i_start, self.w_hold, out_w, out_wd, out_wdd)
         if self._k > 2048:
             self._compact()
         return out_w, out_wd, out_wdd

@@ -60,6 +60,14 @@ class Layout:
         return '\n'.join(lines)
 
 
+#: What the step counters count: (name, what), under one name in COUNTER and ACCUMULATOR
+#: (steps) and in CYCLE (fractions of the period).
+COUNTED = (('contact_thread', 'with thread contact'), ('contact_head', 'with head contact'),
+           ('contact_base', 'with component-base contact'), ('stick_thread', 'the thread sticks'),
+           ('slip_thread', 'the thread slips'), ('stick_head', 'the head sticks'),
+           ('slip_head', 'the head slips'))
+_STEP_COUNTS = [(name, 'steps', 'steps ' + what) for name, what in COUNTED]
+
 #: One decimated sample of the integration (one row per ``decimation`` steps).
 SAMPLE = Layout('sample', [
     ('t', 's', 'simulated time of the sample'),
@@ -90,26 +98,14 @@ CYCLE = Layout('cycle', [
     ('min_thread_normal_force', 'N', 'smallest thread normal force in the period'),
     ('min_head_normal_force', 'N', 'smallest head normal force in the period'),
     ('min_base_normal_force', 'N', 'smallest component-base normal force in the period'),
-    ('contact_thread', '1', 'fraction of the period with thread contact'),
-    ('contact_head', '1', 'fraction of the period with head contact'),
-    ('contact_base', '1', 'fraction of the period with component-base contact'),
-    ('stick_thread', '1', 'fraction of the period the thread sticks'),
-    ('slip_thread', '1', 'fraction of the period the thread slips'),
-    ('stick_head', '1', 'fraction of the period the head sticks'),
-    ('slip_head', '1', 'fraction of the period the head slips'),
+    *[(name, '1', 'fraction of the period ' + what) for name, what in COUNTED],
 ])
 
 #: Running totals since the last reset (read by the node's diagnostics and the bench).
 COUNTER = Layout('counter', [
     ('decim', 'steps', 'steps since the last sample (decimation phase)'),
     ('steps', 'steps', 'integration steps taken'),
-    ('contact_thread', 'steps', 'steps with thread contact'),
-    ('contact_head', 'steps', 'steps with head contact'),
-    ('contact_base', 'steps', 'steps with component-base contact'),
-    ('stick_thread', 'steps', 'steps the thread sticks'),
-    ('slip_thread', 'steps', 'steps the thread slips'),
-    ('stick_head', 'steps', 'steps the head sticks'),
-    ('slip_head', 'steps', 'steps the head slips'),
+    *_STEP_COUNTS,
     ('lower_flank', 'steps', 'steps on the lower thread flank'),
     ('separations_thread', '1', 'thread contacts opening'),
     ('separations_head', '1', 'head contacts opening'),
@@ -162,13 +158,7 @@ ACCUMULATOR = Layout('cycle accumulator', [
     ('min_thread_n', 'N', 'smallest magnitude of the thread normal force'),
     ('min_head_n', 'N', 'smallest head normal force'),
     ('min_base_n', 'N', 'smallest component-base normal force'),
-    ('contact_thread', 'steps', 'steps with thread contact'),
-    ('contact_head', 'steps', 'steps with head contact'),
-    ('contact_base', 'steps', 'steps with component-base contact'),
-    ('stick_thread', 'steps', 'steps the thread sticks'),
-    ('slip_thread', 'steps', 'steps the thread slips'),
-    ('stick_head', 'steps', 'steps the head sticks'),
-    ('slip_head', 'steps', 'steps the head slips'),
+    *_STEP_COUNTS,
     ('cycle_index', '1', 'index of the open cycle'),
 ])
 

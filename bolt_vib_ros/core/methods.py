@@ -37,10 +37,8 @@ MAX_TWIST_DISPLACEMENT = 1.0
 #: Grid steps after which sin and cos of omega t are recomputed instead of rotated.
 RESYNC_STEPS = 1024
 
-_K_ACCEPTED = K.accepted
-_K_COARSE_OK = K.coarse_accepted
-_K_COARSE_BAD = K.coarse_rejected
-_K_COARSE_BETWEEN = K.coarse_rejected_between
+_K_ACCEPTED, _K_COARSE_OK, _K_COARSE_BAD, _K_COARSE_BETWEEN = (
+    K.accepted, K.coarse_accepted, K.coarse_rejected, K.coarse_rejected_between)
 _X_T, _X_CYCLE_T0, _X_SIN, _X_COS = X.t, X.cycle_t0, X.sin, X.cos
 _X_K1, _X_K1_VALID, _X_T_ORIGIN = X.k1_x, X.k1_valid, X.t_origin
 _X_STEP_INDEX, _X_REGIME = X.step_index, X.regime
@@ -57,37 +55,23 @@ def _physical(y, w, cb):
             and abs(y[0]) <= MAX_TWIST_DISPLACEMENT)
 
 
-@njit(cache=True, inline='always')
-def _try_size(index, size, end, decimation, decim, t_end, cycle_end):
-    """The step to try: ``size`` grid steps if the block starts at ``index`` and ends by the
-    chunk end ``end``, the next sample and the cycle end (``t_end``: its end in s), else 1."""
-    if (size > 1 and index % size == 0 and index + size <= end
-            and (decimation == 0 or decim + size <= decimation) and t_end <= cycle_end):
-        return size
-    return 1
-
-
 @njit(cache=True, nogil=True)
 def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table_wd,
             table_wdd, counters, cycle_acc, samples, cycles, method, coarse):
     """Integrate ``n_steps`` grid steps of ``dt`` (s) in place.
 
-    :param p: packed parameters (``BoltParameters.to_array()``).
-    :param period: length of a statistics cycle in s.
-    :param decimation: a sample row every ``decimation`` grid steps (0: none).
-    :param base_mode: ``BASE_SINE`` or ``BASE_TABLE`` (``table_*``: base at the
-        ``n_steps + 1`` grid boundaries, m, m/s, m/s^2).
-    :param method, coarse: ``FIXED`` or ``HYBRID``, grid steps per hybrid block (a power of
-        two).
+    ``p``: ``BoltParameters.to_array()``; ``period``: a statistics cycle in s; a sample row
+    every ``decimation`` grid steps (0: none); ``base_mode``: ``BASE_SINE`` or ``BASE_TABLE``
+    (``table_*``: base at the ``n_steps + 1`` grid boundaries, m, m/s, m/s^2); ``method``:
+    ``FIXED`` or ``HYBRID`` with blocks of ``coarse`` grid steps (a power of two).
+
     :returns: ``(grid steps done, sample rows, cycle rows, status)``. On ``STATUS_DIVERGED``
         the state is left at the last finite, physical step.
     """
-    s = np.empty(6)
+    s = state[:6].copy()
     y = np.empty(6)
     K = np.empty((N_STAGES, 6))
     last = N_STAGES - 1
-    for c in range(6):
-        s[c] = state[c]
     t = state[_X_T]
     omega = p[P_OMEGA]
     cb = p[P_COS_B]
@@ -111,8 +95,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     else:
         sn = state[_X_SIN]
         cs = state[_X_COS]
-        for c in range(6):
-            K[0, c] = state[_X_K1 + c]
+        K[0] = state[_X_K1:_X_K1 + 6]
         regime = int(state[_X_REGIME])
     origin = state[_X_T_ORIGIN]
     index = int(state[_X_STEP_INDEX])
@@ -121,19 +104,20 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     n_samples = 0
     n_cycles = 0
     status = STATUS_OK
-    # After a failed try: grid steps up to this index.
-    plain_until = 0
+    plain_until = 0     # after a failed try: grid steps up to this index
     # Counted in locals, added to ``counters`` at the end (whole numbers: bitwise the same).
     accepted = coarse_ok = coarse_bad = coarse_between = 0
     tally = open_tally(counters, cycle_acc)
 
     while index < end:
         n = index - index0
+        # Try a block if it starts here and ends by the chunk end, the next sample and the
+        # cycle end.
         k = 1
-        if index >= plain_until:
-            k = _try_size(index, size, end, decimation, tally[T_DECIM],
-                          origin + (index + size) * dt,
-                          state[_X_CYCLE_T0] + period + 0.5 * dt)
+        if (index >= plain_until and size > 1 and index % size == 0 and index + size <= end
+                and (decimation == 0 or tally[T_DECIM] + size <= decimation)
+                and origin + (index + size) * dt <= state[_X_CYCLE_T0] + period + 0.5 * dt):
+            k = size
         if k > 1:
             stage, aux, w, wd, wdd = rk_step(p, s, K, y, dt * k, base_mode, sn, cs,
                                              rot_c[k], rot_s[k], float(n), float(k),
@@ -181,9 +165,8 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     counters[_K_COARSE_OK] += coarse_ok
     counters[_K_COARSE_BAD] += coarse_bad
     counters[_K_COARSE_BETWEEN] += coarse_between
-    for c in range(6):
-        state[c] = s[c]
-        state[_X_K1 + c] = K[0, c]
+    state[:6] = s
+    state[_X_K1:_X_K1 + 6] = K[0]
     state[_X_T] = t
     state[_X_SIN] = sn
     state[_X_COS] = cs

@@ -49,13 +49,10 @@ class ParameterSpec:
     def check(self, value):
         """Return ``None`` if ``value`` is allowed, else a reason (text)."""
         kind = type(self.default)
-        if kind is bool:
-            if not isinstance(value, bool):
-                return f'{self.name} must be a boolean, got {value!r}'
-            return None
-        if kind is str:
-            if not isinstance(value, str):
-                return f'{self.name} must be text, got {value!r}'
+        if kind in (bool, str):
+            if not isinstance(value, kind):
+                what = 'a boolean' if kind is bool else 'text'
+                return f'{self.name} must be {what}, got {value!r}'
             if self.choices is not None and value not in self.choices:
                 return f'{self.name} must be {self.range_text()}, got {value!r}'
             return None
@@ -272,23 +269,18 @@ class _ModelParameters:
         return float(dt)
 
     def to_array(self):
-        """Pack the parameters, and the constants derived from them once, for the kernels.
-
-        :returns: float64 array in the order of ``layouts.PARAMETER``.
+        """Pack the parameters, and the constants derived from them once, for the kernels: a
+        float64 array in the order of ``layouts.PARAMETER`` (fields of the same name as given).
         """
         sb = math.sin(self.beta)
         values = dict(
-            m_b=self.m_b, m_c=self.m_c, k_h=self.k_h, k_i=self.k_i, k_t=self.k_t,
-            c_h=self.c_h, c_i=self.c_i, c_t=self.c_t, mu_h=self.mu_h,
+            vars(self), sin_beta=sb, cos_beta=math.cos(self.beta),
             mu_t_slip=self.mu_t if self.thread_slip_coefficient == 'mu_t' else self.mu_ts,
-            mu_hs=self.mu_hs, mu_ts=self.mu_ts, sin_beta=sb, cos_beta=math.cos(self.beta),
-            d_o=self.d_o, g=self.g, v_min=self.v_min,
             twist_gain=sb / (1.0 + self.k_i / self.k_h + self.k_i / self.k_t),
             frozen=1.0 if self.deflection_model == 'frozen' else 0.0,
             omega=self.omega, w0=self.w0, accel=self.accel_amplitude,
             inv_k_h=1.0 / self.k_h, inv_k_t=1.0 / self.k_t, inv_sin_beta=1.0 / sb,
-            inv_m_b=1.0 / self.m_b, inv_m_c=1.0 / self.m_c,
-            delta_i0=self.preload / self.k_i,
+            inv_m_b=1.0 / self.m_b, inv_m_c=1.0 / self.m_c, delta_i0=self.preload / self.k_i,
             lower_friction=1.0 if self.lower_flank_friction else 0.0)
         return np.array([values[name] for name in PARAMETER.names], dtype=np.float64)
 

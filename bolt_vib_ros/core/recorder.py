@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from bolt_vib_ros.core.layouts import ACCUMULATOR as A, COUNTER as K, CYCLE as Y, SAMPLE as S
-from bolt_vib_ros.core.layouts import STATE as X
+from bolt_vib_ros.core.layouts import COUNTED, STATE as X
 from bolt_vib_ros.core.model import (
     A_BASE_N, A_CLAMP, A_HEAD_F, A_HEAD_MODE, A_HEAD_N, A_LOWER, A_THREAD_F, A_THREAD_MODE,
     A_THREAD_N, MODE_OPEN, MODE_SLIP, MODE_STICK)
@@ -28,10 +28,7 @@ _A_N, _A_SUM_CLAMP, _A_MIN_CLAMP, _A_MAX_CLAMP, _A_SUM_X = (A.n, A.sum_clamp, A.
 _A_MIN_N = (A.min_thread_n, A.min_head_n, A.min_base_n)
 _A_INDEX = A.cycle_index
 _X_CYCLE_T0 = X.cycle_t0
-#: Step counts kept under one name by the counters and the accumulators; the cycle row has
-#: them as fractions of the cycle.
-_COUNTED = ('contact_thread', 'contact_head', 'contact_base', 'stick_thread', 'slip_thread',
-            'stick_head', 'slip_head')
+_COUNTED = tuple(name for name, _ in COUNTED)      # counters, accumulators, cycle fractions
 _K_COUNTED = tuple(K.index(n) for n in _COUNTED)
 _A_COUNTED = tuple(A.index(n) for n in _COUNTED)
 #: Cycle row columns: (column, accumulator) copied, and divided by the steps booked.

@@ -1,43 +1,33 @@
 """Plain-Python reference integrator: the same tableau, one Python call per stage.
 
 The slow, obviously-correct counterpart of the jitted kernel of :mod:`.methods`: tests
-compare the two on the bolt model and check the convergence order on problems with an exact
-answer; the benchmark times it.
+compare the two and check the convergence order; the benchmark times it.
 """
 
 import math
 
 import numpy as np
 
-from bolt_vib_ros.core import tableau
 from bolt_vib_ros.core.model import A_XDD, A_YDD, A_ZDD, bolt_forces
+from bolt_vib_ros.core.tableau import A, B, C, N_STAGES
 
 
-def rk_step(f, t, y, h, a=tableau.A, b=tableau.B, c=tableau.C):
-    """Advance ``y' = f(t, y)`` by one explicit Runge-Kutta step.
-
-    :param f: callable ``f(t, y) -> ndarray`` of the same shape as ``y``.
-    :param a, b, c: Butcher tableau (default: the fifth-order Dormand-Prince weights).
-    :returns: the new ``y``.
-    """
+def rk_step(f, t, y, h):
+    """Advance ``y' = f(t, y)`` (``f`` returns an array shaped as ``y``) by one step of the
+    tableau's method; returns the new ``y``."""
     y = np.asarray(y, dtype=float)
-    stages = len(b)
-    k = np.zeros((stages,) + y.shape)
-    for i in range(stages):
-        if i > 0 and b[i] == 0.0 and i == stages - 1:
-            break
-        yi = y + h * np.tensordot(a[i, :i], k[:i], axes=1) if i else y
-        k[i] = f(t + c[i] * h, yi)
-    return y + h * np.tensordot(b, k, axes=1)
+    k = np.zeros((N_STAGES,) + y.shape)
+    for i in range(N_STAGES - 1):       # the last (FSAL) stage has weight 0
+        yi = y + h * np.tensordot(A[i, :i], k[:i], axes=1) if i else y
+        k[i] = f(t + C[i] * h, yi)
+    return y + h * np.tensordot(B, k, axes=1)
 
 
-def rk_solve(f, t0, y0, h, n_steps, **tableau_kw):
+def rk_solve(f, t0, y0, h, n_steps):
     """Fixed-step solution; returns the state after ``n_steps`` steps of ``h``."""
     y = np.asarray(y0, dtype=float)
-    t = t0
     for i in range(n_steps):
-        y = rk_step(f, t, y, h, **tableau_kw)
-        t = t0 + (i + 1) * h
+        y = rk_step(f, t0 + i * h, y, h)
     return y
 
 

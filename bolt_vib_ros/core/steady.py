@@ -1,9 +1,7 @@
 """Steady-state detection on the per-cycle mean clamp force, as Table 1 reports it.
 
-The steady force is the mid-range of the final window and ``+-`` its half range; the run has
-settled from the first cycle after which every value stays within ``+-(plusminus + tol)`` of
-it, and counts as settled if that was before the window and the window's halves agree
-(:func:`detect_steady_state`; the criterion in full: docs/model.md, "Steady state").
+The steady force is the mid-range of the final window, ``+-`` its half range; the criterion in
+full: docs/model.md, "Steady state".
 """
 
 from dataclasses import dataclass
@@ -13,16 +11,10 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SteadyState:
-    """Steady state of a run, in the terms of Table 1.
-
-    :ivar clamp_force: steady clamp force F_ss in N.
-    :ivar plusminus: half range of the per-cycle clamp force in the final window, N.
-    :ivar change_pct: 100 (F_ss - P) / P.
-    :ivar cycles_to_steady: cycle after which the force stays in the settling band.
-    :ivar time_to_steady: ``cycles_to_steady`` times the period, s.
-    :ivar settled: whether the run settled (see the module docstring).
-    :ivar drift: difference of the means of the two halves of the final window, N.
-    """
+    """Steady state of a run, in the terms of Table 1: the steady clamp force F_ss and
+    ``plusminus`` (N), ``change_pct`` = 100 (F_ss - P) / P, the cycle (and time in s) after
+    which the force stays in the settling band, whether it ``settled`` (before the final
+    window, its halves' means within ``drift`` N)."""
 
     clamp_force: float
     plusminus: float
@@ -36,6 +28,10 @@ class SteadyState:
 def detect_steady_state(cycle_clamp, preload, period, window=None, abs_tol=0.02,
                         rel_tol=0.01, drift_tol=0.02):
     """Detect the steady state of a per-cycle clamp force series.
+
+    The run settled from the first cycle after which every value stays within ``+-(plusminus
+    + tol)`` of F_ss, and counts as settled if that was before the window and the means of
+    the window's halves agree.
 
     :param cycle_clamp: per-cycle mean clamp force in N, shape (n_cycles,).
     :param preload: initial pre-load P in N.

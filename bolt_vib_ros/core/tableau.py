@@ -1,10 +1,9 @@
 """Butcher tableau of the fifth-order Runge-Kutta method used by the integrator.
 
-The fifth-order solution of the explicit 5(4) pair of J. R. Dormand and P. J. Prince ("A
-family of embedded Runge-Kutta formulae", J. Comput. Appl. Math. 6 (1980) 19-26; the
-coefficients of SciPy's ``_ivp/rk.py``, ``RK45``) with a fixed step, so the embedded
-fourth-order weights are not kept. The last row of ``A`` equals ``B``: the seventh stage, at
-the new state, is the next step's first (FSAL), so a step costs six right-hand-side calls.
+The fifth-order solution of the 5(4) pair of Dormand and Prince ("A family of embedded
+Runge-Kutta formulae", J. Comput. Appl. Math. 6 (1980) 19-26; SciPy's ``RK45``) at a fixed
+step, without the embedded weights. The last row of ``A`` is ``B``: the seventh stage is the
+next step's first (FSAL), so a step costs six right-hand-side calls.
 """
 
 import numpy as np

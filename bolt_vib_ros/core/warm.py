@@ -1,10 +1,8 @@
 """Compile the core's kernels into the numba cache ahead of the first run.
 
-Else the first ``ros2 run``, study or bench after a build waits for numba to compile the
-stepper. :func:`warm` runs every kernel signature the package calls (:func:`.methods.advance`
-for both methods and bases, :func:`.base_input.fill_base`, the accumulator reset,
-``bolt_forces`` from Python); the content-keyed cache (:mod:`._cache`) serves every build of
-the same sources. ``make venv`` and ``make run`` call it and never fail on it::
+Else the first ``ros2 run``, study or bench after a build waits for numba. :func:`warm` runs
+every kernel signature the package calls; the content-keyed cache (:mod:`._cache`) serves
+every build of the same sources. ``make venv`` and ``make run`` call it, never failing::
 
     python -m bolt_vib_ros.core.warm       # prints the cache folder and the time taken
 """
