@@ -23,15 +23,13 @@ P_INV_K_H, P_INV_K_T, P_INV_SIN_B = _P.inv_k_h, _P.inv_k_t, _P.inv_sin_beta
 P_INV_M_B, P_INV_M_C, P_DELTA_I0 = _P.inv_m_b, _P.inv_m_c, _P.delta_i0
 
 # Indices of the bolt_forces tuple, from its declaration (layouts.AUX).
-A_XDD, A_YDD, A_ZDD = AUX.xdd, AUX.ydd, AUX.zdd
-A_CLAMP = AUX.clamp_force
+A_XDD, A_YDD, A_ZDD, A_CLAMP = AUX.xdd, AUX.ydd, AUX.zdd, AUX.clamp_force
 A_THREAD_N, A_HEAD_N, A_BASE_N = (AUX.thread_normal_force, AUX.head_normal_force,
                                   AUX.base_normal_force)
 A_THREAD_F, A_HEAD_F = AUX.thread_friction_force, AUX.head_friction_force
-A_THREAD_MODE, A_HEAD_MODE = AUX.thread_mode, AUX.head_mode
-A_LOWER, A_REGIME = AUX.lower_flank, AUX.regime
+A_THREAD_MODE, A_HEAD_MODE, A_LOWER, A_REGIME = (AUX.thread_mode, AUX.head_mode,
+                                                  AUX.lower_flank, AUX.regime)
 
-# Friction modes of an interface.
 MODE_OPEN = 0     #: no contact (normal force zero)
 MODE_STICK = 1    #: inside the Karnopp dead zone and below breakaway
 MODE_SLIP = 2     #: sliding, or in the dead zone at the breakaway limit
@@ -117,9 +115,9 @@ def _mode(normal, dead, stick_force, limit):
 def bolt_forces(p, x, y, z, xd, yd, zd, w, wd, wdd):
     """Evaluate the model at one state.
 
-    :param p: packed parameters (``BoltParameters.to_array()``).
-    :param x, y, z: positions in m; ``xd, yd, zd`` velocities in m/s.
-    :param w, wd, wdd: base displacement (m), velocity (m/s), acceleration (m/s^2).
+    ``p``: ``BoltParameters.to_array()``; ``x, y, z`` positions in m, ``xd, yd, zd`` their
+    velocities in m/s; ``w, wd, wdd`` the base (m, m/s, m/s^2).
+
     :returns: the tuple of ``layouts.AUX`` (index it with the ``A_*`` constants): the
         accelerations, forces, friction modes (``MODE_*``) and the switch ``regime``
         (``R_*`` bits: the right-hand side is smooth as long as it does not change).

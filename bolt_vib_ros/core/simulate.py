@@ -52,12 +52,10 @@ class Chunk:
 class Simulator:
     """Resumable integration of one bolt assembly.
 
-    :param params: :class:`BoltParameters`.
-    :param dt: integration step in s (validated against the stability bound).
-    :param t0: simulated start time in s.
-    :param method: ``'hybrid'`` (default) or ``'fixed'`` (see ``METHODS``).
-    :param coarse: grid steps merged by the hybrid method where the model is smooth
-        (rounded down to a power of two and to the stability bound, :attr:`step_quantum`).
+    :param params, dt: :class:`BoltParameters`, step in s (checked against the stability
+        bound); ``t0``: simulated start time in s.
+    :param method, coarse: ``'hybrid'`` (default) or ``'fixed'``; grid steps merged by the
+        hybrid method where the model is smooth (:attr:`step_quantum`).
 
     ``state`` (``STATE``), ``counters`` (``COUNTER``) and ``cycle_acc`` (``ACCUMULATOR``)
     are the kernel's in-place arrays.
@@ -80,13 +78,9 @@ class Simulator:
 
     @property
     def step_quantum(self):
-        """Steps per call that keep chunked runs identical to one call.
-
-        The hybrid method's coarse factor: ``coarse`` rounded down to a power of two and to
+        """The hybrid method's coarse factor: ``coarse`` rounded down to a power of two and to
         the stability bound ``max_stable_dt() / dt``. No coarse step crosses the end of an
-        :meth:`advance` call, so calls of a multiple of this many steps (runs started on the
-        grid) give bitwise the same result as one long call.
-        """
+        :meth:`advance` call, so chunks of a multiple of it are bitwise one long call."""
         if self.method != 'hybrid':
             return 1
         limit = max(1, min(self.coarse, int(self.params.max_stable_dt() / self.dt)))
@@ -111,10 +105,8 @@ class Simulator:
                 -p.accel_amplitude * math.sin(phase))
 
     def reset(self, t0=None):
-        """Restart from the pre-loaded state at rest; counters and statistics are cleared.
-
-        :param t0: new simulated time in s (default: keep the current time).
-        """
+        """Restart from the pre-loaded state at rest at time ``t0`` s (``None``: keep the
+        time); counters and statistics are cleared."""
         t = self.time if t0 is None else float(t0)
         self.state[:] = 0.0
         self.state[STATE.t] = t
@@ -213,22 +205,17 @@ class SimulationResult:
         return self.cycles[:, CYCLE.mean_clamp_force]
 
 
-#: Most integration steps per jitted call with a generated base (three float64 arrays of
-#: this length: 24 MB).
+#: Most integration steps per jitted call with a generated base (three arrays of 8 MB).
 MAX_TABLE_STEPS = 1_000_000
-#: Corner frequency f_c in Hz of the drift-free integrator of a generated base (the node's
-#: ``input_highpass`` default).
+#: Corner f_c in Hz of a generated base's drift-free integrator (the node's ``input_highpass``).
 GENERATED_HIGHPASS = 5.0
 
 
 def excitation_of(params, excitation):
-    """The profile and statistics window of ``excitation`` (``{name: value}`` of the table's
-    'excitation' rows, the rest their defaults; sine, sweep and the first tone take
-    ``params``' amplitude and frequency): ``(profile, rate Hz, window s)``, profile ``None``
-    for the analytic sine. A sweep's window is ``statistics_period`` or one period of
-    ``sweep_start`` (a study's cycles have one length).
-
-    :raises ParameterError: naming the parameter (``topic`` is the ROS node's only).
+    """``(profile, rate Hz, window s)`` of ``excitation`` (``{name: value}`` of the table's
+    'excitation' rows, the rest their defaults; sine, sweep and the first tone take ``params``'
+    amplitude and frequency); profile ``None`` for the analytic sine. A sweep's window is one
+    period of ``sweep_start`` unless given. Raises :class:`ParameterError` naming the parameter.
     """
     from bolt_vib_ros.core.excitation import profile_from_settings, statistics_period
     values = {n: s.default for n, s in PARAMETERS.items() if s.group == 'excitation'}
@@ -250,20 +237,16 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     """Integrate from the pre-loaded state for a number of excitation cycles.
 
     :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
-    :param cycles: number of excitation periods to simulate (the maximum with
-        ``stop_when_settled``).
-    :param dt: step in s.
-    :param sample_rate: rate in Hz of the returned samples (0: none).
+    :param cycles: excitation periods to simulate (the most with ``stop_when_settled``).
+    :param dt, sample_rate: step in s, rate in Hz of the returned samples (0: none).
     :param chunk_cycles: cycles per jitted call (progress granularity).
     :param progress: callable ``progress(done_cycles, total_cycles)`` or ``None``.
-    :param stop_when_settled: stop early once the steady state is detected
-        (after ``min_cycles``, once it has held for a quarter of the cycles it
-        took to reach it and at least 1,000 cycles).
+    :param stop_when_settled: stop once settled (after ``min_cycles``, once it has held for a
+        quarter of the cycles it took to reach it and at least 1,000 cycles).
     :param method, coarse: integration method, see :class:`Simulator`.
-    :param excitation: ``None`` (the analytic sine) or ``{name: value}`` of the table's
-        'excitation' rows (:func:`excitation_of`): a generated base from rest through the
-        drift-free integrator (corner :data:`GENERATED_HIGHPASS`), and "cycles" of
-        ``statistics_period`` (the mode's own window when 0).
+    :param excitation: ``None`` (the analytic sine) or ``{name: value}`` (:func:`excitation_of`):
+        a generated base from rest through the drift-free integrator (corner
+        :data:`GENERATED_HIGHPASS`), "cycles" of the statistics window.
     :returns: :class:`SimulationResult`.
     """
     params = params if params is not None else BoltParameters()

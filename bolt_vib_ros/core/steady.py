@@ -13,8 +13,8 @@ import numpy as np
 class SteadyState:
     """Steady state of a run, in the terms of Table 1: the steady clamp force F_ss and
     ``plusminus`` (N), ``change_pct`` = 100 (F_ss - P) / P, the cycle (and time in s) after
-    which the force stays in the settling band, whether it ``settled`` (before the final
-    window, its halves' means within ``drift`` N)."""
+    which the force stays in the settling band, whether it ``settled``
+    (:func:`detect_steady_state`) and the ``drift`` in N between the final window's halves."""
 
     clamp_force: float
     plusminus: float

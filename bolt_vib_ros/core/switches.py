@@ -51,13 +51,12 @@ def hermite_crosses(g0, r0, g1, r1, h):
     while g0 and g1 have the same strict sign (a switch that opened and closed in the step)."""
     if g0 == 0.0 or g1 == 0.0 or (g0 > 0.0) != (g1 > 0.0):
         return False
-    # p(u) = a u^3 + b u^2 + c u + d on u in [0, 1].
+    # p(u) = a u^3 + b u^2 + c u + g0 on u in [0, 1]; its extrema: 3a u^2 + 2b u + c = 0.
     d0 = r0 * h
     d1 = r1 * h
     a = 2.0 * g0 - 2.0 * g1 + d0 + d1
     b = -3.0 * g0 + 3.0 * g1 - 2.0 * d0 - d1
     c = d0
-    # Extrema: 3a u^2 + 2b u + c = 0.
     roots = (-1.0, -1.0)
     if abs(a) < 1e-300:
         if b != 0.0:

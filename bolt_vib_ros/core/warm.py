@@ -32,9 +32,8 @@ def warm():
 
 def main(argv=None):
     """Warm the cache; exit 0 (also when there is nothing to compile)."""
-    parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.core.warm',
-                                     description=__doc__.splitlines()[0])
-    parser.parse_args(argv)
+    argparse.ArgumentParser(prog='python -m bolt_vib_ros.core.warm',
+                            description=__doc__.splitlines()[0]).parse_args(argv)
     started = time.perf_counter()
     warm()
     print(f'bolt_vib_ros kernels ready in {_cache.cache_dir() or "numba default"} '
