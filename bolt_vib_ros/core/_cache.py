@@ -78,8 +78,8 @@ class ProjectCacheLocator(caching.UserProvidedCacheLocator):
 
 
 def prune(base, keep_name, now=None):
-    """Remove and return the ``core-*`` directories under ``base`` other than ``keep_name``
-    unused for ``STALE_DAYS``, or for a day and beyond the ``KEEP`` most recent."""
+    """Remove (and list) the ``core-*`` folders under ``base`` but ``keep_name`` unused for
+    ``STALE_DAYS``, or for a day and beyond the ``KEEP`` most recent."""
     now = time.time() if now is None else now
     try:
         entries = [e for e in os.scandir(base) if e.is_dir() and e.name.startswith('core-')

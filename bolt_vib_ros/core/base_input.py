@@ -196,12 +196,8 @@ class BaseInput:
         return float(self.fstate[2]) if self.live and self.started else 0.0
 
     def push(self, stamp, accel, sim_time):
-        """Offer one sample.
-
-        :param stamp: header stamp in s, relative to the node's start stamp.
-        :param accel: acceleration in m/s^2 along the bolt axis.
-        :param sim_time: current simulated time in s.
-        :returns: ``ACCEPTED`` or a ``DROPPED_*`` code.
+        """Offer one sample: ``stamp`` s from the node's start stamp, ``accel`` m/s^2 along the
+        bolt axis, at the simulated time ``sim_time`` s; returns ``ACCEPTED`` or ``DROPPED_*``.
         """
         if not (math.isfinite(stamp) and math.isfinite(accel)):
             return DROPPED_NONFINITE
@@ -309,10 +305,8 @@ class BaseInput:
         return float(self._ts[0])
 
     def end_segment(self):
-        """Input went silent: hold the base where it is; buffered samples are discarded.
-
-        :returns: the number of samples discarded.
-        """
+        """Input went silent: hold the base where it is; return how many buffered samples
+        were discarded."""
         discarded = self.buffered if self.started else self._n
         self.w_hold = self.w
         self.resync = False
@@ -329,11 +323,8 @@ class BaseInput:
         return np.full(n_steps + 1, self.w_hold), np.zeros(n_steps + 1), np.zeros(n_steps + 1)
 
     def fill(self, t0, dt, n_steps):
-        """Base motion (w, w', w'') at the boundaries t0 + i dt, i = 0..n_steps.
-
-        Boundaries before the start of a new segment hold the base; the caller
-        limits ``t0 + n_steps dt`` to :meth:`horizon`.
-        """
+        """Base motion (w, w', w'') at the boundaries t0 + i dt, i = 0..n_steps, held before a
+        new segment starts; the caller limits ``t0 + n_steps dt`` to :meth:`horizon`."""
         out_w, out_wd, out_wdd = (np.empty(n_steps + 1) for _ in range(3))
         i_start = 0
         if not self.started:

@@ -123,7 +123,7 @@ COUNTER = Layout('counter', [
 ])
 
 #: The integrator's state vector (``Simulator.state``): the model state, then what a chunked
-#: run carries from one call to the next so that it is bitwise identical to one call.
+#: run carries from call to call to be bitwise one call.
 STATE = Layout('state', [
     ('x', 'm', 'circumferential bolt displacement at the pitch radius'),
     ('y', 'm', 'bolt displacement normal to the thread incline'),
@@ -162,8 +162,7 @@ ACCUMULATOR = Layout('cycle accumulator', [
     ('cycle_index', '1', 'index of the open cycle'),
 ])
 
-#: The packed parameter array read by the jitted model (``BoltParameters.to_array``):
-#: the model parameters of core/parameters.py and the values derived from them once.
+#: The packed parameter array read by the kernels (``BoltParameters.to_array``).
 PARAMETER = Layout('packed parameter', [
     ('m_b', 'kg', 'bolt mass'),
     ('m_c', 'kg', 'clamped component mass'),
@@ -197,8 +196,7 @@ PARAMETER = Layout('packed parameter', [
     ('lower_friction', '1', '1.0: the lower flank carries friction like the upper one'),
 ])
 
-#: What :func:`.model.bolt_forces` returns for one state (a tuple: the kernels index it with
-#: the ``A_*`` constants of :mod:`.model`).
+#: The tuple :func:`.model.bolt_forces` returns (indexed by the ``A_*`` of :mod:`.model`).
 AUX = Layout('model output', [
     ('xdd', 'm/s^2', 'acceleration of x (eqs 1-3)'),
     ('ydd', 'm/s^2', 'acceleration of y (eqs 1-3)'),

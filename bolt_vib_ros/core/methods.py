@@ -29,8 +29,7 @@ HYBRID = 1
 STATUS_OK = 0
 STATUS_DIVERGED = 1     #: the state became non-finite or unphysical
 
-#: Largest |y - w cos(beta)| or |z - w| in m accepted as physical (beyond it the joint fell
-#: apart or the integration diverged).
+#: Largest |y - w cos(beta)| or |z - w| in m accepted as physical (else: diverged).
 MAX_RELATIVE_DISPLACEMENT = 1.0e-2
 #: Largest |x| in m accepted (a circumferential travel of 1 m).
 MAX_TWIST_DISPLACEMENT = 1.0
@@ -105,7 +104,7 @@ def advance(state, p, dt, n_steps, period, decimation, base_mode, table_w, table
     n_cycles = 0
     status = STATUS_OK
     plain_until = 0     # after a failed try: grid steps up to this index
-    # Counted in locals, added to ``counters`` at the end (whole numbers: bitwise the same).
+    # Whole counts in locals, added to ``counters`` at the end (bitwise the same).
     accepted = coarse_ok = coarse_bad = coarse_between = 0
     tally = open_tally(counters, cycle_acc)
 

@@ -1,10 +1,8 @@
 """The one table of parameters, and the validated model parameter set.
 
-Every model and run setting is declared once, in :data:`PARAMETER_TABLE` (name, default, SI
-unit, description, allowed range, whether it may change while the node runs): the ROS node
+Every model and run setting is declared once, in :data:`PARAMETER_TABLE`: the ROS node
 declares its parameters from it and :class:`BoltParameters` validates against it, so the two
-cannot disagree. The model defaults are the values of section 3 of Basava & Hess ("Bolted
-joint clamping force variation due to axial vibration"), load case 750 m/s^2 and P = 20 N.
+cannot disagree. The model defaults are section 3 of Basava & Hess, 750 m/s^2 and P = 20 N.
 """
 
 from dataclasses import dataclass, fields, make_dataclass, replace

@@ -152,12 +152,9 @@ def close_tally(counters, cycle_acc, tally):
 @njit(cache=True, inline='always')
 def record(state, counters, cycle_acc, samples, cycles, n_samples, n_cycles, tally, aux, s, w,
            t, dt, period, decimation, weight):
-    """Book one step ending at ``t`` (s) that stands for ``weight`` (int) grid steps.
-
-    :param tally: the recorder's locals (:func:`open_tally`, :func:`close_tally`).
-    :param aux: the ``bolt_forces`` tuple at the step end; ``s`` its state, ``w`` the base.
-    :returns: ``(n_samples, n_cycles, tally)`` after the step.
-    """
+    """Book one step ending at ``t`` (s) that stands for ``weight`` (int) grid steps, with
+    the ``bolt_forces`` tuple ``aux``, state ``s`` and base ``w`` there; returns
+    ``(n_samples, n_cycles, tally)`` after it."""
     clamp = aux[A_CLAMP]
     thread_mode = aux[A_THREAD_MODE]
     head_mode = aux[A_HEAD_MODE]
