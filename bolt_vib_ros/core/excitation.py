@@ -52,34 +52,46 @@ class ExcitationError(ParameterError):
     """A profile field the generator cannot use; the message starts with the field.
 
     :ivar field: the qualified field, e.g. ``'sweep.stop'`` or ``'psd'``.
+    :ivar message: the message after the field.
     """
 
     def __init__(self, field, message):
         super().__init__(f'{field} {message}' if message.startswith('= ')
                          else f'{field}: {message}')
-        self.field = field
+        self.field, self.message = field, message
 
 
 def _number(field, value, unit, low=None, low_open=False):
     """``value`` as a finite float not below ``low`` (or above it, ``low_open``)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
                                                          np.integer)):
-        raise ExcitationError(field, f'must be a number in {unit or "1"}, got {value!r}')
+        raise ExcitationError(field, f'must be a number in {unit}, got {value!r}')
     value = float(value)
     if not math.isfinite(value):
         raise ExcitationError(field, f'must be finite, got {value!r}')
     if low is not None and (value <= low if low_open else value < low):
         bound = 'above' if low_open else 'at least'
-        raise ExcitationError(field, f'= {value:g} {unit} must be {bound} {low:g} {unit}'
-                              .replace('  ', ' '))
+        raise ExcitationError(field, f'= {value:g} {unit} must be {bound} {low:g} {unit}')
     return value
 
 
-def _choice(field, value, choices):
-    if value not in choices:
-        raise ExcitationError(field, f'must be one of {", ".join(map(repr, choices))}, '
-                              f'got {value!r}')
-    return value
+def _numbers(profile, *fields):
+    """Check and set the profile's numeric fields, each ``(name, unit, low, low_open)``
+    (:func:`_number`'s bounds, optional), in this order."""
+    for name, unit, *bounds in fields:
+        _set(profile, name, _number(f'{profile.mode}.{name}', getattr(profile, name), unit,
+                                    *bounds))
+
+
+def _whole(field, value, note=''):
+    """``value`` as an int >= 0 (a bool is refused)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ExcitationError(field, f'must be a whole number >= 0{note}, got {value!r}')
+    return int(value)
+
+
+def _set(obj, name, value):
+    object.__setattr__(obj, name, value)
 
 
 def _resolved(field, frequency, rate):
@@ -94,6 +106,20 @@ def _resolved(field, frequency, rate):
 def check_rate(rate):
     """The generator rate as a float (Hz, > 0), or :class:`ExcitationError` naming it."""
     return _number('rate', rate, 'Hz', 0.0, low_open=True)
+
+
+def _pairs(pieces, field, item, value, form):
+    """The ``'frequency:value'`` texts ``pieces`` as float pairs; a malformed one is refused
+    naming ``field`` and the piece (``item`` i, from 1) with the example ``form``."""
+    pairs = []
+    for i, piece in enumerate((p.strip() for p in pieces), 1):
+        x, _, y = piece.partition(':')
+        try:
+            pairs.append((float(x), float(y)))
+        except ValueError:
+            raise ExcitationError(field, f'{item} {i} {piece!r} is not "frequency:{value}" '
+                                  f'(form {form})') from None
+    return pairs
 
 
 # ---------------------------------------------------------------------------------- PSD
@@ -122,21 +148,20 @@ class Psd:
             raise ExcitationError('psd', f'{len(f)} frequencies but {len(g)} levels')
         if len(f) < 2:
             raise ExcitationError('psd', f'needs at least 2 breakpoints, got {len(f)}')
-        for i, (fi, gi) in enumerate(zip(f, g)):
+        for i, (fi, gi) in enumerate(zip(f, g), 1):
             if not (math.isfinite(fi) and math.isfinite(gi)):
-                raise ExcitationError('psd', f'breakpoint {i + 1} ({fi:g} Hz, {gi:g}) is not '
-                                      'finite')
+                raise ExcitationError('psd', f'breakpoint {i} ({fi:g} Hz, {gi:g}) is not finite')
             if fi <= 0.0:
-                raise ExcitationError('psd', f'frequency {fi:g} Hz (breakpoint {i + 1}) must '
-                                      'be above 0 Hz')
+                raise ExcitationError('psd', f'frequency {fi:g} Hz (breakpoint {i}) must be '
+                                      'above 0 Hz')
             if gi <= 0.0:
-                raise ExcitationError('psd', f'level {gi:g} (m/s^2)^2/Hz (breakpoint '
-                                      f'{i + 1}) must be above 0 (log-log interpolation)')
-            if i > 0 and fi <= f[i - 1]:
+                raise ExcitationError('psd', f'level {gi:g} (m/s^2)^2/Hz (breakpoint {i}) '
+                                      'must be above 0 (log-log interpolation)')
+            if i > 1 and fi <= f[i - 2]:
                 raise ExcitationError('psd', f'frequencies must increase: {fi:g} Hz '
-                                      f'(breakpoint {i + 1}) after {f[i - 1]:g} Hz')
-        object.__setattr__(self, 'frequencies', f)
-        object.__setattr__(self, 'levels', g)
+                                      f'(breakpoint {i}) after {f[i - 2]:g} Hz')
+        _set(self, 'frequencies', f)
+        _set(self, 'levels', g)
 
     @property
     def f_min(self):
@@ -147,12 +172,6 @@ class Psd:
     def f_max(self):
         """Highest breakpoint frequency in Hz."""
         return self.frequencies[-1]
-
-    @property
-    def slopes(self):
-        """Exponent b of each segment, ``G = G_i (f / f_i)^b`` (3 dB/oct is b = 0.997)."""
-        f, g = np.log(self.frequencies), np.log(self.levels)
-        return tuple(np.diff(g) / np.diff(f))
 
     def level(self, f):
         """Level in (m/s^2)^2/Hz at frequencies ``f`` (Hz; array), 0 outside the table."""
@@ -165,10 +184,11 @@ class Psd:
 
     @property
     def mean_square(self):
-        """Integral of the PSD in (m/s^2)^2, exact for power-law segments."""
+        """Integral of the PSD in (m/s^2)^2, exact for the power-law segments
+        ``G = G_i (f / f_i)^b``."""
         total = 0.0
-        for (f1, f2), (g1, _), b in zip(zip(self.frequencies, self.frequencies[1:]),
-                                        zip(self.levels, self.levels[1:]), self.slopes):
+        slopes = np.diff(np.log(self.levels)) / np.diff(np.log(self.frequencies))
+        for f1, f2, g1, b in zip(self.frequencies, self.frequencies[1:], self.levels, slopes):
             r = f2 / f1
             if abs(b + 1.0) < 1e-12:
                 total += g1 * f1 * math.log(r)
@@ -211,20 +231,9 @@ def parse_psd(value, levels=None, unit='m2/s3'):
         parts = text.rsplit(None, 1)
         if len(parts) == 2 and ':' not in parts[1] and any(c.isalpha() for c in parts[1]):
             text, factor = parts[0], _unit_factor(parts[1])
-        freqs, vals = [], []
-        for i, pair in enumerate(p.strip() for p in text.split(',')):
-            items = pair.split(':')
-            try:
-                if len(items) != 2:
-                    raise ValueError
-                freqs.append(float(items[0]))
-                vals.append(float(items[1]))
-            except ValueError:
-                raise ExcitationError(
-                    'psd', f'breakpoint {i + 1} {pair!r} is not "frequency:level" (form '
-                    "'20:0.01, 80:0.04, 2000:0.0025 g2/Hz')") from None
-        return Psd(freqs, [v * factor for v in vals])
-    if levels is None:
+        value, levels = zip(*_pairs(text.split(','), 'psd', 'breakpoint', 'level',
+                                    "'20:0.01, 80:0.04, 2000:0.0025 g2/Hz'"))
+    elif levels is None:
         raise ExcitationError('psd', f'must be a text like \'20:0.01, 2000:0.0025 g2/Hz\' '
                               f'or two lists, got {value!r}')
     try:
@@ -247,12 +256,8 @@ def _unit_factor(unit):
 
 @dataclass(frozen=True)
 class Sine:
-    """Sine ``a = amplitude sin(phase + 2 pi frequency t)``.
-
-    :ivar amplitude: acceleration amplitude in m/s^2 (>= 0).
-    :ivar frequency: Hz (> 0).
-    :ivar phase: phase at t = 0 in rad.
-    """
+    """Sine ``a = amplitude sin(phase + 2 pi frequency t)``: amplitude in m/s^2 (>= 0),
+    frequency in Hz (> 0), phase at t = 0 in rad."""
 
     amplitude: float
     frequency: float
@@ -260,9 +265,8 @@ class Sine:
     mode: ClassVar[str] = 'sine'
 
     def __post_init__(self):
-        _set(self, 'amplitude', _number('sine.amplitude', self.amplitude, 'm/s^2', 0.0))
-        _set(self, 'frequency', _number('sine.frequency', self.frequency, 'Hz', 0.0, True))
-        _set(self, 'phase', _number('sine.phase', self.phase, 'rad'))
+        _numbers(self, ('amplitude', 'm/s^2', 0.0), ('frequency', 'Hz', 0.0, True),
+                 ('phase', 'rad'))
 
     def check(self, rate):
         """Refuse what ``rate`` (Hz) does not resolve."""
@@ -271,21 +275,12 @@ class Sine:
 
 @dataclass(frozen=True)
 class Sweep:
-    """Swept sine (IEC 60068-2-6) from ``start`` to ``stop`` (and back with ``back``).
-
-    :ivar start: frequency in Hz where each sweep cycle starts (> 0).
-    :ivar stop: frequency in Hz where it turns (> 0, not ``start``; below ``start`` the
-        sweep goes down).
-    :ivar rate: sweep rate, octaves per minute for ``law = 'log'`` (f = f_0 2^(rate t/60)),
-        Hz/s for ``'linear'`` (> 0).
-    :ivar amplitude: acceleration amplitude in m/s^2 (at and above ``crossover``).
-    :ivar law: ``'log'`` or ``'linear'``.
-    :ivar back: sweep back to ``start`` within each cycle (up-and-down, IEC's sweep cycle).
-    :ivar cycles: number of sweep cycles, 0 for endless; after the last one the sine ends at
-        its next zero crossing and the output stays 0.
-    :ivar crossover: Hz; below it the displacement amplitude is constant,
-        ``amplitude / (2 pi crossover)^2`` (the acceleration falls as f^2); 0: none.
-    """
+    """Swept sine (IEC 60068-2-6): each of ``cycles`` cycles (0: endless) goes from ``start``
+    to ``stop`` Hz (> 0, down if ``stop < start``), and back to ``start`` with ``back``; after
+    the last the sine ends at its next zero crossing. ``rate`` (> 0) is in octaves per minute
+    for ``law = 'log'`` (f = f_0 2^(rate t/60)), in Hz/s for ``'linear'``; ``amplitude`` in
+    m/s^2, below ``crossover`` Hz (0: none) at the constant displacement
+    ``amplitude / (2 pi crossover)^2``."""
 
     start: float
     stop: float
@@ -298,35 +293,22 @@ class Sweep:
     mode: ClassVar[str] = 'sweep'
 
     def __post_init__(self):
-        _set(self, 'start', _number('sweep.start', self.start, 'Hz', 0.0, True))
-        _set(self, 'stop', _number('sweep.stop', self.stop, 'Hz', 0.0, True))
+        _numbers(self, ('start', 'Hz', 0.0, True), ('stop', 'Hz', 0.0, True))
         if self.stop == self.start:
             raise ExcitationError('sweep.stop', f'must differ from sweep.start '
                                   f'({self.start:g} Hz); for one frequency use the sine')
-        _choice('sweep.law', self.law, ('log', 'linear'))
-        unit = 'oct/min' if self.law == 'log' else 'Hz/s'
-        _set(self, 'rate', _number('sweep.rate', self.rate, unit, 0.0, True))
-        _set(self, 'amplitude', _number('sweep.amplitude', self.amplitude, 'm/s^2', 0.0))
+        if self.law not in ('log', 'linear'):
+            raise ExcitationError('sweep.law', f"must be one of 'log', 'linear', got {self.law!r}")
+        _numbers(self, ('rate', 'oct/min' if self.law == 'log' else 'Hz/s', 0.0, True),
+                 ('amplitude', 'm/s^2', 0.0), ('crossover', 'Hz', 0.0))
         if not isinstance(self.back, bool):
             raise ExcitationError('sweep.back', f'must be true or false, got {self.back!r}')
-        if isinstance(self.cycles, bool) or not isinstance(self.cycles, (int, np.integer)) \
-                or self.cycles < 0:
-            raise ExcitationError('sweep.cycles', 'must be a whole number >= 0 (0: endless), '
-                                  f'got {self.cycles!r}')
-        _set(self, 'cycles', int(self.cycles))
-        _set(self, 'crossover', _number('sweep.crossover', self.crossover, 'Hz', 0.0))
+        _set(self, 'cycles', _whole('sweep.cycles', self.cycles, ' (0: endless)'))
 
     def check(self, rate):
         """Refuse what ``rate`` (Hz) does not resolve."""
         field = 'sweep.stop' if self.stop > self.start else 'sweep.start'
         _resolved(field, max(self.start, self.stop), rate)
-
-    @property
-    def displacement(self):
-        """Displacement amplitude in m below the crossover (``None`` without one)."""
-        if self.crossover <= 0.0:
-            return None
-        return self.amplitude / (_TWO_PI * self.crossover) ** 2
 
     def amplitude_at(self, f):
         """Acceleration amplitude in m/s^2 at frequencies ``f`` (Hz; array)."""
@@ -335,10 +317,8 @@ class Sweep:
             return np.full(f.shape, self.amplitude)
         return self.amplitude * np.minimum(1.0, (f / self.crossover) ** 2)
 
-    def traverse_time(self, f_a=None, f_b=None):
-        """Seconds from ``f_a`` to ``f_b`` (default: start to stop) at this rate."""
-        f_a = self.start if f_a is None else f_a
-        f_b = self.stop if f_b is None else f_b
+    def traverse_time(self, f_a, f_b):
+        """Seconds from ``f_a`` to ``f_b`` (Hz) at this rate."""
         if self.law == 'log':
             return 60.0 * abs(math.log2(f_b / f_a)) / self.rate
         return abs(f_b - f_a) / self.rate
@@ -346,13 +326,9 @@ class Sweep:
 
 @dataclass(frozen=True)
 class Random:
-    """Gaussian random (IEC 60068-2-64) with the one-sided PSD ``psd``.
-
-    :ivar psd: :class:`Psd` (or anything :func:`parse_psd` reads as one argument).
-    :ivar clip: clipping level in standard deviations (the profile's RMS), 0 for none;
-        otherwise at least 2 (controllers clip at 3).
-    :ivar seed: seed of the white noise (whole number >= 0): the same seed, the same run.
-    """
+    """Gaussian random (IEC 60068-2-64) with the one-sided PSD ``psd`` (a :class:`Psd` or
+    its text), clipped at ``clip`` standard deviations (0: none, else >= 2), from the white
+    noise of ``seed`` (whole number >= 0: the same seed, the same run)."""
 
     psd: Psd
     clip: float = 3.0
@@ -362,16 +338,11 @@ class Random:
     def __post_init__(self):
         if not isinstance(self.psd, Psd):
             _set(self, 'psd', parse_psd(self.psd))
-        clip = _number('random.clip', self.clip, 'sigma', 0.0)
-        if 0.0 < clip < 2.0:
-            raise ExcitationError('random.clip', f'= {clip:g} sigma clips the Gaussian away: '
-                                  'give 0 (no clipping) or at least 2')
-        _set(self, 'clip', clip)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) \
-                or self.seed < 0:
-            raise ExcitationError('random.seed', f'must be a whole number >= 0, got '
-                                  f'{self.seed!r}')
-        _set(self, 'seed', int(self.seed))
+        _numbers(self, ('clip', 'sigma', 0.0))
+        if 0.0 < self.clip < 2.0:
+            raise ExcitationError('random.clip', f'= {self.clip:g} sigma clips the Gaussian '
+                                  'away: give 0 (no clipping) or at least 2')
+        _set(self, 'seed', _whole('random.seed', self.seed))
 
     def check(self, rate):
         """Refuse what ``rate`` (Hz) does not resolve, or a lowest frequency that would need
@@ -391,11 +362,8 @@ class Random:
 
 @dataclass(frozen=True)
 class SineOnRandom:
-    """Sine-on-random (IEC 60068-2-80): the tones added to the random profile.
-
-    :ivar random: :class:`Random`.
-    :ivar tones: one or more :class:`Sine` or :class:`Sweep` profiles.
-    """
+    """Sine-on-random (IEC 60068-2-80): the ``tones`` (one or more :class:`Sine` or
+    :class:`Sweep`) added to the :class:`Random` profile ``random``."""
 
     random: Random
     tones: tuple
@@ -423,14 +391,10 @@ class SineOnRandom:
 
 @dataclass(frozen=True)
 class Shock:
-    """Half-sine shock pulses ``peak sin(pi tau / duration)``, 0 <= tau <= duration.
-
-    :ivar peak: peak acceleration in m/s^2 (>= 0).
-    :ivar duration: pulse duration T in s (> 0); the velocity change is 2 peak T / pi.
-    :ivar period: s from one pulse's start to the next (> duration), 0 for a single pulse.
-    :ivar delay: s from the start to the first pulse (>= 0).
-    :ivar polarity: +1 (pulses along the axis) or -1.
-    """
+    """Half-sine shock pulses ``polarity peak sin(pi tau / duration)``, 0 <= tau <= duration:
+    peak in m/s^2 (>= 0), duration T in s (> 0; the velocity change is 2 peak T / pi), period
+    in s from one pulse's start to the next (> duration, 0 for a single pulse), delay in s
+    before the first pulse (>= 0), polarity +1 (along the axis) or -1."""
 
     peak: float
     duration: float
@@ -440,14 +404,12 @@ class Shock:
     mode: ClassVar[str] = 'shock'
 
     def __post_init__(self):
-        _set(self, 'peak', _number('shock.peak', self.peak, 'm/s^2', 0.0))
-        _set(self, 'duration', _number('shock.duration', self.duration, 's', 0.0, True))
-        _set(self, 'period', _number('shock.period', self.period, 's', 0.0))
+        _numbers(self, ('peak', 'm/s^2', 0.0), ('duration', 's', 0.0, True),
+                 ('period', 's', 0.0), ('delay', 's', 0.0))
         if 0.0 < self.period <= self.duration:
             raise ExcitationError('shock.period', f'= {self.period:g} s must be longer than '
                                   f'shock.duration ({self.duration:g} s), or 0 for a single '
                                   'pulse')
-        _set(self, 'delay', _number('shock.delay', self.delay, 's', 0.0))
         if self.polarity not in (1, -1) or isinstance(self.polarity, bool):
             raise ExcitationError('shock.polarity', f'must be 1 or -1, got {self.polarity!r}')
 
@@ -459,19 +421,14 @@ class Shock:
                                   f'{MIN_PULSE_SAMPLES} samples of the {rate:g} Hz generator '
                                   f'({shortest:g} s)')
 
-    @property
-    def velocity_change(self):
-        """Velocity change of one pulse in m/s (2 peak duration / pi, signed)."""
-        return self.polarity * 2.0 * self.peak * self.duration / math.pi
+    def pulse(self, tau, inside):
+        """The pulse's acceleration in m/s^2 at ``tau`` s into it where ``inside``, else 0."""
+        return np.where(inside, self.polarity * self.peak * np.sin(math.pi * tau
+                                                                   / self.duration), 0.0)
 
 
-PROFILES = (Sine, Sweep, Random, SineOnRandom, Shock)
 #: Profile classes by mode name.
-MODES = {cls.mode: cls for cls in PROFILES}
-
-
-def _set(obj, name, value):
-    object.__setattr__(obj, name, value)
+MODES = {cls.mode: cls for cls in (Sine, Sweep, Random, SineOnRandom, Shock)}
 
 
 # ---------------------------------------------------------------------------- generators
@@ -483,16 +440,19 @@ def generator(profile, rate):
     :raises ExcitationError: if ``rate`` does not resolve the profile.
     """
     rate = check_rate(rate)
-    for cls, gen in ((Sine, SineGenerator), (Sweep, SweepGenerator),
-                     (Random, RandomGenerator), (SineOnRandom, SineOnRandomGenerator),
-                     (Shock, ShockGenerator)):
-        if isinstance(profile, cls):
-            return gen(profile, rate)
-    raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
+    gen = _GENERATORS.get(type(profile))
+    if gen is None:
+        raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
+    return gen(profile, rate)
 
 
 class _Generator:
     """Common part: the sample counter, ``block``, ``reset``, ``update``."""
+
+    #: Instantaneous frequency in Hz of the last sample given (``None``: no single one).
+    frequency = None
+    #: Whether the profile has ended (the output stays 0).
+    finished = False
 
     def __init__(self, profile, rate):
         profile.check(rate)
@@ -506,16 +466,6 @@ class _Generator:
     def time(self):
         """Time in s of the next sample (``samples / rate``)."""
         return self.samples / self.rate
-
-    @property
-    def frequency(self):
-        """Instantaneous frequency in Hz of the last sample given (``None``: no single one)."""
-        return None
-
-    @property
-    def finished(self):
-        """Whether the profile has ended (the output stays 0)."""
-        return False
 
     def block(self, n):
         """The next ``n`` samples in m/s^2 (float64 array)."""
@@ -545,21 +495,18 @@ class SineGenerator(_Generator):
     """:class:`Sine`; a live change keeps the phase continuous."""
 
     def _start(self):
-        self._k0 = self.samples
-        self._phi0 = self.profile.phase
+        self._k0, self._phi0 = self.samples, self.profile.phase
 
-    def _phase(self, k):
-        return self._phi0 + _TWO_PI * self.profile.frequency * ((k - self._k0) / self.rate)
+    def _phase(self, k, f):
+        """Phase in rad of sample ``k`` at ``f`` Hz since the last start or change."""
+        return self._phi0 + _TWO_PI * f * ((k - self._k0) / self.rate)
 
     def _block(self, n):
         k = np.arange(self.samples, self.samples + n)
-        return self.profile.amplitude * np.sin(self._phase(k))
+        return self.profile.amplitude * np.sin(self._phase(k, self.profile.frequency))
 
     def _update(self, old):
-        p, self.profile = self.profile, old
-        phi = self._phase(self.samples) % _TWO_PI
-        self.profile = p
-        self._k0, self._phi0 = self.samples, phi
+        self._k0, self._phi0 = self.samples, self._phase(self.samples, old.frequency) % _TWO_PI
 
     @property
     def frequency(self):
@@ -569,12 +516,10 @@ class SineGenerator(_Generator):
 class SweepGenerator(_Generator):
     """:class:`Sweep`; phase continuous through the sweep, turn-arounds and live changes.
 
-    The phase is integrated exactly per *leg* (from the last live change, turn-around or
-    cycle start): the leg's start phase plus the closed-form integral of ``2 pi f(t)`` over
-    the time since the leg began, counted in whole samples. A leg began at sample
-    ``k0 + frac`` (``frac`` in [0, 1)) at frequency ``fa`` and phase ``phi0``, goes towards
-    ``fb`` and lasts ``span`` s; a live change or turn-around starts a new leg at the current
-    phase and frequency.
+    The phase is integrated exactly per *leg* (from a start, turn-around or live change): a
+    leg begins at sample ``k0 + frac`` (``frac`` in [0, 1)) at frequency ``fa`` and phase
+    ``phi0``, goes towards ``fb`` for ``span`` s, its phase ``phi0`` plus the closed-form
+    integral of ``2 pi f`` over the time since, counted in whole samples.
     """
 
     def _start(self):
@@ -582,39 +527,35 @@ class SweepGenerator(_Generator):
         self._cycle = 0         # sweep cycles completed
         self._outward = True    # start -> stop (False: stop -> start)
         self._tail = False      # after the last cycle, until the next zero crossing
-        self._done = False
-        self._f_last = p.start
+        self.finished = False
+        self.frequency = p.start
         self._leg(self.samples, 0.0, p.start, p.stop, 0.0)
 
     def _leg(self, k0, frac, fa, fb, phi0):
+        p = self.profile
         self._k0, self._frac, self._fa, self._fb, self._phi0 = k0, frac, fa, fb, phi0
-        self._span = self.profile.traverse_time(fa, fb) if fa != fb else 0.0
-        self._up = fb > fa
-
-    def _octaves_per_s(self):
-        s = self.profile.rate / 60.0
-        return s if self._up else -s
+        self._span = p.traverse_time(fa, fb) if fa != fb else 0.0
+        self._log = p.law == 'log'
+        rate = p.rate / 60.0 if self._log else p.rate       # octaves/s or Hz/s
+        self._rate = rate if fb > fa else -rate
 
     def _freq(self, tau):
         """Frequency in Hz at ``tau`` s into the leg."""
         if self._tail:
             return np.full(np.shape(tau), self._fa)
-        if self.profile.law == 'log':
-            return self._fa * np.exp2(self._octaves_per_s() * tau)
-        r = self.profile.rate if self._up else -self.profile.rate
-        return self._fa + r * tau
+        if self._log:
+            return self._fa * np.exp2(self._rate * tau)
+        return self._fa + self._rate * tau
 
     def _phase(self, tau):
         """Phase in rad at ``tau`` s into the leg (exact integral of 2 pi f)."""
         if self._tail:
             return self._phi0 + _TWO_PI * self._fa * tau
-        if self.profile.law == 'log':
-            s = self._octaves_per_s()
+        if self._log:
             # f_a (2^(s tau) - 1) / (s ln 2), with expm1 for small s tau.
-            return self._phi0 + _TWO_PI * self._fa * np.expm1(s * math.log(2.0) * tau) / (
-                s * math.log(2.0))
-        r = self.profile.rate if self._up else -self.profile.rate
-        return self._phi0 + _TWO_PI * (self._fa * tau + 0.5 * r * tau * tau)
+            s = self._rate * math.log(2.0)
+            return self._phi0 + _TWO_PI * self._fa * np.expm1(s * tau) / s
+        return self._phi0 + _TWO_PI * (self._fa * tau + 0.5 * self._rate * tau * tau)
 
     def _tau(self, k):
         return ((k - self._k0) - self._frac) / self.rate
@@ -623,7 +564,7 @@ class SweepGenerator(_Generator):
         out = np.zeros(n)
         k = np.arange(self.samples, self.samples + n)
         i = 0
-        while i < n and not self._done:
+        while i < n and not self.finished:
             tau = self._tau(k[i:])
             end = self._span
             if self._tail:
@@ -634,7 +575,7 @@ class SweepGenerator(_Generator):
             if m:
                 f = self._freq(tau[:m])
                 out[i:i + m] = self.profile.amplitude_at(f) * np.sin(self._phase(tau[:m]))
-                self._f_last = float(f[-1])
+                self.frequency = float(f[-1])
             if m == n - i:
                 break
             i += m
@@ -644,7 +585,7 @@ class SweepGenerator(_Generator):
     def _next_leg(self, end):
         """The leg ended ``end`` s after it began: the next leg, tail or the end."""
         if self._tail:
-            self._done = True
+            self.finished = True
             return
         p = self.profile
         phi = float(self._phase(end)) % _TWO_PI
@@ -664,32 +605,18 @@ class SweepGenerator(_Generator):
         self._leg(k0, frac, p.start, p.stop, phi)
 
     def _update(self, old):
-        if self._done:
+        if self.finished:
             return
-        p, self.profile = self.profile, old
-        tau = self._tau(self.samples)
+        tau = self._tau(self.samples)       # the leg's law is still the old profile's
         f_now = float(self._freq(tau))
         phi = float(self._phase(tau)) % _TWO_PI
-        self.profile = p
         if self._tail:
             self._leg(self.samples, 0.0, f_now, f_now, phi)
             return
+        p = self.profile
         lo, hi = min(p.start, p.stop), max(p.start, p.stop)
         target = p.stop if self._outward else p.start
         self._leg(self.samples, 0.0, min(max(f_now, lo), hi), target, phi)
-
-    @property
-    def frequency(self):
-        return self._f_last
-
-    @property
-    def finished(self):
-        return self._done
-
-    @property
-    def cycles_done(self):
-        """Sweep cycles completed."""
-        return self._cycle
 
 
 class RandomGenerator(_Generator):
@@ -702,43 +629,31 @@ class RandomGenerator(_Generator):
     :ivar taps: the FIR (``sum(taps^2)`` is the PSD's mean square).
     """
 
-    def _design(self):
-        p = self.profile
-        self.taps = design_fir(p.psd, self.rate)
+    def _start(self):
+        self._rng = np.random.Generator(np.random.PCG64(self.profile.seed))
+        self._realise()
+
+    def _realise(self):
+        """A new realisation from the next sample on: the FIR of the profile, its history
+        drawn from the noise stream."""
+        self.taps = design_fir(self.profile.psd, self.rate)
         ntaps = self.taps.size
         self._nfft = 1 << int(math.ceil(math.log2(FRAME_TAPS * ntaps)))
         self._new = self._nfft - ntaps + 1      # new samples per frame
         self._spectrum = np.fft.rfft(self.taps, self._nfft)
-
-    def _start(self):
-        self._design()
-        self._rng = np.random.Generator(np.random.PCG64(self.profile.seed))
-        self._history = self._rng.standard_normal(self.taps.size - 1)
+        self._history = self._rng.standard_normal(ntaps - 1)
         self._buffer = np.zeros(0)
         self._pos = 0
 
-    def _frame(self):
-        x = np.concatenate([self._history, self._rng.standard_normal(self._new)])
-        self._history = x[self._new:]
-        y = np.fft.irfft(np.fft.rfft(x) * self._spectrum, self._nfft)
-        return y[self.taps.size - 1:]
-
-    def _raw(self, n):
-        """The next ``n`` unclipped samples."""
-        out = np.empty(n)
-        i = 0
-        while i < n:
-            if self._pos == self._buffer.size:
-                self._buffer = self._frame()
-                self._pos = 0
-            m = min(n - i, self._buffer.size - self._pos)
-            out[i:i + m] = self._buffer[self._pos:self._pos + m]
-            self._pos += m
-            i += m
-        return out
-
     def _block(self, n):
-        out = self._raw(n)
+        while self._buffer.size - self._pos < n:      # one more overlap-save frame
+            x = np.concatenate([self._history, self._rng.standard_normal(self._new)])
+            self._history = x[self._new:]
+            y = np.fft.irfft(np.fft.rfft(x) * self._spectrum, self._nfft)
+            self._buffer = np.concatenate([self._buffer[self._pos:], y[self.taps.size - 1:]])
+            self._pos = 0
+        out = self._buffer[self._pos:self._pos + n].copy()
+        self._pos += n
         if self.profile.clip > 0.0:
             level = self.profile.clip * self.profile.rms
             np.clip(out, -level, level, out=out)
@@ -748,14 +663,9 @@ class RandomGenerator(_Generator):
         p = self.profile
         if p.psd == old.psd and p.seed == old.seed:
             return      # only the clipping changed: it applies from the next sample
-        # A new filter (or noise) from the next sample on: a new realisation, its history
-        # drawn from the new stream.
-        self._design()
         if p.seed != old.seed:
             self._rng = np.random.Generator(np.random.PCG64(p.seed))
-        self._history = self._rng.standard_normal(self.taps.size - 1)
-        self._buffer = np.zeros(0)
-        self._pos = 0
+        self._realise()
 
 
 def design_fir(psd, rate):
@@ -824,30 +734,21 @@ class ShockGenerator(_Generator):
         self._old = None        # (start s, profile) of a pulse running through a change
         self._fired = None      # start in s of the last pulse begun (None: none yet)
 
-    def _train(self, t, p, origin):
-        tau = t - origin
-        if p.period > 0.0:
-            tau = tau - np.floor(tau / p.period) * p.period
-            starts = t - tau
-        else:
-            starts = np.full(t.shape, origin)
-        inside = (t >= origin) & (tau < p.duration)
-        out = np.where(inside, p.polarity * p.peak * np.sin(math.pi * tau / p.duration), 0.0)
-        return out, starts[inside]
-
     def _block(self, n):
         t = np.arange(self.samples, self.samples + n) / self.rate
         out = np.zeros(n)
         if self._origin is not None:
-            out, starts = self._train(t, self.profile, self._origin)
-            if starts.size:
-                self._fired = float(starts[-1])
+            p, tau = self.profile, t - self._origin
+            if p.period > 0.0:
+                tau = tau - np.floor(tau / p.period) * p.period
+            inside = (t >= self._origin) & (tau < p.duration)
+            out = p.pulse(tau, inside)
+            if inside.any():
+                self._fired = float((t - tau)[inside][-1]) if p.period > 0.0 else self._origin
         if self._old is not None:
             start, p = self._old
             tau = t - start
-            inside = (tau >= 0.0) & (tau < p.duration)
-            out = out + np.where(inside, p.polarity * p.peak
-                                 * np.sin(math.pi * tau / p.duration), 0.0)
+            out = out + p.pulse(tau, (tau >= 0.0) & (tau < p.duration))
         return out
 
     def _update(self, old):
@@ -868,21 +769,18 @@ class ShockGenerator(_Generator):
         self._origin = max(self._fired + p.period, end, now)
 
 
+_GENERATORS = {Sine: SineGenerator, Sweep: SweepGenerator, Random: RandomGenerator,
+               SineOnRandom: SineOnRandomGenerator, Shock: ShockGenerator}
+
+
 # ------------------------------------------------------------------- node settings
 
 
-#: Node parameter of each profile field: :func:`profile_from_settings` raises errors that
-#: name the parameter.
-SETTING_OF_FIELD = {
-    'rate': 'excitation_rate', 'statistics_period': 'statistics_period',
-    'sine.amplitude': 'accel_amplitude', 'sine.frequency': 'frequency',
-    'sweep.start': 'sweep_start', 'sweep.stop': 'sweep_stop', 'sweep.rate': 'sweep_rate',
-    'sweep.amplitude': 'accel_amplitude', 'sweep.law': 'sweep_law', 'sweep.back': 'sweep_back',
-    'sweep.cycles': 'sweep_cycles', 'sweep.crossover': 'sweep_crossover',
-    'psd': 'psd', 'random.clip': 'random_clip', 'random.seed': 'random_seed',
-    'sine_on_random.tones': 'tones', 'shock.peak': 'shock_peak',
-    'shock.duration': 'shock_duration', 'shock.period': 'shock_period',
-}
+#: Node parameter of a profile field where it is not the field with ``_`` for ``.``
+#: (``'sweep.stop'``: ``sweep_stop``): :func:`profile_from_settings` names the parameter.
+SETTING_OF_FIELD = {'rate': 'excitation_rate', 'sine.amplitude': 'accel_amplitude',
+                    'sweep.amplitude': 'accel_amplitude', 'sine.frequency': 'frequency',
+                    'sine_on_random.tones': 'tones'}
 
 
 def parse_tones(text):
@@ -890,21 +788,15 @@ def parse_tones(text):
 
     :raises ExcitationError: naming ``sine_on_random.tones``.
     """
+    field = 'sine_on_random.tones'
+    pairs = _pairs([p for p in str(text).split(',') if p.strip()], field, 'tone',
+                   'amplitude', "'500:10, 1200:5', Hz and m/s^2")
     tones = []
-    for i, pair in enumerate(p.strip() for p in str(text).split(',') if p.strip()):
-        items = pair.split(':')
-        try:
-            if len(items) != 2:
-                raise ValueError
-            f, a = float(items[0]), float(items[1])
-        except ValueError:
-            raise ExcitationError('sine_on_random.tones', f'tone {i + 1} {pair!r} is not '
-                                  '"frequency:amplitude" (form \'500:10, 1200:5\', Hz and '
-                                  'm/s^2)') from None
+    for i, (f, a) in enumerate(pairs, 1):
         try:
             tones.append(Sine(a, f))
         except ExcitationError as exc:
-            raise ExcitationError('sine_on_random.tones', f'tone {i + 1}: {exc}') from None
+            raise ExcitationError(field, f'tone {i}: {exc}') from None
     return tuple(tones)
 
 
@@ -974,10 +866,8 @@ def profile_from_settings(settings):
         statistics_period(profile, s.get('statistics_period', 0.0))
         return profile
     except ExcitationError as exc:
-        name = SETTING_OF_FIELD.get(exc.field, exc.field)
-        text = str(exc)
-        raise ExcitationError(name, text[len(exc.field):].lstrip(': ') if text.startswith(
-            exc.field + ': ') else text[len(exc.field):].lstrip()) from None
+        name = SETTING_OF_FIELD.get(exc.field, exc.field.replace('.', '_'))
+        raise ExcitationError(name, exc.message) from None
 
 
 # -------------------------------------------------------------------- statistics window
@@ -986,16 +876,12 @@ def profile_from_settings(settings):
 def statistics_period(profile, requested=0.0, frequency=None):
     """Window in s of the per-window statistics for ``profile``.
 
-    ``requested`` > 0 is used as given. Otherwise the mode's own window:
-
-    - sine: one period, 1 / f;
-    - sweep: one period at the current frequency ``frequency`` (Hz; default the start);
-    - shock: the repetition period; a single pulse: :data:`SHOCK_WINDOW_DURATIONS` pulse
-      durations;
-    - random and sine-on-random: long enough for :data:`RANDOM_PERIODS` periods of the
-      lowest frequency and for a window RMS within :data:`RMS_ERROR` (one standard
-      deviation, ``1 / (2 sqrt(B T))`` for a band B), so ``max(10 / f_min,
-      1 / (4 B eps^2))``.
+    ``requested`` > 0 is used as given. Otherwise the mode's own window
+    (docs/excitation.md, "The statistics window"): sine one period; sweep one period at
+    the current ``frequency`` (Hz; default the start); shock the repetition period, a
+    single pulse :data:`SHOCK_WINDOW_DURATIONS` durations; random and sine-on-random
+    ``max(RANDOM_PERIODS / f_low, 1 / (4 B RMS_ERROR^2))`` for the lowest frequency f_low
+    and the band B (the window RMS then scatters by at most :data:`RMS_ERROR`).
     """
     requested = _number('statistics_period', requested, 's', 0.0)
     if requested > 0.0:
@@ -1007,15 +893,12 @@ def statistics_period(profile, requested=0.0, frequency=None):
     if isinstance(profile, Shock):
         return profile.period if profile.period > 0.0 else (
             SHOCK_WINDOW_DURATIONS * profile.duration)
-    if isinstance(profile, (Random, SineOnRandom)):
-        psd = profile.psd if isinstance(profile, Random) else profile.random.psd
-        f_low = psd.f_min
-        if isinstance(profile, SineOnRandom):
-            f_low = min([f_low] + [t.frequency if isinstance(t, Sine) else min(t.start, t.stop)
-                                   for t in profile.tones])
-        band = psd.f_max - psd.f_min
-        return max(RANDOM_PERIODS / f_low, 1.0 / (4.0 * band * RMS_ERROR ** 2))
-    raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
+    mixed = isinstance(profile, SineOnRandom)
+    psd = (profile.random if mixed else profile).psd
+    f_low = min([psd.f_min] + [t.frequency if isinstance(t, Sine) else min(t.start, t.stop)
+                               for t in (profile.tones if mixed else ())])
+    band = psd.f_max - psd.f_min
+    return max(RANDOM_PERIODS / f_low, 1.0 / (4.0 * band * RMS_ERROR ** 2))
 
 
 def expected_rms(profile, window=None, frequency=None):
@@ -1036,11 +919,8 @@ def expected_rms(profile, window=None, frequency=None):
     if isinstance(profile, SineOnRandom):
         return math.sqrt(profile.random.rms ** 2 + sum(
             expected_rms(t) ** 2 for t in profile.tones))
-    if isinstance(profile, Shock):
-        span = profile.period if profile.period > 0.0 else (
-            window or statistics_period(profile))
-        return profile.peak * math.sqrt(profile.duration / (2.0 * span))
-    raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
+    span = profile.period if profile.period > 0.0 else (window or statistics_period(profile))
+    return profile.peak * math.sqrt(profile.duration / (2.0 * span))
 
 
 __all__ = ['ExcitationError', 'Psd', 'parse_psd', 'Sine', 'Sweep', 'Random', 'SineOnRandom',

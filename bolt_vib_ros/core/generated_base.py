@@ -1,11 +1,8 @@
 """Base motion (w, w', w'') on the integration grid from an excitation generator.
 
-:class:`GeneratedBase` stamps the base acceleration samples of a shaker mode
-(:mod:`bolt_vib_ros.core.excitation`) ``t_start + k / rate`` in simulated seconds
-(``t_start``: where the first fill, or the first after a hold, begins) and feeds them, just
-ahead of what each :meth:`fill` needs, to the drift-free integrator of
-:mod:`bolt_vib_ros.core.base_input`, the ``topic`` mode's path: a node only swaps its input
-follower for it.
+:class:`GeneratedBase` stamps the samples of a shaker mode (:mod:`bolt_vib_ros.core.excitation`)
+``t_start + k / rate`` in simulated seconds and feeds them, just ahead of each :meth:`fill`,
+to the drift-free integrator of :mod:`bolt_vib_ros.core.base_input` (the ``topic`` mode's).
 """
 
 import math
@@ -51,9 +48,6 @@ class GeneratedBase:
         """Change the integrator's corner frequency in Hz (the state is kept)."""
         self.base.set_highpass(highpass)
 
-    def _sample_time(self, k):
-        return self.t_start + k / self.gen.rate
-
     def _top_up(self, t_end):
         """Push generator samples until the integrator's horizon passes ``t_end`` s."""
         rate = self.gen.rate
@@ -64,9 +58,8 @@ class GeneratedBase:
         block = self.gen.block(n)
         self._sum_sq += float(block @ block)
         self._count += n
-        sim_time = self._sample_time(self._pushed)
         stamps = self.t_start + np.arange(self._pushed, need, dtype=np.float64) / rate
-        code = self.base.push_many(stamps, block, sim_time)
+        code = self.base.push_many(stamps, block, self.t_start + self._pushed / rate)
         if code != ACCEPTED:
             bad = block[~(np.isfinite(block) & (np.abs(block) <= self.base.max_accel))]
             raise ValueError(f'generated base acceleration {bad[:1]} m/s^2 refused by the '
@@ -83,29 +76,25 @@ class GeneratedBase:
         self._top_up(t0 + n_steps * dt)
         return self.base.fill(t0, dt, n_steps)
 
-    def hold(self):
-        """Hold the base still where it is (pause, divergence); the next fill goes on with
-        the generator's sequence (the few samples pushed ahead are skipped).
+    def hold(self, w_hold=None):
+        """Hold the base still where it is, or at ``w_hold`` m (pause, divergence); the next
+        fill goes on with the generator's sequence (the few samples pushed ahead are skipped).
 
         :returns: the base jump ``(dw, dv)`` (m, m/s): the velocity drops to 0.
         """
         w_before, v_before = self.base.w, self.base.wd
         self.base.end_segment()
+        if w_hold is not None:
+            self.base.w_hold = float(w_hold)
         return self.base.w - w_before, -v_before
 
     def restart(self, w_hold=None):
-        """Restart the generator's sequence (from the next fill on), the base at rest at
-        ``w_hold`` m (default: where it is now).
-
-        :returns: the base jump ``(dw, dv)`` (m, m/s).
-        """
-        w_before, v_before = self.base.w, self.base.wd
-        self.base.end_segment()
-        if w_hold is not None:
-            self.base.w_hold = float(w_hold)
+        """:meth:`hold`, then the generator's sequence again from its start at the next
+        fill; returns the base jump ``(dw, dv)``."""
+        jump = self.hold(w_hold)
         self.gen.reset()
         self._pushed = 0
-        return self.base.w - w_before, -v_before
+        return jump
 
     def take_rms(self):
         """RMS in m/s^2 of the base acceleration generated since the last call (``None``
