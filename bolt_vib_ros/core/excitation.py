@@ -1,13 +1,12 @@
 """The shaker's modes as base-acceleration generators: sine, swept sine, random, mixed, shock.
 
-A *profile* (a frozen dataclass, validated on construction, errors naming the field) says
-what the base is given: :class:`Sine`, :class:`Sweep` (IEC 60068-2-6), :class:`Random`
-from a one-sided :class:`Psd` (IEC 60068-2-64), :class:`SineOnRandom` (IEC 60068-2-80) or
-half-sine :class:`Shock` pulses. :func:`generator` makes of it a stateful generator at
-``rate`` Hz whose ``block(n)`` returns the next ``n`` base accelerations in m/s^2 (sample k
-at k / rate); any split into blocks gives the same samples, bit for bit. ``reset()``
-restarts the same sequence, ``update(profile)`` changes the profile live without a phase
-jump. Design reasons: docs/excitation.md.
+A *profile* (a frozen dataclass validated on construction, errors naming the field) says
+what the base is given: :class:`Sine`, :class:`Sweep` (IEC 60068-2-6), :class:`Random` from a
+one-sided :class:`Psd` (IEC 60068-2-64), :class:`SineOnRandom` (IEC 60068-2-80) or half-sine
+:class:`Shock` pulses. :func:`generator` makes of it a generator at ``rate`` Hz: ``block(n)``
+gives the next ``n`` base accelerations in m/s^2 (sample k at k / rate, bit for bit the same
+whatever the blocks), ``reset()`` the same sequence again, ``update(profile)`` a live change
+without a phase jump. Design reasons: docs/excitation.md.
 """
 
 from dataclasses import dataclass
@@ -103,11 +102,6 @@ def _resolved(field, frequency, rate):
             f'{MAX_FRACTION:g} x {rate:g} Hz = {top:g} Hz (0.8 of the Nyquist frequency)')
 
 
-def check_rate(rate):
-    """The generator rate as a float (Hz, > 0), or :class:`ExcitationError` naming it."""
-    return _number('rate', rate, 'Hz', 0.0, low_open=True)
-
-
 def _pairs(pieces, field, item, value, form):
     """The ``'frequency:value'`` texts ``pieces`` as float pairs; a malformed one is refused
     naming ``field`` and the piece (``item`` i, from 1) with the example ``form``."""
@@ -127,12 +121,8 @@ def _pairs(pieces, field, item, value, form):
 
 @dataclass(frozen=True)
 class Psd:
-    """One-sided acceleration PSD as a breakpoint table, log-log straight lines between.
-
-    :ivar frequencies: breakpoint frequencies in Hz, strictly increasing, > 0.
-    :ivar levels: levels in (m/s^2)^2/Hz at the breakpoints, > 0 (zero has no logarithm;
-        outside the table the level is 0).
-    """
+    """One-sided acceleration PSD: ``levels`` in (m/s^2)^2/Hz (> 0: log-log) at the breakpoint
+    ``frequencies`` in Hz (> 0, increasing), straight lines in log-log between, 0 outside."""
 
     frequencies: tuple
     levels: tuple
@@ -214,15 +204,10 @@ def _short(x):
 
 
 def parse_psd(value, levels=None, unit='m2/s3'):
-    """A :class:`Psd` from a parameter: one text, or two lists of numbers.
-
-    Text: ``'f1:G1, f2:G2, ...'`` (Hz, level), optionally followed by a unit after a space,
-    ``'20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz'``; without one the levels are in
-    (m/s^2)^2/Hz. Units: ``m2/s3`` (= (m/s^2)^2/Hz) or ``g2/Hz`` (g = 9.80665 m/s^2),
-    see :data:`PSD_UNITS`. Lists: ``parse_psd(frequencies, levels, unit)``.
-
-    :raises ExcitationError: naming ``psd`` and what is wrong.
-    """
+    """A :class:`Psd` from the text ``'f1:G1, f2:G2, ...'`` (Hz, level), optionally followed
+    by a unit (:data:`PSD_UNITS`, default (m/s^2)^2/Hz) after a space, as
+    ``'20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz'``, or from two lists
+    ``parse_psd(frequencies, levels, unit)``. Errors name ``psd`` and what is wrong."""
     factor = _unit_factor(unit)
     if isinstance(value, str):
         if levels is not None:
@@ -384,9 +369,8 @@ class SineOnRandom:
 
     def check(self, rate):
         """Refuse what ``rate`` (Hz) does not resolve."""
-        self.random.check(rate)
-        for tone in self.tones:
-            tone.check(rate)
+        for part in (self.random,) + self.tones:
+            part.check(rate)
 
 
 @dataclass(frozen=True)
@@ -439,7 +423,7 @@ def generator(profile, rate):
 
     :raises ExcitationError: if ``rate`` does not resolve the profile.
     """
-    rate = check_rate(rate)
+    rate = _number('rate', rate, 'Hz', 0.0, True)
     gen = _GENERATORS.get(type(profile))
     if gen is None:
         raise ExcitationError('profile', f'must be one of {", ".join(MODES)}, got {profile!r}')
@@ -593,16 +577,13 @@ class SweepGenerator(_Generator):
         k0 = math.floor(at)
         frac = at - k0
         if p.back and self._outward:
-            self._outward = False
-            self._leg(k0, frac, self._fb, p.start, phi)
-            return
-        self._cycle += 1
-        self._outward = True
-        if p.cycles and self._cycle >= p.cycles:
-            self._tail = True
-            self._leg(k0, frac, self._fb, self._fb, phi)
-            return
-        self._leg(k0, frac, p.start, p.stop, phi)
+            self._outward, fa, fb = False, self._fb, p.start
+        else:
+            self._cycle += 1
+            self._outward = True
+            self._tail = bool(p.cycles) and self._cycle >= p.cycles
+            fa, fb = (self._fb, self._fb) if self._tail else (p.start, p.stop)
+        self._leg(k0, frac, fa, fb, phi)
 
     def _update(self, old):
         if self.finished:
@@ -620,14 +601,9 @@ class SweepGenerator(_Generator):
 
 
 class RandomGenerator(_Generator):
-    """:class:`Random`: white Gaussian noise through the PSD's FIR, overlap-save in frames.
-
-    The noise comes from ``numpy.random.Generator(PCG64(seed))``; the FIR
-    (:func:`design_fir`) is applied by FFT overlap-save in fixed frames, whatever the block
-    sizes (the reasons: docs/excitation.md).
-
-    :ivar taps: the FIR (``sum(taps^2)`` is the PSD's mean square).
-    """
+    """:class:`Random`: white Gaussian noise of ``numpy.random.Generator(PCG64(seed))``
+    through the PSD's FIR ``taps`` (:func:`design_fir`), by FFT overlap-save in fixed frames
+    whatever the block sizes (the reasons: docs/excitation.md)."""
 
     def _start(self):
         self._rng = np.random.Generator(np.random.PCG64(self.profile.seed))
@@ -722,12 +698,8 @@ class SineOnRandomGenerator(_Generator):
 
 
 class ShockGenerator(_Generator):
-    """:class:`Shock`: pulses start at ``origin + j period`` s (``origin`` = the delay).
-
-    A live change lets a running pulse finish; the new train then starts one new period after
-    the last pulse began (or at once if that is past); a single pulse already given is not
-    repeated (``reset()`` gives it again).
-    """
+    """:class:`Shock`: pulses start at ``origin + j period`` s (``origin`` = the delay); a
+    live change lets a running pulse finish (docs/excitation.md, "Live changes")."""
 
     def _start(self):
         self._origin = self.time + self.profile.delay
@@ -806,16 +778,13 @@ UNCLIPPED_PEAK_SIGMA = 6.0
 
 
 def peak(profile):
-    """Largest base acceleration in m/s^2 the profile may give: the amplitude (sine,
-    sweep), the clipping level, or :data:`UNCLIPPED_PEAK_SIGMA` RMS unclipped (random),
-    the sum of the parts (sine-on-random), the peak (shock)."""
-    if isinstance(profile, (Sine, Sweep)):
-        return profile.amplitude
+    """Largest base acceleration in m/s^2 the profile may give (a random part: the clipping
+    level, unclipped :data:`UNCLIPPED_PEAK_SIGMA` RMS; sine-on-random: the sum of the parts)."""
     if isinstance(profile, Random):
         return (profile.clip or UNCLIPPED_PEAK_SIGMA) * profile.rms
     if isinstance(profile, SineOnRandom):
         return peak(profile.random) + sum(peak(t) for t in profile.tones)
-    return profile.peak
+    return profile.peak if isinstance(profile, Shock) else profile.amplitude
 
 
 def _check_peak(profile):
@@ -831,11 +800,8 @@ def _check_peak(profile):
 
 def profile_from_settings(settings):
     """The profile of the node's settings ``{name: value}`` (``excitation`` one of
-    :data:`MODES`), checked at ``excitation_rate``; ``None`` for ``'topic'``.
-
-    Sine and sine-on-random take their (first) tone from ``accel_amplitude`` and
-    ``frequency``, the sweep its amplitude from ``accel_amplitude``; sine-on-random adds
-    the ``tones`` text (:func:`parse_tones`).
+    :data:`MODES`), checked at ``excitation_rate``; ``None`` for ``'topic'``. The first tone
+    is ``accel_amplitude`` at ``frequency``, more in ``tones`` (:func:`parse_tones`).
 
     :raises ExcitationError: whose ``field`` and message name the node parameter.
     """
@@ -844,7 +810,7 @@ def profile_from_settings(settings):
         mode = s['excitation']
         if mode == 'topic':
             return None
-        rate = check_rate(s['excitation_rate'])
+        rate = _number('rate', s['excitation_rate'], 'Hz', 0.0, True)
         if mode == 'sine':
             profile = Sine(s['accel_amplitude'], s['frequency'])
         elif mode == 'sweep':
@@ -874,15 +840,9 @@ def profile_from_settings(settings):
 
 
 def statistics_period(profile, requested=0.0, frequency=None):
-    """Window in s of the per-window statistics for ``profile``.
-
-    ``requested`` > 0 is used as given. Otherwise the mode's own window
-    (docs/excitation.md, "The statistics window"): sine one period; sweep one period at
-    the current ``frequency`` (Hz; default the start); shock the repetition period, a
-    single pulse :data:`SHOCK_WINDOW_DURATIONS` durations; random and sine-on-random
-    ``max(RANDOM_PERIODS / f_low, 1 / (4 B RMS_ERROR^2))`` for the lowest frequency f_low
-    and the band B (the window RMS then scatters by at most :data:`RMS_ERROR`).
-    """
+    """Window in s of the per-window statistics for ``profile``: ``requested`` if > 0, else
+    the mode's own (docs/excitation.md, "The statistics window"), a sweep's one period at
+    ``frequency`` Hz (default the start)."""
     requested = _number('statistics_period', requested, 's', 0.0)
     if requested > 0.0:
         return requested
@@ -902,13 +862,9 @@ def statistics_period(profile, requested=0.0, frequency=None):
 
 
 def expected_rms(profile, window=None, frequency=None):
-    """RMS in m/s^2 the base acceleration should show over a statistics window.
-
-    Sine A / sqrt 2; sweep at ``frequency`` (Hz; default the start); random the PSD's
-    (before clipping); sine-on-random the root sum of squares; repeated shock
-    ``A sqrt(T / (2 period))``; a single shock over ``window`` s (default
-    :func:`statistics_period`) ``A sqrt(T / (2 window))``.
-    """
+    """RMS in m/s^2 the base acceleration should show over a statistics window of ``window``
+    s (a single shock's; default :func:`statistics_period`), a sweep's at ``frequency`` Hz
+    (default the start); a random part's before clipping."""
     if isinstance(profile, Sine):
         return profile.amplitude / math.sqrt(2.0)
     if isinstance(profile, Sweep):
@@ -925,5 +881,5 @@ def expected_rms(profile, window=None, frequency=None):
 
 __all__ = ['ExcitationError', 'Psd', 'parse_psd', 'Sine', 'Sweep', 'Random', 'SineOnRandom',
            'Shock', 'MODES', 'generator', 'design_fir', 'statistics_period', 'expected_rms',
-           'check_rate', 'STANDARD_GRAVITY', 'parse_tones', 'profile_from_settings',
+           'STANDARD_GRAVITY', 'parse_tones', 'profile_from_settings',
            'SETTING_OF_FIELD']

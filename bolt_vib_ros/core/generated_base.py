@@ -48,32 +48,27 @@ class GeneratedBase:
         """Change the integrator's corner frequency in Hz (the state is kept)."""
         self.base.set_highpass(highpass)
 
-    def _top_up(self, t_end):
-        """Push generator samples until the integrator's horizon passes ``t_end`` s."""
-        rate = self.gen.rate
-        need = int(math.ceil((t_end - self.t_start) * rate)) + LOOKAHEAD
-        n = need - self._pushed
-        if n <= 0:
-            return
-        block = self.gen.block(n)
-        self._sum_sq += float(block @ block)
-        self._count += n
-        stamps = self.t_start + np.arange(self._pushed, need, dtype=np.float64) / rate
-        code = self.base.push_many(stamps, block, self.t_start + self._pushed / rate)
-        if code != ACCEPTED:
-            bad = block[~(np.isfinite(block) & (np.abs(block) <= self.base.max_accel))]
-            raise ValueError(f'generated base acceleration {bad[:1]} m/s^2 refused by the '
-                             f'integrator ({DROP_REASONS[code]})')
-        self._pushed = need
-
     def fill(self, t0, dt, n_steps):
         """Base motion ``(w, w', w'')`` at the boundaries ``t0 + i dt``, i = 0..n_steps
         (arrays of ``n_steps + 1``); ``t0`` continues from the previous fill. The first
         fill, and the first after :meth:`hold` or :meth:`restart`, starts the generator's
         next sample at ``t0`` with the base at rest where it is held."""
+        rate = self.gen.rate
         if not self.base.live:
-            self.t_start = t0 - self._pushed / self.gen.rate
-        self._top_up(t0 + n_steps * dt)
+            self.t_start = t0 - self._pushed / rate
+        # The generator's samples until the integrator's horizon passes the fill's end.
+        need = int(math.ceil((t0 + n_steps * dt - self.t_start) * rate)) + LOOKAHEAD
+        if need > self._pushed:
+            block = self.gen.block(need - self._pushed)
+            self._sum_sq += float(block @ block)
+            self._count += block.size
+            stamps = self.t_start + np.arange(self._pushed, need, dtype=np.float64) / rate
+            code = self.base.push_many(stamps, block, self.t_start + self._pushed / rate)
+            if code != ACCEPTED:
+                bad = block[~(np.isfinite(block) & (np.abs(block) <= self.base.max_accel))]
+                raise ValueError(f'generated base acceleration {bad[:1]} m/s^2 refused by '
+                                 f'the integrator ({DROP_REASONS[code]})')
+            self._pushed = need
         return self.base.fill(t0, dt, n_steps)
 
     def hold(self, w_hold=None):
