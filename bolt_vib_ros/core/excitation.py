@@ -62,8 +62,7 @@ class ExcitationError(ParameterError):
 
 def _number(field, value, unit, low=None, low_open=False):
     """``value`` as a finite float not below ``low`` (or above it, ``low_open``)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
-                                                         np.integer)):
+    if not isinstance(value, (int, float, np.floating, np.integer)) or isinstance(value, bool):
         raise ExcitationError(field, f'must be a number in {unit}, got {value!r}')
     value = float(value)
     if not math.isfinite(value):
@@ -192,15 +191,10 @@ class Psd:
         return math.sqrt(self.mean_square)
 
     def text(self):
-        """The table in the text form of :func:`parse_psd` ((m/s^2)^2/Hz, every digit)."""
-        return ', '.join(f'{_short(f)}:{_short(g)}' for f, g in zip(self.frequencies,
-                                                                  self.levels))
-
-
-def _short(x):
-    """Shortest text that reads back as ``x`` ('20', not '20.0')."""
-    text = repr(float(x))
-    return text[:-2] if text.endswith('.0') else text
+        """The table in the text form of :func:`parse_psd` ((m/s^2)^2/Hz, every digit: the
+        shortest text that reads back, '20' not '20.0')."""
+        return ', '.join(':'.join(repr(x).removesuffix('.0') for x in pair)
+                         for pair in zip(self.frequencies, self.levels))
 
 
 def parse_psd(value, levels=None, unit='m2/s3'):
@@ -336,8 +330,8 @@ class Random:
         lowest = TAPS_PER_PERIOD * rate / MAX_TAPS
         if self.psd.f_min < lowest:
             raise ExcitationError('psd', f'lowest frequency {self.psd.f_min:g} Hz is below '
-                                  f'{lowest:g} Hz, the lowest a {rate:g} Hz generator '
-                                  'resolves (lower the rate)')
+                                  f'{lowest:g} Hz, the lowest a {rate:g} Hz generator resolves '
+                                  '(lower the rate)')
 
     @property
     def rms(self):
