@@ -17,12 +17,9 @@ LOOKAHEAD = 4
 
 
 class GeneratedBase:
-    """A generator's base acceleration, integrated to base motion.
-
-    :param gen: an excitation generator (``block(n)``, ``reset()``, ``rate`` in Hz).
-    :param highpass: corner frequency f_c in Hz of the drift-free integrator.
-    :param w_hold: base displacement in m to start from (the base starts at rest there).
-    """
+    """The base acceleration of the generator ``gen`` (``block(n)``, ``reset()``, ``rate`` in
+    Hz) integrated to base motion with the high-pass corner ``highpass`` (f_c, Hz), the base
+    at rest at ``w_hold`` m to start."""
 
     def __init__(self, gen, highpass=5.0, w_hold=0.0):
         self.gen = gen
