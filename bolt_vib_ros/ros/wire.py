@@ -1,8 +1,9 @@
-"""What the nodes share on the wire: QoS profiles, CDR header, bulk intake, DiagnosticStatus.
+"""What the nodes share on the wire: QoS profiles, stamps, CDR header, bulk intake, diagnostics.
 No node: functions take the subscription or bytes they work on."""
 
 import struct
 
+from builtin_interfaces.msg import Time
 from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import InvalidHandle
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -19,6 +20,8 @@ SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
+#: Nanoseconds per second, of builtin_interfaces/Time.
+NS = 1_000_000_000
 _HEADER = struct.Struct('<iII')         # stamp.sec, stamp.nanosec, len(frame_id) + 1
 _ALIGN = {b'\x00\x01\x00\x00': 8, b'\x00\x07\x00\x00': 4}   # XCDR1, XCDR2 little-endian
 
@@ -28,6 +31,17 @@ def sensor_qos(depth):
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
+
+
+def stamp_ns(stamp):
+    """The integer ns of a builtin_interfaces/Time."""
+    return stamp.sec * NS + stamp.nanosec
+
+
+def time_msg(ns):
+    """The builtin_interfaces/Time of ``ns`` (int)."""
+    sec, nanosec = divmod(ns, NS)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def diagnostic_status(level, name, message, hardware_id, pairs):
@@ -47,7 +61,7 @@ def read_header(data):
         return None
     sec, nanosec, n = _HEADER.unpack_from(data, 4)
     off = (12 + n + align - 1) // align * align
-    return sec * 1_000_000_000 + nanosec, bytes(data[16:15 + n]) if n else b'', 4 + off, align
+    return sec * NS + nanosec, bytes(data[16:15 + n]) if n else b'', 4 + off, align
 
 
 class DrainedGroup(CallbackGroup):

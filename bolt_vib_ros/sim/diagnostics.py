@@ -1,8 +1,6 @@
 """The ``/diagnostics`` status of sim_node: a window of counters and a declarative key list.
-
 No ROS: :func:`report` turns a :class:`Snapshot` into ``(level, message, [(key, text)])``
-(levels those of DiagnosticStatus); the keys are the table of docs/node.md.
-"""
+(levels those of DiagnosticStatus); the keys are the table of docs/node.md."""
 
 import traceback
 from dataclasses import dataclass, field
@@ -25,9 +23,8 @@ class Window:
         self.wall, self.sim, self.counters = now, sim_time, counters.copy()
         self.steps = self.samples = 0
         self.kernel_wall = self.chunk_wall_max = 0.0
-        # At some time in the window: paused, a tick could not run all that was due,
-        # diverged, waited for base_accel.
-        self.paused = self.behind = self.diverged = self.input_limited = False
+        # At some time in the window: paused, diverged, waited for base_accel.
+        self.paused = self.diverged = self.input_limited = False
 
 
 class InternalErrors:
@@ -56,7 +53,7 @@ class Snapshot:
     sim_time: float                 # s
     counters: np.ndarray            # COUNTER layout, totals since reset
     row: object                     # last published sample (SAMPLE layout) or None
-    r_p: float                      # m
+    params: object                  # the BoltParameters
     cycles: int
     last_cycle_mean: float          # N
     target_rtf: float
@@ -64,9 +61,6 @@ class Snapshot:
     samples_published: int
     published_until: float          # s, simulated time of the newest published sample
     dt: float
-    preload: float
-    accel_amplitude: float
-    frequency: float
     excitation: str
     paused: bool
     diverged: bool
@@ -107,8 +101,12 @@ class Key:
     text: Callable
 
 
-def _mode(col):
-    return lambda s: s.sample(lambda r: MODE_NAMES.get(int(r[col]), '?'))
+def _mode(row, col):
+    return MODE_NAMES.get(int(row[col]), '?')
+
+
+def _base(row):
+    return 'closed' if row[SAMPLE.base_normal_force] > 0 else 'open'
 
 
 _SEP = ('separations_thread', 'separations_head', 'separations_base')
@@ -119,18 +117,15 @@ KEYS = (
     Key('simulated_time', lambda s: f'{s.sim_time:.6f}'),
     Key('cycles', lambda s: s.cycles),
     Key('clamp_force', lambda s: s.sample(lambda r: f'{r[SAMPLE.clamp_force]:.6f}')),
-    Key('twist', lambda s: s.sample(lambda r: f'{r[SAMPLE.x] / s.r_p:.6e}')),
+    Key('twist', lambda s: s.sample(lambda r: f'{r[SAMPLE.x] / s.params.r_p:.6e}')),
     Key('cycle_mean_clamp_force', lambda s: f'{s.last_cycle_mean:.6f}'),
-    Key('thread_mode', _mode(SAMPLE.thread_mode)),
-    Key('head_mode', _mode(SAMPLE.head_mode)),
-    Key('base_contact', lambda s: s.sample(
-        lambda r: 'closed' if r[SAMPLE.base_normal_force] > 0 else 'open')),
+    Key('thread_mode', lambda s: s.sample(lambda r: _mode(r, SAMPLE.thread_mode))),
+    Key('head_mode', lambda s: s.sample(lambda r: _mode(r, SAMPLE.head_mode))),
+    Key('base_contact', lambda s: s.sample(_base)),
     *(Key(f'contact_fraction_{i}', lambda s, i=i: s.frac(f'contact_{i}'))
       for i in ('thread', 'head', 'base')),
-    Key('stick_fraction_thread', lambda s: s.frac('stick_thread')),
-    Key('slip_fraction_thread', lambda s: s.frac('slip_thread')),
-    Key('stick_fraction_head', lambda s: s.frac('stick_head')),
-    Key('slip_fraction_head', lambda s: s.frac('slip_head')),
+    *(Key(f'{kind}_fraction_{at}', lambda s, n=f'{kind}_{at}': s.frac(n))
+      for at in ('thread', 'head') for kind in ('stick', 'slip')),
     Key('lower_flank_fraction', lambda s: s.frac('lower_flank')),
     *(Key(n, lambda s, n=n: s.count(n)) for n in _SEP + _TRANS),
     Key('separations_total', lambda s: s.total(*_SEP)),
@@ -145,21 +140,14 @@ KEYS = (
     Key('samples_published', lambda s: s.samples_published),
     Key('published_until', lambda s: f'{s.published_until:.6f}'),
     Key('dt', lambda s: f'{s.dt:g}'),
-    Key('preload', lambda s: f'{s.preload:g}'),
-    Key('accel_amplitude', lambda s: f'{s.accel_amplitude:g}'),
-    Key('frequency', lambda s: f'{s.frequency:g}'),
-    Key('excitation', lambda s: s.excitation),
-    Key('paused', lambda s: s.paused),
-    Key('diverged', lambda s: s.diverged),
-    Key('internal_errors', lambda s: s.internal_errors),
+    *(Key(n, lambda s, n=n: f'{getattr(s.params, n):g}')
+      for n in ('preload', 'accel_amplitude', 'frequency')),
+    *(Key(n, lambda s, n=n: getattr(s, n))
+      for n in ('excitation', 'paused', 'diverged', 'internal_errors')),
     *(Key(n, lambda s, n=n: s.excitation_values.get(n, 'n/a')) for n in (
         'excitation_frequency', 'base_accel_rms', 'base_accel_rms_profile',
         'statistics_period')),
 )
-
-
-def _drop_key(reason):
-    return Key('input_dropped_' + reason.replace('-', '_'), lambda s: s.input.drops[reason])
 
 
 def input_keys(reasons):
@@ -172,7 +160,8 @@ def input_keys(reasons):
         Key('input_age', lambda s: f'{s.now - s.input.last_rx:.3f}'),
         Key('input_offset', lambda s: f'{s.input.offset:.6f}'),
         Key('input_segments', lambda s: s.input.segments),
-        *(_drop_key(r) for r in reasons),
+        *(Key('input_dropped_' + r.replace('-', '_'), lambda s, r=r: s.input.drops[r])
+          for r in reasons),
         Key('input_discarded', lambda s: s.input.discarded + s.input.ignored),
         Key('input_backlog_resets', lambda s: s.input.backlog_resets),
     )
@@ -234,13 +223,10 @@ def start_line(v, dt, decimation):
 def status_line(t, row, r_p, rtf, target, paused, diverged, input_state):
     """The periodic status log line (``row``: last sample or None; ``rtf``: achieved since
     the previous line, or None)."""
-    if row is None:
-        state = 'no samples yet'
-    else:
-        state = (f'F_c {row[SAMPLE.clamp_force]:.3f} N, twist {row[SAMPLE.x] / r_p:+.3e} rad, '
-                 f'thread {MODE_NAMES.get(int(row[SAMPLE.thread_mode]), "?")}, head '
-                 f'{MODE_NAMES.get(int(row[SAMPLE.head_mode]), "?")}, base '
-                 f'{"closed" if row[SAMPLE.base_normal_force] > 0 else "open"}')
+    state = 'no samples yet' if row is None else (
+        f'F_c {row[SAMPLE.clamp_force]:.3f} N, twist {row[SAMPLE.x] / r_p:+.3e} rad, thread '
+        f'{_mode(row, SAMPLE.thread_mode)}, head {_mode(row, SAMPLE.head_mode)}, base '
+        f'{_base(row)}')
     flags = ''.join([' PAUSED' if paused else '', ' DIVERGED' if diverged else '',
                      f' input {input_state}' if input_state is not None else ''])
     rtf_text = 'n/a' if rtf is None else f'{rtf:.2f}'

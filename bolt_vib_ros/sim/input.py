@@ -1,10 +1,6 @@
-"""``base_accel`` messages -> base motion (w, w', w'') over the steps of a tick.
-
-Owns the :class:`~bolt_vib_ros.core.base_input.BaseInput` integrator, the drop and discard
-counters, the silence timeout and the input state shown in the diagnostics. No node: the
-caller passes the simulated time, the wall time and the raw messages, and applies the base
-jumps it gets back (``(dw, dv)``: when the base stops, the assembly is moved with it).
-"""
+"""``base_accel`` messages -> base motion (w, w', w'') over the steps of a tick: the
+integrator, drop counters, silence timeout and input state. No node: the caller passes times
+and raw messages, and moves the assembly with the base jumps ``(dw, dv)`` it gets back."""
 
 import math
 import struct
@@ -15,7 +11,7 @@ from sensor_msgs.msg import Imu
 
 from bolt_vib_ros.core.base_input import (
     ACCEPTED, DROP_REASONS, DROPPED_MALFORMED, MIN_JUMP, BaseInput)
-from bolt_vib_ros.ros.wire import read_header
+from bolt_vib_ros.ros.wire import read_header, stamp_ns
 
 #: Depth of the best-effort ``base_accel`` subscription (0.25 s at 4 kHz).
 INPUT_DEPTH = 1000
@@ -29,7 +25,6 @@ _VEC3 = struct.Struct('<3d')
 #: Offset of Imu.linear_acceleration after the header (orientation 4, orientation_covariance
 #: 9, angular_velocity 3, angular_velocity_covariance 9 doubles).
 _IMU_SKIP = 25 * 8
-_AXIS_INDEX = {'x': 0, 'y': 1, 'z': 2}
 
 
 class MalformedMessage(ValueError):
@@ -37,20 +32,15 @@ class MalformedMessage(ValueError):
 
 
 def parse_input(data, msg_type, axis):
-    """Stamp (ns) and acceleration (m/s^2) of one serialized base_accel message.
-
-    The two fields are read straight from little-endian CDR (XCDR1 or XCDR2), which costs
-    far less than building the Python message (docs/node.md); anything else goes through
-    ``rclpy.serialization.deserialize_message``.
-
-    :raises MalformedMessage: if the bytes are neither.
-    """
+    """Stamp (ns) and acceleration (m/s^2) of one serialized base_accel message, read
+    straight from little-endian CDR (far cheaper than a Python message, docs/node.md), else
+    deserialized; MalformedMessage if it is neither."""
     try:
         header = read_header(data)
         if header is not None:
-            stamp_ns, _, off, _ = header
+            stamp, _, off, _ = header
             vec = _VEC3.unpack_from(data, off + (_IMU_SKIP if msg_type is Imu else 0))
-            return stamp_ns, vec[_AXIS_INDEX[axis]]
+            return stamp, vec['xyz'.index(axis)]
     except struct.error:
         pass
     try:
@@ -59,21 +49,20 @@ def parse_input(data, msg_type, axis):
         raise MalformedMessage(f'{len(data)} bytes that are no {msg_type.__name__} '
                                f'({type(exc).__name__}: {exc})') from None
     vec = msg.linear_acceleration if msg_type is Imu else msg.accel.linear
-    stamp = msg.header.stamp
-    return stamp.sec * 1_000_000_000 + stamp.nanosec, getattr(vec, axis)
+    return stamp_ns(msg.header.stamp), getattr(vec, axis)
 
 
-class InputFollower:
+class InputFollower(BaseInput):
     """Follows base_accel samples (docs/node.md, "How the input is followed"), as the
-    node's ``settings`` say; warns through an rclpy ``logger``; holds the base at ``w_hold``
-    (m) until the first sample (``now``: wall time in s)."""
+    node's ``settings`` say, with the integrator it is (``max_gap``: ``input_timeout``);
+    warns through an rclpy ``logger``; holds the base at ``w_hold`` (m) until the first
+    sample (``now``: wall time in s)."""
 
     def __init__(self, settings, logger, now, w_hold=0.0):
+        super().__init__(settings.input_highpass, settings.input_timeout)
         self.msg_type = INPUT_TYPES[settings.input_type]
         self.axis = settings.input_axis
-        self.timeout = settings.input_timeout
-        self.base = BaseInput(settings.input_highpass, self.timeout)
-        self.base.w_hold = w_hold
+        self.w_hold = w_hold
         self.logger = logger
         self.last_rx = now
         #: 'waiting', 'live' or 'stale'.
@@ -89,34 +78,23 @@ class InputFollower:
     def update(self, settings):
         """Apply changed ``input_axis``, ``input_timeout`` or ``input_highpass``."""
         self.axis = settings.input_axis
-        self.timeout = settings.input_timeout
-        self.base.max_gap = self.timeout
-        self.base.set_highpass(settings.input_highpass)
+        self.max_gap = settings.input_timeout
+        self.set_highpass(settings.input_highpass)
 
     def take_window(self):
         """The window counters since the last call (and restart them)."""
         out, self.window = self.window, dict(samples=0, dropped=0, limited=False, stale=False)
         return out
 
-    @property
-    def base_now(self):
-        """Base displacement (m) and velocity (m/s) now."""
-        return self.base.w, self.base.wd
-
-    #: Views of the integrator: a segment is open (``live``), samples ``accepted`` and
-    #: ``buffered`` ahead, ``segments`` started, simulated minus stamp time (``offset``, s)
-    #: and simulated time of the first sample of the open segment (``segment_t0``, s).
-    live, accepted, buffered, segments, offset, segment_t0 = (
-        property(lambda self, n=n: getattr(self.base, n))
-        for n in ('live', 'accepted', 'buffered', 'segments', 'offset', 'segment_t0'))
+    #: Base displacement (m) and velocity (m/s) now.
+    base_now = property(lambda self: (self.w, self.wd))
 
     def end_segment(self):
         """End the open segment (the base held still); return the base jump ``(dw, dv)``
         the assembly is to move with."""
-        inp = self.base
-        w_before, v_before = inp.w, inp.wd
-        self.discarded += inp.end_segment()
-        return inp.w - w_before, -v_before
+        w_before, v_before = self.w, self.wd
+        self.discarded += super().end_segment()
+        return self.w - w_before, -v_before
 
     def take(self, data, start_ns, sim_time, now, blocked=False):
         """Offer one raw message (``start_ns``: node stamp of simulated time 0; ``blocked``:
@@ -125,17 +103,16 @@ class InputFollower:
         if blocked:
             self.ignored += 1
             return None
-        inp = self.base
         try:
-            stamp_ns, value = parse_input(data, self.msg_type, self.axis)
+            stamp, value = parse_input(data, self.msg_type, self.axis)
         except MalformedMessage as exc:
             return self._dropped(DROPPED_MALFORMED, str(exc))
-        code = inp.push((stamp_ns - start_ns) * 1e-9, value, sim_time)
+        code = self.push((stamp - start_ns) * 1e-9, value, sim_time)
         if code != ACCEPTED:
-            return self._dropped(code, f'stamp {stamp_ns} ns, value {value!r}')
+            return self._dropped(code, f'stamp {stamp} ns, value {value!r}')
         self.window['samples'] += 1
-        horizon = inp.horizon()
-        first = inp.segment_start()
+        horizon = self.horizon()
+        first = self.segment_start()
         since = sim_time if first is None else max(sim_time, first)
         if horizon is not None and horizon - since > MAX_INPUT_BACKLOG:
             self.backlog_resets += 1
@@ -152,9 +129,9 @@ class InputFollower:
         self.window['dropped'] += 1
         self.logger.warn(f'dropped {reason} base_accel sample ({what}); dropped so far: '
                          f'{self.drops}', throttle_duration_sec=5.0)
-        if self.base.resync:
+        if self.resync:
             self.logger.warn(
-                f'base_accel stamps jumped by more than {max(self.base.max_gap, MIN_JUMP):g} '
+                f'base_accel stamps jumped by more than {max(self.max_gap, MIN_JUMP):g} '
                 's: holding the base, the next sample starts a new segment',
                 throttle_duration_sec=5.0)
             return self.end_segment()
@@ -163,15 +140,14 @@ class InputFollower:
     def steps(self, n_steps, sim_time, dt, quantum, now):
         """Limit a tick's steps by the input and build its base motion: ``(n_steps, base
         arrays or None, base jump or None)``, ``n_steps`` 0 meaning wait for input."""
-        inp = self.base
         jump = None
-        silent = now - self.last_rx > self.timeout
-        if inp.live and silent:
+        silent = now - self.last_rx > self.max_gap
+        if self.live and silent:
             jump = self.end_segment()
-            self.logger.warn(f'base_accel silent for more than {self.timeout:g} s: holding '
+            self.logger.warn(f'base_accel silent for more than {self.max_gap:g} s: holding '
                              'the base still', throttle_duration_sec=5.0)
-        if inp.live:
-            horizon = inp.horizon()
+        if self.live:
+            horizon = self.horizon()
             if horizon is None:
                 self.state = 'waiting'
                 return 0, None, jump
@@ -182,11 +158,11 @@ class InputFollower:
             self.state = 'live'
             if n_steps == 0:
                 return 0, None, jump
-            return n_steps, inp.fill(sim_time, dt, n_steps), jump
+            return n_steps, self.fill(sim_time, dt, n_steps), jump
         if silent:
             self.state = 'stale'
             self.window['stale'] = True
-            return n_steps, inp.hold(n_steps), jump
+            return n_steps, self.hold(n_steps), jump
         self.state = 'waiting'
         self.window['limited'] = True
         return 0, None, jump

@@ -1,12 +1,9 @@
 """The node's main loop: one thread runs the ticks and releases each message at its wall time.
 
-A tick's chunk is computed at once, but its samples leave one by one at
-``wall_of(t) + tick + margin`` (:meth:`~bolt_vib_ros.sim.pacer.Pacer.release_times`): a
-burst per chunk overflows best-effort subscribers' queues. Ticks run at a release wake-up,
-after its publishing, so they add no wake-ups; wake-ups are at least
-:attr:`MainLoop.granularity` s (``release_period``) apart, a backlog drains in bounded
-batches; the executor keeps services, parameters and diagnostics. No ROS: the caller passes
-the publishing function. Measurements: docs/node.md, "Pacing".
+A chunk's samples leave one by one at their release times (a burst per chunk overflows
+best-effort subscribers' queues); wake-ups are at least ``release_period`` s apart, and ticks
+run after a wake-up's publishing (no wake-ups of their own). No ROS: the caller passes the
+publishing function. Why and measurements: docs/node.md, "Pacing".
 """
 
 import bisect

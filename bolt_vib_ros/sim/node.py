@@ -1,11 +1,8 @@
-"""ROS 2 node ``bolt_sim``: the virtual bolt running in (scaled) real time.
+"""ROS 2 node ``bolt_sim``: the virtual bolt running in (scaled) real time (docs/node.md).
 
-The wiring of the parts (reference: docs/node.md). One tick, on the main loop's thread:
-the pacer says how many steps are due, the run advances the core over them (the base from
-the sine, a generated excitation or the base_accel follower), the outputs encode the
-samples, the main loop releases them at their wall times; the executor serves services,
-parameters and ``/diagnostics``. Run with ``ros2 run bolt_vib_ros sim_node`` (``--help``
-for the table).
+The wiring of the parts. One tick, on the main loop's thread: the pacer says how many steps
+are due, the run advances the core over them, the outputs encode the samples, the main loop
+releases them at their wall times; the executor serves services, parameters and diagnostics.
 """
 
 import functools
@@ -19,12 +16,12 @@ from bolt_vib_ros.core.base_input import DROP_REASONS
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.ros.table_node import TableNode, locked, main_for
 from bolt_vib_ros.ros.wire import (PUBLISH_QOS, SAMPLE_QOS, DrainedGroup, diagnostic_status,
-                                   drain, sensor_qos)
+                                   drain, sensor_qos, time_msg)
 from bolt_vib_ros.sim import diagnostics, interface
 from bolt_vib_ros.sim.input import INPUT_DEPTH, INPUT_TYPES
 from bolt_vib_ros.sim.interface import NODE_SPECS, SimSettings  # noqa: F401
 from bolt_vib_ros.sim.loop import MainLoop
-from bolt_vib_ros.sim.outputs import CHANNELS, NO_EVENTS, Outputs, set_stamp
+from bolt_vib_ros.sim.outputs import CHANNELS, NO_EVENTS, Outputs
 from bolt_vib_ros.sim.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.sim.run import Change, Run, decimation, warm
 
@@ -112,7 +109,6 @@ class BoltSimNode(TableNode):
     paused = property(lambda self: self.run.paused)
     diverged = property(lambda self: self.run.diverged)
 
-
     def apply(self, old, changed):
         """Apply an accepted change: model, input, base, decimation, pacing, timers, /clock."""
         new = self.settings
@@ -148,7 +144,6 @@ class BoltSimNode(TableNode):
         if s.status_period > 0:
             self._status_timer = self.create_timer(s.status_period, self._log_status)
 
-
     def _start_input(self):
         self.run.start_input(self.settings, self.get_logger(), time.perf_counter())
         if self._input_sub is None:
@@ -159,8 +154,7 @@ class BoltSimNode(TableNode):
     def _stop_input(self):
         if self._input_sub is not None:
             self.destroy_subscription(self._input_sub)
-        self._input_sub = None
-        self.run.stop_input()
+        self._input_sub = self.run.input = None
 
     @locked
     def _on_input(self, msg):
@@ -178,37 +172,32 @@ class BoltSimNode(TableNode):
         except Exception:
             self.errors.record('base_accel intake')
 
-
     @locked
     def _tick(self):
         """Advance one chunk, paced by the wall clock, and queue its messages."""
         try:
-            self._advance()
+            started = time.perf_counter()
+            self._drain_input()
+            s = self.settings
+            tick = self.run.tick(started, s.real_time_factor, self.decimation)
+            if tick is None:
+                return
+            if tick.diverged:       # once: the run holds until a reset
+                self.get_logger().error(diagnostics.divergence_line(
+                    tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
+                return
+            for times, items, tag in self.outputs.messages(tick, s, self.start_stamp_ns,
+                                                           self.sim.params.r_p):
+                self.loop.put(self.pacer.release_times(times, s.real_time_factor, started),
+                              items, tag)
+            self.run.account(time.perf_counter() - started, tick.steps)
         except Exception:
             self.errors.record('the simulation tick')
-
-    def _advance(self):
-        started = time.perf_counter()
-        self._drain_input()
-        s = self.settings
-        tick = self.run.tick(started, s.real_time_factor, self.decimation)
-        if tick is None:
-            return
-        if tick.diverged:       # once: the run holds until a reset
-            self.get_logger().error(diagnostics.divergence_line(
-                tick.t_before, tick.t_after, self.sim.params, self.sim.dt))
-            return
-        for times, items, tag in self.outputs.messages(tick, s, self.start_stamp_ns,
-                                                       self.sim.params.r_p):
-            self.loop.put(self.pacer.release_times(times, s.real_time_factor, started),
-                          items, tag)
-        self.run.account(time.perf_counter() - started, tick.steps)
 
     def destroy_node(self):
         """Stop the main loop, then destroy the node."""
         self.loop.stop()
         return super().destroy_node()
-
 
     @locked
     def reset(self, why='~/reset'):
@@ -237,14 +226,10 @@ class BoltSimNode(TableNode):
         self.get_logger().info(f'simulation {response.message} at t = {self.sim.time:.6f} s')
         return response
 
-
     def diagnostics_status(self):
-        """Build the DiagnosticStatus of the window since the last report (and restart it).
-
-        Its name is the fully qualified node name (``/bolt_1/bolt_sim``), so bolts in
-        different namespaces are told apart on ``/diagnostics``; hardware_id
-        ``bolt_vib_ros/<frame_id>``.
-        """
+        """The DiagnosticStatus of the window since the last report (and restart it), named
+        by the fully qualified node name (``/bolt_1/bolt_sim``): bolts in different namespaces
+        are told apart; hardware_id ``bolt_vib_ros/<frame_id>``."""
         with self._lock:
             s = self.settings
             level, message, pairs = diagnostics.report(self.run.snapshot(
@@ -258,10 +243,9 @@ class BoltSimNode(TableNode):
 
     @locked
     def _publish_diagnostics(self):
-        msg = DiagnosticArray()
-        set_stamp(msg.header.stamp, self.start_stamp_ns + int(round(self.sim.time * 1e9)))
+        msg = DiagnosticArray(status=[self.diagnostics_status()])
+        msg.header.stamp = time_msg(self.start_stamp_ns + int(round(self.sim.time * 1e9)))
         msg.header.frame_id = self.settings.frame_id
-        msg.status = [self.diagnostics_status()]
         self._pub_diag.publish(msg)
 
     @locked

@@ -1,9 +1,7 @@
 """The output topics as a table: one :class:`Channel` per topic, and the ``/clock`` grid.
 
-A tick's samples become serialized messages here (:meth:`Outputs.messages`), which the
-main loop (:mod:`bolt_vib_ros.sim.loop`) hands back to :meth:`Outputs.publish_items` at
-their wall times. Adding an output topic is adding an entry to :data:`CHANNELS` (its
-message type, how a sample row fills it) and a row to the topics table of docs/node.md.
+A tick's samples become serialized messages here, which the main loop publishes at their wall
+times. A new output topic is an entry of :data:`CHANNELS` and a row of docs/node.md's topics.
 """
 
 from dataclasses import dataclass
@@ -18,17 +16,18 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from bolt_vib_ros.core.layouts import SAMPLE
-from bolt_vib_ros.ros.wire import PUBLISH_QOS
+from bolt_vib_ros.ros.wire import NS, PUBLISH_QOS, time_msg
 
 #: No QoS event handlers on the publishers: each is one more entity in every executor wait,
 #: and reliable, volatile publishers match every subscriber but a transient-local one.
 NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
-_NS = 1_000_000_000
 #: Marker values the templates are built with, found again in the serialized bytes.
 _SEC, _NANOSEC = 0x7A5A5A5A, 987654321
 _MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678901,
           4.0e-300 * 1.2345678901)
+_STAMP = struct.Struct('<iI')
+_DOUBLE = struct.Struct('<d')
 
 
 def _twist(frame_id, a, b):
@@ -77,50 +76,34 @@ CHANNELS = (
 )
 
 
-def set_stamp(stamp, ns):
-    """Write ``ns`` (int) into a builtin_interfaces/Time in place."""
-    stamp.sec = ns // _NS
-    stamp.nanosec = ns % _NS
-
-
 def _canonical(data, msg):
     """The CDR bytes of ``msg`` as a strict reader (rosbags) wants them: the middleware pads
     after a trailing empty sequence of doubles (JointState's ``effort``), which a reader
     that checks the message size refuses; that trailing padding is cut (the bytes read back
     as the same message, checked)."""
     from rclpy.serialization import deserialize_message
-    kind = type(msg)
-
-    def same(candidate):
-        return deserialize_message(bytes(candidate), kind) == msg
-    buf = bytearray(data)
     fields = msg.get_fields_and_field_types()
     last = list(fields)[-1]
     if (fields[last].startswith('sequence<double') and not len(getattr(msg, last))
-            and len(buf) % 8 == 4 and same(buf[:-4])):
-        del buf[-4:]
-    return bytes(buf)
+            and len(data) % 8 == 4 and deserialize_message(data[:-4], type(msg)) == msg):
+        return data[:-4]
+    return data
 
 
 class Encoder:
-    """Serialized messages of one channel, written straight into a template's bytes.
-
-    The template is the message with marker values, serialized by the middleware; the
-    markers give the byte offsets of the stamp and of each value, overwritten per sample.
-    Publishing bytes skips the conversion of a Python message (most of a publish's cost).
-    """
+    """Serialized messages of one channel, written straight into a template's bytes: the
+    message with marker values, serialized by the middleware, the markers giving the offsets
+    of the stamp and of each value (skips building a Python message, most of a publish)."""
 
     def __init__(self, channel, frame_id):
         from rclpy.serialization import serialize_message
-        self.channel = channel
         marks = _MARKS[:len(channel.columns)]
         msg = channel.build(frame_id, *marks)
         msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NANOSEC
         data = _canonical(serialize_message(msg), msg)
         self._buf = bytearray(data)
-        self._stamp = self._find(data, struct.pack('<iI', _SEC, _NANOSEC))
-        self._values = [self._find(data, struct.pack('<d', m)) for m in marks]
-        self.frame_id = frame_id
+        self._stamp = self._find(data, _STAMP.pack(_SEC, _NANOSEC))
+        self._values = [self._find(data, _DOUBLE.pack(m)) for m in marks]
 
     @staticmethod
     def _find(data, pattern):
@@ -137,16 +120,6 @@ class Encoder:
             _DOUBLE.pack_into(buf, off, v)
         return bytes(buf)
 
-    def message(self, sec, nanosec, values):
-        """The same as a Python message (for checks)."""
-        msg = self.channel.build(self.frame_id, *values)
-        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-        return msg
-
-
-_STAMP = struct.Struct('<iI')
-_DOUBLE = struct.Struct('<d')
-
 
 class Outputs:
     """Publishers of :data:`CHANNELS` (QoS ``qos``) and, given ``clock_rate`` (ticks per
@@ -154,17 +127,15 @@ class Outputs:
     publisher is made by :meth:`enable_clock`, so a bolt that never publishes the clock
     (``publish_clock`` false, e.g. all but the first of several) is no publisher of it."""
 
-    def __init__(self, create_publisher, qos, channels=CHANNELS, clock_rate=None):
-        self.channels = channels
+    def __init__(self, create_publisher, qos, clock_rate=None):
         self._create = create_publisher
-        self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in channels]
+        self._pubs = [create_publisher(c.msg_type, c.topic, qos) for c in CHANNELS]
         self._work = (None, None)   # ((frame_id, inv_r), per-channel publishing work)
         #: ``(samples published since start, simulated time in s of the newest of them)``,
         #: one tuple so that a reader on another thread sees both of one moment.
         self.sent = (0, math.nan)
-        self.clock_grid = self._pub_clock = None
-        if clock_rate is not None:
-            self.clock_grid = ClockGrid(clock_rate)
+        self._pub_clock = None
+        self.clock_grid = None if clock_rate is None else ClockGrid(clock_rate)
 
     def enable_clock(self, enabled):
         """Make the ``/clock`` publisher the first time ``enabled`` is true (it is kept
@@ -181,7 +152,9 @@ class Outputs:
             out.append((tick.samples[:, SAMPLE.t], self.encode(
                 tick.samples.tolist(), start_ns, settings.frame_id, 1.0 / r_p), 'samples'))
         if settings.publish_clock and self._pub_clock is not None:
-            msgs = clock_messages(self.clock_grid, tick.t_before, tick.t_after, start_ns)
+            grid = self.clock_grid
+            msgs = [Clock(clock=time_msg(grid.stamp_ns(k, start_ns)))
+                    for k in grid.ticks(tick.t_before, tick.t_after)]
             out.append((np.full(len(msgs), tick.t_after), msgs, None))
         return out
 
@@ -201,13 +174,13 @@ class Outputs:
         if key != (frame_id, inv_r):            # built once per frame_id and r_p
             work = [(Encoder(c, frame_id).encode,
                      tuple(zip(c.columns, (inv_r if s else 1.0 for s in c.scaled))))
-                    for c in self.channels]
+                    for c in CHANNELS]
             self._work = ((frame_id, inv_r), work)
         t_col = SAMPLE.t
         out = []
         for row in rows:
             ns = start_ns + int(round(row[t_col] * 1e9))
-            sec, nanosec = ns // _NS, ns % _NS
+            sec, nanosec = divmod(ns, NS)
             out.append((row[t_col], [encode(sec, nanosec, [row[i] * f for i, f in scaled])
                                      for encode, scaled in work]))
         return out
@@ -245,7 +218,7 @@ class ClockGrid:
         """Stamp in ns of tick ``k``."""
         if self.rate.is_integer():
             r = int(self.rate)
-            return start_ns + (k * _NS + r // 2) // r
+            return start_ns + (k * NS + r // 2) // r
         return start_ns + int(round(k * 1e9 / self.rate))
 
     def ticks(self, t_before, t_after):
@@ -259,13 +232,3 @@ class ClockGrid:
         first = max(self._next, last - self.MAX_PER_CHUNK + 1)
         self._next = last + 1
         return range(first, last + 1)
-
-
-def clock_messages(grid, t_before, t_after, start_ns):
-    """``rosgraph_msgs/Clock`` messages of the ticks of one chunk."""
-    out = []
-    for k in grid.ticks(t_before, t_after):
-        msg = Clock()
-        set_stamp(msg.clock, grid.stamp_ns(k, start_ns))
-        out.append(msg)
-    return out

@@ -1,9 +1,5 @@
 """Wall clock against simulated time: how many integration steps one tick runs.
-
-No ROS: times are passed in (``time.perf_counter()`` in the node, a fake clock in tests).
-"""
-
-from dataclasses import dataclass
+No ROS: times are passed in (``time.perf_counter()`` in the node, a fake clock in tests)."""
 
 import numpy as np
 
@@ -11,11 +7,10 @@ import numpy as np
 #: which releases its samples one by one over the next tick); why: docs/node.md, "Pacing".
 TICK_PERIOD = 0.005
 #: A tick runs at most the wall time since the previous tick plus this many tick periods
-#: (times the target factor): a lag left by a capped or late tick is caught up over the
-#: next ticks instead of in one burst, and ticks on time never fall behind.
+#: (times the target factor): a lag is caught up over the next ticks, not in one burst.
 CATCH_UP_TICKS = 1.0
-#: Wall s a sample is released after one tick past its due time (see
-#: :meth:`Pacer.release_times`): the slack for a tick that starts or computes late.
+#: Wall s a sample is released after one tick past its due time: the slack for a tick that
+#: starts or computes late.
 RELEASE_MARGIN = 0.005
 #: Target wall time in s of one chunk in as-fast-as-possible mode.
 FAST_CHUNK_WALL = 0.015
@@ -24,16 +19,6 @@ MAX_CHUNK_WALL = 0.02
 #: Simulated lag (in wall seconds at the target factor) after which pacing gives up
 #: catching up and re-anchors (counted as ``pacing_resyncs``).
 MAX_LAG_WALL = 0.5
-
-
-@dataclass
-class Due:
-    """What one tick should do: ``steps`` (a multiple of the step quantum; 0: nothing);
-    ``behind``: it cannot run all that is due; ``resynced``: the lag was given up."""
-
-    steps: int
-    behind: bool = False
-    resynced: bool = False
 
 
 class Pacer:
@@ -57,27 +42,18 @@ class Pacer:
         self.anchor_wall = now
         self.anchor_sim = sim_time
 
-    def wall_of(self, sim_time, rtf):
-        """Wall time in s at which ``sim_time`` is due at the factor ``rtf`` (> 0)."""
-        return self.anchor_wall + (sim_time - self.anchor_sim) / rtf
-
     def release_times(self, sim_times, rtf, now):
         """Wall times in s at which messages of simulated times ``sim_times`` (s, array)
         go out: one tick plus :attr:`release_margin` after they are due at the factor
         ``rtf``; ``now`` for all when ``rtf`` is 0 (as fast as possible)."""
         if rtf > 0.0:
-            return self.wall_of(sim_times, rtf) + self.tick_period + self.release_margin
+            return (self.anchor_wall + (sim_times - self.anchor_sim) / rtf + self.tick_period
+                    + self.release_margin)
         return np.full(len(sim_times), now)
 
     def due(self, now, sim_time, dt, rtf, quantum=1, waiting_for_input=False):
-        """Steps due at wall time ``now``.
-
-        :param rtf: target real-time factor; 0 means as fast as possible.
-        :param quantum: the steps are rounded down to a multiple of it.
-        :param waiting_for_input: the lag is the wait for input samples (not counted as a
-            resync).
-        """
-        behind = resynced = False
+        """Steps due at wall time ``now`` at the factor ``rtf`` (0: as fast as possible),
+        a multiple of ``quantum``; a lag while ``waiting_for_input`` is no resync."""
         elapsed = max(0.0, now - self.last_tick)
         self.last_tick = now
         if rtf > 0.0:
@@ -85,19 +61,13 @@ class Pacer:
             if lag > MAX_LAG_WALL * rtf:
                 if not waiting_for_input:
                     self.resyncs += 1
-                    resynced = behind = True
                 self.reanchor(now, sim_time)
                 lag = min(lag, self.tick_period * rtf)
-            n_steps = int(lag / dt)
-            cap = min(int(MAX_CHUNK_WALL / self.step_cost),
-                      int((elapsed + CATCH_UP_TICKS * self.tick_period) * rtf / dt))
-            if n_steps > cap:
-                n_steps = cap
-                behind = True
+            n_steps = min(int(lag / dt), int(MAX_CHUNK_WALL / self.step_cost),
+                          int((elapsed + CATCH_UP_TICKS * self.tick_period) * rtf / dt))
         else:
             n_steps = max(quantum, int(FAST_CHUNK_WALL / self.step_cost))
-        n_steps -= n_steps % quantum
-        return Due(max(0, n_steps), behind, resynced)
+        return max(0, n_steps - n_steps % quantum)
 
     def account(self, spent, steps):
         """Learn the cost per step from a tick that took ``spent`` s for ``steps`` steps."""

@@ -1,10 +1,6 @@
 """The run of the virtual bolt: the simulator advanced in chunks the pacer says are due.
-
-No ROS: :class:`Run` owns the simulator, the pacer, the base follower (base_accel in topic
-mode, or a generated excitation), the diagnostics window and the run state (paused,
-diverged, cycles, last sample). The caller passes wall times and settings and gets back a
-:class:`Tick` of plain values; a :class:`Change` says what an accepted parameter change does.
-"""
+No ROS: :class:`Run` owns the simulator, pacer, base follower, diagnostics window and run
+state; :class:`Change` says what an accepted parameter change does."""
 
 import math
 import time
@@ -77,15 +73,6 @@ def decimation(publish_rate, dt):
     return max(1, int(round(1.0 / (publish_rate * dt))))
 
 
-def shift_assembly(sim, dw, dv):
-    """Translate bolt and component rigidly with a base jump (dw m, dv m/s): the model
-    depends only on relative motion, so every contact and friction state is kept."""
-    if dw == 0.0 and dv == 0.0:
-        return
-    sb, cb = math.sin(sim.params.beta), math.cos(sim.params.beta)
-    sim.state[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
-
-
 @dataclass
 class Tick:
     """What one tick integrated: simulated times in s before and after, the samples
@@ -131,21 +118,14 @@ class Run:
         """Follow base_accel from now on, holding the base where it is until a sample."""
         self.input = InputFollower(settings, logger, now, self.base_now()[0])
 
-    def stop_input(self):
-        """Back to the sine."""
-        self.input = None
-
     @property
     def follower(self):
-        """What gives the base motion: the topic or the generated follower, ``None`` for
-        the (analytic) sine."""
+        """What gives the base motion: the topic or generated follower (``None``: the sine)."""
         return self.input if self.input is not None else self.generated
 
     def set_excitation(self, settings, profile, w_hold):
-        """Follow the generated ``profile`` of ``settings`` (``None``: none, the sine or
-        the topic): a change of the same mode and rate goes on live, anything else starts a
-        new follower with the base at rest at ``w_hold`` m, where it was (the caller applies
-        the jump)."""
+        """Follow the generated ``profile`` (``None``: sine or topic): the same mode and rate
+        goes on live, anything else is a new follower, the base at rest at ``w_hold`` m."""
         self.statistics_request = settings.statistics_period
         gen = self.generated
         if profile is None:
@@ -184,14 +164,14 @@ class Run:
     def snapshot(self, now, **node_values):
         """The diagnostics Snapshot of the window up to ``now``, with the node's values; a
         new window starts, for the follower too."""
-        sim, p, follower = self.sim, self.sim.params, self.input
+        sim, follower = self.sim, self.input
         return diagnostics.Snapshot(
             now=now, window=self.new_window(now), sim_time=sim.time,
-            counters=sim.counters.copy(), row=self.last_sample, r_p=p.r_p, cycles=self.cycles,
-            last_cycle_mean=self.last_cycle_mean, pacing_resyncs=self.pacer.resyncs,
-            dt=sim.dt, preload=p.preload, accel_amplitude=p.accel_amplitude,
-            frequency=p.frequency, paused=self.paused, diverged=self.diverged,
-            input=follower, input_window=follower.take_window() if follower else {},
+            counters=sim.counters.copy(), row=self.last_sample, params=sim.params,
+            cycles=self.cycles, last_cycle_mean=self.last_cycle_mean,
+            pacing_resyncs=self.pacer.resyncs, dt=sim.dt, paused=self.paused,
+            diverged=self.diverged, input=follower,
+            input_window=follower.take_window() if follower else {},
             excitation_values=self.excitation_values(), **node_values)
 
     def status_line(self, now, target_rtf):
@@ -204,10 +184,9 @@ class Run:
             self.diverged, self.input.state if self.input is not None else None)
 
     def apply(self, change, model, dt, before, now):
-        """Apply an accepted :class:`Change` (the input already switched): ``model`` and
-        ``dt`` its validated values, ``before`` the base (w, wd) before it. A new pre-load
-        re-tightens at the new base, any other change moves the assembly with the base
-        jump; while diverged the run restarts (the return value says so)."""
+        """Apply an accepted :class:`Change` (the input already switched; ``before``: the
+        base (w, wd) before it): a new pre-load re-tightens at the new base, another change
+        moves the assembly with the base jump; a diverged run restarts (returns True)."""
         if change.does('model'):
             self.sim.set_params(model, dt)
         restarted = self.diverged
@@ -243,16 +222,20 @@ class Run:
                 self.shift(jump)
 
     def shift(self, jump):
-        """Move the assembly with a base jump ``(dw, dv)`` (``None``: no jump)."""
-        if jump is not None:
-            shift_assembly(self.sim, *jump)
+        """Translate bolt and component rigidly with a base jump ``(dw m, dv m/s)`` (``None``:
+        none): the model depends only on relative motion, so every contact state is kept."""
+        if jump is None or not any(jump):
+            return
+        dw, dv = jump
+        sb, cb = math.sin(self.sim.params.beta), math.cos(self.sim.params.beta)
+        self.sim.state[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
 
     def retighten(self, w, wd):
         """Back to the pre-load at base position ``w`` (m), and velocity ``wd`` (m/s) with
         ``initial_motion`` 'base'."""
         self.sim.retighten(w)
         if self.sim.params.initial_motion == 'base':
-            shift_assembly(self.sim, 0.0, wd - self.sim.state[5])
+            self.shift((0.0, wd - self.sim.state[5]))
 
     def reset(self, now, w, wd):
         """Restart from the pre-loaded state at base ``(w, wd)``; clears divergence. A
@@ -279,15 +262,14 @@ class Run:
             return None
         due = self.pacer.due(now, sim.time, sim.dt, rtf, sim.step_quantum,
                              waiting_for_input=self._input_limited)
-        win.behind |= due.behind
-        n_steps, base = due.steps, None
+        n_steps, base = due, None
         if n_steps <= 0:
             return None
         if follower is not None:
             n_steps, base, jump = follower.steps(n_steps, sim.time, sim.dt, sim.step_quantum,
                                                  now)
             self.shift(jump)
-            self._input_limited = n_steps < due.steps
+            self._input_limited = n_steps < due
             win.input_limited |= self._input_limited
             if n_steps <= 0:
                 if not follower.live:

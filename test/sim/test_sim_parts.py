@@ -29,8 +29,8 @@ def _run_pacer(rtf, ticks=1000, late=()):
     for i in range(ticks):
         now += TICK_PERIOD + (0.02 if i in late else 0.0)
         due = pacer.due(now, sim_time, DT, rtf, QUANTUM)
-        sim_time += due.steps * DT
-        steps.append(due.steps)
+        sim_time += due * DT
+        steps.append(due)
     return steps, sim_time, now
 
 
@@ -206,11 +206,11 @@ def test_rtf_above_one_publishes_about_r_samples_per_millisecond():
 
 def test_lag_beyond_half_a_second_resyncs():
     pacer = Pacer(TICK_PERIOD, now=0.0)
-    due = pacer.due(1.0, 0.0, DT, 1.0, QUANTUM)
-    assert due.resynced and pacer.resyncs == 1 and due.steps <= TICK_PERIOD / DT
+    steps = pacer.due(1.0, 0.0, DT, 1.0, QUANTUM)
+    assert pacer.resyncs == 1 and steps <= TICK_PERIOD / DT
     # Waiting for input is no resync.
-    due = pacer.due(3.0, 0.002, DT, 1.0, QUANTUM, waiting_for_input=True)
-    assert not due.resynced and pacer.resyncs == 1
+    pacer.due(3.0, 0.002, DT, 1.0, QUANTUM, waiting_for_input=True)
+    assert pacer.resyncs == 1 and pacer.anchor_wall == 3.0
 
 
 def test_clock_ticks_stay_on_the_grid_over_a_long_run():
@@ -303,7 +303,8 @@ def test_encoded_messages_read_back_as_the_samples():
             for values in ([1.5, -2.25, 3.0e-7][:len(c.columns)],
                            [-0.0, 1e300, 5.0][:len(c.columns)]):
                 got = deserialize_message(enc.encode(12, 345678901, values), c.msg_type)
-                want = enc.message(12, 345678901, values)
+                want = c.build(frame, *values)
+                want.header.stamp.sec, want.header.stamp.nanosec = 12, 345678901
                 assert got == want, (c.topic, frame, got, want)
 
 

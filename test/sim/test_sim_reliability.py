@@ -160,7 +160,7 @@ def test_a_bug_in_the_input_path_surfaces(ros_context, capfd):
         feed = Feed(h.probe)
         feed.good(200)
         assert h.spin_until(lambda: node.input.accepted == 200, 5.0)
-        original = node.input.base.push
+        original = node.input.push
         calls = []
 
         def broken(*args):
@@ -168,7 +168,7 @@ def test_a_bug_in_the_input_path_surfaces(ros_context, capfd):
             if len(calls) <= 3:
                 raise ZeroDivisionError('planted bug')
             return original(*args)
-        node.input.base.push = broken
+        node.input.push = broken
         feed.good(200)
         assert h.spin_until(lambda: node.input.accepted == 397, 5.0), \
             node.input.accepted
