@@ -31,15 +31,12 @@ def typed(spec, text):
         value = yaml.safe_load(text)
     except yaml.YAMLError:
         value = text
-    if kind is float:
-        if isinstance(value, str):
-            try:
-                value = float(value)
-            except ValueError:
-                raise ValueError(f'launch argument {name}:={text} is not a number '
-                                 f'({spec.unit})') from None
-        elif isinstance(value, int) and not isinstance(value, bool):
+    if kind is float and isinstance(value, (int, str)) and not isinstance(value, bool):
+        try:
             value = float(value)
+        except ValueError:
+            raise ValueError(f'launch argument {name}:={text} is not a number '
+                             f'({spec.unit})') from None
     elif kind is str and not isinstance(value, str):
         value = str(text)
     if type(value) is not kind:

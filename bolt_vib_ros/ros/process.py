@@ -18,12 +18,6 @@ from bolt_vib_ros.core.parameters import ParameterError
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
-def wants_help(argv):
-    """Whether ``-h`` / ``--help`` is among the arguments before ``--ros-args``."""
-    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv[1:] else argv[1:]
-    return '-h' in own or '--help' in own
-
-
 class StopFlag:
     """Set by SIGINT / SIGTERM; calls ``wake()`` (the executor's) at once."""
 
@@ -52,10 +46,11 @@ class StopFlag:
 
 def run(node_factory, argv, name, help_text=None):
     """Run ``node_factory(context=...)``'s node (or list of nodes) until SIGINT / SIGTERM: exit
-    code 0 (also after printing ``help_text()`` for ``--help``), 2 for invalid start-up
-    parameters (logged as ``name``); any other error propagates."""
+    code 0 (also after printing ``help_text()`` for ``-h`` / ``--help`` before ``--ros-args``),
+    2 for invalid start-up parameters (logged as ``name``); any other error propagates."""
     argv = sys.argv if argv is None else argv
-    if help_text is not None and wants_help(argv):
+    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv[1:] else argv[1:]
+    if help_text is not None and ('-h' in own or '--help' in own):
         print(help_text())
         return 0
     context = rclpy.Context()

@@ -42,9 +42,8 @@ def descriptor_for(spec):
 def coerce(spec, value):
     """The value a floating-point parameter means: integers and plain-number text as floats;
     anything else unchanged (then refused by the type or range check)."""
-    if type(spec.default) is not float or isinstance(value, bool):
-        return value
-    if isinstance(value, int) or (isinstance(value, str) and _NUMBER.match(value)):
+    if type(spec.default) is float and not isinstance(value, bool) and (
+            isinstance(value, int) or isinstance(value, str) and _NUMBER.match(value)):
         return float(value)
     return value
 
@@ -52,11 +51,10 @@ def coerce(spec, value):
 def coerce_parameter(specs, param):
     """An rclpy ``Parameter`` with :func:`coerce` applied for its row among ``specs``."""
     spec = next((s for s in specs if s.name == param.name), None)
-    if spec is None or param.type_ not in (Parameter.Type.INTEGER, Parameter.Type.STRING):
-        return param
-    value = coerce(spec, param.value)
-    if isinstance(value, float):
-        return Parameter(param.name, Parameter.Type.DOUBLE, value)
+    if spec is not None and param.type_ in (Parameter.Type.INTEGER, Parameter.Type.STRING):
+        value = coerce(spec, param.value)
+        if isinstance(value, float):
+            return Parameter(param.name, Parameter.Type.DOUBLE, value)
     return param
 
 
@@ -124,7 +122,7 @@ class TableNode(Node):
                 if reason is not None:
                     raise ParameterError(reason)
         for spec in self.SETTINGS.specs:
-            self.declare_parameter(spec.name, coerce(spec, spec.default), descriptor_for(spec))
+            self.declare_parameter(spec.name, spec.default, descriptor_for(spec))
         return {s.name: self.get_parameter(s.name).value for s in self.SETTINGS.specs}
 
     def _pre_set(self, parameters):

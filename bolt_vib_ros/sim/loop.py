@@ -31,11 +31,11 @@ MAX_SLEEP = 0.01
 
 class MainLoop:
     """A queue of batches (due wall times, items, tag) and the thread that runs the ticks
-    and publishes them: ``publish(tag, items)`` a slice of one batch, in order; ``clock``
-    the wall clock in s; ``start``: start the thread now (else :meth:`start`, or drive
-    :meth:`step` yourself); ``on_error()`` inside the ``except`` of a failed publish."""
+    and publishes them (:meth:`start`; or :meth:`set_tick` and drive :meth:`step`):
+    ``publish(tag, items)`` a slice of one batch, in order; ``clock`` the wall clock in s;
+    ``on_error()`` inside the ``except`` of a failed publish."""
 
-    def __init__(self, publish, clock=time.perf_counter, start=True, on_error=None,
+    def __init__(self, publish, clock=time.perf_counter, on_error=None,
                  granularity=GRANULARITY):
         #: Shortest wall time in s between two wake-ups (changeable while it runs).
         self.granularity = float(granularity)
@@ -43,32 +43,28 @@ class MainLoop:
         self._clock = clock
         self._on_error = on_error
         self._queue = collections.deque()       # [dues (list), items, tag, next index]
-        self._cond = threading.Condition()
+        self._lock = threading.RLock()
         self._stopped = False
-        self._thread = None
-        self._tick = self._schedule = self._last_release = None
-        if start:
-            self.start()
+        self._thread = self._tick = self._schedule = self._last_release = None
 
     def put(self, dues, items, tag=None):
         """Queue ``items`` to be published at the wall times ``dues`` (s, non-decreasing)."""
         if len(items) == 0:
             return
-        with self._cond:
+        with self._lock:
             self._queue.append([np.asarray(dues, dtype=float).tolist(), items, tag, 0])
-            self._cond.notify()
 
     @property
     def pending(self):
         """Items queued and not yet published."""
-        with self._cond:
+        with self._lock:
             return sum(len(b[1]) - b[3] for b in self._queue)
 
     def release_due(self, now):
         """Publish the items due at ``now``: at most :data:`MAX_BATCH` more than came due
         since the previous call (within :data:`FRESH_WINDOW` s), and those more than
         :data:`MAX_LATE` s late; return the wall time of the next one due (``None``: none)."""
-        with self._cond:
+        with self._lock:
             q = self._queue
             since = now - FRESH_WINDOW
             if self._last_release is not None:
@@ -94,13 +90,11 @@ class MainLoop:
                 q.popleft()
                 if budget <= 0:
                     break
-            if not q:
-                return None
-            return q[0][0][q[0][3]]
+            return self.next_due()
 
     def flush(self):
         """Publish everything queued now (pause, shutdown)."""
-        with self._cond:
+        with self._lock:
             while self._queue:
                 dues, items, tag, i = self._queue.popleft()
                 self._publish(tag, items[i:])
@@ -108,10 +102,10 @@ class MainLoop:
     def set_tick(self, tick, tick_period):
         """Have :meth:`step` call ``tick()`` every ``tick_period`` s (wall), from now."""
         self._tick = tick
-        self._schedule = TickSchedule(tick_period, self._clock()) if tick else None
+        self._schedule = TickSchedule(tick_period, self._clock())
 
-    def start(self, tick=None, tick_period=None):
-        """Start the thread (with ``tick``: also the ticks, see :meth:`set_tick`)."""
+    def start(self, tick, tick_period):
+        """Start the thread and the ticks (see :meth:`set_tick`)."""
         self.set_tick(tick, tick_period)
         self._thread = threading.Thread(target=self._run, name='bolt_sim main loop',
                                         daemon=True)
@@ -125,18 +119,15 @@ class MainLoop:
         start = self._clock()
         granularity = self.granularity
         nxt = self._release()
-        schedule = self._schedule
-        if schedule is not None and schedule.due(start + granularity):
+        if self._schedule.due(start + granularity):
             self._tick()                        # the caller's: catches its own errors
             nxt = self.next_due()
         wake = start + MAX_SLEEP if nxt is None else max(nxt, start + granularity)
-        if schedule is not None:
-            wake = min(wake, schedule.next)
-        return wake
+        return min(wake, self._schedule.next)
 
     def next_due(self):
         """Wall time in s of the next item due, ``None`` if none is queued."""
-        with self._cond:
+        with self._lock:
             if not self._queue:
                 return None
             dues, _, _, i = self._queue[0]
@@ -146,30 +137,23 @@ class MainLoop:
         try:
             return self.release_due(self._clock())
         except Exception:    # surfaced by the caller's on_error
-            with self._cond:
+            with self._lock:
                 self._queue.clear()
             if self._on_error is not None:
                 self._on_error()
             return None
 
     def _run(self):
-        while True:
-            if self._schedule is None:
-                with self._cond:
-                    while not self._queue and not self._stopped:
-                        self._cond.wait()
-            if self._stopped:
-                return
+        while not self._stopped:
             wait = self.step() - self._clock()
             if wait > 0.0:
                 time.sleep(min(wait, MAX_SLEEP))
 
     def stop(self):
         """Stop the thread (what is still queued is dropped); waits for a tick in progress."""
-        with self._cond:
+        with self._lock:
             self._stopped = True
             self._queue.clear()
-            self._cond.notify()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
 

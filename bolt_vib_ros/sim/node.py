@@ -56,13 +56,12 @@ class BoltSimNode(TableNode):
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        tick_period = TICK_PERIOD
         s = self.settings
         model = s.model()
         warm(model, s.dt, s.input_highpass)
         now = time.perf_counter()
         #: The run: simulator, pacer, input follower, run state and diagnostics window.
-        self.run = Run(Simulator(model, s.dt), Pacer(tick_period, now), now)
+        self.run = Run(Simulator(model, s.dt), Pacer(TICK_PERIOD, now), now)
         #: The simulator (core); read its ``time``, ``params``, ``dt``, ``counters``.
         self.sim = self.run.sim
         self.pacer = self.run.pacer
@@ -74,7 +73,7 @@ class BoltSimNode(TableNode):
         self.outputs = Outputs(create, SAMPLE_QOS, clock_rate=s.clock_rate)
         self.outputs.enable_clock(s.publish_clock)
         #: The main loop: the thread that runs the ticks and releases their messages.
-        self.loop = MainLoop(self.outputs.publish_items, start=False,
+        self.loop = MainLoop(self.outputs.publish_items,
                              on_error=functools.partial(self.errors.record, 'publishing'),
                              granularity=s.release_period)
         self._pub_diag = create(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
@@ -88,7 +87,7 @@ class BoltSimNode(TableNode):
         self.run.set_excitation(s, s.profile(), 0.0)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
-        self.loop.start(self._tick, tick_period)
+        self.loop.start(self._tick, TICK_PERIOD)
         self._diag_timer = self._status_timer = None
         self._make_timers()
         self.get_logger().info(diagnostics.start_line(s, s.dt, self.decimation))

@@ -10,10 +10,12 @@ import struct
 from typing import Callable
 
 import numpy as np
-from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Vector3, Vector3Stamped, Wrench, WrenchStamped
 from rclpy.event_handler import PublisherEventCallbacks
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
 from bolt_vib_ros.core.layouts import SAMPLE
 from bolt_vib_ros.ros.wire import NS, PUBLISH_QOS, time_msg
@@ -30,28 +32,9 @@ _STAMP = struct.Struct('<iI')
 _DOUBLE = struct.Struct('<d')
 
 
-def _twist(frame_id, a, b):
-    msg = JointState(name=['bolt_twist'], position=[a], velocity=[b])
-    msg.header.frame_id = frame_id
-    return msg
-
-
-def _clamp(frame_id, a):
-    msg = WrenchStamped()
-    msg.header.frame_id, msg.wrench.force.z = frame_id, a
-    return msg
-
-
-def _contact(frame_id, a, b, c):
-    msg = Vector3Stamped()
-    msg.header.frame_id = frame_id
-    msg.vector.x, msg.vector.y, msg.vector.z = a, b, c
-    return msg
-
-
 @dataclass(frozen=True)
 class Channel:
-    """One output topic, a message per decimated sample: ``build(frame_id, *values)`` makes
+    """One output topic, a message per decimated sample: ``build(header, *values)`` makes
     it from the SAMPLE ``columns`` (each multiplied by 1 / r_p where ``scaled``:
     displacement -> angle); ``doc`` says what it carries, for ``--help``."""
 
@@ -65,12 +48,17 @@ class Channel:
 
 #: The sample topics, in publishing order.
 CHANNELS = (
-    Channel('clamp_force', WrenchStamped, _clamp, (SAMPLE.clamp_force,), (False,),
-            'wrench.force.z = clamp force F_c in N'),
-    Channel('bolt_twist', JointState, _twist, (SAMPLE.x, SAMPLE.x_dot), (True, True),
+    Channel('clamp_force', WrenchStamped,
+            lambda h, f: WrenchStamped(header=h, wrench=Wrench(force=Vector3(z=f))),
+            (SAMPLE.clamp_force,), (False,), 'wrench.force.z = clamp force F_c in N'),
+    Channel('bolt_twist', JointState,
+            lambda h, x, v: JointState(header=h, name=['bolt_twist'], position=[x],
+                                       velocity=[v]),
+            (SAMPLE.x, SAMPLE.x_dot), (True, True),
             "joint 'bolt_twist': position theta = x / r_p in rad, velocity in rad/s "
             '(positive = loosening)'),
-    Channel('contact_forces', Vector3Stamped, _contact,
+    Channel('contact_forces', Vector3Stamped,
+            lambda h, x, y, z: Vector3Stamped(header=h, vector=Vector3(x=x, y=y, z=z)),
             (SAMPLE.thread_normal_force, SAMPLE.head_normal_force, SAMPLE.base_normal_force),
             (False, False, False), 'normal forces in N: x thread, y head, z component-base'),
 )
@@ -98,8 +86,8 @@ class Encoder:
     def __init__(self, channel, frame_id):
         from rclpy.serialization import serialize_message
         marks = _MARKS[:len(channel.columns)]
-        msg = channel.build(frame_id, *marks)
-        msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NANOSEC
+        msg = channel.build(Header(frame_id=frame_id, stamp=Time(sec=_SEC, nanosec=_NANOSEC)),
+                            *marks)
         data = _canonical(serialize_message(msg), msg)
         self._buf = bytearray(data)
         self._stamp = self._find(data, _STAMP.pack(_SEC, _NANOSEC))

@@ -64,7 +64,7 @@ def _release_thread(rtf=1.0, seconds=2.0, compute=0.003, stall=None, margin=RELE
     items, calls, wake = [], [], [0.0]
     rel = MainLoop(lambda tag, batch: (calls.append(clock.now), items.extend(
         (t, due, queued, clock.now, wake[0]) for t, due, queued in batch)), clock=clock,
-        start=False, granularity=granularity)
+        granularity=granularity)
     pacer = Pacer(TICK_PERIOD, now=0.0)
     pacer.release_margin = margin
     sim = [0.0]
@@ -141,7 +141,7 @@ def test_ticks_add_no_wake_ups_of_their_own():
     wake-ups per second in all."""
     clock = _FakeClock()
     wakes = []
-    rel = MainLoop(lambda tag, batch: None, clock=clock, start=False)
+    rel = MainLoop(lambda tag, batch: None, clock=clock)
     pacer = Pacer(TICK_PERIOD, now=0.0)
     ticks = []
 
@@ -186,7 +186,7 @@ def test_a_slowed_thread_keeps_up():
     budget of MAX_BATCH per wake-up they fell behind until MAX_LATE (0.27 s late for
     seconds in a trace of the node, scripts/release_trace.py)."""
     published = []
-    rel = MainLoop(lambda tag, batch: published.extend((now, d) for d in batch), start=False)
+    rel = MainLoop(lambda tag, batch: published.extend((now, d) for d in batch))
     for k in range(300):                    # chunks of 10 samples due 1 ms apart
         rel.put(k * 0.01 + np.arange(1, 11) * 1e-3, list(k * 0.01 + np.arange(1, 11) * 1e-3))
     now = 0.0
@@ -295,7 +295,9 @@ def test_one_syntax_names_or_counts_the_bolts():
 
 def test_encoded_messages_read_back_as_the_samples():
     """The bytes the node publishes, read back by rclpy's own deserializer."""
+    from builtin_interfaces.msg import Time
     from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Header
     from bolt_vib_ros.sim.outputs import CHANNELS, Encoder
     for frame in ('bolt', '', 'a/longer_frame_id'):
         for c in CHANNELS:
@@ -303,8 +305,8 @@ def test_encoded_messages_read_back_as_the_samples():
             for values in ([1.5, -2.25, 3.0e-7][:len(c.columns)],
                            [-0.0, 1e300, 5.0][:len(c.columns)]):
                 got = deserialize_message(enc.encode(12, 345678901, values), c.msg_type)
-                want = c.build(frame, *values)
-                want.header.stamp.sec, want.header.stamp.nanosec = 12, 345678901
+                want = c.build(Header(frame_id=frame, stamp=Time(sec=12, nanosec=345678901)),
+                               *values)
                 assert got == want, (c.topic, frame, got, want)
 
 
