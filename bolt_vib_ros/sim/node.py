@@ -147,18 +147,13 @@ class BoltSimNode(TableNode):
         self.run.start_input(self.settings, self.get_logger(), time.perf_counter())
         if self._input_sub is None:
             self._input_sub = self.create_subscription(
-                INPUT_TYPES[self.settings.input_type], 'base_accel', self._on_input,
+                INPUT_TYPES[self.settings.input_type], 'base_accel', self._take_input,
                 INPUT_QOS, raw=True, callback_group=self._input_group)
 
     def _stop_input(self):
         if self._input_sub is not None:
             self.destroy_subscription(self._input_sub)
         self._input_sub = self.run.input = None
-
-    @locked
-    def _on_input(self, msg):
-        self._take_input(msg)
-        self._drain_input()
 
     def _drain_input(self):
         """Take every queued base_accel message at once."""
