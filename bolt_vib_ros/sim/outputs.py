@@ -15,7 +15,6 @@ from geometry_msgs.msg import Vector3, Vector3Stamped, Wrench, WrenchStamped
 from rclpy.event_handler import PublisherEventCallbacks
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Header
 
 from bolt_vib_ros.core.layouts import SAMPLE
 from bolt_vib_ros.ros.wire import NS, PUBLISH_QOS, time_msg
@@ -34,8 +33,8 @@ _DOUBLE = struct.Struct('<d')
 
 @dataclass(frozen=True)
 class Channel:
-    """One output topic, a message per decimated sample: ``build(header, *values)`` makes
-    it from the SAMPLE ``columns`` (each multiplied by 1 / r_p where ``scaled``:
+    """One output topic, a message per decimated sample: ``build(*values)`` makes it (header
+    aside) from the SAMPLE ``columns`` (each multiplied by 1 / r_p where ``scaled``:
     displacement -> angle); ``doc`` says what it carries, for ``--help``."""
 
     topic: str
@@ -49,16 +48,15 @@ class Channel:
 #: The sample topics, in publishing order.
 CHANNELS = (
     Channel('clamp_force', WrenchStamped,
-            lambda h, f: WrenchStamped(header=h, wrench=Wrench(force=Vector3(z=f))),
+            lambda f: WrenchStamped(wrench=Wrench(force=Vector3(z=f))),
             (SAMPLE.clamp_force,), (False,), 'wrench.force.z = clamp force F_c in N'),
     Channel('bolt_twist', JointState,
-            lambda h, x, v: JointState(header=h, name=['bolt_twist'], position=[x],
-                                       velocity=[v]),
+            lambda x, v: JointState(name=['bolt_twist'], position=[x], velocity=[v]),
             (SAMPLE.x, SAMPLE.x_dot), (True, True),
             "joint 'bolt_twist': position theta = x / r_p in rad, velocity in rad/s "
             '(positive = loosening)'),
     Channel('contact_forces', Vector3Stamped,
-            lambda h, x, y, z: Vector3Stamped(header=h, vector=Vector3(x=x, y=y, z=z)),
+            lambda x, y, z: Vector3Stamped(vector=Vector3(x=x, y=y, z=z)),
             (SAMPLE.thread_normal_force, SAMPLE.head_normal_force, SAMPLE.base_normal_force),
             (False, False, False), 'normal forces in N: x thread, y head, z component-base'),
 )
@@ -86,8 +84,8 @@ class Encoder:
     def __init__(self, channel, frame_id):
         from rclpy.serialization import serialize_message
         marks = _MARKS[:len(channel.columns)]
-        msg = channel.build(Header(frame_id=frame_id, stamp=Time(sec=_SEC, nanosec=_NANOSEC)),
-                            *marks)
+        msg = channel.build(*marks)
+        msg.header.frame_id, msg.header.stamp = frame_id, Time(sec=_SEC, nanosec=_NANOSEC)
         data = _canonical(serialize_message(msg), msg)
         self._buf = bytearray(data)
         self._stamp = self._find(data, _STAMP.pack(_SEC, _NANOSEC))

@@ -297,7 +297,6 @@ def test_encoded_messages_read_back_as_the_samples():
     """The bytes the node publishes, read back by rclpy's own deserializer."""
     from builtin_interfaces.msg import Time
     from rclpy.serialization import deserialize_message
-    from std_msgs.msg import Header
     from bolt_vib_ros.sim.outputs import CHANNELS, Encoder
     for frame in ('bolt', '', 'a/longer_frame_id'):
         for c in CHANNELS:
@@ -305,8 +304,8 @@ def test_encoded_messages_read_back_as_the_samples():
             for values in ([1.5, -2.25, 3.0e-7][:len(c.columns)],
                            [-0.0, 1e300, 5.0][:len(c.columns)]):
                 got = deserialize_message(enc.encode(12, 345678901, values), c.msg_type)
-                want = c.build(Header(frame_id=frame, stamp=Time(sec=12, nanosec=345678901)),
-                               *values)
+                want = c.build(*values)
+                want.header.frame_id, want.header.stamp = frame, Time(sec=12, nanosec=345678901)
                 assert got == want, (c.topic, frame, got, want)
 
 
