@@ -29,8 +29,8 @@ def _run_pacer(rtf, ticks=1000, late=()):
     for i in range(ticks):
         now += TICK_PERIOD + (0.02 if i in late else 0.0)
         due = pacer.due(now, sim_time, DT, rtf, QUANTUM)
-        sim_time += due.steps * DT
-        steps.append(due.steps)
+        sim_time += due * DT
+        steps.append(due)
     return steps, sim_time, now
 
 
@@ -64,7 +64,7 @@ def _release_thread(rtf=1.0, seconds=2.0, compute=0.003, stall=None, margin=RELE
     items, calls, wake = [], [], [0.0]
     rel = MainLoop(lambda tag, batch: (calls.append(clock.now), items.extend(
         (t, due, queued, clock.now, wake[0]) for t, due, queued in batch)), clock=clock,
-        start=False, granularity=granularity)
+        granularity=granularity)
     pacer = Pacer(TICK_PERIOD, now=0.0)
     pacer.release_margin = margin
     sim = [0.0]
@@ -141,7 +141,7 @@ def test_ticks_add_no_wake_ups_of_their_own():
     wake-ups per second in all."""
     clock = _FakeClock()
     wakes = []
-    rel = MainLoop(lambda tag, batch: None, clock=clock, start=False)
+    rel = MainLoop(lambda tag, batch: None, clock=clock)
     pacer = Pacer(TICK_PERIOD, now=0.0)
     ticks = []
 
@@ -186,7 +186,7 @@ def test_a_slowed_thread_keeps_up():
     budget of MAX_BATCH per wake-up they fell behind until MAX_LATE (0.27 s late for
     seconds in a trace of the node, scripts/release_trace.py)."""
     published = []
-    rel = MainLoop(lambda tag, batch: published.extend((now, d) for d in batch), start=False)
+    rel = MainLoop(lambda tag, batch: published.extend((now, d) for d in batch))
     for k in range(300):                    # chunks of 10 samples due 1 ms apart
         rel.put(k * 0.01 + np.arange(1, 11) * 1e-3, list(k * 0.01 + np.arange(1, 11) * 1e-3))
     now = 0.0
@@ -206,11 +206,11 @@ def test_rtf_above_one_publishes_about_r_samples_per_millisecond():
 
 def test_lag_beyond_half_a_second_resyncs():
     pacer = Pacer(TICK_PERIOD, now=0.0)
-    due = pacer.due(1.0, 0.0, DT, 1.0, QUANTUM)
-    assert due.resynced and pacer.resyncs == 1 and due.steps <= TICK_PERIOD / DT
+    steps = pacer.due(1.0, 0.0, DT, 1.0, QUANTUM)
+    assert pacer.resyncs == 1 and steps <= TICK_PERIOD / DT
     # Waiting for input is no resync.
-    due = pacer.due(3.0, 0.002, DT, 1.0, QUANTUM, waiting_for_input=True)
-    assert not due.resynced and pacer.resyncs == 1
+    pacer.due(3.0, 0.002, DT, 1.0, QUANTUM, waiting_for_input=True)
+    assert pacer.resyncs == 1 and pacer.anchor_wall == 3.0
 
 
 def test_clock_ticks_stay_on_the_grid_over_a_long_run():
@@ -295,6 +295,7 @@ def test_one_syntax_names_or_counts_the_bolts():
 
 def test_encoded_messages_read_back_as_the_samples():
     """The bytes the node publishes, read back by rclpy's own deserializer."""
+    from builtin_interfaces.msg import Time
     from rclpy.serialization import deserialize_message
     from bolt_vib_ros.sim.outputs import CHANNELS, Encoder
     for frame in ('bolt', '', 'a/longer_frame_id'):
@@ -303,7 +304,8 @@ def test_encoded_messages_read_back_as_the_samples():
             for values in ([1.5, -2.25, 3.0e-7][:len(c.columns)],
                            [-0.0, 1e300, 5.0][:len(c.columns)]):
                 got = deserialize_message(enc.encode(12, 345678901, values), c.msg_type)
-                want = enc.message(12, 345678901, values)
+                want = c.build(*values)
+                want.header.frame_id, want.header.stamp = frame, Time(sec=12, nanosec=345678901)
                 assert got == want, (c.topic, frame, got, want)
 
 
