@@ -17,8 +17,8 @@ from bolt_vib_ros.study import execute, report
 from bolt_vib_ros.study.files import STATUSES, typed
 from bolt_vib_ros.study.report import TABLE1_PAPER  # noqa: F401 - scripts, tests import it here
 from bolt_vib_ros.study.spec import (
-    EXCITATION_STUDY_NAMES, PRESETS, STUDY_NAMES, SpecError, build_cases, case_value, columns,
-    parse_set, parse_sweep, parse_value, parse_vary)
+    ALL_NAMES, PRESETS, SpecError, build_cases, case_value, columns, parse_set, parse_sweep,
+    parse_value, parse_vary)
 
 #: Options that only say how to run (allowed beside --resume).
 EXECUTION_OPTIONS = ('workers', 'scheduler', 'tls_ca_file', 'tls_cert', 'tls_key',
@@ -35,7 +35,7 @@ def build_parser():
         prog='python -m bolt_vib_ros.study',
         description='Studies of the Basava-Hess bolt model: the paper\'s Table 1 and level '
                     'sweep, any parameter grid, Monte Carlo; cases run on Dask distributed. '
-                    'Parameters: ' + ', '.join(STUDY_NAMES + EXCITATION_STUDY_NAMES)
+                    'Parameters: ' + ', '.join(ALL_NAMES)
                     + ' (units and ranges: docs/node.md, core/parameters.py; the excitation '
                     'modes: docs/excitation.md).')
     what = parser.add_argument_group('what to run')
@@ -46,16 +46,14 @@ def build_parser():
     what.add_argument('--sweep', action='append', default=[], metavar='NAME=SPEC',
                       help='sweep a parameter: v1,v2,... or start:stop:num or '
                            'start:stop:num:log (repeatable: cartesian product)')
-    what.add_argument('--preloads', help='pre-loads in N, comma-separated '
-                      '(= --sweep preload=...)')
+    what.add_argument('--preloads', help='pre-loads in N, comma-separated (= --sweep preload=...)')
     what.add_argument('--levels', help='acceleration levels in m/s^2, comma-separated '
                       '(= --sweep accel_amplitude=...)')
     what.add_argument('--frequency', help='Hz (= --set frequency=...; default 500)')
     what.add_argument('--vary', action='append', default=[], metavar='NAME=DIST',
                       help="Monte Carlo input: normal(mean,sd), uniform(lo,hi) or "
                            "lognormal(median,s) (repeatable)")
-    what.add_argument('--samples', type=int, default=0, help='Monte Carlo samples per grid '
-                      'point')
+    what.add_argument('--samples', type=int, default=0, help='Monte Carlo samples per grid point')
     what.add_argument('--seed', type=int, default=1, help='Monte Carlo seed (default 1)')
     what.add_argument('--cycles', type=int, help='maximum cycles per run (default 40000 '
                       'for the presets, 5000 otherwise)')
@@ -72,7 +70,7 @@ def build_parser():
     how.add_argument('--out', default='results', help='output folder (default results)')
     how.add_argument('--resume', metavar='DIR', help='continue the study in DIR (its '
                      'study.json gives the cases); finished cases are skipped')
-    how.add_argument('--workers', '--jobs', type=int, default=None,
+    how.add_argument('--workers', type=int, default=None,
                      help='local Dask worker processes (default: one per core)')
     how.add_argument('--scheduler', metavar='ADDRESS',
                      help='run on an existing Dask cluster instead of a local one: '
@@ -80,9 +78,8 @@ def build_parser():
                           'those of the Dask config, distributed.comm.tls)')
     how.add_argument('--tls-ca-file', metavar='PEM',
                      help='tls://: the CA certificate that signed the scheduler\'s')
-    how.add_argument('--tls-cert', metavar='PEM',
-                     help='tls://: this client\'s certificate, signed by a CA the scheduler '
-                          'trusts')
+    how.add_argument('--tls-cert', metavar='PEM', help='tls://: this client\'s certificate, '
+                     'signed by a CA the scheduler trusts')
     how.add_argument('--tls-key', metavar='PEM',
                      help='tls://: its private key (default: in the --tls-cert file)')
     how.add_argument('--in-process', action='store_true',
@@ -104,19 +101,15 @@ def build_parser():
 
 
 class UsageError(SystemExit):
-    """Bad input: the message (naming the option) is on stderr, the exit status 2."""
+    """Bad input: the message (naming the option) goes to stderr at once, the exit status is 2."""
 
     def __init__(self, message):
+        print(f'error: {message}', file=sys.stderr)
         super().__init__(2)
         self.message = message
 
     def __str__(self):
         return f'error: {self.message}'
-
-
-def _fail(message):
-    print(f'error: {message}', file=sys.stderr)
-    raise UsageError(message)
 
 
 def resolve(args):
@@ -126,57 +119,50 @@ def resolve(args):
     """
     preset = PRESETS.get(args.preset, {})
     try:
-        base = dict(preset.get('set', {}))
         user_set = parse_set(args.set)
-        for opt, name in (('frequency', 'frequency'), ('dt', 'dt')):
-            text = getattr(args, opt)
+        for name in ('frequency', 'dt'):
+            text = getattr(args, name)
             if text is not None:
                 if name in user_set:
-                    _fail(f'--{opt} and --set {name} both given')
-                user_set[name] = parse_value(name, text, f'--{opt}')
-        sweeps = []
-        for opt, name in (('preloads', 'preload'), ('levels', 'accel_amplitude')):
-            text = getattr(args, opt)
-            if text is not None:
-                sweeps.append(parse_sweep(f'{name}={text}'))
-        sweeps += [parse_sweep(s) for s in args.sweep]
-        names = [s.name for s in sweeps]
-        if len(set(names)) != len(names):
-            _fail('a parameter is swept twice: ' + ', '.join(
-                n for n in set(names) if names.count(n) > 1))
+                    raise UsageError(f'--{name} and --set {name} both given')
+                user_set[name] = parse_value(name, text, f'--{name}')
+        sweeps = [parse_sweep(f'{name}={getattr(args, opt)}') for opt, name in
+                  (('preloads', 'preload'), ('levels', 'accel_amplitude'))
+                  if getattr(args, opt) is not None] + [parse_sweep(s) for s in args.sweep]
         dists = [parse_vary(v) for v in args.vary]
-        own = set(user_set) | set(names) | {d.name for d in dists}
+        own = set(user_set) | {s.name for s in sweeps} | {d.name for d in dists}
         # The preset's sweeps and values give way to the user's.
         sweeps = [s for s in preset.get('sweeps', []) if s.name not in own] + sweeps
-        base = {k: v for k, v in base.items() if k not in own}
+        base = {k: v for k, v in preset.get('set', {}).items() if k not in own}
         base.update(user_set)
         if 'dt' not in own:
             base['dt'] = preset.get('dt', DEFAULT_DT)
     except SpecError as exc:
-        _fail(str(exc))
+        raise UsageError(str(exc))
     cycles = args.cycles if args.cycles is not None else preset.get('cycles', 5000)
-    if cycles < 10:
-        _fail('--cycles must be at least 10')
-    if args.workers is not None and args.workers < 1:
-        _fail('--workers must be at least 1')
-    if args.samples < 0:
-        _fail('--samples must be >= 0')
-    if args.converged_tol <= 0:
-        _fail('--converged-tol must be > 0 N')
+    for bad, message in (
+            (cycles < 10, '--cycles must be at least 10'),
+            (args.workers is not None and args.workers < 1, '--workers must be at least 1'),
+            (args.samples < 0, '--samples must be >= 0'),
+            (args.converged_tol <= 0, '--converged-tol must be > 0 N'),
+            (not 0.0 <= args.mcap < float('inf'),
+             f'--mcap must be a sample rate in Hz >= 0 (0: no MCAP files), got {args.mcap}')):
+        if bad:
+            raise UsageError(message)
     return base, sweeps, dists, cycles
 
 
-def _resume_args(argv, args, parser):
+def _resume_args(args, parser):
     """Re-parse the saved command of ``args.resume`` with this command's execution options."""
     path = os.path.join(args.resume, 'study.json')
     if not os.path.exists(path):
-        _fail(f'--resume {args.resume}: no study.json there (not a study folder)')
+        raise UsageError(f'--resume {args.resume}: no study.json there (not a study folder)')
     defaults = vars(parser.parse_args([]))
     given = [k for k, v in vars(args).items()
              if k not in EXECUTION_OPTIONS and k != 'out' and v != defaults[k]]
     if given:
-        _fail('--resume takes the cases from the folder\'s study.json; do not give '
-              + ', '.join('--' + k.replace('_', '-') for k in given))
+        raise UsageError('--resume takes the cases from the folder\'s study.json; do not give '
+                         + ', '.join('--' + k.replace('_', '-') for k in given))
     with open(path) as fh:
         saved = json.load(fh)['argv']
     new = parser.parse_args(saved)
@@ -195,29 +181,29 @@ def tls_security(args):
     given = {field: path for field, path in given.items() if path is not None}
     if not (args.scheduler or '').startswith('tls://'):
         if given:
-            _fail('--tls-ca-file, --tls-cert and --tls-key are for --scheduler tls://HOST:PORT'
-                  f', not {args.scheduler or "the local cluster"}')
+            raise UsageError('--tls-ca-file, --tls-cert and --tls-key are for --scheduler '
+                             f'tls://HOST:PORT, not {args.scheduler or "the local cluster"}')
         return None
     from distributed.security import Security
     security = Security(require_encryption=True, **given)
     for option, field, key in TLS_FILES:
         value = getattr(security, field)
         if value is None and field != 'tls_client_key':
-            _fail(f'--scheduler {args.scheduler}: TLS needs {option} (or {key} in the Dask '
-                  'config)')
+            raise UsageError(f'--scheduler {args.scheduler}: TLS needs {option} (or {key} in '
+                             'the Dask config)')
         if value is None or value.lstrip().startswith('-----BEGIN'):    # PEM text in config
             continue
         try:
             with open(value, 'rb'):
                 pass
         except OSError as exc:
-            _fail(f"{option if field in given else key} {value}: cannot read it "
-                  f'({exc.strerror})')
+            raise UsageError(f"{option if field in given else key} {value}: cannot read it "
+                             f'({exc.strerror})')
     try:
         security.get_connection_args('client')
     except (OSError, ValueError) as exc:         # ssl.SSLError is an OSError
-        _fail(f'--scheduler {args.scheduler}: the TLS files are not a PEM certificate and its '
-              f'key (--tls-key when the key is not in --tls-cert): {exc}')
+        raise UsageError(f'--scheduler {args.scheduler}: the TLS files are not a PEM certificate '
+                         f'and its key (--tls-key when the key is not in --tls-cert): {exc}')
     return security
 
 
@@ -241,23 +227,21 @@ def main(argv=None):
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
-    if not 0.0 <= args.mcap < float('inf'):
-        _fail(f'--mcap must be a sample rate in Hz >= 0 (0: no MCAP files), got {args.mcap}')
     saved_argv = argv
     if args.resume:
-        args, saved_argv = _resume_args(argv, args, parser)
+        args, saved_argv = _resume_args(args, parser)
     base, sweeps, dists, cycles = resolve(args)
     security = tls_security(args)
     try:
         cases = build_cases(base, sweeps, dists, args.samples, args.seed, cycles, args.method,
                             not args.no_early_stop, not args.no_check_dt)
     except SpecError as exc:
-        _fail(str(exc))
+        raise UsageError(str(exc))
     out = args.out
     os.makedirs(out, exist_ok=True)
     if not args.resume and os.path.exists(os.path.join(out, 'results.csv')):
-        _fail(f'{out} already holds a study (results.csv); use --resume {out} to continue '
-              'it or another --out')
+        raise UsageError(f'{out} already holds a study (results.csv); use --resume {out} to '
+                         'continue it or another --out')
     swept = [s.name for s in sweeps]
     varied = [d.name for d in dists]
     names = columns(cases)
@@ -273,7 +257,7 @@ def main(argv=None):
         distributions={d.name: d.text() for d in dists}, samples=args.samples,
         seed=args.seed, cases=len(cases))
     meta_path = os.path.join(out, 'study.json')
-    if args.resume and os.path.exists(meta_path):
+    if args.resume:     # its study.json exists (_resume_args)
         with open(meta_path) as fh:
             meta = dict(json.load(fh), resumed=meta['started'])
     _write_json(meta_path, meta)
@@ -290,7 +274,7 @@ def main(argv=None):
                               progress_mode='off' if args.quiet else args.progress,
                               progress_interval=args.progress_interval, mcap_rate=args.mcap)
     except (OSError, ValueError) as exc:
-        _fail(f'{type(exc).__name__}: {exc}')
+        raise UsageError(f'{type(exc).__name__}: {exc}')
     except KeyboardInterrupt:
         print(f'\nstudy: interrupted while starting; continue with --resume {out}', flush=True)
         return 130
@@ -315,19 +299,14 @@ def main(argv=None):
         print(f'\nstudy: interrupted; {len(rows)} of {len(cases)} cases are in {where}; '
               f'continue with --resume {out}', flush=True)
         return 130
-    print()
-    print(report.results_table(rows, swept + varied))
+    print('\n' + report.results_table(rows, swept + varied))
     if not args.no_plot:
         report.figures(rows, out, sweeps, varied, meta['units'])
-    table, _, count = report.comparison_table(rows)
-    if count:
-        with open(os.path.join(out, 'comparison.md'), 'w') as fh:
-            fh.write(table + '\n')
-        print()
-        print(table)
+    table = report.comparison(rows, out)
+    if table:
+        print('\n' + table)
     if dists:
-        print()
-        print(report.montecarlo(rows, out, swept, dists, args.no_plot))
+        print('\n' + report.montecarlo(rows, out, swept, dists, args.no_plot))
     status = {s: sum(r['status'] == s for r in rows) for s in STATUSES}
     print(f"\nstatus: {', '.join(f'{v} {k}' for k, v in status.items() if v)}; "
           f"{sum(r['converged'] for r in rows)} of {len(rows)} converged")
@@ -346,7 +325,3 @@ def main(argv=None):
 def _write_json(path, meta):
     with open(path, 'w') as fh:
         json.dump(meta, fh, indent=1)
-
-
-if __name__ == '__main__':
-    sys.exit(main())

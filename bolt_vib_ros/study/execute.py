@@ -15,7 +15,7 @@ import numpy as np
 
 from bolt_vib_ros.study.files import (
     CYCLE_COLUMNS, FINAL_STATUSES, RESULT_COLUMNS, ResultsWriter, case_row, final_window_means,
-    format_series, read_results, rewrite_results, saved_runs, write_mcap, write_run)
+    format_series, read_results, rewrite_results, runs_of, saved_runs, write_mcap, write_run)
 from bolt_vib_ros.study.report import fmt_value
 
 #: Dask event topic of the per-run progress messages ``(run key, done cycles, total)``.
@@ -128,10 +128,8 @@ def close_client(client, cluster, log=print):
 def warm_workers(client, method):
     """:func:`warm_worker` on one worker (it compiles a cold kernel cache), then on the rest
     (they load that cache); ``{address: cost dict}``."""
+    client.wait_for_workers(1, timeout=60)
     addresses = sorted(client.scheduler_info(n_workers=-1)['workers'])
-    if not addresses:
-        client.wait_for_workers(1, timeout=60)
-        addresses = sorted(client.scheduler_info(n_workers=-1)['workers'])
     costs = client.run(warm_worker, method, workers=addresses[:1])
     if len(addresses) > 1:
         costs.update(client.run(warm_worker, method, workers=addresses[1:]))
@@ -199,14 +197,6 @@ class Progress:
             self.line()
 
 
-def needs_full_run(case, runs, row):
-    """Whether a case's dt and dt/2 runs disagree and either stopped early (which may take a
-    metastable plateau for the steady state): then both run again for all cycles."""
-    return bool(case['early_stop'] and case['check_dt'] and row['status'] == 'ok'
-                and not row['converged'] and set(runs) == {'dt', 'dt/2'}
-                and any(r['cycles'] < case['cycles'] for r in runs.values()))
-
-
 def _task(case, role, dt, early_stop, mcap_rate):
     """The Dask task of one run of ``case`` (see :func:`run_one`)."""
     key = f"bolt-{case['id']}-{role.replace('/', '')}" + ('' if early_stop else '-full')
@@ -237,7 +227,7 @@ class _Book:
         self.writer, self.tol, self.param_names, self.mcap_rate = (writer, tol, param_names,
                                                                    mcap_rate)
         self.rows = {}
-        self.pending = {}     # case id -> (case, {role: result}, set of roles)
+        self.pending = {}     # case id -> (case, {role: result})
 
     def record(self, case, row):
         self.rows[case['id']] = row
@@ -245,19 +235,23 @@ class _Book:
         self.pending.pop(case['id'], None)
 
     def settle(self, case_id, note):
-        """The case's row once all its runs are in (``None`` before), or the tasks of its
-        full re-run (:func:`needs_full_run`); returns (row, tasks)."""
-        case, have, roles = self.pending[case_id]
-        if set(have) != roles:
+        """The case's row once all its runs are in (``None`` before), or the tasks of its full
+        re-run; returns (row, tasks). A case whose dt and dt/2 runs disagree and either stopped
+        early (which may take a metastable plateau for the steady state) runs both again for
+        all cycles."""
+        case, have = self.pending[case_id]
+        if len(have) < len(runs_of(case)):
             return None, []
         row = case_row(case, have, self.tol, self.param_names)
-        if needs_full_run(case, have, row):
+        if (case['early_stop'] and case['check_dt'] and row['status'] == 'ok'
+                and not row['converged'] and any(r['cycles'] < case['cycles']
+                                                 for r in have.values())):
             note(f"study: case {case['index']}: dt and dt/2 differ by "
                  f"{row['half_dt_diff_N']:+.3f} N after an early stop ({row['cycles']} cycles "
                  f"at dt); running both for all {case['cycles']} cycles")
             have.clear()
-            return None, [_task(case, 'dt', case['dt'], False, self.mcap_rate),
-                          _task(case, 'dt/2', case['dt'] / 2.0, False, self.mcap_rate)]
+            return None, [_task(case, role, dt, False, self.mcap_rate)
+                          for role, dt in runs_of(case)]
         self.record(case, row)
         return row, []
 
@@ -286,7 +280,7 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
         have, todo = saved_runs(out_dir, case, log)
         reused += len(have)
         tasks += [_task(case, role, dt, case['early_stop'], mcap_rate) for role, dt in todo]
-        book.pending[case['id']] = (case, have, set(have) | {role for role, _ in todo})
+        book.pending[case['id']] = (case, have)
     for cid in list(book.pending):     # the cases whose runs were all on disk already
         tasks += book.settle(cid, log)[1]
     result = dict(rows=[], wall=0.0, startup=0.0, write_s=0.0, simulated=0.0, runs=0,
@@ -337,13 +331,12 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
     client.subscribe_topic(PROGRESS_TOPIC, on_progress)
     progress = Progress(len(book.pending), sum(t['cycles'] for t in tasks), progress_mode,
                         progress_interval)
-    by_key, futures, ac = {}, [], as_completed()
+    submitted, ac = {}, as_completed()      # task key -> (task, future)
 
     def submit(task, priority):
-        by_key[task['key']] = task
-        futures.append(client.submit(run_one, task, key=task['key'], pure=False,
-                                     priority=priority))
-        ac.add(futures[-1])
+        fut = client.submit(run_one, task, key=task['key'], pure=False, priority=priority)
+        submitted[task['key']] = task, fut
+        ac.add(fut)
 
     for i, task in enumerate(tasks):
         submit(task, len(tasks) - i)
@@ -351,7 +344,7 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
     try:
         while not ac.is_empty():
             for fut in ac.next_batch(block=False):
-                task = by_key[fut.key]
+                task = submitted[fut.key][0]
                 if fut.status == 'finished':
                     res = fut.result()
                 else:
@@ -371,7 +364,7 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
                     'window', 1.0 / task['params']['frequency'])
                 with lock:
                     done_cycles[task['key']] = task['cycles']
-                case, have, _ = book.pending[task['case']]
+                case, have = book.pending[task['case']]
                 have[task['role']] = res
                 row, again = book.settle(case['id'], progress.note)
                 for t in again:
@@ -386,7 +379,7 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
             time.sleep(0.2)
     except KeyboardInterrupt:
         result['interrupted'] = True
-        for fut in futures:
+        for _, fut in submitted.values():
             fut.cancel()
     finally:
         progress.close()

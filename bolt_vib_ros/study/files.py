@@ -45,8 +45,6 @@ def final_window_means(series):
 
 def format_series(series):
     """CSV text (no header) of a run's per-cycle values, 9 significant digits."""
-    if not series.size:
-        return ''
     buf = io.StringIO()
     np.savetxt(buf, series, fmt='%.9g', delimiter=',')
     return buf.getvalue()
@@ -62,12 +60,16 @@ def run_file(out_dir, case_id, dt):
     return os.path.join(out_dir, 'cycles', f'{case_id}_dt{dt:g}.csv')
 
 
+def runs_of(case):
+    """``[(role, dt)]`` of a case's runs: at dt, and at dt/2 with the check."""
+    return [('dt', case['dt'])] + ([('dt/2', case['dt'] / 2.0)] if case['check_dt'] else [])
+
+
 def write_run(out_dir, res):
-    """Write one run (a ``run_one`` result): a JSON line of metadata, header, per-cycle text."""
+    """Write one run (a ``run_one`` result) into cycles/: JSON metadata, header, values."""
     meta = {k: res.get(k) for k in ('case', 'role', 'dt', 'status', 'error', 'steady',
                                     'cycles', 'final_clamp_force', 'final', 'wall', 'host',
                                     'pid')}
-    os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     _atomic_write(run_file(out_dir, res['case'], res['dt']),
                   '# ' + json.dumps(meta) + '\n' + ','.join(CYCLE_COLUMNS) + '\n'
                   + res['body'])
@@ -82,9 +84,8 @@ def read_run(path):
         res = json.loads(first[2:])
         fh.readline()
         body = fh.read()
-    series = (np.loadtxt(io.StringIO(body), delimiter=',', ndmin=2) if body.strip()
-              else np.zeros((0, len(CYCLE_COLUMNS))))
-    res['series'] = series.reshape(-1, len(CYCLE_COLUMNS))
+    res['series'] = (np.loadtxt(io.StringIO(body), delimiter=',', ndmin=2) if body.strip()
+                     else np.zeros((0, len(CYCLE_COLUMNS))))
     return res
 
 
@@ -92,8 +93,7 @@ def saved_runs(out_dir, case, log):
     """The runs of ``case`` already on disk (``{role: result}``, errors left out) and the
     ``(role, dt)`` pairs still to run: what --resume re-uses."""
     have, todo = {}, []
-    for role, dt in [('dt', case['dt'])] + ([('dt/2', case['dt'] / 2.0)]
-                                             if case['check_dt'] else []):
+    for role, dt in runs_of(case):
         path = run_file(out_dir, case['id'], dt)
         if os.path.exists(path):
             try:

@@ -30,9 +30,15 @@ TABLE1_TOL = 0.2
 TABLE1_KNOWN_MISSES = (12.0, 15.0)
 TABLE1_MIN_HITS = 10
 
+
 def fmt_value(v):
     """A parameter value as text: numbers ``%g``."""
     return f'{v:g}' if isinstance(v, float) else str(v)
+
+
+def _diff(row):
+    """dt/2 - dt of a row as text ('' without the dt/2 run)."""
+    return '' if math.isnan(row['half_dt_diff_N']) else f"{row['half_dt_diff_N']:+.3f}"
 
 
 def results_table(rows, names):
@@ -46,9 +52,7 @@ def results_table(rows, names):
         if r['status'] == 'ok':
             cells += [f"{r['steady_clamp_force_N']:.3f}", f"{r['plusminus_N']:.3f}",
                       f"{r['change_pct']:+.1f}", str(r['cycles_to_steady']), str(r['cycles']),
-                      f"{r['final_clamp_force_N']:.3f}",
-                      ('' if math.isnan(r['half_dt_diff_N'])
-                       else f"{r['half_dt_diff_N']:+.3f}"),
+                      f"{r['final_clamp_force_N']:.3f}", _diff(r),
                       'yes' if r['converged'] else 'no']
         else:
             cells += ['', '', '', '', str(r['cycles']), '', '', 'no']
@@ -66,32 +70,35 @@ def _table1_rows(rows):
             and all(r.get(n) == v for n, v in paper.items())]
 
 
-def comparison_table(rows):
-    """(Markdown table of the paper's Table 1 against this study's rows, hits, count)."""
+def comparison(rows, out):
+    """Markdown table of the paper's Table 1 against this study's rows, also written to
+    comparison.md; None without a Table 1 row."""
+    t1 = _table1_rows(rows)
+    if not t1:
+        return None
     lines = ['| P (N) | paper F_ss (N) | this F_ss (N) | diff (N) | paper % | this % | '
              'paper cycles | this cycles | dt/2 - dt (N) | converged | within 0.2 N |',
              '|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|:---:|']
-    hits = count = 0
-    for r in _table1_rows(rows):
+    for r in t1:
         paper = TABLE1_PAPER[r['preload']]
-        count += 1
+        head = f"| {r['preload']:g} | {paper[0]:.3f} +- {paper[1]:.3f} | "
         if r['status'] != 'ok':
-            lines.append(f"| {r['preload']:g} | {paper[0]:.3f} +- {paper[1]:.3f} | "
-                         f"{r['status']} | | {paper[2]:+.1f} | | {paper[3]} | | | no | no |")
+            lines.append(head + f"{r['status']} | | {paper[2]:+.1f} | | {paper[3]} | | | no "
+                         '| no |')
             continue
         ok = table1_hit(r)
-        hits += ok
         known = ' (known miss)' if not ok and r['preload'] in TABLE1_KNOWN_MISSES else ''
         lines.append(
-            f"| {r['preload']:g} | {paper[0]:.3f} +- {paper[1]:.3f} | "
-            f"{r['steady_clamp_force_N']:.3f} +- {r['plusminus_N']:.3f} | "
+            head + f"{r['steady_clamp_force_N']:.3f} +- {r['plusminus_N']:.3f} | "
             f"{r['steady_clamp_force_N'] - paper[0]:+.3f} | {paper[2]:+.1f} | "
-            f"{r['change_pct']:+.1f} | {paper[3]} | {r['cycles_to_steady']} | "
-            + ('' if math.isnan(r['half_dt_diff_N']) else f"{r['half_dt_diff_N']:+.3f}")
-            + f" | {'yes' if r['converged'] else 'no'} | {'yes' if ok else 'no'}{known} |")
-    lines += ['', f'{hits} of {count} rows within {TABLE1_TOL:g} N of the paper with the sign '
-                 'of change right.']
-    return '\n'.join(lines), hits, count
+            f"{r['change_pct']:+.1f} | {paper[3]} | {r['cycles_to_steady']} | {_diff(r)} | "
+            f"{'yes' if r['converged'] else 'no'} | {'yes' if ok else 'no'}{known} |")
+    lines += ['', f'{sum(map(table1_hit, t1))} of {len(t1)} rows within {TABLE1_TOL:g} N of '
+              'the paper with the sign of change right.']
+    text = '\n'.join(lines)
+    with open(os.path.join(out, 'comparison.md'), 'w') as fh:
+        fh.write(text + '\n')
+    return text
 
 
 def table1_hit(row):
@@ -216,13 +223,21 @@ def _save(plt, fig, path):
     plt.close(fig)
 
 
+def _groups(rows, names):
+    """The rows by their values of ``names``: ``[(values, rows)]``, in the values' text order."""
+    groups = {}
+    for r in rows:
+        groups.setdefault(tuple(r[n] for n in names), []).append(r)
+    return sorted(groups.items(), key=lambda kv: str(kv[0]))
+
+
 def plot_cycles(rows, series, names, units, path, title):
     """Per-cycle mean clamp force against simulated time, one colour per case (``series``:
     ``{case id: (t_end s, mean N)}``); over 6 cases of both signs: a panel for each sign."""
     plt = _plt()
     runs = [r for r in rows if r['id'] in series]
     if not runs:
-        return False
+        return
     loos = [r for r in runs if r['status'] == 'ok' and r['change_pct'] < 0]
     tight = [r for r in runs if r not in loos]
     panels = ([(tight, 'tightening or steady'), (loos, 'loosening')]
@@ -240,18 +255,14 @@ def plot_cycles(rows, series, names, units, path, title):
         if len(group) <= 12:
             ax.legend(fontsize=7, ncol=2 if len(group) > 6 else 1, loc='best')
     _save(plt, fig, path)
-    return True
 
 
 def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
     """Steady clamp force against one swept parameter, a line per value of ``other``."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4))
-    groups = {}
-    for r in (r for r in rows if r['status'] == 'ok'):
-        groups.setdefault(tuple(r[o] for o in other), []).append(r)
-    colours = _colours(max(len(groups), 1))
-    for colour, (key, group) in zip(colours, sorted(groups.items(), key=lambda kv: str(kv[0]))):
+    groups = _groups([r for r in rows if r['status'] == 'ok'], other)
+    for colour, (key, group) in zip(_colours(max(len(groups), 1)), groups):
         group.sort(key=lambda r: r[name])
         x = np.array([r[name] for r in group], dtype=float)
         f = np.array([r['steady_clamp_force_N'] for r in group])
@@ -302,9 +313,8 @@ def figures(rows, out, sweeps, varied, units):
         plot_cycles(shown, series, swept + varied, units, os.path.join(out, 'clamp_force.png'),
                     'Clamp force')
     for sw in sweeps:
-        if len(sw.values) < 2 or not isinstance(sw.values[0], float):
-            continue
-        if all(len(s.values) == 1 for s in sweeps if s.name != sw.name) or len(sweeps) <= 2:
+        if len(sw.values) > 1 and isinstance(sw.values[0], float) and (
+                len(sweeps) <= 2 or all(len(s.values) == 1 for s in sweeps if s is not sw)):
             plot_vs_parameter(rows, sw.name, units[sw.name], sw.log,
                               [s for s in swept if s != sw.name], units,
                               os.path.join(out, f'steady_vs_{sw.name}.png'),
@@ -315,11 +325,8 @@ def montecarlo(rows, out, swept, dists, no_plot):
     """montecarlo.md (and histogram*.png) per grid point; returns the text."""
     varied = [d.name for d in dists]
     inputs = ', '.join(f'{d.name} {d.text()}' for d in dists)
-    groups = {}
-    for r in rows:
-        groups.setdefault(tuple(r[s] for s in swept), []).append(r)
     texts = []
-    for key, group in sorted(groups.items(), key=lambda kv: str(kv[0])):
+    for key, group in _groups(rows, swept):
         where = ', '.join(f'{s} = {fmt_value(v)}' for s, v in zip(swept, key))
         at = f' at {where}' if where else ''
         texts.append(montecarlo_text(montecarlo_summary(group, varied), 'Monte Carlo' + at))

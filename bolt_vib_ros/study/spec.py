@@ -13,18 +13,15 @@ import re
 import numpy as np
 
 from bolt_vib_ros.core import BoltParameters, PARAMETERS, ParameterError
-from bolt_vib_ros.core.parameters import EXCITATION_NAMES, EXCITATIONS
+from bolt_vib_ros.core.parameters import EXCITATION_NAMES, EXCITATIONS, MODEL_PARAMETER_NAMES
 from bolt_vib_ros.core.simulate import DEFAULT_DT, excitation_of
 from bolt_vib_ros.study.report import TABLE1_PAPER, fmt_value
 
 #: Parameters a case is made of: the model's and the integration step ``dt``.
-MODEL_NAMES = tuple(s.name for s in PARAMETERS.values() if s.group == 'model')
-STUDY_NAMES = MODEL_NAMES + ('dt',)
-#: And the excitation's (docs/excitation.md): in a case's ``excitation`` when given, and a
-#: column of the results only in a study that gives them.
-EXCITATION_STUDY_NAMES = EXCITATION_NAMES
-#: Every name a study takes.
-ALL_NAMES = STUDY_NAMES + EXCITATION_STUDY_NAMES
+STUDY_NAMES = MODEL_PARAMETER_NAMES + ('dt',)
+#: Every name a study takes: those and the excitation's (docs/excitation.md), which go into a
+#: case's ``excitation`` and are columns of the results only in a study that gives them.
+ALL_NAMES = STUDY_NAMES + EXCITATION_NAMES
 #: Settings whose values are tables 'f:level, ...': ``--sweep`` separates them by ';'.
 TABLE_TEXTS = ('psd', 'tones')
 #: What a study takes of ``excitation`` ('topic' follows base_accel messages: the node's).
@@ -35,9 +32,11 @@ class SpecError(ValueError):
     """A study option that cannot be used; the message names the option and the parameter."""
 
 
-#: sim_node's own settings (bolt_vib_ros/sim/interface.py's NODE_ROWS; a study may not import
-#: another product, test/study/test_study_spec.py holds the two equal): named as such when
-#: given to a study.
+_TRUE, _FALSE = ('true', 'yes', 'on', '1'), ('false', 'no', 'off', '0')
+
+
+#: sim_node's own settings (sim/interface.py's NODE_ROWS, which a study may not import; a test
+#: holds the two equal): named as such when given to a study.
 NODE_SETTINGS = frozenset((
     'real_time_factor', 'publish_rate', 'diagnostics_rate', 'release_period', 'publish_clock',
     'clock_rate', 'frame_id', 'input_type', 'input_axis', 'input_timeout', 'input_highpass',
@@ -45,21 +44,16 @@ NODE_SETTINGS = frozenset((
 
 
 def _spec_of(name, option):
-    spec = PARAMETERS.get(name)
+    """The table row of a study parameter; SpecError for a node setting or an unknown name."""
     if name in NODE_SETTINGS:
         raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
                         f'the study parameters are {", ".join(ALL_NAMES)}')
-    if spec is not None and spec.group == 'excitation':
-        return spec
-    if spec is None:
+    if name not in ALL_NAMES:
         close = difflib.get_close_matches(name, ALL_NAMES, n=3)
         hint = f' (did you mean {", ".join(close)}?)' if close else ''
         raise SpecError(f'{option}: unknown parameter {name!r}{hint}; the study parameters '
                         f'are {", ".join(ALL_NAMES)}')
-    if spec.name not in STUDY_NAMES:
-        raise SpecError(f'{option}: {name} is a setting of the ROS node, not of the model; '
-                        f'the study parameters are {", ".join(ALL_NAMES)}')
-    return spec
+    return PARAMETERS[name]
 
 
 def parse_value(name, text, option='--set'):
@@ -72,30 +66,22 @@ def parse_value(name, text, option='--set'):
     kind = type(spec.default)
     text = text.strip()
     if kind is bool:
-        low = text.lower()
-        if low in ('true', 'yes', 'on', '1'):
-            value = True
-        elif low in ('false', 'no', 'off', '0'):
-            value = False
-        else:
+        if text.lower() not in _TRUE + _FALSE:
             raise SpecError(f'{option}: {name} must be true or false, got {text!r}')
+        value = text.lower() in _TRUE
     elif kind is str:
         value = text
         if name == 'excitation' and value == 'topic':
             raise SpecError(f"{option}: excitation is a setting of the ROS node when 'topic' "
                             '(it follows base_accel messages); a study takes '
                             f'{", ".join(STUDY_EXCITATIONS)}')
-    elif kind is int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise SpecError(f'{option}: {name} must be a whole number, got {text!r}') from None
     else:
         try:
-            value = float(text)
+            value = kind(text)
         except ValueError:
-            raise SpecError(f'{option}: {name} must be a number in '
-                            f'{spec.unit or "1 (dimensionless)"}, got {text!r}') from None
+            what = ('a whole number' if kind is int
+                    else f'a number in {spec.unit or "1 (dimensionless)"}')
+            raise SpecError(f'{option}: {name} must be {what}, got {text!r}') from None
     return _checked(spec, value, option)
 
 
@@ -155,12 +141,9 @@ def parse_sweep(text):
                             'num an integer') from None
         if num < 1:
             raise SpecError(f'--sweep: {name}: num must be at least 1, got {num}')
-        if log:
-            if start <= 0 or stop <= 0:
-                raise SpecError(f'--sweep: {name}: a log sweep needs start and stop > 0')
-            values = np.geomspace(start, stop, num)
-        else:
-            values = np.linspace(start, stop, num)
+        if log and (start <= 0 or stop <= 0):
+            raise SpecError(f'--sweep: {name}: a log sweep needs start and stop > 0')
+        values = (np.geomspace if log else np.linspace)(start, stop, num)
         return Sweep(name, [_checked(spec, float(v), '--sweep') for v in values], log)
     return _listed(name, rest.split(','))
 
@@ -190,11 +173,9 @@ class Distribution:
 
     def draw(self, rng, n):
         """``n`` draws (float64 array) from ``rng`` (a numpy Generator)."""
-        if self.kind == 'normal':
-            return rng.normal(self.a, self.b, n)
-        if self.kind == 'uniform':
-            return rng.uniform(self.a, self.b, n)
-        return self.a * np.exp(self.b * rng.standard_normal(n))
+        if self.kind == 'lognormal':
+            return self.a * np.exp(self.b * rng.standard_normal(n))
+        return getattr(rng, self.kind)(self.a, self.b, n)   # rng.normal, rng.uniform
 
     def text(self):
         return f'{self.kind}({self.a:g}, {self.b:g})'
@@ -265,17 +246,15 @@ def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=500
     for name in names:
         if name in base:
             raise SpecError(f'{name} is both fixed (--set or a preset) and swept or varied')
-    if len(set(names)) != len(names):
-        raise SpecError('a parameter is swept or varied twice')
+    twice = [n for n in dict.fromkeys(names) if names.count(n) > 1]
+    if twice:
+        raise SpecError(', '.join(twice) + ': swept twice, or swept and varied')
     if distributions and samples < 1:
         raise SpecError('--vary needs --samples N (N >= 1)')
     if samples and not distributions:
         raise SpecError('--samples needs at least one --vary')
-    draws = {}
-    if distributions:
-        rng = np.random.default_rng(seed)
-        for d in distributions:
-            draws[d.name] = [float(v) for v in d.draw(rng, samples)]
+    rng = np.random.default_rng(seed)
+    draws = {d.name: [float(v) for v in d.draw(rng, samples)] for d in distributions}
     grid = [{}]
     for sw in sweeps:
         grid = [dict(point, **{sw.name: v}) for point in grid for v in sw.values]
@@ -286,7 +265,7 @@ def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=500
             varied = {name: draws[name][k] for name in draws}
             values = dict(defaults, **base, **point, **varied)
             dt = float(values.pop('dt'))
-            excitation = {n: values.pop(n) for n in EXCITATION_STUDY_NAMES if n in values}
+            excitation = {n: values.pop(n) for n in EXCITATION_NAMES if n in values}
             case = dict(params=values, dt=dt, cycles=int(cycles), method=method,
                         early_stop=bool(early_stop), check_dt=bool(check_dt),
                         swept=dict(point), varied=varied, sample=k if distributions else -1,
@@ -314,8 +293,8 @@ def case_value(case, name):
 def columns(cases):
     """The parameter columns of a study: the model's and dt, then the excitation settings
     that any case gives."""
-    given = set().union(*(c.get('excitation', {}) for c in cases)) if cases else set()
-    return STUDY_NAMES + tuple(n for n in EXCITATION_STUDY_NAMES if n in given)
+    given = set().union(*(c.get('excitation', {}) for c in cases))
+    return STUDY_NAMES + tuple(n for n in EXCITATION_NAMES if n in given)
 
 
 def validate_case(case):

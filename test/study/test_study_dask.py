@@ -170,7 +170,7 @@ def test_ctrl_c_keeps_finished_cases_and_resume_completes(tmp_path):
     # the child inherited that and ran to the end. So the child resets it first, as a shell.
     cmd = [sys.executable, '-c', 'import runpy, signal, sys; '
            'signal.signal(signal.SIGINT, signal.default_int_handler); '
-           'sys.argv[0] = "study"; runpy.run_module("bolt_vib_ros.study.cli", '
+           'sys.argv[0] = "study"; runpy.run_module("bolt_vib_ros.study", '
            'run_name="__main__")', '--preloads',
            ','.join(f'{p:g}' for p in preloads), '--cycles', '3000', '--no-early-stop',
            '--no-check-dt', '--workers', '1',
