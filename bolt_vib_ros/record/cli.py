@@ -28,9 +28,8 @@ from bolt_vib_ros.record.mcap import TOPIC_TYPES, McapRos2Writer, resolve
 NODE_NAME = 'bolt_record'
 #: Topics recorded by default (relative ones under ``--namespace``).
 DEFAULT_TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces', '/diagnostics')
-#: Subscription depth: 10 s of a 1 kHz topic may wait in the queue without a loss.
-DEPTH = 10000
-RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
+#: Subscriptions: 10 s of a 1 kHz topic may wait in the queue without a loss.
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 #: Seconds to wait for an unknown topic to appear on the graph (to learn its type).
@@ -71,30 +70,18 @@ def parse_args(argv):
     return args
 
 
-class Recorder:
-    """Subscriptions of ``node`` to ``topics`` (``{full name: type}``) writing into ``writer``."""
+def subscribe(node, writer, topics):
+    """Subscribe ``node`` to ``topics`` (``{full name: pkg/msg/Name}``), each message written
+    into ``writer`` as it came (CDR, receive and send times)."""
+    for topic, typename in topics.items():
+        writer.add_topic(topic, typename)
+        package, _, name = typename.split('/')
 
-    def __init__(self, node, writer, topics):
-        self.writer = writer
-        self.subscriptions = []
-        for topic, typename in topics.items():
-            writer.add_topic(topic, typename)
-            self.subscriptions.append(node.create_subscription(
-                message_class(typename), topic, self._callback(topic), RECORD_QOS, raw=True))
-
-    def _callback(self, topic):
-        write = self.writer.write_raw
-
-        def on_message(data, info):
+        def on_message(data, info, topic=topic):
             received = info.get('received_timestamp') or time.time_ns()
-            write(topic, data, received, info.get('source_timestamp') or received)
-        return on_message
-
-
-def message_class(typename):
-    """The Python message class of ``pkg/msg/Name``."""
-    package, _, name = typename.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
+            writer.write_raw(topic, data, received, info.get('source_timestamp') or received)
+        node.create_subscription(getattr(importlib.import_module(f'{package}.msg'), name),
+                                 topic, on_message, RECORD_QOS, raw=True)
 
 
 def discover_types(node, topics, timeout=DISCOVERY_TIMEOUT):
@@ -133,17 +120,13 @@ def main(args=None):
     try:
         node = rclpy.create_node(NODE_NAME, context=context)
         executor.add_node(node)
-        topics, unknown = {}, []
-        for t in opts.topics:
-            name = resolve(t, opts.namespace)
-            if t in TOPIC_TYPES:
-                topics[name] = TOPIC_TYPES[t]
-            else:
-                unknown.append(name)
+        topics = {resolve(t, opts.namespace): TOPIC_TYPES[t] for t in opts.topics
+                  if t in TOPIC_TYPES}
+        unknown = [resolve(t, opts.namespace) for t in opts.topics if t not in TOPIC_TYPES]
         if unknown:
             topics.update(discover_types(node, unknown))
         writer = McapRos2Writer(opts.output, compression=opts.compression)
-        Recorder(node, writer, topics)
+        subscribe(node, writer, topics)
         log.info(f'recording {", ".join(topics)} into {opts.output}'
                  + (f' for {opts.duration:g} s' if opts.duration else ' until Ctrl-C'))
         warned = False

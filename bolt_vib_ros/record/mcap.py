@@ -7,8 +7,9 @@ messages (:func:`write_samples`), so an offline run scrubs like a live one. No r
 and CDR from ``rosbags``, the container from ``mcap``.
 """
 
-import os
+import functools
 
+import numpy as np
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 
@@ -33,16 +34,12 @@ OFFERED_QOS = ('- history: keep_last\n  depth: 10\n  reliability: reliable\n'
                '  liveliness_lease_duration:\n    sec: 2147483647\n'
                '    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n')
 
-_TYPESTORE = None
 
-
+@functools.cache
 def typestore():
     """The rosbags ROS 2 Jazzy type store (loaded once)."""
-    global _TYPESTORE
-    if _TYPESTORE is None:
-        from rosbags.typesys import Stores, get_typestore
-        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-    return _TYPESTORE
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
 def resolve(topic, namespace=''):
@@ -55,53 +52,36 @@ def resolve(topic, namespace=''):
 
 class McapRos2Writer:
     """An MCAP file in the rosbag2 layout at ``path`` (overwritten); ``compression``: ``'zstd'``
-    (rosbag2's default), ``'lz4'`` or ``'none'``; each chunk of ``chunk_size`` bytes is written
-    at once."""
+    (rosbag2's default), ``'lz4'`` or ``'none'``; each chunk of 1 MB is written at once."""
 
-    def __init__(self, path, compression='zstd', chunk_size=1024 * 1024):
-        self.path = os.fspath(path)
-        self._stream = open(self.path, 'wb')
-        kinds = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-                 'none': CompressionType.NONE}
-        self._writer = Writer(self._stream, chunk_size=chunk_size,
-                              compression=kinds[compression])
+    def __init__(self, path, compression='zstd'):
+        self._stream = open(path, 'wb')
+        self._writer = Writer(self._stream, chunk_size=1024 * 1024,
+                              compression=CompressionType[compression.upper()])
         self._writer.start(profile=Profile.ROS2, library='bolt_vib_ros (mcap)')
-        self._schemas, self._channels, self._sequence = {}, {}, {}
-        #: Messages written per topic.
+        self._schemas, self._channels = {}, {}
+        #: Messages written per topic (the last one's sequence number).
         self.counts = {}
-        self.closed = False
 
-    def add_topic(self, topic, typename, offered_qos=OFFERED_QOS):
-        """Register ``topic`` (fully qualified) of ROS type ``typename`` (``pkg/msg/Name``)."""
-        if topic in self._channels:
-            return self._channels[topic]
-        schema = self._schemas.get(typename)
-        if schema is None:
+    def add_topic(self, topic, typename):
+        """Register ``topic`` (fully qualified, once) of ROS type ``typename`` (pkg/msg/Name)."""
+        if typename not in self._schemas:
             text, _ = typestore().generate_msgdef(typename, ros_version=2)
-            schema = self._writer.register_schema(typename, SchemaEncoding.ROS2,
-                                                  text.encode())
-            self._schemas[typename] = schema
-        metadata = {'offered_qos_profiles': offered_qos} if offered_qos else {}
-        channel = self._writer.register_channel(topic, MessageEncoding.CDR, schema, metadata)
-        self._channels[topic] = channel
-        self._sequence[topic] = self.counts[topic] = 0
-        return channel
+            self._schemas[typename] = self._writer.register_schema(
+                typename, SchemaEncoding.ROS2, text.encode())
+        self._channels[topic] = self._writer.register_channel(
+            topic, MessageEncoding.CDR, self._schemas[typename],
+            {'offered_qos_profiles': OFFERED_QOS})
+        self.counts[topic] = 0
 
-    def write_raw(self, topic, data, log_time, publish_time=None):
-        """Append one CDR-serialized message of a registered topic (receive and send times, ns;
-        ``publish_time`` defaults to ``log_time``)."""
-        self._sequence[topic] += 1
-        self._writer.add_message(self._channels[topic], log_time=int(log_time), data=data,
-                                 publish_time=int(log_time if publish_time is None
-                                                  else publish_time),
-                                 sequence=self._sequence[topic])
+    def write_raw(self, topic, data, log_time, publish_time):
+        """Append one CDR-serialized message of a registered topic (receive and send times, ns)."""
         self.counts[topic] += 1
+        self._writer.add_message(self._channels[topic], log_time=int(log_time), data=data,
+                                 publish_time=int(publish_time), sequence=self.counts[topic])
 
     def close(self):
-        """Write the summary and close the file (idempotent)."""
-        if self.closed:
-            return
-        self.closed = True
+        """Write the summary and close the file."""
         try:
             self._writer.finish()
         finally:
@@ -116,13 +96,10 @@ class McapRos2Writer:
 
 # ---------------------------------------------------------------------- core samples
 
-def _stamp(ts, ns):
-    return ts.types['builtin_interfaces/msg/Time'](sec=int(ns // 1_000_000_000),
-                                                   nanosec=int(ns % 1_000_000_000))
-
-
 def _header(ts, ns, frame_id):
-    return ts.types['std_msgs/msg/Header'](stamp=_stamp(ts, ns), frame_id=frame_id)
+    stamp = ts.types['builtin_interfaces/msg/Time'](sec=int(ns // 1_000_000_000),
+                                                    nanosec=int(ns % 1_000_000_000))
+    return ts.types['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id)
 
 
 def _vector(ts, x=0.0, y=0.0, z=0.0):
@@ -136,7 +113,6 @@ def _clamp_force(ts, header, row, params):
 
 
 def _bolt_twist(ts, header, row, params):
-    import numpy as np
     return ts.types['sensor_msgs/msg/JointState'](
         header=header, name=['bolt_twist'],
         position=np.array([row[SAMPLE.x] / params.r_p]),
@@ -151,16 +127,10 @@ def _contact_forces(ts, header, row, params):
                                       row[SAMPLE.base_normal_force]))
 
 
-#: How one SAMPLE row becomes the node's messages (as sim_node fills them): topic, type,
-#: builder ``(typestore, header, row, params) -> message``, what it carries.
-SAMPLE_MESSAGES = (
-    ('clamp_force', 'geometry_msgs/msg/WrenchStamped', _clamp_force,
-     'wrench.force.z = clamp_force (N)'),
-    ('bolt_twist', 'sensor_msgs/msg/JointState', _bolt_twist,
-     "name ['bolt_twist'], position = x / r_p (rad), velocity = x_dot / r_p (rad/s)"),
-    ('contact_forces', 'geometry_msgs/msg/Vector3Stamped', _contact_forces,
-     'vector.x / y / z = thread / head / base normal force (N)'),
-)
+#: How one SAMPLE row becomes the node's messages (as sim_node fills them; the fields:
+#: docs/recording.md): topic -> builder ``(typestore, header, row, params) -> message``.
+SAMPLE_MESSAGES = {'clamp_force': _clamp_force, 'bolt_twist': _bolt_twist,
+                   'contact_forces': _contact_forces}
 
 
 def write_samples(path, samples, params, namespace='', frame_id='bolt', start_ns=0,
@@ -168,7 +138,6 @@ def write_samples(path, samples, params, namespace='', frame_id='bolt', start_ns
     """Write ``samples`` (``(n, len(SAMPLE))``, time strictly increasing) of a run with
     ``params`` as the node's topics under ``namespace`` into an MCAP file, simulated time 0
     stamped ``start_ns``; ``{topic: messages written}``, ValueError for a bad array."""
-    import numpy as np
     samples = np.asarray(samples, dtype=np.float64)
     if samples.ndim != 2 or samples.shape[1] < len(SAMPLE):
         raise ValueError(f'samples must have shape (n, {len(SAMPLE)}) in the SAMPLE layout, '
@@ -178,11 +147,10 @@ def write_samples(path, samples, params, namespace='', frame_id='bolt', start_ns
         raise ValueError('samples: simulated time (column t) must be strictly increasing')
     ts = typestore()
     with McapRos2Writer(path, compression=compression) as out:
-        topics = []
-        for topic, typename, build, _ in SAMPLE_MESSAGES:
-            name = resolve(topic, namespace)
+        topics = [(resolve(t, namespace), TOPIC_TYPES[t], build)
+                  for t, build in SAMPLE_MESSAGES.items()]
+        for name, typename, _ in topics:
             out.add_topic(name, typename)
-            topics.append((name, typename, build))
         for row in samples:
             ns = int(start_ns) + int(round(row[SAMPLE.t] * 1e9))
             header = _header(ts, ns, frame_id)

@@ -14,11 +14,11 @@ import sys
 from bolt_vib_ros.core import PARAMETERS
 from bolt_vib_ros.core.simulate import DEFAULT_DT, DEFAULT_METHOD, METHODS
 from bolt_vib_ros.study import execute, report
-from bolt_vib_ros.study.files import STATUSES, typed
+from bolt_vib_ros.study.files import STATUSES, case_value, typed
 from bolt_vib_ros.study.report import TABLE1_PAPER  # noqa: F401 - scripts, tests import it here
 from bolt_vib_ros.study.spec import (
-    ALL_NAMES, PRESETS, SpecError, build_cases, case_value, columns, parse_set, parse_sweep,
-    parse_value, parse_vary)
+    ALL_NAMES, PRESETS, SpecError, build_cases, columns, parse_set, parse_sweep, parse_value,
+    parse_vary)
 
 #: Options that only say how to run (allowed beside --resume).
 EXECUTION_OPTIONS = ('workers', 'scheduler', 'tls_ca_file', 'tls_cert', 'tls_key',
@@ -72,10 +72,9 @@ def build_parser():
                      'study.json gives the cases); finished cases are skipped')
     how.add_argument('--workers', type=int, default=None,
                      help='local Dask worker processes (default: one per core)')
-    how.add_argument('--scheduler', metavar='ADDRESS',
-                     help='run on an existing Dask cluster instead of a local one: '
-                          'tcp://HOST:PORT, or tls://HOST:PORT with the --tls-* files (or '
-                          'those of the Dask config, distributed.comm.tls)')
+    how.add_argument('--scheduler', metavar='ADDRESS', help='run on an existing Dask cluster '
+                     'instead of a local one: tcp://HOST:PORT, or tls://HOST:PORT with the '
+                     '--tls-* files (or those of the Dask config, distributed.comm.tls)')
     how.add_argument('--tls-ca-file', metavar='PEM',
                      help='tls://: the CA certificate that signed the scheduler\'s')
     how.add_argument('--tls-cert', metavar='PEM', help='tls://: this client\'s certificate, '

@@ -10,6 +10,8 @@ import os
 
 import numpy as np
 
+from bolt_vib_ros.core import PARAMETERS
+
 #: Per-cycle columns written for every run (names of :data:`bolt_vib_ros.core.CYCLE`).
 CYCLE_COLUMNS = ('cycle', 't_end', 'mean_clamp_force', 'min_clamp_force', 'max_clamp_force',
                  'mean_x', 'contact_thread', 'contact_head', 'contact_base', 'stick_thread',
@@ -193,6 +195,16 @@ def read_series(out_dir, row):
     return s[:, CYCLE_COLUMNS.index('t_end')], s[:, CYCLE_COLUMNS.index('mean_clamp_force')]
 
 
+def case_value(case, name):
+    """The value of ``name`` in ``case``: dt, a model parameter or an excitation setting
+    (its default when the study does not give it)."""
+    if name == 'dt':
+        return case['dt']
+    if name in case['params']:
+        return case['params'][name]
+    return case['excitation'].get(name, PARAMETERS[name].default)
+
+
 def case_row(case, runs, tol, param_names):
     """A case's results.csv row (dict) from its ``runs`` (``{'dt': result, 'dt/2': result}``);
     ``converged`` needs the two steady clamp forces within ``tol`` N."""
@@ -202,18 +214,15 @@ def case_row(case, runs, tol, param_names):
                time_to_steady_s=nan, settled=False, cycles=0, final_clamp_force_N=nan,
                half_dt_clamp_force_N=nan, half_dt_diff_N=nan, half_dt_settled=False,
                converged=False, wall_s=0.0,
-               **{name + '_final': nan for name in FINAL_FRACTIONS})
-    for name in param_names:
-        row[name] = (case['dt'] if name == 'dt' else case['params'][name]
-                     if name in case['params'] else case.get('excitation', {}).get(name))
+               **{name + '_final': nan for name in FINAL_FRACTIONS},
+               **{name: case_value(case, name) for name in param_names})
     if case['invalid'] is not None:
         row.update(status='invalid', error=case['invalid'])
         return row
     main = runs['dt']
     row.update(wall_s=sum(r['wall'] for r in runs.values()), cycles=main['cycles'],
                final_clamp_force_N=main['final_clamp_force'])
-    for name, value in (main.get('final') or {}).items():
-        row[name + '_final'] = value
+    row.update({name + '_final': value for name, value in main['final'].items()})
     errors = [f"{role}: {r['error']}" for role, r in runs.items() if r['status'] == 'error']
     if errors:
         row.update(status='error', error='; '.join(errors))

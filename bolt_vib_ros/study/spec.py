@@ -280,16 +280,6 @@ def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=500
     return cases
 
 
-def case_value(case, name):
-    """The value of ``name`` in ``case``: dt, a model parameter or an excitation setting
-    (its default when the study does not give it)."""
-    if name == 'dt':
-        return case['dt']
-    if name in case['params']:
-        return case['params'][name]
-    return case.get('excitation', {}).get(name, PARAMETERS[name].default)
-
-
 def columns(cases):
     """The parameter columns of a study: the model's and dt, then the excitation settings
     that any case gives."""
