@@ -1,7 +1,7 @@
 """``record``: the bolt's topics into an MCAP file in the rosbag2 layout.
 
     ros2 run bolt_vib_ros record --output run.mcap [--topics T ...] [--duration S]
-    python -m bolt_vib_ros.record.cli --output run.mcap --namespace bolt1 --clock
+    python -m bolt_vib_ros.record --output run.mcap --namespace bolt1 --clock
 
 Writes each message as it came from DDS (reliable, deep queue); Ctrl-C, SIGTERM or the end of
 ``--duration`` close the file (a complete MCAP) and print the count per topic. Exit codes: 0
@@ -161,7 +161,3 @@ def main(args=None):
         executor.shutdown()
         rclpy.try_shutdown(context=context)
     return code
-
-
-if __name__ == '__main__':
-    sys.exit(main())

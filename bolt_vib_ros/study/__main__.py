@@ -1,8 +1,6 @@
 """``python -m bolt_vib_ros.study``: the study command."""
 
-import sys
-
 from bolt_vib_ros.study.cli import main
 
 if __name__ == '__main__':
-    sys.exit(main())
+    raise SystemExit(main())

@@ -249,8 +249,7 @@ def main(argv=None):
         git_commit=_git_commit(), method=args.method, cycles=cycles,
         check_dt=not args.no_check_dt, early_stop=not args.no_early_stop,
         converged_tol_N=args.converged_tol,
-        base={n: case_value(cases[0], n)
-              for n in names if n not in swept and n not in varied},
+        base={n: case_value(cases[0], n) for n in names if n not in swept + varied},
         units={n: PARAMETERS[n].unit for n in names},
         sweeps={s.name: s.values for s in sweeps},
         distributions={d.name: d.text() for d in dists}, samples=args.samples,
@@ -262,7 +261,7 @@ def main(argv=None):
     _write_json(meta_path, meta)
     what = ' x '.join(f'{len(s.values)} {s.name}' for s in sweeps) or 'one point'
     if dists:
-        what += f' x {args.samples} samples of ' + ', '.join(d.name for d in dists)
+        what += f' x {args.samples} samples of ' + ', '.join(varied)
     print(f"study: {len(cases)} case(s) ({what}), method {args.method}, "
           f"{'dt and dt/2' if not args.no_check_dt else 'dt only'}, up to {cycles} cycles, "
           f'{len(cases) * (1 if args.no_check_dt else 2)} runs; output {out}', flush=True)

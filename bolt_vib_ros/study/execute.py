@@ -66,9 +66,8 @@ def run_one(task):
                           stop_when_settled=task['early_stop'], method=task['method'],
                           sample_rate=task['sample_rate'],
                           excitation=task.get('excitation') or None)
-        out['window'] = result.window
-        if task['sample_rate'] > 0:
-            out['samples'] = result.samples
+        out.update(window=result.window,
+                   samples=result.samples if task['sample_rate'] > 0 else None)
         series = np.ascontiguousarray(result.cycles[:, [CYCLE.index(n) for n in CYCLE_COLUMNS]])
         out.update(cycles=int(series.shape[0]), final=final_window_means(series),
                    body=format_series(series))
@@ -115,9 +114,7 @@ def start_client(scheduler=None, workers=None, in_process=False, security=None):
 def close_client(client, cluster, log=print):
     """Close the client, then the local cluster. A failure to close (a timeout) is logged, not
     raised: every result is on disk by then, and the exit code is about the study alone."""
-    for part in (client, cluster):
-        if part is None:
-            continue
+    for part in (p for p in (client, cluster) if p is not None):
         try:
             part.close()
         except Exception as exc:        # noqa: BLE001 (any teardown error, logged)
@@ -235,10 +232,8 @@ class _Book:
         self.pending.pop(case['id'], None)
 
     def settle(self, case_id, note):
-        """The case's row once all its runs are in (``None`` before), or the tasks of its full
-        re-run; returns (row, tasks). A case whose dt and dt/2 runs disagree and either stopped
-        early (which may take a metastable plateau for the steady state) runs both again for
-        all cycles."""
+        """(row, []) once all the case's runs are in, (None, []) before; (None, tasks) when dt
+        and dt/2 disagree after an early stop (maybe a metastable plateau): both run in full."""
         case, have = self.pending[case_id]
         if len(have) < len(runs_of(case)):
             return None, []
@@ -287,15 +282,14 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
                   skipped=len(finished), reused_runs=reused, workers={}, interrupted=False,
                   dashboard=None)
     started = time.perf_counter()
+    client = cluster = None
     try:
         if tasks:
             client, cluster = start_client(scheduler, workers, in_process, security)
-            try:
-                _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log,
-                         result, started)
-            finally:
-                close_client(client, cluster, log)
+            _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log,
+                     result, started)
     finally:
+        close_client(client, cluster, log)
         book.writer.close()
     result['wall'] = time.perf_counter() - started
     all_rows = old_rows + list(book.rows.values())

@@ -77,7 +77,7 @@ def check_complete(rows, what):
 def test_record_10_s_of_the_node(sim_node, tmp_path):
     out = tmp_path / 'run.mcap'
     log = tmp_path / 'record.log'
-    proc = start(['bolt_vib_ros.record.cli', '--output', str(out), '--duration', '10'], log,
+    proc = start(['bolt_vib_ros.record', '--output', str(out), '--duration', '10'], log,
                  'recording')
     code, printed = _wait(proc, 30.0)
     assert code == 0, open(log).read()
@@ -159,7 +159,7 @@ def _wait(proc, timeout):
 def test_record_survives_a_signal(sim_node, tmp_path, sigs):
     out = tmp_path / 'cut.mcap'
     log = tmp_path / 'record.log'
-    proc = start(['bolt_vib_ros.record.cli', '--output', str(out)], log, 'recording')
+    proc = start(['bolt_vib_ros.record', '--output', str(out)], log, 'recording')
     deadline = time.monotonic() + 20.0
     while out.stat().st_size < 200_000 and time.monotonic() < deadline:
         time.sleep(0.1)                      # at least one chunk on disk: mid-recording
@@ -182,7 +182,7 @@ def test_record_survives_a_signal(sim_node, tmp_path, sigs):
 
 
 def test_record_bad_arguments(tmp_path):
-    proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.record.cli', '--output',
+    proc = subprocess.run([sys.executable, '-m', 'bolt_vib_ros.record', '--output',
                            str(tmp_path / 'no' / 'such' / 'dir.mcap')], cwd=REPO, env=env(),
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2

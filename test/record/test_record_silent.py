@@ -13,7 +13,7 @@ def test_record_names_a_topic_without_publisher_and_require_fails(tmp_path):
     topic = f'/{namespace}/clamp_force'
     out = tmp_path / 'run.mcap'
     proc = subprocess.run(
-        [sys.executable, '-m', 'bolt_vib_ros.record.cli', '--output', str(out), '--duration',
+        [sys.executable, '-m', 'bolt_vib_ros.record', '--output', str(out), '--duration',
          '4', '--namespace', namespace, '--topics', 'clamp_force', '--require'],
         cwd=REPO, env=subprocess_env(), capture_output=True, text=True, timeout=90)
     text = proc.stdout + proc.stderr
@@ -27,7 +27,7 @@ def test_record_names_a_topic_without_publisher_and_require_fails(tmp_path):
 def test_record_refuses_a_bad_topic_name_before_starting(tmp_path):
     out = tmp_path / 'run.mcap'
     proc = subprocess.run(
-        [sys.executable, '-m', 'bolt_vib_ros.record.cli', '--output', str(out), '--namespace',
+        [sys.executable, '-m', 'bolt_vib_ros.record', '--output', str(out), '--namespace',
          'bad ns', '--duration', '1'],
         cwd=REPO, env=subprocess_env(), capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2, proc.stderr[-2000:]
