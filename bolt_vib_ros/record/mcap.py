@@ -133,27 +133,25 @@ SAMPLE_MESSAGES = {'clamp_force': _clamp_force, 'bolt_twist': _bolt_twist,
                    'contact_forces': _contact_forces}
 
 
-def write_samples(path, samples, params, namespace='', frame_id='bolt', start_ns=0,
-                  compression='zstd'):
+def write_samples(path, samples, params, namespace='', start_ns=0):
     """Write ``samples`` (``(n, len(SAMPLE))``, time strictly increasing) of a run with
-    ``params`` as the node's topics under ``namespace`` into an MCAP file, simulated time 0
-    stamped ``start_ns``; ``{topic: messages written}``, ValueError for a bad array."""
+    ``params`` to ``path`` as the node's topics (frame 'bolt') under ``namespace``, simulated
+    time 0 stamped ``start_ns``; ``{topic: messages written}``, ValueError for a bad array."""
     samples = np.asarray(samples, dtype=np.float64)
     if samples.ndim != 2 or samples.shape[1] < len(SAMPLE):
         raise ValueError(f'samples must have shape (n, {len(SAMPLE)}) in the SAMPLE layout, '
                          f'got {samples.shape}')
-    t = samples[:, SAMPLE.t]
-    if t.size > 1 and not np.all(np.diff(t) > 0.0):
+    if not np.all(np.diff(samples[:, SAMPLE.t]) > 0.0):
         raise ValueError('samples: simulated time (column t) must be strictly increasing')
     ts = typestore()
-    with McapRos2Writer(path, compression=compression) as out:
+    with McapRos2Writer(path) as out:
         topics = [(resolve(t, namespace), TOPIC_TYPES[t], build)
                   for t, build in SAMPLE_MESSAGES.items()]
         for name, typename, _ in topics:
             out.add_topic(name, typename)
         for row in samples:
             ns = int(start_ns) + int(round(row[SAMPLE.t] * 1e9))
-            header = _header(ts, ns, frame_id)
+            header = _header(ts, ns, 'bolt')
             for name, typename, build in topics:
                 msg = build(ts, header, row, params)
                 out.write_raw(name, ts.serialize_cdr(msg, typename), ns, ns)

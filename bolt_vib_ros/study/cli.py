@@ -112,10 +112,8 @@ class UsageError(SystemExit):
 
 
 def resolve(args):
-    """Turn parsed options into (base values, sweeps, distributions, cycles).
-
-    :raises SystemExit: with a message naming the option and parameter.
-    """
+    """Parsed options as (base values, sweeps, distributions, cycles); :class:`UsageError`
+    naming the option and parameter."""
     preset = PRESETS.get(args.preset, {})
     try:
         user_set = parse_set(args.set)
@@ -193,8 +191,7 @@ def tls_security(args):
         if value is None or value.lstrip().startswith('-----BEGIN'):    # PEM text in config
             continue
         try:
-            with open(value, 'rb'):
-                pass
+            open(value, 'rb').close()
         except OSError as exc:
             raise UsageError(f"{option if field in given else key} {value}: cannot read it "
                              f'({exc.strerror})')

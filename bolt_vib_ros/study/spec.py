@@ -57,11 +57,8 @@ def _spec_of(name, option):
 
 
 def parse_value(name, text, option='--set'):
-    """Parse ``text`` as a value of parameter ``name`` and check it against the table.
-
-    :returns: float, bool or str (the parameter's type).
-    :raises SpecError: naming the option, the parameter and its allowed range.
-    """
+    """``text`` as a value of parameter ``name`` (its type: float, int, bool or str), checked
+    against the table; SpecError naming the option, the parameter and its allowed range."""
     spec = _spec_of(name, option)
     kind = type(spec.default)
     text = text.strip()
@@ -162,9 +159,8 @@ _DIST = re.compile(r'^\s*(normal|uniform|lognormal)\s*\(\s*([^,()]+)\s*,\s*([^,(
 
 @dataclasses.dataclass
 class Distribution:
-    """A Monte Carlo distribution of parameter ``name``: ``kind`` ``'normal'`` (a, b = mean,
-    sd), ``'uniform'`` (a, b = lo, hi) or ``'lognormal'`` (``a * exp(b Z)``, Z standard
-    normal)."""
+    """A Monte Carlo distribution of parameter ``name``: ``kind`` ``'normal'`` (a, b = mean, sd),
+    ``'uniform'`` (a, b = lo, hi) or ``'lognormal'`` (``a * exp(b Z)``, Z standard normal)."""
 
     name: str
     kind: str
