@@ -10,6 +10,8 @@ import os
 
 import numpy as np
 
+from bolt_vib_ros.core import PARAMETERS
+
 #: Per-cycle columns written for every run (names of :data:`bolt_vib_ros.core.CYCLE`).
 CYCLE_COLUMNS = ('cycle', 't_end', 'mean_clamp_force', 'min_clamp_force', 'max_clamp_force',
                  'mean_x', 'contact_thread', 'contact_head', 'contact_base', 'stick_thread',
@@ -45,8 +47,6 @@ def final_window_means(series):
 
 def format_series(series):
     """CSV text (no header) of a run's per-cycle values, 9 significant digits."""
-    if not series.size:
-        return ''
     buf = io.StringIO()
     np.savetxt(buf, series, fmt='%.9g', delimiter=',')
     return buf.getvalue()
@@ -62,12 +62,16 @@ def run_file(out_dir, case_id, dt):
     return os.path.join(out_dir, 'cycles', f'{case_id}_dt{dt:g}.csv')
 
 
+def runs_of(case):
+    """``[(role, dt)]`` of a case's runs: at dt, and at dt/2 with the check."""
+    return [('dt', case['dt'])] + ([('dt/2', case['dt'] / 2.0)] if case['check_dt'] else [])
+
+
 def write_run(out_dir, res):
-    """Write one run (a ``run_one`` result): a JSON line of metadata, header, per-cycle text."""
+    """Write one run (a ``run_one`` result) into cycles/: JSON metadata, header, values."""
     meta = {k: res.get(k) for k in ('case', 'role', 'dt', 'status', 'error', 'steady',
                                     'cycles', 'final_clamp_force', 'final', 'wall', 'host',
                                     'pid')}
-    os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     _atomic_write(run_file(out_dir, res['case'], res['dt']),
                   '# ' + json.dumps(meta) + '\n' + ','.join(CYCLE_COLUMNS) + '\n'
                   + res['body'])
@@ -82,9 +86,8 @@ def read_run(path):
         res = json.loads(first[2:])
         fh.readline()
         body = fh.read()
-    series = (np.loadtxt(io.StringIO(body), delimiter=',', ndmin=2) if body.strip()
-              else np.zeros((0, len(CYCLE_COLUMNS))))
-    res['series'] = series.reshape(-1, len(CYCLE_COLUMNS))
+    res['series'] = (np.loadtxt(io.StringIO(body), delimiter=',', ndmin=2) if body.strip()
+                     else np.zeros((0, len(CYCLE_COLUMNS))))
     return res
 
 
@@ -92,8 +95,7 @@ def saved_runs(out_dir, case, log):
     """The runs of ``case`` already on disk (``{role: result}``, errors left out) and the
     ``(role, dt)`` pairs still to run: what --resume re-uses."""
     have, todo = {}, []
-    for role, dt in [('dt', case['dt'])] + ([('dt/2', case['dt'] / 2.0)]
-                                             if case['check_dt'] else []):
+    for role, dt in runs_of(case):
         path = run_file(out_dir, case['id'], dt)
         if os.path.exists(path):
             try:
@@ -193,6 +195,16 @@ def read_series(out_dir, row):
     return s[:, CYCLE_COLUMNS.index('t_end')], s[:, CYCLE_COLUMNS.index('mean_clamp_force')]
 
 
+def case_value(case, name):
+    """The value of ``name`` in ``case``: dt, a model parameter or an excitation setting
+    (its default when the study does not give it)."""
+    if name == 'dt':
+        return case['dt']
+    if name in case['params']:
+        return case['params'][name]
+    return case['excitation'].get(name, PARAMETERS[name].default)
+
+
 def case_row(case, runs, tol, param_names):
     """A case's results.csv row (dict) from its ``runs`` (``{'dt': result, 'dt/2': result}``);
     ``converged`` needs the two steady clamp forces within ``tol`` N."""
@@ -202,18 +214,15 @@ def case_row(case, runs, tol, param_names):
                time_to_steady_s=nan, settled=False, cycles=0, final_clamp_force_N=nan,
                half_dt_clamp_force_N=nan, half_dt_diff_N=nan, half_dt_settled=False,
                converged=False, wall_s=0.0,
-               **{name + '_final': nan for name in FINAL_FRACTIONS})
-    for name in param_names:
-        row[name] = (case['dt'] if name == 'dt' else case['params'][name]
-                     if name in case['params'] else case.get('excitation', {}).get(name))
+               **{name + '_final': nan for name in FINAL_FRACTIONS},
+               **{name: case_value(case, name) for name in param_names})
     if case['invalid'] is not None:
         row.update(status='invalid', error=case['invalid'])
         return row
     main = runs['dt']
     row.update(wall_s=sum(r['wall'] for r in runs.values()), cycles=main['cycles'],
                final_clamp_force_N=main['final_clamp_force'])
-    for name, value in (main.get('final') or {}).items():
-        row[name + '_final'] = value
+    row.update({name + '_final': value for name, value in main['final'].items()})
     errors = [f"{role}: {r['error']}" for role, r in runs.items() if r['status'] == 'error']
     if errors:
         row.update(status='error', error='; '.join(errors))
