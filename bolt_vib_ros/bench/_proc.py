@@ -1,10 +1,12 @@
-"""What every bench shares: the loopback environment, the CPU of a process, stopping a child,
-validated arguments and an rclpy session that always shuts down in order."""
+"""What every bench shares: the loopback environment, the CPU of a process, starting and
+stopping a child, validated arguments and an rclpy session that always shuts down in order."""
 
 import argparse
 import os
+import pathlib
 import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -15,15 +17,19 @@ class BenchError(RuntimeError):
     """A bench could not measure (a node did not start, ...): printed without a traceback."""
 
 
-def loopback_env():
-    """Set and return the environment of the bench and its children: loopback discovery, the
-    ``ROS_DOMAIN_ID`` given (else one from the pid, in 1-101), the repository on PYTHONPATH."""
+def loopback_env(checkout=None, **extra):
+    """Set the environment of the bench and its children: loopback discovery, the
+    ``ROS_DOMAIN_ID`` given (else one from the pid, in 1-101), the repository on PYTHONPATH.
+    Return a copy with ``extra`` and the top folder ``checkout`` first on PYTHONPATH."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 101 + 1))
     path = os.environ.get('PYTHONPATH', '')
     if REPO not in path.split(os.pathsep):
         os.environ['PYTHONPATH'] = REPO + (os.pathsep + path if path else '')
-    return dict(os.environ)
+    env = dict(os.environ, **extra)
+    if checkout:
+        env['PYTHONPATH'] = checkout + os.pathsep + env['PYTHONPATH']
+    return env
 
 
 def cpu_seconds(pid):
@@ -33,9 +39,34 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def load():
-    """The load average as text."""
-    return ' '.join(f'{x:.2f}' for x in os.getloadavg())
+def cpu_meter(pid=None):
+    """A function giving the cores (CPU s per wall s) process ``pid`` (else this one) has used
+    since this call."""
+    pid = pid or os.getpid()
+    cpu0, wall0 = cpu_seconds(pid), time.monotonic()
+    return lambda: (cpu_seconds(pid) - cpu0) / max(time.monotonic() - wall0, 1e-9)
+
+
+def load(values=None):
+    """The load average (``values`` of an earlier ``os.getloadavg()``, else now) as text."""
+    return ' '.join(f'{x:.2f}' for x in values or os.getloadavg())
+
+
+def start(args, log=os.devnull, ready=None, timeout=90.0, **popen):
+    """``python -m args`` as a child in the repository (``popen``: other Popen arguments), its
+    stdout discarded and its stderr written to the file ``log``; with ``ready``, wait until
+    that text is in the log (BenchError if the child exits or ``timeout`` s pass first)."""
+    with open(log, 'w') as fh:
+        popen = dict(dict(cwd=REPO, stdout=subprocess.DEVNULL, stderr=fh), **popen)
+        proc = subprocess.Popen([sys.executable, '-m'] + list(args), **popen)
+    deadline = time.monotonic() + timeout
+    while ready is not None and ready not in pathlib.Path(log).read_text(errors='replace'):
+        if proc.poll() is not None or time.monotonic() > deadline:
+            stop(proc)
+            text = pathlib.Path(log).read_text(errors='replace')
+            raise BenchError(f'{args[0]} did not start: {text[-3000:]}')
+        time.sleep(0.1)
+    return proc
 
 
 def stop(proc, sig=signal.SIGINT, timeout=10.0):
@@ -134,6 +165,10 @@ class Session:
         while time.monotonic() < deadline and not predicate():
             self.executor.spin_once(timeout_sec=step)
         return predicate()
+
+    def spin_for(self, seconds, step=0.01):
+        """Spin for ``seconds`` s."""
+        self.spin_until(lambda: False, seconds, step)
 
     def spin_in_thread(self):
         def spin():

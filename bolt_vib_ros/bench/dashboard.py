@@ -6,15 +6,14 @@ dashboard process and its page open in headless Chromium (and the dashboard's CP
 
 import argparse
 import os
+import pathlib
 import re
 import shutil
-import subprocess
-import sys
 import tempfile
 import time
 
-from bolt_vib_ros.bench._proc import (POSITIVE, REPO, BenchError, Session, bolt_rtf,
-                                      cpu_seconds, number, stamped, stop)
+from bolt_vib_ros.bench._proc import (POSITIVE, Session, bolt_rtf, cpu_meter, number, stamped,
+                                      start, stop)
 
 PERIOD_NS = 1_000_000
 CHROMIUM = '/usr/bin/chromium'
@@ -23,31 +22,13 @@ CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic'
                  '--disable-component-update', '--disable-sync']
 
 
-def _start(args, log_path, ready, timeout=90.0):
-    log = open(log_path, 'w')
-    proc = subprocess.Popen([sys.executable, '-m'] + args, cwd=REPO, stdout=subprocess.DEVNULL,
-                            stderr=log)
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        text = open(log_path).read()
-        if ready in text:
-            return proc, text
-        if proc.poll() is not None:
-            break
-        time.sleep(0.1)
-    stop(proc)
-    raise BenchError(f'{args[0]} did not start: {open(log_path).read()}')
-
-
 def measure(probe, seconds, pids):
     """Figures of one phase: ``{'rtf', 'received', 'lost', 'loss_pct', 'cpu': {name: cores}}``
     (``probe``: the clamp_force arrivals and the bolt's rtf, lists the executor thread fills)."""
     starts = [len(got) for got in probe]
-    cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
-    wall0 = time.monotonic()
+    meters = {name: cpu_meter(pid) for name, pid in pids.items()}
     time.sleep(seconds)
-    wall = time.monotonic() - wall0
-    cpu = {name: (cpu_seconds(pid) - cpu0[name]) / wall for name, pid in pids.items()}
+    cpu = {name: meter() for name, meter in meters.items()}
     clamp, rtf = [[v for _, v in got[n:]] for got, n in zip(probe, starts)]
     stamps = sorted(set(clamp))
     expected = (stamps[-1] - stamps[0]) // PERIOD_NS + 1 if stamps else 0
@@ -108,13 +89,14 @@ def main(argv=None):
             probe = (stamped(node, WrenchStamped, 'clamp_force', qos_profile_sensor_data),
                      bolt_rtf(node))
             session.spin_in_thread()
-            sim, _ = procs['sim.log'] = _start(['bolt_vib_ros.sim.node'],
-                                               os.path.join(tmp, 'sim.log'), 'bolt_sim started')
+            sim = procs['sim.log'] = start(['bolt_vib_ros.sim.node'],
+                                           os.path.join(tmp, 'sim.log'), 'bolt_sim started')
             time.sleep(2.0)                               # discovery, pacing settles
             alone = measure(probe, opts.seconds, {'node': sim.pid})
-            dash, text = procs['dash.log'] = _start(
+            dash = procs['dash.log'] = start(
                 ['bolt_vib_ros.dashboard', '--ros-args', '-p', f'port:={opts.port}'],
                 os.path.join(tmp, 'dash.log'), 'dashboard of')
+            text = pathlib.Path(tmp, 'dash.log').read_text(errors='replace')
             url = re.search(r'at (http://\S+)', text).group(1)
             with sync_playwright() as pw:
                 browser = pw.chromium.launch_persistent_context(
@@ -131,10 +113,11 @@ def main(argv=None):
                     _shrink(opts.screenshot)
                 browser.close()
     finally:
-        codes = [stop(proc, timeout=5.0) for proc, _ in reversed(procs.values())]
+        codes = [stop(proc, timeout=5.0) for proc in reversed(procs.values())]
         for name, code in zip(reversed(procs), codes):
             if code != 0:
-                print(f'{name} (exit {code}):\n' + open(os.path.join(tmp, name)).read()[-3000:])
+                text = pathlib.Path(tmp, name).read_text(errors='replace')
+                print(f'{name} (exit {code}):\n' + text[-3000:])
         shutil.rmtree(tmp, ignore_errors=True)
     load1 = os.getloadavg()
     print(f'bolt_vib_ros dashboard bench: {opts.seconds:g} s per phase, sim_node at '

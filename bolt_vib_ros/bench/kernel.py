@@ -7,19 +7,20 @@ the rtf over the default method's. Options: ``bench kernel --help``; figures: do
 """
 
 import argparse
+import contextlib
 import json
 import os
 import signal
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from statistics import mean, median, stdev
 
 import numpy as np
 
-from bolt_vib_ros.bench._proc import (COUNT, Session, bolt_rtf, cpu_seconds, stamped,
-                                      stop)
+from bolt_vib_ros.bench._proc import (COUNT, REPO, BenchError, Session, bolt_rtf, cpu_meter,
+                                      load, loopback_env, stamped, start, stop)
 from bolt_vib_ros.core.layouts import COUNTER, STATE
 from bolt_vib_ros.sim.interface import SPECS as SIM_SPECS
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
@@ -40,11 +41,6 @@ TARGETS = {
     'ci_studies_s': 60.0,          # make ci-studies (Table 1 and levels, checked), 2 cores
 }
 
-
-def _median(values):
-    return float(statistics.median(values))
-
-
 #: The load case of every kernel row and of the node rows (the node's defaults): the same
 #: pre-load, level and output decimation, so that kernel and node figures compare.
 BENCH_PRELOAD = PARAMETERS['preload'].default
@@ -53,35 +49,41 @@ BENCH_DECIMATION_HZ = SIM_SPECS['publish_rate'].default
 _COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_between')
 
 
-def kernel_figure(method, dt, cycles, repeats, preload=BENCH_PRELOAD, warm_cycles=50,
-                  coarse=DEFAULT_COARSE, rate_hz=BENCH_DECIMATION_HZ):
-    """Time :meth:`Simulator.advance` over ``cycles`` cycles after a warm-up: a dict of
-    figures, speeds in grid steps of ``dt`` per wall s, ``per_cycle`` the steps the method
-    took per 2 ms cycle (from ``layouts.COUNTER``)."""
-    params = BoltParameters(preload=preload)
+def _decimation(dt):
+    """Grid steps of ``dt`` per output sample of the bench's load case."""
+    return max(1, int(round(1.0 / (BENCH_DECIMATION_HZ * dt))))
+
+
+def _speeds(wall, steps, sim_time):
+    """Speed figures of ``steps`` steps over ``sim_time`` simulated s in ``wall`` s."""
+    return dict(us_per_step=1e6 * wall / steps, steps_per_s=steps / wall, rtf=sim_time / wall,
+                sim_time_s=sim_time)
+
+
+def kernel_figure(method, dt, cycles, repeats, coarse=DEFAULT_COARSE):
+    """Time :meth:`Simulator.advance` over ``cycles`` cycles after 50: a dict of figures,
+    speeds in grid steps of ``dt`` per wall s, ``per_cycle`` the steps the method took per
+    2 ms cycle (from ``layouts.COUNTER``)."""
+    params = BoltParameters(preload=BENCH_PRELOAD)
     sim = Simulator(params, dt, method=method, coarse=coarse)
-    steps_per_cycle = int(round(params.period / dt))
-    decimation = max(1, int(round(1.0 / (rate_hz * dt))))
+    steps_per_cycle, decimation = int(round(params.period / dt)), _decimation(dt)
+    n = cycles * steps_per_cycle
+
+    def counts():
+        return np.array([sim.counters[COUNTER.index(k)] for k in _COUNTS])
     sim.advance(10)   # compile / load the cache
-    walls, counts = [], []
+    walls, diffs = [], []
     for _ in range(repeats):
         sim.reset(0.0)
-        sim.advance(warm_cycles * steps_per_cycle, decimation)
-        before = np.array([sim.counters[COUNTER.index(k)] for k in _COUNTS])
-        n = cycles * steps_per_cycle
-        started = time.perf_counter()
+        sim.advance(50 * steps_per_cycle, decimation)
+        before, started = counts(), time.perf_counter()
         sim.advance(n, decimation)
         walls.append(time.perf_counter() - started)
-        counts.append(np.array([sim.counters[COUNTER.index(k)] for k in _COUNTS]) - before)
-    wall = _median(walls)
-    n = cycles * steps_per_cycle
-    per_cycle = dict(zip(_COUNTS, np.median(counts, axis=0) / cycles))
-    tries = per_cycle['coarse_accepted'] + per_cycle['coarse_rejected'] + per_cycle[
-        'coarse_rejected_between']
-    sim_time = cycles * params.period
-    return dict(us_per_step=1e6 * wall / n, steps_per_s=n / wall, rtf=sim_time / wall,
-                sim_time_s=sim_time, grid_steps=n, method=method, dt=dt, coarse=coarse,
-                preload=preload, decimation=decimation,
+        diffs.append(counts() - before)
+    per_cycle = dict(zip(_COUNTS, np.median(diffs, axis=0) / cycles))
+    tries = sum(per_cycle[k] for k in _COUNTS[1:])
+    return dict(_speeds(median(walls), n, cycles * params.period), grid_steps=n, method=method,
+                dt=dt, coarse=coarse, preload=BENCH_PRELOAD, decimation=decimation,
                 per_cycle=per_cycle,
                 coarse_smooth_fraction=(per_cycle['coarse_accepted'] / tries) if tries else None)
 
@@ -108,78 +110,75 @@ print(json.dumps(dict(wall=statistics.median(walls), sim_time_s=cycles * params.
 """
 
 
-def baseline_figure(path, method, dt, cycles, repeats, preload=BENCH_PRELOAD,
-                    rate_hz=BENCH_DECIMATION_HZ):
+def baseline_figure(path, method, dt, cycles, repeats):
     """The same kernel row for another checkout of the package (``path``: its top folder,
     e.g. a ``git worktree`` of an older commit), in a subprocess with its own numba cache,
     through the public API only; for before/after figures measured in one bench run."""
-    decimation = max(1, int(round(1.0 / (rate_hz * dt))))
+    decimation = _decimation(dt)
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         args = [sys.executable, '-c', _BASELINE_CODE, path, method, repr(dt), str(cycles),
-                '1', repr(preload), str(decimation)]
+                '1', repr(BENCH_PRELOAD), str(decimation)]
         subprocess.run(args, env=env, capture_output=True, text=True, check=True)  # compile
         args[-3] = str(repeats)
         r = subprocess.run(args, env=env, capture_output=True, text=True, check=True)
     out = json.loads(r.stdout.strip().splitlines()[-1])
-    wall = out['wall']
-    return dict(us_per_step=1e6 * wall / out['grid_steps'],
-                steps_per_s=out['grid_steps'] / wall, rtf=out['sim_time_s'] / wall,
-                sim_time_s=out['sim_time_s'], grid_steps=out['grid_steps'], method=method,
-                dt=dt, preload=preload, decimation=decimation, per_cycle={},
-                coarse_smooth_fraction=None, baseline=path)
+    return dict(_speeds(out['wall'], out['grid_steps'], out['sim_time_s']),
+                grid_steps=out['grid_steps'], method=method, dt=dt, preload=BENCH_PRELOAD,
+                decimation=decimation, per_cycle={}, coarse_smooth_fraction=None,
+                baseline=path)
 
 
-def _warm_state(cycles=20, preload=BENCH_PRELOAD):
+def _warm_state(cycles=20):
     """State (t, s) of the bench's load case after ``cycles`` cycles of the fixed kernel."""
-    sim = Simulator(BoltParameters(preload=preload), DEFAULT_DT, method='fixed')
+    sim = Simulator(BoltParameters(preload=BENCH_PRELOAD), DEFAULT_DT, method='fixed')
     sim.advance(int(round(cycles * sim.params.period / sim.dt)))
     return sim.time, np.array(sim.state[:6])
 
 
-def _end_clamp(params, t, y):
-    """Clamp force in N at state ``y`` and time ``t`` (eq 9)."""
-    sim = Simulator(params, DEFAULT_DT, method='fixed')
+def _sim_at(params, method, dt, t, y):
+    """A Simulator at time ``t`` s and state ``y``, as if a cycle started there."""
+    sim = Simulator(params, dt, method=method)
     sim.state[:6] = y
-    sim.state[STATE.t] = t
-    return sim.clamp_force()
+    sim.state[STATE.t] = sim.state[STATE.cycle_t0] = t
+    sim.state[STATE.k1_valid] = 0.0
+    return sim
 
 
 def _run_span(params, method, dt, t0, y0, span):
-    sim = Simulator(params, dt, method=method)
-    sim.state[:6] = y0
-    sim.state[STATE.t] = t0
-    sim.state[STATE.cycle_t0] = t0
-    sim.state[STATE.k1_valid] = 0.0
-    n = int(round(span / dt))
+    """Wall s of ``span`` s by ``method`` from ``(t0, y0)``, and the end state."""
+    sim = _sim_at(params, method, dt, t0, y0)
     started = time.perf_counter()
-    sim.advance(n)
+    sim.advance(int(round(span / dt)))
     return time.perf_counter() - started, np.array(sim.state[:6])
 
 
 def span_figures(cycles, repeats, solvers=(('RK45', 1e-3, 1e-7), ('RK45', 1e-5, 1e-9),
                                            ('DOP853', 1e-5, 1e-9))):
     """The default method, the fixed step and SciPy over ``cycles`` cycles from the state
-    after 20; each row's error is its end clamp force against the fixed step at dt = 2.5e-7 s,
-    so SciPy's speed is read at the accuracy the project's methods reach."""
+    after 20; each row's error is its end clamp force (eq 9) against the fixed step at
+    dt = 2.5e-7 s, so SciPy's speed is read at the accuracy the project's methods reach."""
     from scipy.integrate import solve_ivp
     params = BoltParameters(preload=BENCH_PRELOAD)
     t0, y0 = _warm_state()
     span = cycles * params.period
-    _, ref = _run_span(params, 'fixed', 2.5e-7, t0, y0, span)
-    ref_clamp = _end_clamp(params, t0 + span, ref)
+
+    def clamp(y):
+        return _sim_at(params, 'fixed', DEFAULT_DT, t0 + span, y).clamp_force()
+    ref_clamp = clamp(_run_span(params, 'fixed', 2.5e-7, t0, y0, span)[1])
+
+    def row(walls, end, **extra):
+        wall = median(walls)
+        return dict(rtf=span / wall, sim_time_s=span, grid_steps=span / DEFAULT_DT,
+                    steps_per_s=span / DEFAULT_DT / wall,
+                    clamp_error_N=abs(clamp(end) - ref_clamp), **extra)
     rows = {}
     for name, method, dt in (('default', DEFAULT_METHOD, DEFAULT_DT),
                              ('fixed_dt_1e-6', 'fixed', 1e-6)):
         _run_span(params, method, dt, t0, y0, 2 * dt * 64)   # compile
-        walls, end = [], None
-        for _ in range(repeats):
-            wall, end = _run_span(params, method, dt, t0, y0, span)
-            walls.append(wall)
-        wall = _median(walls)
-        rows[name] = dict(rtf=span / wall, sim_time_s=span, grid_steps=span / DEFAULT_DT,
-                          steps_per_s=span / DEFAULT_DT / wall,
-                          clamp_error_N=abs(_end_clamp(params, t0 + span, end) - ref_clamp))
+        walls, ends = zip(*[_run_span(params, method, dt, t0, y0, span)
+                            for _ in range(repeats)])
+        rows[name] = row(walls, ends[-1])
     f = bolt_rhs(params, jitted=True)
     f(t0, y0)
     for solver, rtol, atol in solvers:
@@ -188,13 +187,8 @@ def span_figures(cycles, repeats, solvers=(('RK45', 1e-3, 1e-7), ('RK45', 1e-5, 
             started = time.perf_counter()
             sol = solve_ivp(f, (t0, t0 + span), y0, method=solver, rtol=rtol, atol=atol)
             walls.append(time.perf_counter() - started)
-        wall = _median(walls)
-        end = sol.y[:, -1]
-        rows[f'scipy_{solver}_rtol{rtol:g}'] = dict(
-            rtf=span / wall, sim_time_s=span, grid_steps=span / DEFAULT_DT,
-            steps_per_s=span / DEFAULT_DT / wall, solver_steps=int(sol.t.size - 1),
-            clamp_error_N=abs(_end_clamp(params, t0 + span, end) - ref_clamp),
-            rtol=rtol, atol=atol)
+        rows[f'scipy_{solver}_rtol{rtol:g}'] = row(
+            walls, sol.y[:, -1], solver_steps=int(sol.t.size - 1), rtol=rtol, atol=atol)
     return rows
 
 
@@ -207,9 +201,7 @@ def python_figure(n_steps, repeats, dt=DEFAULT_DT):
         started = time.perf_counter()
         rk_solve(f, t0, y0, dt, n_steps)
         walls.append(time.perf_counter() - started)
-    wall = _median(walls)
-    return dict(us_per_step=1e6 * wall / n_steps, steps_per_s=n_steps / wall,
-                rtf=n_steps * dt / wall, sim_time_s=n_steps * dt, steps=n_steps)
+    return dict(_speeds(median(walls), n_steps, n_steps * dt), steps=n_steps)
 
 
 def jit_figures(repeats):
@@ -226,107 +218,85 @@ def jit_figures(repeats):
                 r = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                                    text=True, check=True)
                 out.append(float(r.stdout.strip().splitlines()[-1]))
-    return dict(cold_compile_s=_median(cold), warm_load_s=_median(warm))
-
-
-def _node_env(path=None, **extra):
-    """The environment of a node subprocess: this one, with the checkout ``path`` (else
-    this package) first on ``PYTHONPATH``."""
-    env = dict(os.environ, **extra)
-    if path:
-        env['PYTHONPATH'] = os.pathsep.join([path] + [
-            p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    return env
+    return dict(cold_compile_s=median(cold), warm_load_s=median(warm))
 
 
 #: The node's module: the forwarder, which a ``--baseline`` checkout has too.
 NODE_MODULE = 'bolt_vib_ros.sim_node'
 
 
-def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0, path=None):
-    """Warm start, achieved rtf and CPU of the node as a subprocess, as fast as possible
-    (``fast``) and at rtf 1 (``rtf1``), probed over rclpy.
-
-    :param path: a checkout to run the node of (``--baseline``), else this package.
-    """
+def _clamp_arrivals(session, name):
+    """A probe node ``name`` of ``session``: the clamp_force arrivals, sensor-data QoS."""
     from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import qos_profile_sensor_data
+    probe = session.node(name)
+    return probe, stamped(probe, WrenchStamped, 'clamp_force', qos_profile_sensor_data)
+
+
+@contextlib.contextmanager
+def _node_started(session, arrivals, path, timeout, args=(), **env):
+    """Run sim_node (of the checkout ``path``, else this package; ``env``: more variables)
+    after 1 s dropping a previous node's messages: ``(process, wall s to its first
+    clamp_force arrival)``; BenchError if none comes. SIGTERM at the end."""
+    session.spin_for(1.0)
+    n0, started = len(arrivals), time.perf_counter()
+    proc = start([NODE_MODULE, *args], env=loopback_env(path, **env), cwd=path or REPO)
+    try:
+        session.spin_until(lambda: len(arrivals) > n0 or proc.poll() is not None, timeout)
+        if len(arrivals) == n0:
+            raise BenchError(f'no clamp_force sample within {timeout:g} s' if proc.poll() is None
+                             else f'the node exited with code {proc.returncode}')
+        yield proc, arrivals[n0][0] - started
+    finally:
+        stop(proc, signal.SIGTERM)
+
+
+def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0, path=None):
+    """Warm start, achieved rtf and CPU of the node as a subprocess (of the checkout ``path``,
+    else this package), as fast as possible (``fast``) and at rtf 1 (``rtf1``)."""
     with Session() as session:
-        probe = session.node('bolt_vib_bench_probe')
-        arrivals = stamped(probe, WrenchStamped, 'clamp_force', qos_profile_sensor_data)
+        probe, arrivals = _clamp_arrivals(session, 'bolt_vib_bench_probe')
         rtfs = bolt_rtf(probe)
 
-        def spin(seconds):
-            session.spin_until(lambda: False, seconds, 0.05)
-
         def run(rtf):
-            spin(1.0)                           # drop messages of a previous node
-            n0, started = len(arrivals), time.perf_counter()
-            proc = subprocess.Popen(
-                [sys.executable, '-m', NODE_MODULE, '--ros-args', '-p',
-                 f'real_time_factor:={rtf}'], env=_node_env(path), stdout=subprocess.DEVNULL,
-                stderr=subprocess.PIPE)
             try:
-                if not session.spin_until(lambda: len(arrivals) > n0 or proc.poll() is not None,
-                                          timeout, 0.05):
-                    return dict(error='no clamp_force sample within timeout')
-                if len(arrivals) == n0:
-                    err = proc.stderr.read().decode(errors='replace')[-300:]
-                    return dict(error=f'node exited: {err}')
-                first = arrivals[n0][0] - started
-                spin(settle)
-                cpu0, w0 = cpu_seconds(proc.pid), time.perf_counter()
-                spin(window)
-                cpu = (cpu_seconds(proc.pid) - cpu0) / (time.perf_counter() - w0)
-                achieved = [v for t, v in rtfs if t >= w0]
-                return dict(first_sample_s=first, cpu_fraction=cpu,
-                            achieved_rtf=_median(achieved) if achieved else float('nan'))
-            finally:
-                stop(proc, signal.SIGTERM)
+                with _node_started(session, arrivals, path, timeout, [
+                        '--ros-args', '-p', f'real_time_factor:={rtf}']) as (proc, first):
+                    session.spin_for(settle, 0.05)
+                    w0, cores = time.perf_counter(), cpu_meter(proc.pid)
+                    session.spin_for(window, 0.05)
+                    cpu, achieved = cores(), [v for t, v in rtfs if t >= w0]
+                    return dict(first_sample_s=first, cpu_fraction=cpu,
+                                achieved_rtf=median(achieved) if achieved else float('nan'))
+            except BenchError as exc:
+                return dict(error=str(exc))
 
         fast = [run(0.0) for _ in range(repeats)]
         rt1 = [run(1.0) for _ in range(repeats)]
     out = dict(available=True)
     for name, runs in (('fast', fast), ('rtf1', rt1)):
         bad = [r['error'] for r in runs if 'error' in r]
-        out[name] = dict(error=bad[0]) if bad else {
-            k: _median([r[k] for r in runs]) for k in runs[0]}
+        out[name] = dict(error=bad[0]) if bad else {k: median([r[k] for r in runs])
+                                                    for k in runs[0]}
     return out
 
 
-def first_sample_figures(path=None, command=None, timeout=300.0):
-    """Seconds from starting sim_node to its first clamp_force sample at a sensor-QoS
-    subscriber: ``cold`` with an empty ``NUMBA_CACHE_DIR`` (numba compiles), then ``warm``
-    with the same folder. The wall time includes the ROS wheels' re-exec of Python.
-
-    :param path: a checkout to run the node of (``--baseline``), else this package.
-    :param command: the node's command line (default ``python -m`` :data:`NODE_MODULE`;
-        e.g. the ``sim_node`` script of a colcon install, what ``ros2 run`` starts).
-    """
-    from geometry_msgs.msg import WrenchStamped
-    from rclpy.qos import qos_profile_sensor_data
-    command = command or [sys.executable, '-m', NODE_MODULE]
+def first_sample_figures(path=None, timeout=300.0):
+    """Seconds from starting sim_node (of the checkout ``path``, else this package) to its
+    first clamp_force sample at a sensor-QoS subscriber: ``cold`` with an empty
+    ``NUMBA_CACHE_DIR`` (numba compiles), then ``warm`` with the same folder. The wall time
+    includes the ROS wheels' re-exec of Python."""
     out = {}
     with tempfile.TemporaryDirectory() as cache, Session() as session:
-        probe = session.node('bolt_vib_bench_first_sample')
-        arrivals = stamped(probe, WrenchStamped, 'clamp_force', qos_profile_sensor_data)
+        _, arrivals = _clamp_arrivals(session, 'bolt_vib_bench_first_sample')
         for name in ('cold', 'warm'):
-            session.spin_until(lambda: False, 1.0, 0.05)    # drop a previous node's messages
-            n0, started = len(arrivals), time.perf_counter()
-            proc = subprocess.Popen(command, env=_node_env(path, NUMBA_CACHE_DIR=cache),
-                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             try:
-                session.spin_until(lambda: len(arrivals) > n0 or proc.poll() is not None,
-                                   timeout, 0.01)
-                if len(arrivals) > n0:
-                    out[f'{name}_s'] = arrivals[n0][0] - started
-                else:
-                    out['error'] = (f'{name}: no clamp_force sample within {timeout:g} s'
-                                    if proc.poll() is None else
-                                    f'{name}: the node exited with code {proc.returncode}')
-                    break
-            finally:
-                stop(proc, signal.SIGTERM)
+                with _node_started(session, arrivals, path, timeout,
+                                   NUMBA_CACHE_DIR=cache) as (_, first):
+                    out[f'{name}_s'] = first
+            except BenchError as exc:
+                out['error'] = f'{name}: {exc}'
+                break
     return out
 
 
@@ -342,13 +312,11 @@ def studies_figure(path=None):
     with tempfile.TemporaryDirectory() as out:
         for preset in STUDY_PRESETS:
             started = time.perf_counter()
-            r = subprocess.run(
-                [sys.executable, '-m', 'bolt_vib_ros.study', '--preset', preset, '--out',
-                 os.path.join(out, preset), '--check', '--progress', 'off'],
-                env=_node_env(path), cwd=path or None, stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL)
+            code = start(['bolt_vib_ros.study', '--preset', preset, '--out',
+                          os.path.join(out, preset), '--check', '--progress', 'off'],
+                         env=loopback_env(path), cwd=path or REPO).wait()
             walls[preset] = time.perf_counter() - started
-            ok = ok and r.returncode == 0
+            ok = ok and code == 0
     return dict(wall_s=sum(walls.values()), ok=ok, **{f'{p}_s': w for p, w in walls.items()})
 
 
@@ -357,11 +325,12 @@ def studies_figure(path=None):
 LOADED_ABOVE = 1.5
 
 
-def _measured(fn, *args, **kwargs):
-    """``fn(*args, **kwargs)`` and the 1-min load average before and after it."""
+def _measured(into, loads, key, fn, *args, **kwargs):
+    """``into[key] = fn(*args, **kwargs)``; ``loads[key]``: the 1-min load average before and
+    after it."""
     before = os.getloadavg()[0]
-    value = fn(*args, **kwargs)
-    return value, (before, os.getloadavg()[0])
+    into[key] = fn(*args, **kwargs)
+    loads[key] = (before, os.getloadavg()[0])
 
 
 def _load_note(load):
@@ -377,10 +346,10 @@ def issue_table(result):
     def kernel_cell(name):
         return (f'{k[name]["rtf"]:.2f}x ({_load_note(loads[name])})' if name in k else '-')
 
-    def node_cell(key):
+    def node_cells(key):
         node = result.get(key) or {}
         if not node.get('available'):
-            return node.get('reason', '-')
+            return (node.get('reason', '-'),) * 2
         fast, rt1, load = node.get('fast', {}), node.get('rtf1', {}), loads[key]
         ratio = (f'{node["fast_vs_kernel"]:.0%} ({fast["achieved_rtf"]:.2f}x; '
                  f'{_load_note(load)})' if 'fast_vs_kernel' in node else
@@ -390,24 +359,17 @@ def issue_table(result):
         return ratio, cpu
 
     def start_cell(key):
-        start = result.get(key)
-        if start is None:
-            return '-'
-        if 'error' in start:
-            return start['error']
-        return (f'{start["cold_s"]:.1f} s / {start["warm_s"]:.2f} s '
-                f'({_load_note(loads[key])})')
+        st = result.get(key, {'error': '-'})
+        return st.get('error') or (f'{st["cold_s"]:.1f} s / {st["warm_s"]:.2f} s '
+                                   f'({_load_note(loads[key])})')
 
     def studies_cell(key):
         st = result.get(key)
-        if st is None:
-            return '- (--studies)'
-        return (f'{st["wall_s"]:.0f} s{"" if st["ok"] else " CHECK FAILED"} '
-                f'({_load_note(loads[key])})')
+        return '- (--studies)' if st is None else (f'{st["wall_s"]:.0f} s'
+                                                   f'{"" if st["ok"] else " CHECK FAILED"} '
+                                                   f'({_load_note(loads[key])})')
 
-    this_node, base_node = node_cell('node'), node_cell('baseline_node')
-    this_node = this_node if isinstance(this_node, tuple) else (this_node, this_node)
-    base_node = base_node if isinstance(base_node, tuple) else (base_node, base_node)
+    this_node, base_node = node_cells('node'), node_cells('baseline_node')
     return [
         (f'default integrator, {BENCH_PRELOAD:g} N / 750 m/s^2, rtf', kernel_cell('default'),
          kernel_cell('baseline_hybrid'), f'>= {TARGETS["kernel_rtf"]:g}x'),
@@ -426,9 +388,9 @@ def issue_table(result):
 def _print_issue_table(rows, baseline):
     print(f'issue 20 table (this checkout | {baseline or "no --baseline"}); LOADED: 1-min '
           f'load average above {LOADED_ABOVE:g} while measured')
-    widths = [max(len(r[i]) for r in rows + [('measure', 'this', 'baseline', 'goal')])
-              for i in range(4)]
-    for row in [('measure', 'this', 'baseline', 'goal')] + rows:
+    rows = [('measure', 'this', 'baseline', 'goal')] + rows
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    for row in rows:
         print(' | '.join(f'{c:<{w}s}' for c, w in zip(row, widths)))
 
 
@@ -479,14 +441,10 @@ def ensemble_table(workers=2, rows=ENSEMBLE_ROWS, early_stop=True):
              for eps in ENSEMBLE_EPS]
     with Pool(workers) as pool:
         values = pool.map(_ensemble_run, tasks, chunksize=1)
-    out, i = [], 0
-    for row in rows:
-        entry = dict(preload=row[0], level=row[1], dt=row[2])
-        for name, _ in ENSEMBLE_METHODS:
-            entry[name] = values[i:i + len(ENSEMBLE_EPS)]
-            i += len(ENSEMBLE_EPS)
-        out.append(entry)
-    return out
+    n = len(ENSEMBLE_EPS)
+    runs = iter(values[i:i + n] for i in range(0, len(values), n))
+    return [dict(zip(('preload', 'level', 'dt'), row), **{name: next(runs) for name, _ in
+                                                           ENSEMBLE_METHODS}) for row in rows]
 
 
 def _print_ensemble(rows):
@@ -497,10 +455,9 @@ def _print_ensemble(rows):
           + ' | '.join(f'{n} - fixed (means)' for n in names[1:]) + ' |')
     print('|---' * (2 * len(names)) + '|')
     for r in rows:
-        cells = [f'{statistics.mean(r[n]):.3f} +- {statistics.stdev(r[n]):.3f} '
+        cells = [f'{mean(r[n]):.3f} +- {stdev(r[n]):.3f} '
                  f'({min(r[n]):.3f}..{max(r[n]):.3f})' for n in names]
-        ref = statistics.mean(r['fixed'])
-        diffs = [f'{statistics.mean(r[n]) - ref:+.3f}' for n in names[1:]]
+        diffs = [f'{mean(r[n]) - mean(r["fixed"]):+.3f}' for n in names[1:]]
         print(f'| {r["preload"]:g} N, {r["level"]:g} m/s^2, dt {r["dt"]:g} | '
               + ' | '.join(cells + diffs) + ' |')
 
@@ -520,17 +477,11 @@ def _print_kernels(kernels):
           f'{"x default":>9s} {"window s":>8s} {"steps/cycle":>11s} {"coarse ok":>9s} '
           f'{"coarse rej":>10s} {"rej betw.":>9s} {"smooth":>6s}')
     for name, k in kernels.items():
-        pc = k.get('per_cycle') or {}
-
-        def col(key, width):
-            v = pc.get(key)
-            return f'{v:{width}.1f}' if v is not None else f'{"-":>{width}s}'
-
-        smooth = k.get('coarse_smooth_fraction')
+        pc, smooth = k.get('per_cycle') or {}, k.get('coarse_smooth_fraction')
+        counts = ' '.join(f'{pc[c]:{w}.1f}' if c in pc else f'{"-":>{w}s}'
+                          for c, w in zip(_COUNTS, (11, 9, 10, 9)))
         print(f'{name:<22s} {k["us_per_step"]:12.4f} {k["steps_per_s"]:12.3g} {k["rtf"]:8.3g} '
-              f'{k["x_kernel"]:9.3g} {k["sim_time_s"]:8.3g} {col("accepted", 11)} '
-              f'{col("coarse_accepted", 9)} {col("coarse_rejected", 10)} '
-              f'{col("coarse_rejected_between", 9)} '
+              f'{k["x_kernel"]:9.3g} {k["sim_time_s"]:8.3g} {counts} '
               + (f'{smooth:6.1%}' if smooth is not None else f'{"-":>6s}'))
 
 
@@ -566,8 +517,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     repeats = args.repeats or (1 if args.smoke else 3)
     cycles = args.cycles or (20 if args.smoke else 200)
-    load = os.getloadavg()
-    result = dict(loadavg=load, cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
+    load0 = os.getloadavg()
+    result = dict(loadavg=load0, cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
                   default_dt=DEFAULT_DT, repeats=repeats, targets=TARGETS,
                   preload=BENCH_PRELOAD, output_rate_hz=BENCH_DECIMATION_HZ)
 
@@ -576,7 +527,7 @@ def main(argv=None):
         if args.json:
             print(json.dumps(dict(result, ensemble=rows), indent=1))
         else:
-            print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}')
+            print(f'load average {load(load0)}')
             _print_ensemble(rows)
         return 0
 
@@ -591,8 +542,8 @@ def main(argv=None):
             print(json.dumps(result, indent=1))
             return 0
         names = [n for n, _ in methods]
-        print(f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; reference: fixed '
-              f'dt = 1e-6 s; default {DEFAULT_METHOD} coarse {DEFAULT_COARSE}')
+        print(f'load average {load(load0)}; reference: fixed dt = 1e-6 s; default '
+              f'{DEFAULT_METHOD} coarse {DEFAULT_COARSE}')
         print('preload_N  reference_N  ' + '  '.join(f'{n:>12s}  {"diff":>7s}' for n in names)
               + '  settled')
         for r in rows:
@@ -607,16 +558,16 @@ def main(argv=None):
 
     kernels, loads = {}, {}
     result['loads'] = loads
-    kernels['default'], loads['default'] = _measured(kernel_figure, DEFAULT_METHOD,
-                                                     DEFAULT_DT, cycles, repeats)
+    _measured(kernels, loads, 'default', kernel_figure, DEFAULT_METHOD, DEFAULT_DT, cycles,
+              repeats)
     kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
     kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
     kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
     if args.baseline:
         for method in ('fixed', 'hybrid'):
-            kernels[f'baseline_{method}'], loads[f'baseline_{method}'] = _measured(
-                baseline_figure, args.baseline, method, 1e-6, cycles, repeats)
+            _measured(kernels, loads, f'baseline_{method}', baseline_figure, args.baseline,
+                      method, 1e-6, cycles, repeats)
         kernels['again_default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
         kernels['again_fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['python_rk5'] = python_figure(200 if args.smoke else 1000, repeats)
@@ -631,22 +582,19 @@ def main(argv=None):
     if args.smoke or args.no_node:
         result['node'] = dict(available=False, reason='skipped (--smoke/--no-node)')
     else:
-        result['node'], loads['node'] = _measured(_node_rows, repeats)
-        result['first_sample'], loads['first_sample'] = _measured(first_sample_figures)
+        _measured(result, loads, 'node', _node_rows, repeats)
+        _measured(result, loads, 'first_sample', first_sample_figures)
         if args.baseline:
-            result['baseline_node'], loads['baseline_node'] = _measured(
-                node_figures, repeats, path=args.baseline)
-            result['baseline_first_sample'], loads['baseline_first_sample'] = _measured(
-                first_sample_figures, path=args.baseline)
+            _measured(result, loads, 'baseline_node', node_figures, repeats, path=args.baseline)
+            _measured(result, loads, 'baseline_first_sample', first_sample_figures, args.baseline)
         for key, kernel in (('node', 'default'), ('baseline_node', 'baseline_hybrid')):
             node = result.get(key, {})
             if node.get('available') and 'achieved_rtf' in node.get('fast', {}):
                 node['fast_vs_kernel'] = node['fast']['achieved_rtf'] / kernels[kernel]['rtf']
     if args.studies:
-        result['studies'], loads['studies'] = _measured(studies_figure)
+        _measured(result, loads, 'studies', studies_figure)
         if args.baseline:
-            result['baseline_studies'], loads['baseline_studies'] = _measured(
-                studies_figure, args.baseline)
+            _measured(result, loads, 'baseline_studies', studies_figure, args.baseline)
     if not args.smoke:
         result['jit'] = jit_figures(1 if repeats < 3 else 2)
     result['loadavg_end'] = os.getloadavg()
@@ -658,7 +606,7 @@ def main(argv=None):
     print(f'bolt_vib_ros bench: default method {DEFAULT_METHOD} (coarse {DEFAULT_COARSE}), '
           f'dt {DEFAULT_DT:g} s, {BENCH_PRELOAD:g} N, 750 m/s^2, a sample every '
           f'{1.0 / BENCH_DECIMATION_HZ:g} s, {cycles} cycles after 50, {repeats} repeats '
-          f'(median), load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} -> '
+          f'(median), load average {load(load0)} -> '
           f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus')
     print('speeds in grid steps of 1e-6 s of simulated time (fixed_dt_4e-6: of 4e-6 s); '
           'steps/cycle = steps the method took per 2 ms cycle')
@@ -676,19 +624,15 @@ def main(argv=None):
         print(node['reason'])
     else:
         fast, rt1 = node.get('fast', {}), node.get('rtf1', {})
-        if 'error' in fast:
-            print(f'node as fast as possible: {fast["error"]}')
-        else:
-            print(f'node as fast as possible: achieved rtf {fast["achieved_rtf"]:.2f} '
-                  f'({node["fast_vs_kernel"]:.0%} of the kernel, target >= '
-                  f'{TARGETS["node_fast_vs_kernel"]:.0%}), cpu {fast["cpu_fraction"]:.0%}')
-        if 'error' in rt1:
-            print(f'node at rtf 1: {rt1["error"]}')
-        else:
-            print(f'node at rtf 1: achieved rtf {rt1["achieved_rtf"]:.3f}, cpu '
-                  f'{rt1["cpu_fraction"]:.1%} of one core (target <= '
-                  f'{TARGETS["node_cpu_fraction_rtf1"]:.0%}), warm start to first clamp_force '
-                  f'{rt1["first_sample_s"]:.2f} s (target <= {TARGETS["warm_start_s"]:g} s)')
+        print('node as fast as possible: ' + (fast.get('error') or (
+            f'achieved rtf {fast["achieved_rtf"]:.2f} ({node["fast_vs_kernel"]:.0%} of the '
+            f'kernel, target >= {TARGETS["node_fast_vs_kernel"]:.0%}), cpu '
+            f'{fast["cpu_fraction"]:.0%}')))
+        print('node at rtf 1: ' + (rt1.get('error') or (
+            f'achieved rtf {rt1["achieved_rtf"]:.3f}, cpu {rt1["cpu_fraction"]:.1%} of one '
+            f'core (target <= {TARGETS["node_cpu_fraction_rtf1"]:.0%}), warm start to first '
+            f'clamp_force {rt1["first_sample_s"]:.2f} s (target <= '
+            f'{TARGETS["warm_start_s"]:g} s)')))
         if 'sensor_qos' in node:
             from bolt_vib_ros.bench import node as bench_node
             print('\n'.join(bench_node.report(node['sensor_qos'])))

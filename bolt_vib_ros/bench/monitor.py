@@ -9,7 +9,6 @@ import argparse
 import math
 import os
 import signal
-import subprocess
 import sys
 import time
 
@@ -20,7 +19,7 @@ from rclpy.serialization import deserialize_message
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 
-from bolt_vib_ros.bench._proc import POSITIVE, REPO, Session, cpu_seconds, load, stop
+from bolt_vib_ros.bench._proc import POSITIVE, Session, cpu_meter, load, start, stop
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                  reliability=ReliabilityPolicy.RELIABLE)
@@ -28,67 +27,53 @@ LEVELS = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
           DiagnosticStatus.ERROR: 'ERROR', DiagnosticStatus.STALE: 'STALE'}
 
 
+def _seconds(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
 def flag(timeout):
     """Run the 20 N, 100 m/s^2 case to ERROR and print when the monitor flagged it."""
-    with Session() as session:
-        return _flag(session, timeout)
-
-
-def _flag(session, timeout):
     from bolt_vib_ros.monitor.node import BoltMonitorNode
     from bolt_vib_ros.sim.node import BoltSimNode
-    ctx = session.context
-    sim = session.add(BoltSimNode('bolt_sim', context=ctx, parameter_overrides=[
-        Parameter('preload', value=20.0), Parameter('accel_amplitude', value=100.0),
-        Parameter('real_time_factor', value=0.0), Parameter('status_period', value=0.0)]))
-    session.add(BoltMonitorNode(context=ctx, parameter_overrides=[
-        Parameter('reference', value=20.0), Parameter('diagnostics_rate', value=5.0)]))
-    probe = session.node('bench_probe')
-    statuses, raw = [], []
-    t0 = sim.start_stamp_ns * 1e-9
+    with Session() as session:
+        ctx = session.context
+        sim = session.add(BoltSimNode('bolt_sim', context=ctx, parameter_overrides=[
+            Parameter('preload', value=20.0), Parameter('accel_amplitude', value=100.0),
+            Parameter('real_time_factor', value=0.0), Parameter('status_period', value=0.0)]))
+        session.add(BoltMonitorNode(context=ctx, parameter_overrides=[
+            Parameter('reference', value=20.0), Parameter('diagnostics_rate', value=5.0)]))
+        probe = session.node('bench_probe')
+        statuses, raw = [], []
+        t0 = sim.start_stamp_ns * 1e-9
+        probe.create_subscription(DiagnosticArray, '/diagnostics', lambda msg: statuses.extend(
+            (_seconds(msg.header.stamp) - t0, st) for st in msg.status
+            if st.name == '/bolt_monitor: /clamp_force'), QOS)
+        probe.create_subscription(WrenchStamped, 'clamp_force', raw.append, QOS, raw=True)
+        started = time.monotonic()
+        print(f'flag: 20 N at 100 m/s^2, monitor defaults (reference 20 N, WARN -10 % or alarm '
+              f'within 60 s, ERROR -30 %), rtf 0; load average {load()}', flush=True)
 
-    def on_diag(msg):
-        for st in msg.status:
-            if st.name == '/bolt_monitor: /clamp_force':
-                stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-                statuses.append((stamp - t0, st))
-    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
-    probe.create_subscription(WrenchStamped, 'clamp_force', raw.append, QOS, raw=True)
-    started = time.monotonic()
-    print(f'flag: 20 N at 100 m/s^2, monitor defaults (reference 20 N, WARN -10 % or alarm '
-          f'within 60 s, ERROR -30 %), rtf 0; load average {load()}', flush=True)
-
-    def first(level, word=''):
-        return next(((t, st) for t, st in statuses if st.level == level
-                     and word in st.message), None)
-    ok = session.spin_until(lambda: first(DiagnosticStatus.ERROR) is not None, timeout)
-    wall = time.monotonic() - started
-    if not ok:
-        print(f'  no ERROR within {timeout:g} s wall')
-        return 1
-    warn, loss = first(DiagnosticStatus.WARN), first(DiagnosticStatus.WARN, 'loosening:')
-    error = first(DiagnosticStatus.ERROR)
-    # The probe takes one message per executor cycle and lags behind: let it catch up.
-    sim.set_parameters([Parameter('real_time_factor', value=1.0)])
-    stamp_end = t0 + error[0] + 0.2
-
-    def caught_up():
-        if not raw:
-            return False
-        h = deserialize_message(raw[-1], WrenchStamped).header.stamp
-        return h.sec + h.nanosec * 1e-9 > stamp_end
-    session.spin_until(caught_up, 60.0)
-    samples = [deserialize_message(d, WrenchStamped) for d in raw]
-    crossing = math.nan
+        def first(level, word=''):
+            return next(((t, st) for t, st in statuses if st.level == level
+                         and word in st.message), None)
+        ok = session.spin_until(lambda: first(DiagnosticStatus.ERROR) is not None, timeout)
+        wall = time.monotonic() - started
+        if not ok:
+            print(f'  no ERROR within {timeout:g} s wall')
+            return 1
+        warn, loss = first(DiagnosticStatus.WARN), first(DiagnosticStatus.WARN, 'loosening:')
+        error = first(DiagnosticStatus.ERROR)
+        # The probe takes one message per executor cycle and lags behind: let it catch up.
+        sim.set_parameters([Parameter('real_time_factor', value=1.0)])
+        stamp_end = t0 + error[0] + 0.2
+        session.spin_until(lambda: raw and _seconds(
+            deserialize_message(raw[-1], WrenchStamped).header.stamp) > stamp_end, 60.0)
     # The recorded stream: first 0.1 s bin whose mean clamp force is below 14 N.
     bins = {}
-    for m in samples:
-        t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - t0
-        bins.setdefault(int(t // 0.1), []).append(m.wrench.force.z)
-    for b in sorted(bins):
-        if sum(bins[b]) / len(bins[b]) < 14.0:
-            crossing = (b + 0.5) * 0.1
-            break
+    for m in (deserialize_message(d, WrenchStamped) for d in raw):
+        bins.setdefault(int((_seconds(m.header.stamp) - t0) // 0.1), []).append(m.wrench.force.z)
+    crossing = next(((b + 0.5) * 0.1 for b in sorted(bins) if sum(bins[b]) / len(bins[b]) < 14.0),
+                    math.nan)
     tta = float({v.key: v.value for v in warn[1].values}['time_to_alarm_s'])
     print(f'  first WARN   at {warn[0]:6.2f} s simulated: {warn[1].message}')
     if loss is not None:
@@ -102,10 +87,9 @@ def _flag(session, timeout):
 
 def cpu(rate, seconds, idle_seconds):
     """Feed a separate monitor process at ``rate`` Hz and print its CPU use."""
-    proc = subprocess.Popen([sys.executable, '-m', 'bolt_vib_ros.monitor.node', '--ros-args',
-                             '-r', '__node:=bolt_monitor', '-p', 'topic:=bench_clamp_force',
-                             '-p', 'diagnostics_rate:=1.0', '--log-level', 'warn'],
-                            cwd=REPO, stdout=subprocess.DEVNULL)
+    proc = start(['bolt_vib_ros.monitor.node', '--ros-args', '-r', '__node:=bolt_monitor', '-p',
+                  'topic:=bench_clamp_force', '-p', 'diagnostics_rate:=1.0', '--log-level',
+                  'warn'], stderr=None)
     try:
         with Session() as session:
             return _cpu(session, proc, rate, seconds, idle_seconds)
@@ -121,16 +105,15 @@ def _cpu(session, proc, rate, seconds, idle_seconds):
     def on_diag(msg):
         for st in msg.status:
             if st.name == '/bolt_monitor: /bench_clamp_force':
-                last.update({v.key: v.value for v in st.values})
-                last['level'] = LEVELS[st.level]
+                last.update({v.key: v.value for v in st.values}, level=LEVELS[st.level])
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
     if not session.spin_until(lambda: pub.get_subscription_count() > 0, 60.0):
         print('cpu: the monitor process did not subscribe within 60 s')
         return 1
-    session.spin_until(lambda: False, 1.0)          # start-up done
-    c0, w0 = cpu_seconds(proc.pid), time.monotonic()
-    session.spin_until(lambda: False, idle_seconds)
-    idle = (cpu_seconds(proc.pid) - c0) / (time.monotonic() - w0)
+    session.spin_for(1.0)                           # start-up done
+    idle = cpu_meter(proc.pid)
+    session.spin_for(idle_seconds)
+    idle = idle()
     msg = WrenchStamped()
     msg.header.frame_id = 'bench'
     sent, stamp0, period = 0, time.time_ns(), 0.01
@@ -139,18 +122,17 @@ def _cpu(session, proc, rate, seconds, idle_seconds):
     def publish():
         nonlocal sent
         for _ in range(batch):
-            ns = stamp0 + int(sent * 1e9 / rate)
             t = sent / rate
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
+                stamp0 + int(sent * 1e9 / rate), 1_000_000_000)
             msg.wrench.force.z = 20.0 - 0.01 * t + 0.05 * math.sin(2 * math.pi * 37 * t)
             pub.publish(msg)
             sent += 1
     timer = node.create_timer(period, publish)
-    session.spin_until(lambda: False, 3.0)          # warm-up at full rate
-    c1, w1, s1 = cpu_seconds(proc.pid), time.monotonic(), sent
-    session.spin_until(lambda: False, seconds)
-    busy = (cpu_seconds(proc.pid) - c1) / (time.monotonic() - w1)
-    achieved = (sent - s1) / (time.monotonic() - w1)
+    session.spin_for(3.0)                           # warm-up at full rate
+    busy, w1, s1 = cpu_meter(proc.pid), time.monotonic(), sent
+    session.spin_for(seconds)
+    busy, achieved = busy(), (sent - s1) / (time.monotonic() - w1)
     node.destroy_timer(timer)
     session.spin_until(lambda: int(last.get('samples_accepted', 0)) >= sent, 5.0)
     accepted = int(last.get('samples_accepted', 0))

@@ -11,13 +11,15 @@ import argparse
 import importlib
 import json
 import os
-import subprocess
+import pathlib
+import signal
 import sys
 import tempfile
 import time
 
-from bolt_vib_ros.bench._proc import (COUNT, NON_NEGATIVE, POSITIVE, Session, cpu_seconds,
-                                      loopback_env, number, stamped, stop)
+from bolt_vib_ros.bench._proc import (COUNT, NON_NEGATIVE, POSITIVE, BenchError, Session,
+                                      cpu_meter, cpu_seconds, loopback_env, number, stamped,
+                                      start, stop)
 
 TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
 #: Every way ``--ways`` takes.
@@ -132,14 +134,8 @@ def listen(topic, seconds, out):
     with Session() as session:
         node, got = arrival_listener(f'bench_listen_{topic}', topic, session.context)
         session.add(node)
-        deadline, started = None, time.perf_counter()
-        while session.context.ok():
-            session.executor.spin_once(timeout_sec=0.05)
-            now = time.perf_counter()
-            if deadline is None and got:
-                deadline = now + seconds
-            if deadline is not None and now > deadline or now - started > 60.0 + seconds:
-                break
+        if session.spin_until(lambda: got, 60.0 + seconds, 0.05):
+            session.spin_for(seconds, 0.05)
         with open(out + '.part', 'w') as f:     # before the teardown, which can hang
             json.dump(got, f)
         os.replace(out + '.part', out)
@@ -172,63 +168,50 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
             params=()):
     """Figures (dict) of the node run one way with a listener per topic; ``params``: more
     ``name:=value`` parameters of sim_node."""
-    env = loopback_env()
+    env, listeners = loopback_env(), []
     if way != 'node':
         env.pop('BENCH_NODE_CONSTANTS', None)
-    node = subprocess.Popen(
-        [sys.executable, '-m', 'bolt_vib_ros.bench', 'node', '--serve', way,
-         '--ros-args', '-p', f'real_time_factor:={rtf}', '-p', 'publish_rate:=1000.0',
-         '-p', 'status_period:=0.0']
-        + [a for p in (params if way != 'ideal' else ()) for a in ('-p', p)],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    listeners = []
-    try:
-        line, deadline = '', time.monotonic() + timeout
-        while 'bolt_sim started' not in line:
-            line = node.stderr.readline()
-            if not line and node.poll() is not None or time.monotonic() > deadline:
-                return dict(error=f'node did not start: {line}')
-        if not topics:                      # the node's CPU without any subscriber
-            time.sleep(warmup)
-            w0, c0 = time.perf_counter(), cpu_seconds(node.pid)
-            time.sleep(seconds)
-            w1, c1 = time.perf_counter(), cpu_seconds(node.pid)
-            return dict(node_cpu_cores=(c1 - c0) / (w1 - w0), window_s=w1 - w0, way=way,
-                        rtf=rtf, tick_period_s=_tick_period(way))
-        # Each listener records long enough to cover the others' start-up (up to 5 s).
-        tmp = tempfile.mkdtemp(prefix='bench_node_')
-        paths = [os.path.join(tmp, topic + '.json') for topic in topics]
-        listeners = [subprocess.Popen(
-            [sys.executable, '-m', 'bolt_vib_ros.bench', 'node', '--listen', topic,
-             '--seconds', str(seconds + warmup + 5.0), '--out', path], env=env)
-            for topic, path in zip(topics, paths)]
-        cpu = []                            # (wall s, node cpu s), every 0.1 s
-        while any(p.poll() is None and not os.path.exists(path)
-                  for p, path in zip(listeners, paths)):
-            cpu.append((time.perf_counter(), cpu_seconds(node.pid)))
-            time.sleep(0.1)
-        if not all(os.path.exists(path) for path in paths):
-            return dict(error='a listener exited without its figures')
-        arrivals = []
-        for path in paths:
-            with open(path) as f:
-                arrivals.append(json.load(f))
-            os.remove(path)
-        os.rmdir(tmp)
-        if not all(arrivals):
-            return dict(error='a listener received nothing')
-        start, end = window(arrivals, warmup, seconds)
-        out = {topic: figures([(w, st) for w, st in a if start <= w <= end])
-               for topic, a in zip(topics, arrivals)}
-        (w0, c0), (w1, c1) = [min(cpu, key=lambda wc: abs(wc[0] - t)) for t in (start, end)]
-        out.update(node_cpu_cores=(c1 - c0) / max(w1 - w0, 1e-9), window_s=end - start,
-                   tick_period_s=_tick_period(way), way=way, rtf=rtf)
-        return out
-    finally:
-        for proc in listeners:
-            if proc.poll() is None:
-                proc.kill()
-        stop(node)
+    params = [a for p in (params if way != 'ideal' else ()) for a in ('-p', p)]
+    with tempfile.TemporaryDirectory(prefix='bench_node_') as tmp:
+        try:
+            node = start(['bolt_vib_ros.bench', 'node', '--serve', way, '--ros-args', '-p',
+                          f'real_time_factor:={rtf}', '-p', 'publish_rate:=1000.0', '-p',
+                          'status_period:=0.0', *params], os.path.join(tmp, 'node.log'),
+                         'bolt_sim started', timeout, env=env)
+        except BenchError as exc:
+            return dict(error=str(exc))
+        try:
+            if not topics:                  # the node's CPU without any subscriber
+                time.sleep(warmup)
+                cores = cpu_meter(node.pid)
+                time.sleep(seconds)
+                return dict(node_cpu_cores=cores(), window_s=seconds, way=way, rtf=rtf,
+                            tick_period_s=_tick_period(way))
+            # Each listener records long enough to cover the others' start-up (up to 5 s).
+            paths = [os.path.join(tmp, topic + '.json') for topic in topics]
+            listeners = [start(['bolt_vib_ros.bench', 'node', '--listen', topic, '--seconds',
+                                str(seconds + warmup + 5.0), '--out', path], env=env,
+                               stdout=None, stderr=None) for topic, path in zip(topics, paths)]
+            cpu = []                        # (wall s, node cpu s), every 0.1 s
+            while any(p.poll() is None and not os.path.exists(path)
+                      for p, path in zip(listeners, paths)):
+                cpu.append((time.perf_counter(), cpu_seconds(node.pid)))
+                time.sleep(0.1)
+            if not all(os.path.exists(path) for path in paths):
+                return dict(error='a listener exited without its figures')
+            arrivals = [json.loads(pathlib.Path(path).read_text()) for path in paths]
+        finally:
+            for proc in listeners:
+                stop(proc, signal.SIGKILL)
+            stop(node)
+    if not all(arrivals):
+        return dict(error='a listener received nothing')
+    t0, t1 = window(arrivals, warmup, seconds)
+    out = {topic: figures([(w, st) for w, st in a if t0 <= w <= t1])
+           for topic, a in zip(topics, arrivals)}
+    (w0, c0), (w1, c1) = [min(cpu, key=lambda wc: abs(wc[0] - t)) for t in (t0, t1)]
+    return dict(out, node_cpu_cores=(c1 - c0) / max(w1 - w0, 1e-9), window_s=t1 - t0,
+                tick_period_s=_tick_period(way), way=way, rtf=rtf)
 
 
 def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=('node',),

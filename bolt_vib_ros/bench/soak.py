@@ -11,14 +11,14 @@ growth, clean exit on SIGINT; also the CPU of the processes and the node's diagn
 import argparse
 import math
 import os
+import pathlib
 import signal
 import statistics
 import subprocess
-import sys
 import time
 
-from bolt_vib_ros.bench._proc import (NON_NEGATIVE, POSITIVE, BenchError, Session, cpu_seconds,
-                                      folder, load, loopback_env, number, stamped, stop)
+from bolt_vib_ros.bench._proc import (NON_NEGATIVE, POSITIVE, BenchError, Session, cpu_meter,
+                                      folder, load, loopback_env, number, stamped, start, stop)
 
 #: Pass criteria.
 RTF_TOLERANCE = 0.02
@@ -34,11 +34,8 @@ def _rss_mb(pid):
     return float('nan')
 
 
-# ---------------------------------------------------------------------- publisher role
-
 def run_publisher(rate, seconds, amplitude=750.0, frequency=500.0):
     """Publish a base_accel sine at ``rate`` Hz for ``seconds`` s (until SIGINT/SIGTERM)."""
-    from builtin_interfaces.msg import Time
     from geometry_msgs.msg import AccelStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from bolt_vib_ros.ros.process import StopFlag
@@ -47,58 +44,40 @@ def run_publisher(rate, seconds, amplitude=750.0, frequency=500.0):
         node = session.node('soak_input')
         pub = node.create_publisher(AccelStamped, 'base_accel', QoSProfile(
             depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
-        clock = node.get_clock()
-        t0, state, omega = clock.now().nanoseconds, {'k': 0}, 2.0 * math.pi * frequency
+        clock, msg, flag, k = node.get_clock(), AccelStamped(), StopFlag(), 0
+        t0 = clock.now().nanoseconds
         end = t0 + int(seconds * 1e9)
-        msg = AccelStamped()
         msg.header.frame_id = 'base'
-        flag = StopFlag(session.executor.wake)
         flag.install()
-
-        def publish_due():
+        while not flag.set:             # every 2 ms, the samples due by now
             now = clock.now().nanoseconds
-            k = state['k']
-            while True:
-                stamp = t0 + int(round(k * 1e9 / rate))
-                if stamp > now or stamp > end:
-                    break
-                msg.header.stamp = Time(sec=stamp // 1_000_000_000,
-                                        nanosec=stamp % 1_000_000_000)
-                msg.accel.linear.z = -amplitude * math.sin(omega * k / rate)
+            while (stamp := t0 + int(round(k * 1e9 / rate))) <= min(now, end):
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+                msg.accel.linear.z = -amplitude * math.sin(2.0 * math.pi * frequency * k / rate)
                 pub.publish(msg)
                 k += 1
-            state['k'] = k
             if now > end:
-                flag(None, None)
-
-        node.create_timer(0.002, publish_due)
-        while not flag.set:
-            session.executor.spin_once(timeout_sec=0.1)
+                break
+            time.sleep(0.002)
         flag.ignore_further()
-        print(f'published {state["k"]}', flush=True)
+        print(f'published {k}', flush=True)
     return 0
 
 
-# ---------------------------------------------------------------------- probe
-
-class Probe:
-    """Reliable deep-queue subscriber of the node's outputs, spun by the session's thread:
+def probe(session):
+    """Reliable deep-queue subscriptions of the node's outputs, spun by the session's thread:
     ``arrivals[topic]`` lists ``(wall time.time(), stamp ns)``, ``diag`` the node's status."""
-
-    def __init__(self, session):
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-        from bolt_vib_ros.sim.outputs import CHANNELS
-
-        node = session.node('soak_probe')
-        qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
-        self.arrivals = {c.topic: stamped(node, c.msg_type, c.topic, qos, time.time)
-                         for c in CHANNELS}
-        self.diag = []
-        node.create_subscription(DiagnosticArray, '/diagnostics',
-                                 lambda m: self.diag.append(m.status[0]), qos)
-        session.spin_in_thread()
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from bolt_vib_ros.sim.outputs import CHANNELS
+    node = session.node('soak_probe')
+    qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+    arrivals = {c.topic: stamped(node, c.msg_type, c.topic, qos, time.time) for c in CHANNELS}
+    diag = []
+    node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: diag.append(m.status[0]),
+                             qos)
+    session.spin_in_thread()
+    return arrivals, diag
 
 
 def stamp_figures(stamps, period_ns):
@@ -120,61 +99,50 @@ def stamp_figures(stamps, period_ns):
             'irregular': odd}
 
 
-# ---------------------------------------------------------------------- one phase
-
-def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
+def run_phase(name, seconds, input_rate, warmup, log_dir, publish_rate=1000.0):
     """Run one phase (node, input publisher, probe) and return its figures (dict)."""
-    env = loopback_env()
+    loopback_env()
     node_log = os.path.join(log_dir, f'soak_{name}_node.log')
     params = ['-p', f'publish_rate:={float(publish_rate)}', '-p', 'real_time_factor:=1.0',
               '-p', 'status_period:=0.0', '-p', 'diagnostics_rate:=1.0']
     if input_rate > 0:
         params += ['-p', 'excitation:=topic']
-    samples = []                     # (wall, node cpu s, node rss MB)
+    rss, meters, publisher = [], {}, None      # rss: the node's in MB, every second
     result = {'phase': name, 'seconds': seconds, 'input_rate': input_rate,
               'publish_rate': publish_rate}
-    publisher = None
-    with open(node_log, 'w') as fh, Session() as session:
-        probe = Probe(session)
-        node = subprocess.Popen([sys.executable, '-m', 'bolt_vib_ros.sim.node', '--ros-args']
-                                + params, env=env, stdout=fh, stderr=subprocess.STDOUT)
+    with Session() as session:
+        arrivals, diag = probe(session)
+        node = start(['bolt_vib_ros.sim.node', '--ros-args'] + params, node_log)
         try:
             deadline = time.monotonic() + 120.0
-            while not probe.diag and time.monotonic() < deadline and node.poll() is None:
+            while not diag and time.monotonic() < deadline and node.poll() is None:
                 time.sleep(0.1)
-            if not probe.diag:
+            if not diag:
                 raise BenchError(f'node did not come up, see {node_log}')
             if input_rate > 0:
-                publisher = subprocess.Popen(
-                    [sys.executable, '-m', 'bolt_vib_ros.bench', 'soak', '--role', 'publisher',
-                     '--input-rate', str(input_rate), '--seconds',
-                     str(seconds + warmup + 5.0)],
-                    env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                publisher = start(['bolt_vib_ros.bench', 'soak', '--role', 'publisher',
+                                   '--input-rate', str(input_rate), '--seconds',
+                                   str(seconds + warmup + 5.0)],
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             t_start = time.monotonic()
-            pub_cpu0 = rss_start = cpu_start = None
             while time.monotonic() - t_start < seconds + warmup:
                 time.sleep(1.0)
-                now = time.monotonic()
-                samples.append((now, cpu_seconds(node.pid), _rss_mb(node.pid)))
-                if publisher is not None and pub_cpu0 is None and now - t_start >= warmup:
-                    pub_cpu0 = (now, cpu_seconds(publisher.pid))
-                if rss_start is None and now - t_start >= warmup:
-                    rss_start, cpu_start = samples[-1][2], samples[-1]
-                    probe_cpu_start = (now, time.process_time())
+                rss.append(_rss_mb(node.pid))
+                if not meters and time.monotonic() - t_start >= warmup:
+                    rss_start = rss[-1]
+                    meters = dict(node_cpu=cpu_meter(node.pid), probe_cpu=cpu_meter())
+                    if publisher is not None:
+                        meters['publisher_cpu'] = cpu_meter(publisher.pid)
                 if node.poll() is not None:
                     raise BenchError(f'node exited early ({node.returncode}), see {node_log}')
-            end = samples[-1]
-            result['probe_cpu'] = ((time.process_time() - probe_cpu_start[1])
-                                   / (end[0] - probe_cpu_start[0]))
+            result.update({key: meter() for key, meter in meters.items()})
             if publisher is not None:
-                result['publisher_cpu'] = ((cpu_seconds(publisher.pid) - pub_cpu0[1])
-                                           / (end[0] - pub_cpu0[0]))
                 publisher.send_signal(signal.SIGINT)
                 out, _ = publisher.communicate(timeout=10.0)
                 result['input_published'] = (int(out.split('published')[-1].split()[0])
                                              if 'published' in out else None)
             time.sleep(0.2)
-            last = probe.diag[-1]
+            last = diag[-1]
             result['diagnostics'] = {kv.key: kv.value for kv in last.values}
             result['diagnostics_level'] = (int.from_bytes(last.level, 'little')
                                            if isinstance(last.level, bytes) else int(last.level))
@@ -185,16 +153,14 @@ def run_phase(name, seconds, input_rate, publish_rate, warmup, log_dir):
             for proc in (publisher, node):
                 if proc is not None:
                     stop(proc, signal.SIGKILL)
-    result.update(node_cpu=(end[1] - cpu_start[1]) / (end[0] - cpu_start[0]),
-                  rss_first=samples[0][2], rss_start=rss_start, rss_end=end[2],
-                  rss_max=max(s[2] for s in samples), rss_growth=end[2] - rss_start)
-    with open(node_log, errors='replace') as fh:
-        result['node_traceback'] = 'Traceback' in fh.read()
+    result.update(rss_first=rss[0], rss_start=rss_start, rss_end=rss[-1], rss_max=max(rss),
+                  rss_growth=rss[-1] - rss_start,
+                  node_traceback='Traceback' in pathlib.Path(node_log).read_text(errors='replace'))
 
     period = int(round(1e9 / publish_rate))
     result['streams'] = {t: stamp_figures([s for _, s in a], period)
-                         for t, a in probe.arrivals.items()}
-    arrival = probe.arrivals['clamp_force']
+                         for t, a in arrivals.items()}
+    arrival = arrivals['clamp_force']
     window = [a for a in arrival if a[0] >= arrival[0][0] + warmup]
     if len(window) < 2:
         raise BenchError(f'too few clamp_force samples after the warm-up, see {node_log}')
@@ -237,10 +203,9 @@ def report(r, soak):
               r['rss_growth'] < RSS_GROWTH_LIMIT_MB)
     else:
         lines += ['  ' + drift_label, '  ' + growth_label]
-    cpu = f"  CPU (cores): node {r['node_cpu']:.2f}"
-    if 'publisher_cpu' in r:
-        cpu += f", input publisher {r['publisher_cpu']:.2f}"
-    lines.append(cpu + f", probe {r['probe_cpu']:.2f}")
+    lines.append(f"  CPU (cores): node {r['node_cpu']:.2f}" + (
+        f", input publisher {r['publisher_cpu']:.2f}" if 'publisher_cpu' in r else '')
+        + f", probe {r['probe_cpu']:.2f}")
     d = r['diagnostics']
     drops = {k[len('input_dropped_'):]: v for k, v in d.items() if k.startswith('input_dropped_')}
     lines.append(f"  node diagnostics: level {r['diagnostics_level']}, real_time_factor "
@@ -264,8 +229,6 @@ def main(argv=None):
                     help='length of the soak phase, s (>= 0; 0 skips it)')
     ap.add_argument('--input-rate', type=number(float, 0.0, 100000.0), default=10000.0,
                     help='base_accel rate in Hz, in [0, 100000]; 0 runs the internal sine')
-    ap.add_argument('--publish-rate', type=number(float, 1.0, 100000.0), default=1000.0,
-                    help='the node\'s publish_rate in Hz, in [1, 100000]')
     ap.add_argument('--warmup', type=NON_NEGATIVE, default=5.0,
                     help='s excluded from the start of each phase (>= 0)')
     ap.add_argument('--quick', action='store_true', help='10 s load run, no soak')
@@ -291,13 +254,10 @@ def main(argv=None):
           f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}, {os.cpu_count()} cores, load "
           f'{load()}', flush=True)
     ok = True
-    if args.load_seconds > 0:
-        r = run_phase('load', args.load_seconds, args.input_rate, args.publish_rate,
-                      args.warmup, args.log_dir)
-        ok = report(r, soak=False) and ok
-    if args.soak_seconds > 0:
-        r = run_phase('soak', args.soak_seconds, args.input_rate, args.publish_rate,
-                      max(args.warmup, 30.0), args.log_dir)
-        ok = report(r, soak=True) and ok
+    for phase, seconds, warmup in (('load', args.load_seconds, args.warmup),
+                                   ('soak', args.soak_seconds, max(args.warmup, 30.0))):
+        if seconds > 0:
+            r = run_phase(phase, seconds, args.input_rate, warmup, args.log_dir)
+            ok = report(r, soak=phase == 'soak') and ok
     print('soak: ' + ('PASS' if ok else 'FAIL'), flush=True)
     return 0 if ok else 1
