@@ -57,8 +57,8 @@ def start(args, log=os.devnull, ready=None, timeout=90.0, **popen):
     stdout discarded and its stderr written to the file ``log``; with ``ready``, wait until
     that text is in the log (BenchError if the child exits or ``timeout`` s pass first)."""
     with open(log, 'w') as fh:
-        popen = dict(dict(cwd=REPO, stdout=subprocess.DEVNULL, stderr=fh), **popen)
-        proc = subprocess.Popen([sys.executable, '-m'] + list(args), **popen)
+        proc = subprocess.Popen([sys.executable, '-m', *args], **{
+            'cwd': REPO, 'stdout': subprocess.DEVNULL, 'stderr': fh, **popen})
     deadline = time.monotonic() + timeout
     while ready is not None and ready not in pathlib.Path(log).read_text(errors='replace'):
         if proc.poll() is not None or time.monotonic() > deadline:
@@ -83,7 +83,6 @@ def stop(proc, sig=signal.SIGINT, timeout=10.0):
 def number(kind, low, high=None, low_open=False):
     """An argparse ``type=``: a ``kind`` (int or float) in ``[low, high]`` (``(low, high]``
     with ``low_open``); else a message with the allowed range (argparse: exit 2)."""
-    below = (lambda v: v <= low) if low_open else (lambda v: v < low)
     bound = (('> ' if low_open else '>= ') + f'{low:g}' if high is None else
              f'in {"(" if low_open else "["}{low:g}, {high:g}]')
 
@@ -93,7 +92,7 @@ def number(kind, low, high=None, low_open=False):
         except ValueError:
             raise argparse.ArgumentTypeError(f'{text!r} is not a number of type '
                                              f'{kind.__name__} ({bound})') from None
-        if value != value or below(value) or (high is not None and value > high):
+        if not (value > low if low_open else value >= low) or (high is not None and value > high):
             raise argparse.ArgumentTypeError(f'{text} is out of range: must be {bound}')
         return value
     return parse

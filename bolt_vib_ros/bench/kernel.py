@@ -415,6 +415,11 @@ def accuracy_table(methods, cycles=5000):
     return rows
 
 
+#: The methods ``--accuracy`` compares with the reference: (name, :func:`simulate` options).
+ACCURACY_METHODS = (('default', dict()), ('hybrid_4', dict(method='hybrid', coarse=4)),
+                    ('hybrid_16', dict(method='hybrid', coarse=16)),
+                    ('fixed_5e-7', dict(method='fixed', dt=5e-7)))
+
 #: The ensemble's rows (pre-load N, level m/s^2, dt s): the sensitive Table 1 rows and the
 #: levels rows that move most (docs/speed.md).
 ENSEMBLE_ROWS = ((17.0, 750.0, 1e-6), (20.0, 750.0, 1e-6), (25.0, 750.0, 1e-6),
@@ -465,10 +470,9 @@ def _print_ensemble(rows):
 def _node_rows(repeats, qos_seconds=10.0):
     """Node figures: warm start, rtf and CPU (:func:`node_figures`), and what sensor-QoS
     subscribers receive (:func:`bolt_vib_ros.bench.node.run`)."""
+    from bolt_vib_ros.bench import node as bench_node
     out = node_figures(repeats)
-    if out.get('available'):
-        from bolt_vib_ros.bench import node as bench_node
-        out['sensor_qos'] = bench_node.run(seconds=qos_seconds, rtfs=(1.0, 2.0))
+    out['sensor_qos'] = bench_node.run(seconds=qos_seconds, rtfs=(1.0, 2.0))
     return out
 
 
@@ -517,45 +521,29 @@ def main(argv=None):
     args = ap.parse_args(argv)
     repeats = args.repeats or (1 if args.smoke else 3)
     cycles = args.cycles or (20 if args.smoke else 200)
-    load0 = os.getloadavg()
-    result = dict(loadavg=load0, cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
+    result = dict(loadavg=os.getloadavg(), cpus=os.cpu_count(), default_method=DEFAULT_METHOD,
                   default_dt=DEFAULT_DT, repeats=repeats, targets=TARGETS,
                   preload=BENCH_PRELOAD, output_rate_hz=BENCH_DECIMATION_HZ)
 
     if args.ensemble:
-        rows = ensemble_table(args.workers)
-        if args.json:
-            print(json.dumps(dict(result, ensemble=rows), indent=1))
-        else:
-            print(f'load average {load(load0)}')
-            _print_ensemble(rows)
-        return 0
+        result['ensemble'] = ensemble_table(args.workers)
+    elif args.accuracy:
+        result['accuracy'] = accuracy_table(ACCURACY_METHODS)
+    else:
+        _measure(result, args, repeats, cycles)
+    if args.json:
+        print(json.dumps(result, indent=1))
+    elif args.ensemble:
+        print(f'load average {load(result["loadavg"])}')
+        _print_ensemble(result['ensemble'])
+    elif args.accuracy:
+        _print_accuracy(result['accuracy'], result['loadavg'])
+    else:
+        _print_result(result, args, cycles)
+    return 0
 
-    if args.accuracy:
-        methods = [('default', dict()),
-                   ('hybrid_4', dict(method='hybrid', coarse=4)),
-                   ('hybrid_16', dict(method='hybrid', coarse=16)),
-                   ('fixed_5e-7', dict(method='fixed', dt=5e-7))]
-        rows = accuracy_table(methods)
-        result['accuracy'] = rows
-        if args.json:
-            print(json.dumps(result, indent=1))
-            return 0
-        names = [n for n, _ in methods]
-        print(f'load average {load(load0)}; reference: fixed dt = 1e-6 s; default '
-              f'{DEFAULT_METHOD} coarse {DEFAULT_COARSE}')
-        print('preload_N  reference_N  ' + '  '.join(f'{n:>12s}  {"diff":>7s}' for n in names)
-              + '  settled')
-        for r in rows:
-            print(f'{r["preload"]:9.1f}  {r["reference"]:11.3f}  '
-                  + '  '.join(f'{r[n]:12.3f}  {r[n + "_diff"]:+7.3f}' for n in names)
-                  + '  ' + ''.join('y' if r[k] else 'n' for k in
-                                   ['reference_settled'] + [n + '_settled' for n in names]))
-        worst = {n: max(abs(r[n + '_diff']) for r in rows) for n in names}
-        print('worst |diff| N: ' + ', '.join(f'{n} {v:.3f}' for n, v in worst.items())
-              + ' (criterion 0.05 N)')
-        return 0
 
+def _measure(result, args, repeats, cycles):
     kernels, loads = {}, {}
     result['loads'] = loads
     _measured(kernels, loads, 'default', kernel_figure, DEFAULT_METHOD, DEFAULT_DT, cycles,
@@ -571,12 +559,10 @@ def main(argv=None):
         kernels['again_default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
         kernels['again_fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['python_rk5'] = python_figure(200 if args.smoke else 1000, repeats)
-    base = kernels['default']['rtf']
     for k in kernels.values():
-        k['x_kernel'] = k['rtf'] / base
+        k['x_kernel'] = k['rtf'] / kernels['default']['rtf']
     result['kernels'] = kernels
-    span_cycles = 1 if args.smoke else 5
-    result['span'] = span_figures(span_cycles, repeats)
+    result['span'] = span_figures(1 if args.smoke else 5, repeats)
     for k in result['span'].values():
         k['x_kernel'] = k['rtf'] / result['span']['default']['rtf']
     if args.smoke or args.no_node:
@@ -600,21 +586,36 @@ def main(argv=None):
     result['loadavg_end'] = os.getloadavg()
     result['issue_table'] = issue_table(result)
 
-    if args.json:
-        print(json.dumps(result, indent=1))
-        return 0
+
+def _print_accuracy(rows, load0):
+    names = [n for n, _ in ACCURACY_METHODS]
+    print(f'load average {load(load0)}; reference: fixed dt = 1e-6 s; default '
+          f'{DEFAULT_METHOD} coarse {DEFAULT_COARSE}')
+    print('preload_N  reference_N  ' + '  '.join(f'{n:>12s}  {"diff":>7s}' for n in names)
+          + '  settled')
+    for r in rows:
+        print(f'{r["preload"]:9.1f}  {r["reference"]:11.3f}  '
+              + '  '.join(f'{r[n]:12.3f}  {r[n + "_diff"]:+7.3f}' for n in names)
+              + '  ' + ''.join('y' if r[k] else 'n' for k in
+                               ['reference_settled'] + [n + '_settled' for n in names]))
+    print('worst |diff| N: ' + ', '.join(f'{n} {max(abs(r[n + "_diff"]) for r in rows):.3f}'
+                                         for n in names) + ' (criterion 0.05 N)')
+
+
+def _print_result(result, args, cycles):
+    kernels = result['kernels']
     print(f'bolt_vib_ros bench: default method {DEFAULT_METHOD} (coarse {DEFAULT_COARSE}), '
           f'dt {DEFAULT_DT:g} s, {BENCH_PRELOAD:g} N, 750 m/s^2, a sample every '
-          f'{1.0 / BENCH_DECIMATION_HZ:g} s, {cycles} cycles after 50, {repeats} repeats '
-          f'(median), load average {load(load0)} -> '
+          f'{1.0 / BENCH_DECIMATION_HZ:g} s, {cycles} cycles after 50, {result["repeats"]} '
+          f'repeats (median), load average {load(result["loadavg"])} -> '
           f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus')
     print('speeds in grid steps of 1e-6 s of simulated time (fixed_dt_4e-6: of 4e-6 s); '
           'steps/cycle = steps the method took per 2 ms cycle')
     _print_kernels(kernels)
     print(f'target: kernel >= {TARGETS["kernel_rtf"]:g}x real time at Table-1 accuracy: '
-          f'default {base:.2f}x')
-    print(f'same span ({span_cycles} cycles from the state after 20), end clamp force error '
-          'against fixed dt = 2.5e-7 s:')
+          f'default {kernels["default"]["rtf"]:.2f}x')
+    print(f'same span ({1 if args.smoke else 5} cycles from the state after 20), end clamp '
+          'force error against fixed dt = 2.5e-7 s:')
     for name, k in result['span'].items():
         extra = f', {k["solver_steps"]} solver steps' if 'solver_steps' in k else ''
         print(f'  {name:<24s} rtf {k["rtf"]:9.3g} ({k["x_kernel"]:.3g} x default), clamp '
@@ -640,4 +641,3 @@ def main(argv=None):
         print(f'JIT: cold cache import + compile {result["jit"]["cold_compile_s"]:.1f} s, '
               f'warm cache {result["jit"]["warm_load_s"]:.2f} s')
     _print_issue_table(result['issue_table'], args.baseline)
-    return 0

@@ -169,8 +169,6 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
     """Figures (dict) of the node run one way with a listener per topic; ``params``: more
     ``name:=value`` parameters of sim_node."""
     env, listeners = loopback_env(), []
-    if way != 'node':
-        env.pop('BENCH_NODE_CONSTANTS', None)
     params = [a for p in (params if way != 'ideal' else ()) for a in ('-p', p)]
     with tempfile.TemporaryDirectory(prefix='bench_node_') as tmp:
         try:
@@ -292,8 +290,6 @@ def main(argv=None):
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
     args = ap.parse_args(argv)
     if args.listen:
-        if not args.out:
-            ap.error('--listen needs --out FILE')
         listen(args.listen, args.seconds, args.out)
         return 0
     try:

@@ -239,8 +239,6 @@ def main(argv=None):
     ap.add_argument('--seconds', type=POSITIVE, default=60.0, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.role == 'publisher':
-        if not args.input_rate:
-            ap.error('--role publisher needs --input-rate > 0')
         return run_publisher(args.input_rate, args.seconds)
     if args.quick:
         args.load_seconds, args.soak_seconds = 10.0, 0.0
