@@ -49,11 +49,6 @@ BENCH_DECIMATION_HZ = SIM_SPECS['publish_rate'].default
 _COUNTS = ('accepted', 'coarse_accepted', 'coarse_rejected', 'coarse_rejected_between')
 
 
-def _decimation(dt):
-    """Grid steps of ``dt`` per output sample of the bench's load case."""
-    return max(1, int(round(1.0 / (BENCH_DECIMATION_HZ * dt))))
-
-
 def _speeds(wall, steps, sim_time):
     """Speed figures of ``steps`` steps over ``sim_time`` simulated s in ``wall`` s."""
     return dict(us_per_step=1e6 * wall / steps, steps_per_s=steps / wall, rtf=sim_time / wall,
@@ -66,7 +61,8 @@ def kernel_figure(method, dt, cycles, repeats, coarse=DEFAULT_COARSE):
     2 ms cycle (from ``layouts.COUNTER``)."""
     params = BoltParameters(preload=BENCH_PRELOAD)
     sim = Simulator(params, dt, method=method, coarse=coarse)
-    steps_per_cycle, decimation = int(round(params.period / dt)), _decimation(dt)
+    steps_per_cycle = int(round(params.period / dt))
+    decimation = max(1, int(round(1.0 / (BENCH_DECIMATION_HZ * dt))))
     n = cycles * steps_per_cycle
 
     def counts():
@@ -114,7 +110,7 @@ def baseline_figure(path, method, dt, cycles, repeats):
     """The same kernel row for another checkout of the package (``path``: its top folder,
     e.g. a ``git worktree`` of an older commit), in a subprocess with its own numba cache,
     through the public API only; for before/after figures measured in one bench run."""
-    decimation = _decimation(dt)
+    decimation = max(1, int(round(1.0 / (BENCH_DECIMATION_HZ * dt))))
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         args = [sys.executable, '-c', _BASELINE_CODE, path, method, repr(dt), str(cycles),
