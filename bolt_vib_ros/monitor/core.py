@@ -8,7 +8,7 @@ restart (``origin``). docs/monitor.md: "What it computes", "Verdict", "Bad input
 """
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 from bolt_vib_ros.monitor.interface import HISTORY
@@ -73,13 +73,9 @@ def fit_trend(times, means):
 
 @dataclass(frozen=True)
 class Verdict:
-    """What the monitor says after a window (or when the input is stale).
-
-    :ivar level: :data:`OK`, :data:`WARN`, :data:`ERROR` or :data:`STALE`.
-    :ivar message: one line.
-    :ivar values: ``[(key, text)]`` with the unit in the key.
-    :ivar stamp_ns: stamp of the newest accepted sample (0 if none).
-    """
+    """What the monitor says after a window (or when the input is stale): ``level`` one of
+    OK to STALE, a one-line ``message``, ``values`` ``[(key, text)]`` with the unit in the
+    key, ``stamp_ns`` of the newest accepted sample (0 if none)."""
 
     level: int
     message: str
@@ -101,20 +97,16 @@ def _fmt(value, spec='.6g'):
     return format(value, spec)
 
 
-def _over(value, threshold, band, held):
+def _over(value, threshold, band, held, sign):
     """Whether ``value`` (%) is over ``threshold`` (%) with the dead band ``band`` (%):
     reached at the threshold, and, when the level was raised (``held``), kept until the
-    value is back below ``threshold - band``."""
-    return value >= threshold or (held and value > threshold - band)
-
-
-def _held_text(value, threshold, band, sign):
-    """The end of the threshold's bracket: where the level is left, if only the dead band
-    holds it (``value`` below ``threshold``)."""
+    value is back below ``threshold - band``. If so, the end of the message's bracket: where
+    the level is left, if only the dead band holds it; else ``None``."""
     if value >= threshold:
         return ')'
-    side = 'above' if sign == '-' else 'below'
-    return f', held until {side} {sign}{threshold - band:g} %)'
+    if held and value > threshold - band:
+        return f', held until {"above" if sign == "-" else "below"} {sign}{threshold - band:g} %)'
+    return None
 
 
 class MonitorCore:
@@ -141,8 +133,7 @@ class MonitorCore:
         self.origin_ns = None
         self.last_stamp_ns = None
         self.windows.clear()
-        self.reference = self.settings.reference if self.settings.reference > 0 else None
-        self.reference_source = 'parameter' if self.reference is not None else 'pending'
+        self._parameter_reference()
         self.verdict = None
         self._open = None
         self._backwards_run = []
@@ -154,26 +145,27 @@ class MonitorCore:
         """Apply new settings; the history is kept unless topic, component or window change."""
         old = self.settings
         self.settings = settings
-        restart = (settings.topic != old.topic or settings.component != old.component
-                   or settings.window != old.window)
-        if restart:
+        if (settings.topic, settings.component, settings.window) != (
+                old.topic, old.component, old.window):
             self.reset()
             return True
         if settings.reference != old.reference:
-            self.reference = settings.reference if settings.reference > 0 else None
-            self.reference_source = 'parameter' if self.reference is not None else 'pending'
-            if self.reference is None:
-                self._take_reference_from_history()
+            self._parameter_reference()
+            self._settled_reference(self.windows)
         if self.windows:
             self.verdict = self._judge()
         return False
 
-    def _take_reference_from_history(self):
-        for w in self.windows:
-            if w.start >= self.settings.settle_time - 1e-12:
-                self.reference = w.mean
-                self.reference_source = 'first settled window'
-                return
+    def _parameter_reference(self):
+        given = self.settings.reference > 0
+        self.reference = self.settings.reference if given else None
+        self.reference_source = 'parameter' if given else 'pending'
+
+    def _settled_reference(self, windows):
+        """Without a reference: the mean of the first of ``windows`` past settle_time."""
+        for w in windows:
+            if self.reference is None and w.start >= self.settings.settle_time - 1e-12:
+                self.reference, self.reference_source = w.mean, 'first settled window'
 
     # ------------------------------------------------------------------ input
 
@@ -207,11 +199,10 @@ class MonitorCore:
             if len(run) < RESYNC_SAMPLES:
                 return None
             self.restarts += 1
-            replay = list(run)
             self.reset()
             self.last_accepted_arrival = arrival
             verdict = None
-            for s, v in replay:
+            for s, v in run:
                 verdict = self._accept(s, v) or verdict
             return verdict
         self._backwards_run = []
@@ -248,8 +239,7 @@ class MonitorCore:
         w['sum_t'] += t
         w['t_last'] = t
         w['stamp'] = stamp_ns
-        if gap > w['gap']:
-            w['gap'] = gap
+        w['gap'] = max(w['gap'], gap)
         if gap > self.settings.max_gap:
             w['gaps'] += 1
             self.gaps += 1
@@ -263,33 +253,23 @@ class MonitorCore:
         var = max(o['sumsq'] / n - mean_d * mean_d, 0.0)
         w = Window(start=o['index'] * self.settings.window, n=n, mean=o['shift'] + mean_d,
                    spread=math.sqrt(var), t_mean=o['sum_t'] / n, t_first=o['t_first'],
-                   t_last=o['t_last'],
-                   last_stamp_ns=o['stamp'], largest_gap=o['gap'], gaps=o['gaps'],
-                   rejected=o['rejected'])
+                   t_last=o['t_last'], last_stamp_ns=o['stamp'], largest_gap=o['gap'],
+                   gaps=o['gaps'], rejected=o['rejected'])
         self.windows.append(w)
-        if self.reference is None and w.start >= self.settings.settle_time - 1e-12:
-            self.reference = w.mean
-            self.reference_source = 'first settled window'
+        self._settled_reference([w])
         self.verdict = self._judge()
         return self.verdict
 
     # ------------------------------------------------------------------ verdict
 
-    def trend(self):
-        """:class:`Trend` over the last ``trend_windows`` complete windows."""
-        recent = list(self.windows)[-self.settings.trend_windows:]
-        return fit_trend([w.t_mean for w in recent], [w.mean for w in recent])
-
     def _judge(self):
         s = self.settings
         w = self.windows[-1]
         ref = self.reference
-        trend = self.trend()
-        change = change_pct = math.nan
-        alarm = time_to_alarm = math.nan
-        tta_err = math.nan
+        recent = list(self.windows)[-s.trend_windows:]
+        trend = fit_trend([r.t_mean for r in recent], [r.mean for r in recent])
+        change = change_pct = alarm = time_to_alarm = tta_err = math.nan
         level = OK
-        tight = False
         problems = []
         held_loss, held_tight = self._held
         self._held = (OK, False)
@@ -298,28 +278,23 @@ class MonitorCore:
             change_pct = 100.0 * change / ref
             alarm = ref * (1.0 - s.error_loss_pct / 100.0)
             time_to_alarm, tta_err = self._time_to_alarm(w, trend, alarm)
-            loss = -change_pct
             against = f'{w.mean:.3f} N, {change_pct:+.1f} % against {ref:.3f} N'
-            if _over(loss, s.error_loss_pct, s.hysteresis, held_loss >= ERROR):
-                level = ERROR
-                problems.append(f'loosened: {against} (ERROR at -{s.error_loss_pct:g} %'
-                                + _held_text(loss, s.error_loss_pct, s.hysteresis, '-'))
-            elif _over(loss, s.warn_loss_pct, s.hysteresis, held_loss >= WARN):
-                level = WARN
-                problems.append(f'loosening: {against} (WARN at -{s.warn_loss_pct:g} %'
-                                + _held_text(loss, s.warn_loss_pct, s.hysteresis, '-'))
-            elif _over(change_pct, s.tighten_warn_pct, s.hysteresis, held_tight):
-                level = WARN
-                tight = True
-                problems.append(f'tightened: {against} (WARN at +{s.tighten_warn_pct:g} %'
-                                + _held_text(change_pct, s.tighten_warn_pct, s.hysteresis,
-                                             '+'))
-            self._held = (level, tight)
+            for raised, word, value, threshold, held, sign in (
+                    (ERROR, 'loosened', -change_pct, s.error_loss_pct, held_loss >= ERROR, '-'),
+                    (WARN, 'loosening', -change_pct, s.warn_loss_pct, held_loss >= WARN, '-'),
+                    (WARN, 'tightened', change_pct, s.tighten_warn_pct, held_tight, '+')):
+                end = _over(value, threshold, s.hysteresis, held, sign)
+                if end is not None:
+                    level = raised
+                    self._held = (raised, sign == '+')
+                    problems.append(f'{word}: {against} ({LEVEL_NAMES[raised]} at '
+                                    f'{sign}{threshold:g} %{end}')
+                    break
             significant = (math.isfinite(trend.stderr)
                            and trend.slope + s.trend_sigma * trend.stderr < 0.0)
             if (level < ERROR and significant and s.horizon > 0
                     and 0.0 < time_to_alarm < s.horizon):
-                level = max(level, WARN)
+                level = WARN
                 problems.append(f'loosening trend {trend.slope:+.4g} N/s: alarm threshold '
                                 f'{alarm:.3f} N in {time_to_alarm:.1f} s (horizon '
                                 f'{s.horizon:g} s)')
@@ -392,29 +367,23 @@ class MonitorCore:
         if self.last_arrival is None:
             return Verdict(STALE, f'no input yet on {s.topic}', self.counter_values(), 0)
         age = now - self.last_arrival
-        if age > s.stale_timeout:
-            return Verdict(STALE, f'stale: no sample for {age:.1f} s (timeout '
-                           f'{s.stale_timeout:g} s)',
-                           (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
-                           self.last_stamp_ns or 0)
+        head = (('input_age_s', _fmt(age, '.3f')),)
         bad = sum(self.rejected.values())
         good = self.last_accepted_arrival
-        if bad and (good is None or now - good > s.stale_timeout):
+        if age > s.stale_timeout:
+            level, message = STALE, (f'stale: no sample for {age:.1f} s (timeout '
+                                     f'{s.stale_timeout:g} s)')
+        elif bad and (good is None or now - good > s.stale_timeout):
             since = 'since start' if good is None else f'for {now - good:.1f} s'
             counts = ', '.join(f'{n} {r}' for r, n in self.rejected.items() if n)
             hint = ('; the clamp force is in another field: set component'
                     if self.rejected['wrong_field'] else '')
-            return Verdict(WARN, f'input arrives but no sample accepted {since} (rejected so '
-                           f'far: {counts}){hint}',
-                           (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
-                           self.last_stamp_ns or 0)
-        if self.verdict is None:
-            return Verdict(OK, f'collecting: first window not complete ({self.accepted} '
-                           f'samples, {bad} rejected)',
-                           (('input_age_s', _fmt(age, '.3f')),) + self.counter_values(),
-                           self.last_stamp_ns or 0)
-        v = self.verdict
-        return Verdict(v.level, v.message,
-                       (('input_age_s', _fmt(age, '.3f')),) + v.values + self.counter_values(),
-                       v.stamp_ns, v.window, v.reference, v.change, v.change_pct, v.trend,
-                       v.time_to_alarm)
+            level, message = WARN, (f'input arrives but no sample accepted {since} (rejected '
+                                    f'so far: {counts}){hint}')
+        elif self.verdict is None:
+            level, message = OK, (f'collecting: first window not complete ({self.accepted} '
+                                  f'samples, {bad} rejected)')
+        else:
+            v = self.verdict
+            return replace(v, values=head + v.values + self.counter_values())
+        return Verdict(level, message, head + self.counter_values(), self.last_stamp_ns or 0)
