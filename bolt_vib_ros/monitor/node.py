@@ -12,7 +12,7 @@ import sys
 import time
 
 from rclpy.serialization import deserialize_message
-from builtin_interfaces.msg import Time
+from rclpy.time import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from std_srvs.srv import Trigger
@@ -51,10 +51,6 @@ def parse_wrench(data):
             (f.x, f.y, f.z, tq.x, tq.y, tq.z))
 
 
-def _stamp(ns):
-    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
-
-
 class BoltMonitorNode(TableNode):
     """The loosening monitor (see the module docstring and ``docs/monitor.md``)."""
 
@@ -75,18 +71,16 @@ class BoltMonitorNode(TableNode):
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        settings = self.settings
-        self.core = MonitorCore(settings)
+        s = self.settings
+        self.core = MonitorCore(s)
         self._frame_id = ''
         self._published_level = None
-        self._sub = None
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
         self._pub_summary = self.create_publisher(Vector3Stamped, '~/summary', PUBLISH_QOS)
         self._subscribe()
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._timer = None
         self._make_timer()
-        s = settings
         self.get_logger().info(
             f'bolt_monitor started: watching {self.watched_topic} ({s.component}), windows '
             f'{s.window:g} s, trend over {s.trend_windows} windows, reference '
@@ -100,13 +94,6 @@ class BoltMonitorNode(TableNode):
     def watched_topic(self):
         """The fully resolved name of the watched topic."""
         return self._sub.topic_name
-
-    @property
-    def status_name(self):
-        """``<fully qualified node name>: <watched topic>``, e.g. ``/bolt_1/bolt_monitor:
-        /bolt_1/clamp_force``: unique on /diagnostics, as node names are, also for two
-        monitors of one topic."""
-        return f'{self.get_fully_qualified_name()}: {self.watched_topic}'
 
     # ------------------------------------------------------------------ parameters
 
@@ -150,7 +137,7 @@ class BoltMonitorNode(TableNode):
 
     def _publish_summary(self, verdict):
         msg = Vector3Stamped()
-        msg.header.stamp = _stamp(verdict.stamp_ns)
+        msg.header.stamp = Time(nanoseconds=verdict.stamp_ns).to_msg()
         msg.header.frame_id = self._frame_id
         msg.vector.x = verdict.window.mean
         msg.vector.y = verdict.trend.slope
@@ -159,18 +146,18 @@ class BoltMonitorNode(TableNode):
 
     def diagnostics_status(self):
         """DiagnosticStatus of the current verdict (STALE if the input stopped)."""
-        v = self.core.status(time.monotonic())
-        s = self.settings
+        v, topic = self.core.status(time.monotonic()), self.watched_topic
+        # Named '<node>: <topic>': unique on /diagnostics, also for two monitors of one topic.
         return v, diagnostic_status(
-            v.level, self.status_name, v.message, self.watched_topic,
-            [('topic', self.watched_topic), ('component', s.component), *v.values])
+            v.level, f'{self.get_fully_qualified_name()}: {topic}', v.message, topic,
+            [('topic', topic), ('component', self.settings.component), *v.values])
 
     @locked
     def _publish_diagnostics(self):
         verdict, status = self.diagnostics_status()
         msg = DiagnosticArray()
-        msg.header.stamp = (_stamp(verdict.stamp_ns) if verdict.stamp_ns
-                            else self.get_clock().now().to_msg())
+        msg.header.stamp = (Time(nanoseconds=verdict.stamp_ns) if verdict.stamp_ns
+                            else self.get_clock().now()).to_msg()
         msg.header.frame_id = self._frame_id
         msg.status = [status]
         self._pub_diag.publish(msg)

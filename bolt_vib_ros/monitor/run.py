@@ -23,13 +23,11 @@ def build_nodes(plan, context=None):
     nodes = []
     try:
         for bolt in plan:
-            ns = bolt['namespace']
-            nodes.append(BoltSimNode('bolt_sim', namespace=ns, context=context,
-                                     parameter_overrides=[Parameter(k, value=v)
-                                                          for k, v in bolt['sim'].items()]))
-            nodes.append(BoltMonitorNode(namespace=ns, context=context,
-                                         parameter_overrides=[Parameter(k, value=v) for k, v
-                                                              in bolt['monitor'].items()]))
+            for make, key in ((functools.partial(BoltSimNode, 'bolt_sim'), 'sim'),
+                              (BoltMonitorNode, 'monitor')):
+                nodes.append(make(namespace=bolt['namespace'], context=context,
+                                  parameter_overrides=[Parameter(k, value=v)
+                                                       for k, v in bolt[key].items()]))
     except Exception:
         for node in nodes:
             node.destroy_node()
@@ -37,35 +35,27 @@ def build_nodes(plan, context=None):
     return nodes
 
 
-def parse_args(argv):
-    parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.monitor.run',
-                                     description=__doc__.split('\n')[0])
-    parser.add_argument('--bolts', default='', help='namespaces separated by commas '
-                        '(default bolt_1)')
-    parser.add_argument('--count', default='', help='bolt_1 .. bolt_<count> (or --bolts)')
-    parser.add_argument('--preloads', default='', help='N: one for all or one per bolt')
-    parser.add_argument('--accel-amplitudes', default='',
-                        help='m/s^2: one for all or one per bolt')
-    parser.add_argument('--real-time-factor', default='', help='of every bolt (default 1)')
-    return parser.parse_args(argv)
-
-
 def main(argv=None):
     """Entry point (exit 0 on Ctrl-C and SIGTERM, also repeated; 2 on invalid arguments or
     parameters; see :func:`bolt_vib_ros.ros.process.run`)."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    ros_args = []
-    if '--ros-args' in argv:
-        i = argv.index('--ros-args')
-        argv, ros_args = argv[:i], argv[i:]
-    args = parse_args(argv)
+    i = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
+    parser = argparse.ArgumentParser(prog='python -m bolt_vib_ros.monitor.run',
+                                     description=__doc__.split('\n')[0])
+    for option, text in (('--bolts', 'namespaces separated by commas (default bolt_1)'),
+                         ('--count', 'bolt_1 .. bolt_<count> (or --bolts)'),
+                         ('--preloads', 'N: one for all or one per bolt'),
+                         ('--accel-amplitudes', 'm/s^2: one for all or one per bolt'),
+                         ('--real-time-factor', 'of every bolt (default 1)')):
+        parser.add_argument(option, default='', help=text)
+    args = parser.parse_args(argv[:i])
     try:
         plan = monitored_bolts(bolt_namespaces(args.bolts, args.count), args.preloads,
                                args.accel_amplitudes, args.real_time_factor)
     except ValueError as exc:
         print(f'monitor_run: {exc}', file=sys.stderr)
         return 2
-    return process.run(functools.partial(build_nodes, plan), ['monitor_run'] + ros_args,
+    return process.run(functools.partial(build_nodes, plan), ['monitor_run'] + argv[i:],
                        'monitor_run')
 
 
