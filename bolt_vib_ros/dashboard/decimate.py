@@ -9,21 +9,14 @@ import numpy as np
 
 
 def minmax(t, y, t0, t1, bins):
-    """Decimate samples ``(t, y)`` in ``[t0, t1]`` to at most two per bin.
-
-    :param t: sample times, 1-D, ascending (any unit).
-    :param y: sample values, same shape as ``t``.
-    :param t0: start of the window (same unit as ``t``).
-    :param t1: end of the window (> ``t0``).
-    :param bins: number of equal-width time bins (the plot's width in pixels), >= 1.
-    :returns: ``(t_out, y_out)``, ascending in time: for every non-empty bin the sample with
-        the smallest and the one with the largest ``y`` (one if they coincide). A window with
-        at most ``2 * bins`` samples is returned whole.
-    """
+    """Decimate samples ``(t, y)`` (``t`` ascending, any unit) in ``[t0, t1]`` to at most two
+    in each of ``bins`` equal time bins (the plot's width in pixels): in time order, for every
+    non-empty bin the sample with the smallest and the one with the largest ``y`` (one if they
+    coincide). A window of at most ``2 * bins`` samples is returned whole."""
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     bins = max(int(bins), 1)
-    lo, hi = np.searchsorted(t, [t0, t1], side='left')[0], np.searchsorted(t, t1, 'right')
+    lo, hi = np.searchsorted(t, t0), np.searchsorted(t, t1, 'right')
     t, y = t[lo:hi], y[lo:hi]
     if t.size <= 2 * bins or not t1 > t0:
         return t, y

@@ -14,7 +14,7 @@ import time
 import numpy as np
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rcl_interfaces.srv import SetParameters
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
@@ -28,7 +28,7 @@ from bolt_vib_ros.dashboard.interface import CONTROLLED, DashboardSettings
 from bolt_vib_ros.dashboard.security import is_loopback
 from bolt_vib_ros.dashboard.server import DashboardServer
 from bolt_vib_ros.ros.table_node import TableNode, main_for
-from bolt_vib_ros.ros.wire import DrainedGroup, drain, sensor_qos
+from bolt_vib_ros.ros.wire import DrainedGroup, drain, read_header, sensor_qos
 
 NODE_NAME = 'bolt_dashboard'
 
@@ -37,9 +37,7 @@ DRAIN_PERIOD = 0.02
 #: Queue depth of the sample topics (50 drain periods at 1 kHz).
 SAMPLE_DEPTH = 1000
 SENSOR_QOS = sensor_qos(SAMPLE_DEPTH)
-DIAG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+DIAG_QOS = QoSProfile(depth=100)               # reliable, volatile
 
 LEVEL_TEXT = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
               DiagnosticStatus.ERROR: 'ERROR', DiagnosticStatus.STALE: 'STALE'}
@@ -58,7 +56,6 @@ def _ns(stamp):
 
 
 _U32 = struct.Struct('<I')
-_HEADER = struct.Struct('<iII')          # stamp.sec, stamp.nanosec, len(frame_id) + 1
 _F64 = struct.Struct('<d')
 
 
@@ -70,46 +67,30 @@ def parse_sample(data, kind):
     """Stamp (ns) and value of one serialized message: ``force.z`` (``kind='clamp_force'``) or
     ``position[0]`` (``'bolt_twist'``, NaN if empty), read straight from little-endian CDR
     (cheaper than a Python message), else deserialized."""
-    enc = data[:4]
-    align = 8 if enc == b'\x00\x01\x00\x00' else 4 if enc == b'\x00\x07\x00\x00' else 0
-    if align:
-        body = memoryview(data)[4:]
-        try:
-            sec, nanosec, n = _HEADER.unpack_from(body, 0)
-            off = 12 + n
-            stamp = sec * 1_000_000_000 + nanosec
+    try:
+        header = read_header(data)
+        if header is not None:
+            stamp, _, off, align = header
             if kind == 'clamp_force':
-                return stamp, _F64.unpack_from(body, _align(off, align) + 16)[0]
-            off = _align(off, 4)
+                return stamp, _F64.unpack_from(data, off + 16)[0]
+            body = memoryview(data)[4:]              # CDR aligns relative to its start
+            off = _align(12 + _U32.unpack_from(body, 8)[0], 4)     # after frame_id: names
             (names,) = _U32.unpack_from(body, off)
             off += 4
             for _ in range(names):
                 off = _align(off, 4)
-                (n,) = _U32.unpack_from(body, off)
-                off += 4 + n
+                off += 4 + _U32.unpack_from(body, off)[0]
             off = _align(off, 4)
-            (count,) = _U32.unpack_from(body, off)
-            if count == 0:
+            if _U32.unpack_from(body, off)[0] == 0:
                 return stamp, math.nan
             return stamp, _F64.unpack_from(body, _align(off + 4, align))[0]
-        except struct.error:
-            pass
+    except struct.error:
+        pass
     if kind == 'clamp_force':
         msg = deserialize_message(bytes(data), WrenchStamped)
         return _ns(msg.header.stamp), msg.wrench.force.z
     msg = deserialize_message(bytes(data), JointState)
     return _ns(msg.header.stamp), msg.position[0] if len(msg.position) else math.nan
-
-
-def parse_samples(messages, kind):
-    """Stamps (ns, int64 array) and values (float array) of serialized messages of ``kind``."""
-    parsed = [parse_sample(m, kind) for m in messages]
-    return (np.fromiter((p[0] for p in parsed), np.int64, len(parsed)),
-            np.fromiter((p[1] for p in parsed), np.float64, len(parsed)))
-
-
-def _unused(data):
-    raise RuntimeError('sample subscriptions are read by the drain timer, not the executor')
 
 
 class Series:
@@ -118,45 +99,34 @@ class Series:
     def __init__(self, history):
         self.history_ns = int(history * 1e9)
         self.stamps, self.values = np.zeros(0, dtype=np.int64), np.zeros(0)
-        self._new = []                       # (stamps, values) array pairs not merged yet
+        self._new = []                       # (stamp ns, value) not merged yet
         self.latest = None                   # (stamp ns, value)
         self.received = 0
 
-    def extend(self, stamps, values):
-        """Samples (stamps ns, int64 array, values) in arrival order, under the node's lock: a
-        stamp not after the latest kept is dropped; one over 1 s before it (the bolt
-        restarted) starts the buffer over."""
-        while stamps.size:
-            last = self.latest[0] if self.latest is not None else stamps[0] - 1
-            before = np.maximum.accumulate(np.concatenate(([last], stamps[:-1])))
-            restart = np.flatnonzero(stamps < before - 1_000_000_000)
-            end = restart[0] if restart.size else stamps.size
-            keep = stamps[:end] > before[:end]
-            if keep.any():
-                kept_t, kept_v = stamps[:end][keep], values[:end][keep]
-                self._new.append((kept_t, kept_v))
-                self.latest = (int(kept_t[-1]), float(kept_v[-1]))
-                self.received += kept_t.size
-            if end == stamps.size:
-                return
-            self.clear()
-            stamps, values = stamps[end:], values[end:]
-
-    def clear(self):
-        self.stamps, self.values = self.stamps[:0], self.values[:0]
-        self._new.clear()
-        self.latest = None
+    def extend(self, samples):
+        """``[(stamp ns, value)]`` in arrival order, under the node's lock: a stamp not after
+        the latest kept is dropped; one over 1 s before it (the bolt restarted) starts the
+        buffer over."""
+        for sample in samples:
+            if self.latest is not None and sample[0] < self.latest[0] - 1_000_000_000:
+                self.stamps, self.values = self.stamps[:0], self.values[:0]
+                self._new.clear()
+                self.latest = None
+            if self.latest is None or sample[0] > self.latest[0]:
+                self._new.append(sample)
+                self.latest = sample
+                self.received += 1
 
     def merge(self):
         """Move the new samples into the arrays and drop those older than ``history``."""
         if self._new:
-            self.stamps = np.concatenate([self.stamps] + [t for t, _ in self._new])
-            self.values = np.concatenate([self.values] + [v for _, v in self._new])
+            stamps, values = zip(*self._new)
+            self.stamps = np.concatenate((self.stamps, np.array(stamps, np.int64)))
+            self.values = np.concatenate((self.values, np.array(values, np.float64)))
             self._new.clear()
         if self.stamps.size:
             cut = np.searchsorted(self.stamps, self.stamps[-1] - self.history_ns)
-            if cut:
-                self.stamps, self.values = self.stamps[cut:], self.values[cut:]
+            self.stamps, self.values = self.stamps[cut:], self.values[cut:]
 
 
 class DashboardNode(TableNode):
@@ -172,24 +142,22 @@ class DashboardNode(TableNode):
         super().__init__(node_name, **kwargs)
         self.server = None
         ns = self.settings.namespace.strip('/')
-        self.prefix = f'/{ns}' if ns else ''
-        bolt = f'{self.prefix}/{self.settings.bolt_node}'
-        self.topics = {'clamp_force': f'{self.prefix}/clamp_force',
-                       'bolt_twist': f'{self.prefix}/bolt_twist'}
+        prefix = f'/{ns}' if ns else ''
+        self.bolt = bolt = f'{prefix}/{self.settings.bolt_node}'
+        self.topics = {t: f'{prefix}/{t}' for t in ('clamp_force', 'bolt_twist')}
         self.clamp, self.twist = Series(self.settings.history), Series(self.settings.history)
         # The bolt's latest status (dict) and its wall time; the stamp of simulated time 0.
         self.status = self.status_wall = self.sim_offset_ns = None
         self.status_count = 0
         self.monitors = {}
         drained = DrainedGroup()             # read by the drain timer only
-        self._samples = [(self.create_subscription(kind, self.topics[topic], _unused, SENSOR_QOS,
-                                                   raw=True, callback_group=drained),
+        self._samples = [(self.create_subscription(kind, self.topics[topic], lambda _: None,
+                                                   SENSOR_QOS, raw=True, callback_group=drained),
                           topic, series) for kind, topic, series in (
             (WrenchStamped, 'clamp_force', self.clamp), (JointState, 'bolt_twist', self.twist))]
         self.create_timer(DRAIN_PERIOD, self._drain)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                  DIAG_QOS)
-        self.bolt = bolt
         self._pause = self.create_client(SetBool, f'{bolt}/pause')
         self._reset = self.create_client(Trigger, f'{bolt}/reset')
         self._set = self.create_client(SetParameters, f'{bolt}/set_parameters')
@@ -206,7 +174,7 @@ class DashboardNode(TableNode):
         self.server = server
         where = f"namespace '{s.namespace}'" if s.namespace else 'no namespace'
         self.get_logger().info(
-            f'dashboard of {self.bolt} ({where}) at {server.url}'
+            f'dashboard of {self.bolt} ({where}) at {server.access.url()}'
             + ('' if is_loopback(s.bind_address) else
                f' (listening on {s.bind_address}: anyone with this URL can control '
                'the bolt)'))
@@ -225,11 +193,9 @@ class DashboardNode(TableNode):
         for sub, kind, series in self._samples:
             queued = []
             drain(sub, queued.append, SAMPLE_DEPTH)
-            if not queued:
-                continue
-            stamps, values = parse_samples(queued, kind)
+            samples = [parse_sample(m, kind) for m in queued]
             with self._lock:
-                series.extend(stamps, values)
+                series.extend(samples)
 
     def _on_diagnostics(self, msg):
         """Keep this bolt's status (named by the bolt's fully qualified node name,
@@ -269,8 +235,8 @@ class DashboardNode(TableNode):
             status = dict(self.status) if self.status else None
             age = None if self.status_wall is None else now - self.status_wall
             monitors = [dict(e, age=round(now - w, 3)) for e, w in self.monitors.values()]
-            clamp_t, clamp_v = self.clamp.stamps, self.clamp.values
-            twist_t, twist_v = self.twist.stamps, self.twist.values
+            plots = {'clamp': (self.clamp.stamps, self.clamp.values),
+                     'twist': (self.twist.stamps, self.twist.values)}
             latest, twist_latest = self.clamp.latest, self.twist.latest
             counts = {'clamp_force': self.clamp.received, 'bolt_twist': self.twist.received,
                       'diagnostics': self.status_count}
@@ -289,18 +255,14 @@ class DashboardNode(TableNode):
             end = (latest[0] - offset) * 1e-9
             out['latest'] = {'stamp_ns': str(latest[0]), 't': end, 'clamp_force': latest[1],
                              'twist': twist_latest[1] if twist_latest else None}
-            out['clamp'] = self._plot(clamp_t, clamp_v, offset, end, window, width)
-            out['twist'] = self._plot(twist_t, twist_v, offset, end, window, width)
+            # Only the window (and 1 ms before it) is converted to seconds; minmax cuts exactly.
+            lo_ns = offset + int((end - window) * 1e9) - 1_000_000
+            for name, (stamps, values) in plots.items():
+                lo = np.searchsorted(stamps, lo_ns)
+                td, yd = minmax((stamps[lo:] - offset) * 1e-9, values[lo:], end - window, end,
+                                width)
+                out[name] = {'t': np.round(td, 6).tolist(), 'y': yd.tolist()}
         return out
-
-    @staticmethod
-    def _plot(stamps, values, offset, end, window, width):
-        # Only the window (and 1 ms before it) is converted to seconds; minmax cuts exactly.
-        lo = np.searchsorted(stamps, offset + int((end - window) * 1e9) - 1_000_000)
-        stamps, values = stamps[lo:], values[lo:]
-        t = (stamps - offset) * 1e-9
-        td, yd = minmax(t, values, end - window, end, width)
-        return {'t': np.round(td, 6).tolist(), 'y': yd.tolist()}
 
     # ------------------------------------------------------------------ controls
 

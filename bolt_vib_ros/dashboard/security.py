@@ -94,12 +94,8 @@ def is_loopback(address):
 
 
 def check_settings(values):
-    """Whole-set check of the dashboard's parameters: the lists and the token parse.
-
-    :param values: the dashboard's ``{name: value}``.
-    :returns: ``values`` unchanged.
-    :raises ParameterError: naming the parameter and the offending entry.
-    """
+    """``values`` (the dashboard's ``{name: value}``) if the lists and the token parse, else
+    ParameterError naming the parameter and the offending entry."""
     for entry in split_list(values['allowed_hosts']):
         if parse_host(entry) is None:
             raise ParameterError(f'allowed_hosts: {entry!r} is not a host name[:port]')
@@ -115,16 +111,10 @@ def check_settings(values):
 
 
 class Access:
-    """The checks of one running dashboard (bound to ``bind_address``:``port``).
-
-    :param bind_address: the address the server listens on.
-    :param port: the port it listens on (the real one, after binding port 0).
-    :param allowed_hosts: comma list of further ``Host`` names (``name`` any port,
-        ``name:port`` that port).
-    :param allowed_origins: comma list of further WebSocket origins ``scheme://host[:port]``.
-    :param token: the access token; ``''``: none on a loopback bind address, a new
-        :func:`secrets.token_urlsafe` one otherwise. A given token is required on any address.
-    """
+    """The checks of one running dashboard on ``bind_address``:``port`` (the real port, after
+    binding port 0); ``allowed_hosts``, ``allowed_origins`` and ``token`` are the parameters
+    (docs/dashboard.md): a given token is required on any address, ``''`` means none on
+    loopback and a new :func:`secrets.token_urlsafe` one otherwise."""
 
     def __init__(self, bind_address, port, allowed_hosts='', allowed_origins='', token=''):
         self.bind_address = bind_address.lower()
@@ -147,10 +137,6 @@ class Access:
         self.token = token
         #: Name of the cookie that carries the token (cookies ignore ports: one per port).
         self.cookie = f'bolt_dashboard_token_{port}'
-
-    @property
-    def token_required(self):
-        return bool(self.token)
 
     def url(self):
         """The address to open (with ``?token=`` when a token is required)."""
@@ -196,12 +182,9 @@ class Access:
         is the token (constant-time comparison); always true when none is required."""
         if not self.token:
             return True
-        expected = self.token.encode()
-        ok = False
-        for text in given:
-            if text:
-                ok |= hmac.compare_digest(text.encode('utf-8', 'replace'), expected)
-        return ok
+        # A list, not a generator: every given text is compared.
+        return any([hmac.compare_digest(text.encode('utf-8', 'replace'), self.token.encode())
+                    for text in given if text])
 
 
 def header_token(authorization):

@@ -37,11 +37,6 @@ class DashboardServer:
         self._sockets = set()
         self._started = threading.Event()
 
-    @property
-    def url(self):
-        """The page's address, with ``?token=`` when one is required."""
-        return self.access.url()
-
     # ------------------------------------------------------------------ lifecycle
 
     def start(self, timeout=10.0):
@@ -126,7 +121,7 @@ class DashboardServer:
             response.headers['Content-Security-Policy'] = "frame-ancestors 'none'"
             response.headers['X-Frame-Options'] = 'DENY'
             response.headers['Referrer-Policy'] = 'no-referrer'
-            if access.token_required and query:
+            if access.token and query:
                 response.set_cookie(access.cookie, access.token, path='/', httponly=True,
                                     samesite='Strict')
         return response

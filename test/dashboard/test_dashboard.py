@@ -409,13 +409,13 @@ def test_series_extend_keeps_order_and_restarts_like_one_by_one():
     # Hand-made stream in two batches: a duplicate (2 ms) and a reordered sample (1.5 ms,
     # less than 1 s back) are dropped.
     ms = 1_000_000
-    s.extend(np.array([1, 2, 2, 3], np.int64) * ms, np.array([10.0, 20.0, 21.0, 30.0]))
-    s.extend(np.array([3 * ms // 2, 4 * ms], np.int64), np.array([15.0, 40.0]))
+    s.extend([(1 * ms, 10.0), (2 * ms, 20.0), (2 * ms, 21.0), (3 * ms, 30.0)])
+    s.extend([(3 * ms // 2, 15.0), (4 * ms, 40.0)])
     s.merge()
     assert s.stamps.tolist() == [ms, 2 * ms, 3 * ms, 4 * ms]
     assert s.values.tolist() == [10.0, 20.0, 30.0, 40.0] and s.received == 4
     # The bolt restarts at 5 s -> 0.002 s: more than 1 s back, so the buffer starts over.
-    s.extend(np.array([5000, 2, 3, 3, 4], np.int64) * ms, np.array([50.0, 1.0, 2.0, 9.0, 3.0]))
+    s.extend([(5000 * ms, 50.0), (2 * ms, 1.0), (3 * ms, 2.0), (3 * ms, 9.0), (4 * ms, 3.0)])
     s.merge()
     assert s.stamps.tolist() == [2 * ms, 3 * ms, 4 * ms] and s.values.tolist() == [1.0, 2.0, 3.0]
     assert s.latest == (4 * ms, 3.0) and s.received == 8

@@ -47,7 +47,7 @@ def test_parse_origin_refuses_what_is_not_an_origin(text):
 
 def test_loopback_needs_no_token_and_checks_host_and_origin():
     access = Access('127.0.0.1', PORT)
-    assert not access.token_required and access.token_valid(None)
+    assert not access.token and access.token_valid(None)
     assert access.url() == 'http://127.0.0.1:8080/'
     for host in ('127.0.0.1:8080', 'localhost:8080', '[::1]:8080', 'LOCALHOST:8080'):
         assert access.host_refusal(host) is None, host
@@ -70,7 +70,7 @@ def test_loopback_needs_no_token_and_checks_host_and_origin():
 
 def test_a_given_token_is_required_on_loopback_too():
     access = Access('localhost', PORT, token='s3cret-Token')
-    assert access.token_required and access.url() == 'http://localhost:8080/?token=s3cret-Token'
+    assert access.token and access.url() == 'http://localhost:8080/?token=s3cret-Token'
     assert not access.token_valid(None, None, None)
     assert not access.token_valid('s3cret-token', 's3cret-Token ', 'é')
     assert access.token_valid(None, 's3cret-Token', None)
@@ -81,7 +81,7 @@ def test_a_given_token_is_required_on_loopback_too():
 def test_beyond_loopback_a_random_token_is_required():
     access = Access('10.1.2.3', PORT)
     other = Access('10.1.2.3', PORT)
-    assert access.token_required and access.token != other.token
+    assert access.token and access.token != other.token
     assert len(access.token) >= 40                  # token_urlsafe(32): 256 bits
     assert access.url() == f'http://10.1.2.3:8080/?token={access.token}'
     assert not access.token_valid(None, '', None)
@@ -108,7 +108,7 @@ def test_tokens_are_compared_in_constant_time(monkeypatch):
 
 def test_a_wildcard_bind_takes_typed_addresses_but_not_names():
     access = Access('0.0.0.0', PORT)
-    assert access.token_required
+    assert access.token
     assert access.url().startswith('http://127.0.0.1:8080/?token=')
     assert Access('::', PORT).url().startswith('http://[::1]:8080/?token=')
     for host in ('192.0.2.7:8080', '[fd00::2]:8080', 'localhost:8080'):

@@ -4,26 +4,26 @@
 const $ = (id) => document.getElementById(id);
 let socket = null;
 let plots = null;
+// The plots: height (px) and series after time.
+const PLOTS = {
+  clamp: [230, [{ label: 'F_c (N)', stroke: '#1f5fbf', width: 1 },
+    { label: 'P (N)', stroke: '#c03030', dash: [6, 4], width: 1 }]],
+  twist: [170, [{ label: 'twist (rad)', stroke: '#2a8a2a', width: 1 }]],
+};
 
 function plotWidth() {
   return Math.max(200, Math.floor($('plot-clamp').parentElement.clientWidth - 10));
 }
 
 function makePlots() {
-  const w = plotWidth();
-  const common = { width: w, height: 230, scales: { x: { time: false } },
-    legend: { show: true }, cursor: { drag: { x: false, y: false } },
-    axes: [{}, { size: 70 }] };
-  const clamp = new uPlot(Object.assign({}, common, {
-    series: [{ label: 't (s)' },
-      { label: 'F_c (N)', stroke: '#1f5fbf', width: 1 },
-      { label: 'P (N)', stroke: '#c03030', dash: [6, 4], width: 1 }],
-  }), [[], [], []], $('plot-clamp'));
-  const twist = new uPlot(Object.assign({}, common, {
-    height: 170,
-    series: [{ label: 't (s)' }, { label: 'twist (rad)', stroke: '#2a8a2a', width: 1 }],
-  }), [[], []], $('plot-twist'));
-  return { clamp, twist, width: w };
+  const made = { width: plotWidth() };
+  for (const [name, [height, series]] of Object.entries(PLOTS)) {
+    made[name] = new uPlot({ width: made.width, height, scales: { x: { time: false } },
+      legend: { show: true }, cursor: { drag: { x: false, y: false } },
+      axes: [{}, { size: 70 }], series: [{ label: 't (s)' }, ...series],
+    }, [[], ...series.map(() => [])], $('plot-' + name));
+  }
+  return made;
 }
 
 function text(id, value) {
@@ -38,9 +38,12 @@ function fixed(value, digits) {
 }
 
 function levelBadge(id, level) {
-  const el = $(id);
   text(id, level);
-  el.className = 'badge ' + level;
+  $(id).className = 'badge ' + level;
+}
+
+function element(tag, className, content = '') {
+  return Object.assign(document.createElement(tag), { className, textContent: content });
 }
 
 function showStatus(st) {
@@ -49,40 +52,29 @@ function showStatus(st) {
   levelBadge('level', st.level);
   text('status-message', st.message);
   text('rtf', fixed(v.real_time_factor, 2));
-  text('rtf-target', v.real_time_factor_target === undefined ? '-' : v.real_time_factor_target);
-  text('preload', v.preload === undefined ? '-' : v.preload);
-  for (const name of ['preload', 'accel_amplitude', 'frequency']) {
-    if (v[name] !== undefined) $('param-' + name).placeholder = v[name];
+  for (const [id, key] of [['rtf-target', 'real_time_factor_target'], ['preload', 'preload'],
+    ['thread-mode', 'thread_mode'], ['head-mode', 'head_mode'], ['base-mode', 'base_contact']]) {
+    text(id, v[key] === undefined ? '-' : v[key]);
   }
-  if (v.real_time_factor_target !== undefined) $('param-real_time_factor').placeholder = v.real_time_factor_target;
+  for (const [name, key] of [['preload', 'preload'], ['accel_amplitude', 'accel_amplitude'],
+    ['frequency', 'frequency'], ['real_time_factor', 'real_time_factor_target']]) {
+    if (v[key] !== undefined) $('param-' + name).placeholder = v[key];
+  }
   text('input-state', v.input_state === undefined ? 'n/a (sine)' : v.input_state);
   text('run-state', v.diverged === 'True' ? 'diverged' : (v.paused === 'True' ? 'paused' : 'running'));
-  for (const side of ['thread', 'head', 'base']) {
-    text('contact-' + side, fixed(v['contact_fraction_' + side], 3));
+  for (const kind of ['contact', 'stick', 'slip']) {
+    for (const side of ['thread', 'head', 'base']) {   // no stick or slip cell for base
+      text(kind + '-' + side, fixed(v[kind + '_fraction_' + side], 3));
+    }
   }
-  for (const side of ['thread', 'head']) {
-    text('stick-' + side, fixed(v['stick_fraction_' + side], 3));
-    text('slip-' + side, fixed(v['slip_fraction_' + side], 3));
-  }
-  text('thread-mode', v.thread_mode === undefined ? '-' : v.thread_mode);
-  text('head-mode', v.head_mode === undefined ? '-' : v.head_mode);
-  text('base-mode', v.base_contact === undefined ? '-' : v.base_contact);
 }
 
 function showMonitors(list) {
-  const box = $('monitor');
-  box.classList.toggle('hidden', list.length === 0);
-  const host = $('monitor-list');
-  host.replaceChildren(...list.map((m) => {
-    const row = document.createElement('div');
-    row.className = 'monitor-row';
-    const badge = document.createElement('span');
-    badge.className = 'badge ' + m.level;
-    badge.textContent = m.level;
-    const msg = document.createElement('span');
-    msg.className = 'monitor-message';
-    msg.textContent = ' ' + m.name + ': ' + m.message;
-    row.append(badge, msg);
+  $('monitor').classList.toggle('hidden', list.length === 0);
+  $('monitor-list').replaceChildren(...list.map((m) => {
+    const row = element('div', 'monitor-row');
+    row.append(element('span', 'badge ' + m.level, m.level),
+      element('span', 'monitor-message', ' ' + m.name + ': ' + m.message));
     return row;
   }));
 }
@@ -93,19 +85,16 @@ function onUpdate(d) {
   showMonitors(d.monitors);
   text('received', d.counts.clamp_force);
   if (!d.latest) return;
-  const el = $('clamp-force');
-  el.dataset.stampNs = d.latest.stamp_ns;
+  $('clamp-force').dataset.stampNs = d.latest.stamp_ns;
   text('clamp-force', fixed(d.latest.clamp_force, 3));
   text('twist', d.latest.twist === null ? '-' : Number(d.latest.twist).toExponential(3));
   text('sim-time', fixed(d.latest.t, 3));
   const p = d.status && d.status.values.preload !== undefined ? Number(d.status.values.preload) : null;
-  const c = d.clamp;
-  const ref = c.t.map(() => p);
-  const t0 = d.latest.t - d.window;
-  plots.clamp.setData([c.t, c.y, ref], false);
-  plots.clamp.setScale('x', { min: t0, max: d.latest.t });
+  plots.clamp.setData([d.clamp.t, d.clamp.y, d.clamp.t.map(() => p)], false);
   plots.twist.setData([d.twist.t, d.twist.y], false);
-  plots.twist.setScale('x', { min: t0, max: d.latest.t });
+  for (const name of Object.keys(PLOTS)) {
+    plots[name].setScale('x', { min: d.latest.t - d.window, max: d.latest.t });
+  }
 }
 
 function onResult(r) {
@@ -141,11 +130,11 @@ function connect() {
 window.addEventListener('load', () => {
   plots = makePlots();
   window.addEventListener('resize', () => {
-    const w = plotWidth();
-    plots.width = w;
-    plots.clamp.setSize({ width: w, height: 230 });
-    plots.twist.setSize({ width: w, height: 170 });
-    send({ op: 'view', width: w });
+    plots.width = plotWidth();
+    for (const [name, [height]] of Object.entries(PLOTS)) {
+      plots[name].setSize({ width: plots.width, height });
+    }
+    send({ op: 'view', width: plots.width });
   });
   $('pause').addEventListener('click', () => send({ op: 'pause', value: true }));
   $('resume').addEventListener('click', () => send({ op: 'pause', value: false }));
