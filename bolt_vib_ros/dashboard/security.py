@@ -36,15 +36,10 @@ def parse_host(text, default_port=80):
     """
     text = (text or '').strip().lower()
     if text.startswith('['):
-        end = text.find(']')
-        if end < 0:
-            return None
-        host, rest = text[1:end], text[end + 1:]
-        if rest and not rest.startswith(':'):
+        host, sep, rest = text[1:].partition(']')
+        if not sep or rest[:1] not in ('', ':') or ':' not in host or not _is_ip(host):
             return None
         port = rest[1:] if rest else None
-        if not _is_ip(host) or ':' not in host:
-            return None
     else:
         host, sep, port = text.partition(':')
         if ':' in port:

@@ -7,7 +7,7 @@ depend on the source's speed; inside, seconds since the first accepted stamp aft
 restart (``origin``). docs/monitor.md: "What it computes", "Verdict", "Bad input".
 """
 
-from collections import deque
+from collections import deque, namedtuple
 from dataclasses import dataclass, replace
 import math
 
@@ -22,31 +22,11 @@ REJECT_REASONS = ('non_finite', 'backwards', 'duplicate', 'unstamped', 'wrong_fi
 RESYNC_SAMPLES = 20
 
 
-@dataclass(frozen=True)
-class Window:
-    """One complete window of accepted samples (times in s since the origin)."""
-
-    start: float
-    n: int
-    mean: float
-    spread: float
-    t_mean: float
-    t_first: float
-    t_last: float
-    last_stamp_ns: int
-    largest_gap: float
-    gaps: int
-    rejected: int
-
-
-@dataclass(frozen=True)
-class Trend:
-    """Least-squares line ``F = intercept + slope t`` over ``windows`` windows."""
-
-    slope: float
-    stderr: float
-    intercept: float
-    windows: int
+#: One complete window of accepted samples (times in s since the origin, forces in N).
+Window = namedtuple('Window', 'start n mean spread t_mean t_first t_last last_stamp_ns '
+                    'largest_gap gaps rejected')
+#: Least-squares line ``F = intercept + slope t`` over ``windows`` windows.
+Trend = namedtuple('Trend', 'slope stderr intercept windows')
 
 
 def fit_trend(times, means):
@@ -170,15 +150,10 @@ class MonitorCore:
     # ------------------------------------------------------------------ input
 
     def push(self, stamp_ns, value, arrival, wrong_field=False):
-        """Take one sample.
-
-        :param stamp_ns: header stamp in integer ns.
-        :param value: clamp force in N.
-        :param arrival: arrival time in s of the caller's monotonic clock (for STALE only).
-        :param wrong_field: the value is in another field (docs/monitor.md, "Bad input").
-        :returns: a :class:`Verdict` if the sample completed a window, else ``None``; the
-            rejection is counted in :attr:`rejected`.
-        """
+        """Take one sample: header stamp in integer ns, clamp force in N, arrival in s of the
+        caller's monotonic clock (for STALE only), ``wrong_field`` if the value is in another
+        field (docs/monitor.md, "Bad input"). A :class:`Verdict` if the sample completed a
+        window, else ``None`` (a rejection is counted in :attr:`rejected`)."""
         self.last_arrival = arrival
         if wrong_field:
             return self._reject('wrong_field')

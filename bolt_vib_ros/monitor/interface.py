@@ -58,8 +58,6 @@ class MonitorSettings(Settings):
     specs = MONITOR_PARAMETER_TABLE
 
     def check(self):
-        if type(self.trend_windows) is not int:
-            raise ParameterError(f'trend_windows must be an integer, got {self.trend_windows!r}')
         if not self.topic.strip():
             raise ParameterError('topic must not be empty')
         for name in ('warn_loss_pct', 'tighten_warn_pct'):
@@ -71,12 +69,3 @@ class MonitorSettings(Settings):
             raise ParameterError(
                 f'warn_loss_pct ({self.warn_loss_pct:g} %) must be below error_loss_pct '
                 f'({self.error_loss_pct:g} %)')
-
-
-def parameter_markdown():
-    """The parameter table as Markdown (docs/monitor.md holds it; a test compares)."""
-    lines = ['| name | default | unit | allowed | description |', '|---|---|---|---|---|']
-    for s in MONITOR_PARAMETER_TABLE:
-        lines.append(f'| `{s.name}` | `{s.default!r}` | {s.unit} | {s.range_text()} | '
-                     f'{s.description} |')
-    return '\n'.join(lines)

@@ -125,7 +125,7 @@ class BoltMonitorNode(TableNode):
         stamp_ns, frame, wrench = parse_wrench(data)
         k = COMPONENTS.index(self.settings.component)
         value = wrench[k]
-        wrong = value == 0.0 and any(wrench[i] != 0.0 for i in range(6) if i != k)
+        wrong = value == 0.0 and any(wrench)     # the force is in another field
         verdict = self.core.push(stamp_ns, value, time.monotonic(), wrong_field=wrong)
         self._frame_id = frame
         if verdict is not None:

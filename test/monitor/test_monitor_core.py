@@ -223,11 +223,13 @@ def test_core_never_imports_rclpy():
 
 def test_docs_hold_the_parameter_table_and_every_key():
     import os
-    from bolt_vib_ros.monitor.interface import parameter_markdown
     repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     doc = os.path.join(repo, 'docs', 'monitor.md')
     text = open(doc).read()
-    assert parameter_markdown() in text
+    table = ['| name | default | unit | allowed | description |', '|---|---|---|---|---|']
+    table += [f'| `{s.name}` | `{s.default!r}` | {s.unit} | {s.range_text()} | '
+              f'{s.description} |' for s in MONITOR_PARAMETER_TABLE]
+    assert '\n'.join(table) in text
     core = MonitorCore(defaults())
     feed(core, ramp(20.0, 0.0, 1.001))
     for key, _ in core.status(0.0).values:
