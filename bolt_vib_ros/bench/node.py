@@ -8,7 +8,6 @@ arrival gap in a common window, and the node's CPU. ``--topics`` alone: CPU, no 
 """
 
 import argparse
-import importlib
 import json
 import os
 import pathlib
@@ -27,50 +26,11 @@ WAYS = ('node', 'ideal')
 
 
 def serve(way, args):
-    """The ``--serve`` role: sim_node (``node``, ``--constant`` applied) or the ideal one."""
+    """The ``--serve`` role: sim_node (``node``) or the ideal publisher."""
     if way == 'ideal':
         return serve_ideal(args)
     from bolt_vib_ros.sim import node as sim_node
-    for name, value in _constants(os.environ.get('BENCH_NODE_CONSTANTS', '')):
-        module, attr = name.split('.')
-        setattr(importlib.import_module(_CONSTANT_MODULES[module]), attr, value)
     return sim_node.main(args)
-
-
-#: Modules whose numeric constants ``--constant`` may set in the serving node.
-_CONSTANT_MODULES = {'sim_node': 'bolt_vib_ros.sim.node', 'releaser': 'bolt_vib_ros.sim.loop'}
-
-
-def _constants(text):
-    """``[(module.NAME, value)]`` of ``'sim_node.TICK_PERIOD=0.01;releaser.MAX_BATCH=4'``,
-    each of the constant's own type; ValueError for an unknown constant or a bad value."""
-    out = []
-    for item in filter(None, text.split(';')):
-        name, _, value = item.partition('=')
-        module, _, attr = name.partition('.')
-        if name == 'releaser.GRANULARITY':
-            raise ValueError(f'--constant {item!r}: the release period is the node\'s '
-                             f'parameter: --param release_period:={value}')
-        current = (getattr(importlib.import_module(_CONSTANT_MODULES[module]), attr or '-', None)
-                   if module in _CONSTANT_MODULES else None)
-        if type(current) not in (int, float):
-            raise ValueError(f'--constant {item!r}: not a numeric constant of '
-                             f'{sorted(_CONSTANT_MODULES)} (e.g. releaser.MAX_BATCH=4)')
-        try:
-            out.append((name, type(current)(value)))
-        except ValueError:
-            raise ValueError(f'--constant {item!r}: {value!r} is not a number of type '
-                             f'{type(current).__name__}') from None
-    return out
-
-
-def _tick_period(way):
-    """The way's tick period in s (``None``: no ticks), ``--constant`` included."""
-    from bolt_vib_ros.sim.pacer import TICK_PERIOD
-    if way != 'node':
-        return None
-    return dict(_constants(os.environ.get('BENCH_NODE_CONSTANTS', ''))).get(
-        'sim_node.TICK_PERIOD', TICK_PERIOD)
 
 
 def serve_ideal(args, rate=1000.0):
@@ -168,7 +128,8 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
             params=()):
     """Figures (dict) of the node run one way with a listener per topic; ``params``: more
     ``name:=value`` parameters of sim_node."""
-    env, listeners = loopback_env(), []
+    from bolt_vib_ros.sim.pacer import TICK_PERIOD
+    env, listeners, tick = loopback_env(), [], TICK_PERIOD if way == 'node' else None
     params = [a for p in (params if way != 'ideal' else ()) for a in ('-p', p)]
     with tempfile.TemporaryDirectory(prefix='bench_node_') as tmp:
         try:
@@ -184,7 +145,7 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
                 cores = cpu_meter(node.pid)
                 time.sleep(seconds)
                 return dict(node_cpu_cores=cores(), window_s=seconds, way=way, rtf=rtf,
-                            tick_period_s=_tick_period(way))
+                            tick_period_s=tick)
             # Each listener records long enough to cover the others' start-up (up to 5 s).
             paths = [os.path.join(tmp, topic + '.json') for topic in topics]
             listeners = [start(['bolt_vib_ros.bench', 'node', '--listen', topic, '--seconds',
@@ -209,7 +170,7 @@ def measure(way, rtf=1.0, seconds=10.0, warmup=2.0, timeout=90.0, topics=TOPICS,
            for topic, a in zip(topics, arrivals)}
     (w0, c0), (w1, c1) = [min(cpu, key=lambda wc: abs(wc[0] - t)) for t in (t0, t1)]
     return dict(out, node_cpu_cores=(c1 - c0) / max(w1 - w0, 1e-9), window_s=t1 - t0,
-                tick_period_s=_tick_period(way), way=way, rtf=rtf)
+                tick_period_s=tick, way=way, rtf=rtf)
 
 
 def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=('node',),
@@ -283,21 +244,11 @@ def main(argv=None):
     ap.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
                     type=_param, help='a ROS parameter of sim_node, e.g. '
                     'release_period:=0.001; repeatable')
-    ap.add_argument('--constant', action='append', default=[], metavar='MODULE.NAME=VALUE',
-                    help='set a constant of sim_node or sim.loop in the node way\'s '
-                    'process (an experiment, e.g. sim_node.TICK_PERIOD=0.01 or '
-                    'releaser.MAX_BATCH=4); repeatable')
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
     args = ap.parse_args(argv)
     if args.listen:
         listen(args.listen, args.seconds, args.out)
         return 0
-    try:
-        _constants(';'.join(args.constant))
-    except ValueError as exc:
-        ap.error(str(exc))
-    if args.constant:
-        os.environ['BENCH_NODE_CONSTANTS'] = ';'.join(args.constant)
     result = run(args.seconds, args.rtf, args.warmup, args.repeat, tuple(args.topics),
                  tuple(args.ways), tuple(args.param))
     print(json.dumps(result, indent=1) if args.json else '\n'.join(report(result)))

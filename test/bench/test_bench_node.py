@@ -50,28 +50,3 @@ def test_ideal_publisher_stamps_one_ms_apart_at_the_wall_rate():
     assert fig['achieved_rtf'] == pytest.approx(1.0, rel=0.05)   # one stamp ms per wall ms
     assert run['tick_period_s'] is None
     assert 0.0 < run['node_cpu_cores'] < 2.0
-
-
-def test_constants_parse_and_refuse_with_a_reason():
-    assert bench_node._constants('sim_node.TICK_PERIOD=0.01;releaser.MAX_BATCH=4') == [
-        ('sim_node.TICK_PERIOD', 0.01), ('releaser.MAX_BATCH', 4.0)]
-    assert bench_node._constants('') == []
-    # Each value of its constant's type: an int stays an int (a float MAX_BATCH would
-    # be a slice index the release thread cannot use).
-    assert type(bench_node._constants('releaser.MAX_BATCH=4')[0][1]) is int
-    for bad, why in (('releaser.NOPE=1', 'not a numeric constant'),
-                     ('os.sep=1', 'not a numeric constant'),
-                     ('releaser.Releaser=1', 'not a numeric constant'),
-                     ('releaser.MAX_BATCH=fast', "'fast' is not a number"),
-                     ('releaser.MAX_BATCH=4.5', "'4.5' is not a number of type int"),
-                     ('releaser.GRANULARITY=1e-3', 'release_period:=1e-3')):
-        with pytest.raises(ValueError, match=why):
-            bench_node._constants(bad)
-
-
-def test_tick_period_column_follows_a_constant(monkeypatch):
-    monkeypatch.setenv('BENCH_NODE_CONSTANTS', 'sim_node.TICK_PERIOD=0.02')
-    assert bench_node._tick_period('node') == 0.02
-    assert bench_node._tick_period('ideal') is None
-    monkeypatch.delenv('BENCH_NODE_CONSTANTS')
-    assert bench_node._tick_period('node') == 0.005
