@@ -1,8 +1,8 @@
 """How fast the loosening monitor flags a loosening bolt, and its CPU (``bench monitor``).
 
-* ``--part flag``: a loosening bolt and the monitor at its defaults, as fast as possible: the
-  simulated times of its WARNs and ERROR, and the projected crossing against the recorded one;
-* ``--part cpu``: the monitor as a process fed at ``--rate`` Hz: its CPU idle and under input.
+First a loosening bolt and the monitor at its defaults, as fast as possible: the simulated
+times of its WARNs and ERROR, and the projected crossing against the recorded one; then the
+monitor as a process fed at ``--rate`` Hz: its CPU idle (5 s) and under input.
 """
 
 import argparse
@@ -31,8 +31,9 @@ def _seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def flag(timeout):
-    """Run the 20 N, 100 m/s^2 case to ERROR and print when the monitor flagged it."""
+def flag(timeout=300.0):
+    """Run the 20 N, 100 m/s^2 case to ERROR (within ``timeout`` wall s) and print when the
+    monitor flagged it."""
     from bolt_vib_ros.monitor.node import BoltMonitorNode
     from bolt_vib_ros.sim.node import BoltSimNode
     with Session() as session:
@@ -85,84 +86,68 @@ def flag(timeout):
     return 0
 
 
-def cpu(rate, seconds, idle_seconds):
+def cpu(rate, seconds, idle_seconds=5.0):
     """Feed a separate monitor process at ``rate`` Hz and print its CPU use."""
     proc = start(['bolt_vib_ros.monitor.node', '--ros-args', '-r', '__node:=bolt_monitor', '-p',
                   'topic:=bench_clamp_force', '-p', 'diagnostics_rate:=1.0', '--log-level',
                   'warn'], stderr=None)
     try:
         with Session() as session:
-            return _cpu(session, proc, rate, seconds, idle_seconds)
+            node = session.node('monitor_bench')
+            pub = node.create_publisher(WrenchStamped, 'bench_clamp_force', QOS)
+            last = {}
+
+            def on_diag(msg):
+                for st in msg.status:
+                    if st.name == '/bolt_monitor: /bench_clamp_force':
+                        last.update({v.key: v.value for v in st.values}, level=LEVELS[st.level])
+            node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
+            if not session.spin_until(lambda: pub.get_subscription_count() > 0, 60.0):
+                print('cpu: the monitor process did not subscribe within 60 s')
+                return 1
+            session.spin_for(1.0)                           # start-up done
+            idle = cpu_meter(proc.pid)
+            session.spin_for(idle_seconds)
+            idle = idle()
+            msg = WrenchStamped()
+            msg.header.frame_id = 'bench'
+            sent, stamp0, period = 0, time.time_ns(), 0.01
+            batch = max(1, int(round(rate * period)))
+
+            def publish():
+                nonlocal sent
+                for _ in range(batch):
+                    t = sent / rate
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
+                        stamp0 + int(sent * 1e9 / rate), 1_000_000_000)
+                    msg.wrench.force.z = 20.0 - 0.01 * t + 0.05 * math.sin(2 * math.pi * 37 * t)
+                    pub.publish(msg)
+                    sent += 1
+            timer = node.create_timer(period, publish)
+            session.spin_for(3.0)                           # warm-up at full rate
+            busy, w1, s1 = cpu_meter(proc.pid), time.monotonic(), sent
+            session.spin_for(seconds)
+            busy, achieved = busy(), (sent - s1) / (time.monotonic() - w1)
+            node.destroy_timer(timer)
+            session.spin_until(lambda: int(last.get('samples_accepted', 0)) >= sent, 5.0)
+            accepted = int(last.get('samples_accepted', 0))
     finally:
         stop(proc, signal.SIGTERM)
-
-
-def _cpu(session, proc, rate, seconds, idle_seconds):
-    node = session.node('monitor_bench')
-    pub = node.create_publisher(WrenchStamped, 'bench_clamp_force', QOS)
-    last = {}
-
-    def on_diag(msg):
-        for st in msg.status:
-            if st.name == '/bolt_monitor: /bench_clamp_force':
-                last.update({v.key: v.value for v in st.values}, level=LEVELS[st.level])
-    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
-    if not session.spin_until(lambda: pub.get_subscription_count() > 0, 60.0):
-        print('cpu: the monitor process did not subscribe within 60 s')
-        return 1
-    session.spin_for(1.0)                           # start-up done
-    idle = cpu_meter(proc.pid)
-    session.spin_for(idle_seconds)
-    idle = idle()
-    msg = WrenchStamped()
-    msg.header.frame_id = 'bench'
-    sent, stamp0, period = 0, time.time_ns(), 0.01
-    batch = max(1, int(round(rate * period)))
-
-    def publish():
-        nonlocal sent
-        for _ in range(batch):
-            t = sent / rate
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
-                stamp0 + int(sent * 1e9 / rate), 1_000_000_000)
-            msg.wrench.force.z = 20.0 - 0.01 * t + 0.05 * math.sin(2 * math.pi * 37 * t)
-            pub.publish(msg)
-            sent += 1
-    timer = node.create_timer(period, publish)
-    session.spin_for(3.0)                           # warm-up at full rate
-    busy, w1, s1 = cpu_meter(proc.pid), time.monotonic(), sent
-    session.spin_for(seconds)
-    busy, achieved = busy(), (sent - s1) / (time.monotonic() - w1)
-    node.destroy_timer(timer)
-    session.spin_until(lambda: int(last.get('samples_accepted', 0)) >= sent, 5.0)
-    accepted = int(last.get('samples_accepted', 0))
     print(f'cpu: monitor process ({sys.executable} -m bolt_vib_ros.monitor.node), '
           f'load average {load()}, {os.cpu_count()} cpus')
     print(f'  idle                 : {100 * idle:5.1f} % of one core over {idle_seconds:g} s')
-    print(f'  input {achieved:6.0f} Hz      : {100 * busy:5.1f} % of one core over '
-          f'{seconds:g} s')
+    print(f'  input {achieved:6.0f} Hz      : {100 * busy:5.1f} % of one core over {seconds:g} s')
     print(f'  samples sent {sent}, accepted {accepted} (lost {sent - accepted}), monitor '
-          f"sample_rate_Hz {last.get('sample_rate_Hz', 'n/a')}, level "
-          f"{last.get('level', 'n/a')}")
+          f"sample_rate_Hz {last.get('sample_rate_Hz', 'n/a')}, level {last.get('level', 'n/a')}")
     return 0
 
 
 def main(argv=None):
     """``bench monitor``: see the module docstring; bad arguments exit 2."""
     parser = argparse.ArgumentParser(prog='bench monitor', description=__doc__.split('\n')[0])
-    parser.add_argument('--part', choices=('all', 'flag', 'cpu'), default='all')
     parser.add_argument('--rate', type=POSITIVE, default=1000.0,
                         help='input rate in Hz (cpu), > 0')
     parser.add_argument('--seconds', type=POSITIVE, default=20.0,
                         help='wall seconds of the CPU measurement under input, > 0')
-    parser.add_argument('--idle-seconds', type=POSITIVE, default=5.0,
-                        help='wall seconds of the idle CPU measurement, > 0')
-    parser.add_argument('--timeout', type=POSITIVE, default=300.0,
-                        help='wall seconds allowed for the flag run, > 0')
     args = parser.parse_args(argv)
-    code = 0
-    if args.part in ('all', 'flag'):
-        code |= flag(args.timeout)
-    if args.part in ('all', 'cpu'):
-        code |= cpu(args.rate, args.seconds, args.idle_seconds)
-    return code
+    return flag() | cpu(args.rate, args.seconds)
