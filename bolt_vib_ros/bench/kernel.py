@@ -55,6 +55,13 @@ def _speeds(wall, steps, sim_time):
                 sim_time_s=sim_time)
 
 
+def _timed(fn, *args, **kwargs):
+    """``(wall s, value)`` of ``fn(*args, **kwargs)``."""
+    started = time.perf_counter()
+    value = fn(*args, **kwargs)
+    return time.perf_counter() - started, value
+
+
 def kernel_figure(method, dt, cycles, repeats, coarse=DEFAULT_COARSE):
     """Time :meth:`Simulator.advance` over ``cycles`` cycles after 50: a dict of figures,
     speeds in grid steps of ``dt`` per wall s, ``per_cycle`` the steps the method took per
@@ -72,9 +79,8 @@ def kernel_figure(method, dt, cycles, repeats, coarse=DEFAULT_COARSE):
     for _ in range(repeats):
         sim.reset(0.0)
         sim.advance(50 * steps_per_cycle, decimation)
-        before, started = counts(), time.perf_counter()
-        sim.advance(n, decimation)
-        walls.append(time.perf_counter() - started)
+        before = counts()
+        walls.append(_timed(sim.advance, n, decimation)[0])
         diffs.append(counts() - before)
     per_cycle = dict(zip(_COUNTS, np.median(diffs, axis=0) / cycles))
     tries = sum(per_cycle[k] for k in _COUNTS[1:])
@@ -144,9 +150,7 @@ def _sim_at(params, method, dt, t, y):
 def _run_span(params, method, dt, t0, y0, span):
     """Wall s of ``span`` s by ``method`` from ``(t0, y0)``, and the end state."""
     sim = _sim_at(params, method, dt, t0, y0)
-    started = time.perf_counter()
-    sim.advance(int(round(span / dt)))
-    return time.perf_counter() - started, np.array(sim.state[:6])
+    return _timed(sim.advance, int(round(span / dt)))[0], np.array(sim.state[:6])
 
 
 def span_figures(cycles, repeats, solvers=(('RK45', 1e-3, 1e-7), ('RK45', 1e-5, 1e-9),
@@ -178,13 +182,11 @@ def span_figures(cycles, repeats, solvers=(('RK45', 1e-3, 1e-7), ('RK45', 1e-5, 
     f = bolt_rhs(params, jitted=True)
     f(t0, y0)
     for solver, rtol, atol in solvers:
-        walls = []
-        for _ in range(repeats):
-            started = time.perf_counter()
-            sol = solve_ivp(f, (t0, t0 + span), y0, method=solver, rtol=rtol, atol=atol)
-            walls.append(time.perf_counter() - started)
+        walls, sols = zip(*[_timed(solve_ivp, f, (t0, t0 + span), y0, method=solver,
+                                   rtol=rtol, atol=atol) for _ in range(repeats)])
         rows[f'scipy_{solver}_rtol{rtol:g}'] = row(
-            walls, sol.y[:, -1], solver_steps=int(sol.t.size - 1), rtol=rtol, atol=atol)
+            walls, sols[-1].y[:, -1], solver_steps=int(sols[-1].t.size - 1), rtol=rtol,
+            atol=atol)
     return rows
 
 
@@ -192,11 +194,7 @@ def python_figure(n_steps, repeats, dt=DEFAULT_DT):
     """Pure-Python fixed-step RK5 (core/reference.py) for ``n_steps`` steps."""
     f = bolt_rhs(BoltParameters(preload=BENCH_PRELOAD))
     t0, y0 = _warm_state()
-    walls = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        rk_solve(f, t0, y0, dt, n_steps)
-        walls.append(time.perf_counter() - started)
+    walls = [_timed(rk_solve, f, t0, y0, dt, n_steps)[0] for _ in range(repeats)]
     return dict(_speeds(median(walls), n_steps, n_steps * dt), steps=n_steps)
 
 
@@ -267,10 +265,10 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0, path=None):
             except BenchError as exc:
                 return dict(error=str(exc))
 
-        fast = [run(0.0) for _ in range(repeats)]
-        rt1 = [run(1.0) for _ in range(repeats)]
+        all_runs = {name: [run(rtf) for _ in range(repeats)]
+                    for name, rtf in (('fast', 0.0), ('rtf1', 1.0))}
     out = dict(available=True)
-    for name, runs in (('fast', fast), ('rtf1', rt1)):
+    for name, runs in all_runs.items():
         bad = [r['error'] for r in runs if 'error' in r]
         out[name] = dict(error=bad[0]) if bad else {k: median([r[k] for r in runs])
                                                     for k in runs[0]}
@@ -307,11 +305,9 @@ def studies_figure(path=None):
     walls, ok = {}, True
     with tempfile.TemporaryDirectory() as out:
         for preset in STUDY_PRESETS:
-            started = time.perf_counter()
-            code = start(['bolt_vib_ros.study', '--preset', preset, '--out',
-                          os.path.join(out, preset), '--check', '--progress', 'off'],
-                         env=loopback_env(path), cwd=path or REPO).wait()
-            walls[preset] = time.perf_counter() - started
+            walls[preset], code = _timed(lambda: start(
+                ['bolt_vib_ros.study', '--preset', preset, '--out', os.path.join(out, preset),
+                 '--check', '--progress', 'off'], env=loopback_env(path), cwd=path or REPO).wait())
             ok = ok and code == 0
     return dict(wall_s=sum(walls.values()), ok=ok, **{f'{p}_s': w for p, w in walls.items()})
 
@@ -507,7 +503,6 @@ def main(argv=None):
     ap.add_argument('--ensemble', action='store_true',
                     help='the sensitive rows with the pre-load perturbed by 1e-9: fixed '
                          'and default')
-    ap.add_argument('--workers', type=COUNT, default=2, help='processes for --ensemble, >= 1')
     ap.add_argument('--studies', action='store_true',
                     help='also time the CI studies step (make ci-studies; with --baseline '
                          'for both checkouts)')
@@ -522,7 +517,7 @@ def main(argv=None):
                   preload=BENCH_PRELOAD, output_rate_hz=BENCH_DECIMATION_HZ)
 
     if args.ensemble:
-        result['ensemble'] = ensemble_table(args.workers)
+        result['ensemble'] = ensemble_table()
     elif args.accuracy:
         result['accuracy'] = accuracy_table(ACCURACY_METHODS)
     else:
@@ -539,15 +534,19 @@ def main(argv=None):
     return 0
 
 
+#: The kernel rows after ``default``: (name, method, dt s, coarse).
+KERNEL_ROWS = (('fixed_dt_1e-6', 'fixed', 1e-6, DEFAULT_COARSE),
+               ('fixed_dt_4e-6', 'fixed', 4e-6, DEFAULT_COARSE),
+               ('hybrid_4', 'hybrid', 1e-6, 4), ('hybrid_16', 'hybrid', 1e-6, 16))
+
+
 def _measure(result, args, repeats, cycles):
     kernels, loads = {}, {}
     result['loads'] = loads
     _measured(kernels, loads, 'default', kernel_figure, DEFAULT_METHOD, DEFAULT_DT, cycles,
               repeats)
-    kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
-    kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
-    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
-    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
+    for name, method, dt, coarse in KERNEL_ROWS:
+        kernels[name] = kernel_figure(method, dt, cycles, repeats, coarse)
     if args.baseline:
         for method in ('fixed', 'hybrid'):
             _measured(kernels, loads, f'baseline_{method}', baseline_figure, args.baseline,
@@ -555,12 +554,11 @@ def _measure(result, args, repeats, cycles):
         kernels['again_default'] = kernel_figure(DEFAULT_METHOD, DEFAULT_DT, cycles, repeats)
         kernels['again_fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
     kernels['python_rk5'] = python_figure(200 if args.smoke else 1000, repeats)
-    for k in kernels.values():
-        k['x_kernel'] = k['rtf'] / kernels['default']['rtf']
     result['kernels'] = kernels
     result['span'] = span_figures(1 if args.smoke else 5, repeats)
-    for k in result['span'].values():
-        k['x_kernel'] = k['rtf'] / result['span']['default']['rtf']
+    for rows in (kernels, result['span']):
+        for k in rows.values():
+            k['x_kernel'] = k['rtf'] / rows['default']['rtf']
     if args.smoke or args.no_node:
         result['node'] = dict(available=False, reason='skipped (--smoke/--no-node)')
     else:

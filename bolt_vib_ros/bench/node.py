@@ -25,14 +25,6 @@ TOPICS = ('clamp_force', 'bolt_twist', 'contact_forces')
 WAYS = ('node', 'ideal')
 
 
-def serve(way, args):
-    """The ``--serve`` role: sim_node (``node``) or the ideal publisher."""
-    if way == 'ideal':
-        return serve_ideal(args)
-    from bolt_vib_ros.sim import node as sim_node
-    return sim_node.main(args)
-
-
 def serve_ideal(args, rate=1000.0):
     """The ``ideal`` way: no simulation, a thread publishing each sample at its own due time
     (``1 / rate`` wall s apart, whatever ``--rtf``) with sim_node's messages and QoS, so what
@@ -222,8 +214,9 @@ def _param(text):
 def main(argv=None):
     """``bench node``: see the module docstring; bad arguments exit 2."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ['--serve'] and argv[1:2] and argv[1] in WAYS:
-        return serve(argv[1], [sys.argv[0]] + argv[2:])
+    if argv[:1] == ['--serve'] and argv[1:2] and argv[1] in WAYS:   # the served process
+        from bolt_vib_ros.sim.node import main as serve_node
+        return (serve_ideal if argv[1] == 'ideal' else serve_node)([sys.argv[0]] + argv[2:])
     ap = argparse.ArgumentParser(prog='bench node', description=__doc__.split('\n\n')[0])
     ap.add_argument('--listen', choices=TOPICS, help=argparse.SUPPRESS)
     ap.add_argument('--out', help=argparse.SUPPRESS)

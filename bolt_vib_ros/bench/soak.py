@@ -82,21 +82,11 @@ def probe(session):
 
 def stamp_figures(stamps, period_ns):
     """Lost, duplicated and out-of-order samples of one stream of header stamps."""
-    lost = dup = back = odd = 0
-    for a, b in zip(stamps, stamps[1:]):
-        d = b - a
-        if d == period_ns:
-            continue
-        if d == 0:
-            dup += 1
-        elif d < 0:
-            back += 1
-        elif d % period_ns == 0:
-            lost += d // period_ns - 1
-        else:
-            odd += 1
-    return {'received': len(stamps), 'lost': lost, 'duplicated': dup, 'out_of_order': back,
-            'irregular': odd}
+    gaps = [b - a for a, b in zip(stamps, stamps[1:]) if b - a != period_ns]
+    return {'received': len(stamps),
+            'lost': sum(d // period_ns - 1 for d in gaps if d > 0 and d % period_ns == 0),
+            'duplicated': gaps.count(0), 'out_of_order': sum(d < 0 for d in gaps),
+            'irregular': sum(d > 0 and d % period_ns != 0 for d in gaps)}
 
 
 def run_phase(name, seconds, input_rate, warmup, log_dir, publish_rate=1000.0):
@@ -144,8 +134,7 @@ def run_phase(name, seconds, input_rate, warmup, log_dir, publish_rate=1000.0):
             time.sleep(0.2)
             last = diag[-1]
             result['diagnostics'] = {kv.key: kv.value for kv in last.values}
-            result['diagnostics_level'] = (int.from_bytes(last.level, 'little')
-                                           if isinstance(last.level, bytes) else int(last.level))
+            result['diagnostics_level'] = ord(last.level)      # a byte field: bytes
             t_sig = time.monotonic()
             result.update(node_exit=stop(node), node_exit_seconds=time.monotonic() - t_sig)
             time.sleep(1.0)              # let the probe drain its queues
