@@ -119,9 +119,8 @@ def main(argv=None):
                 text = pathlib.Path(tmp, name).read_text(errors='replace')
                 print(f'{name} (exit {code}):\n' + text[-3000:])
         shutil.rmtree(tmp, ignore_errors=True)
-    load1 = os.getloadavg()
     print(f'bolt_vib_ros dashboard bench: {opts.seconds:g} s per phase, sim_node at '
-          f'real_time_factor 1, 1 kHz; load average {load0[0]:.2f} -> {load1[0]:.2f}, '
+          f'real_time_factor 1, 1 kHz; load average {load0[0]:.2f} -> {os.getloadavg()[0]:.2f}, '
           f'{os.cpu_count()} cpus')
     print(_line('node alone', alone))
     print(_line('node + dashboard + page', shown))

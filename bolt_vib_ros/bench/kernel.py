@@ -19,8 +19,9 @@ from statistics import mean, median, stdev
 
 import numpy as np
 
+from bolt_vib_ros.bench import node as bench_node
 from bolt_vib_ros.bench._proc import (COUNT, REPO, BenchError, Session, bolt_rtf, cpu_meter,
-                                      load, loopback_env, stamped, start, stop)
+                                      load, loopback_env, start, stop)
 from bolt_vib_ros.core.layouts import COUNTER, STATE
 from bolt_vib_ros.sim.interface import SPECS as SIM_SPECS
 from bolt_vib_ros.core.parameters import BoltParameters, PARAMETERS
@@ -219,14 +220,6 @@ def jit_figures(repeats):
 NODE_MODULE = 'bolt_vib_ros.sim_node'
 
 
-def _clamp_arrivals(session, name):
-    """A probe node ``name`` of ``session``: the clamp_force arrivals, sensor-data QoS."""
-    from geometry_msgs.msg import WrenchStamped
-    from rclpy.qos import qos_profile_sensor_data
-    probe = session.node(name)
-    return probe, stamped(probe, WrenchStamped, 'clamp_force', qos_profile_sensor_data)
-
-
 @contextlib.contextmanager
 def _node_started(session, arrivals, path, timeout, args=(), **env):
     """Run sim_node (of the checkout ``path``, else this package; ``env``: more variables)
@@ -249,7 +242,9 @@ def node_figures(repeats, settle=4.0, window=6.0, timeout=60.0, path=None):
     """Warm start, achieved rtf and CPU of the node as a subprocess (of the checkout ``path``,
     else this package), as fast as possible (``fast``) and at rtf 1 (``rtf1``)."""
     with Session() as session:
-        probe, arrivals = _clamp_arrivals(session, 'bolt_vib_bench_probe')
+        probe, arrivals = bench_node.arrival_listener('bolt_vib_bench_probe', 'clamp_force',
+                                                      session.context)
+        session.add(probe)
         rtfs = bolt_rtf(probe)
 
         def run(rtf):
@@ -282,7 +277,9 @@ def first_sample_figures(path=None, timeout=300.0):
     includes the ROS wheels' re-exec of Python."""
     out = {}
     with tempfile.TemporaryDirectory() as cache, Session() as session:
-        _, arrivals = _clamp_arrivals(session, 'bolt_vib_bench_first_sample')
+        probe, arrivals = bench_node.arrival_listener('bolt_vib_bench_first_sample',
+                                                      'clamp_force', session.context)
+        session.add(probe)
         for name in ('cold', 'warm'):
             try:
                 with _node_started(session, arrivals, path, timeout,
@@ -462,7 +459,6 @@ def _print_ensemble(rows):
 def _node_rows(repeats, qos_seconds=10.0):
     """Node figures: warm start, rtf and CPU (:func:`node_figures`), and what sensor-QoS
     subscribers receive (:func:`bolt_vib_ros.bench.node.run`)."""
-    from bolt_vib_ros.bench import node as bench_node
     out = node_figures(repeats)
     out['sensor_qos'] = bench_node.run(seconds=qos_seconds, rtfs=(1.0, 2.0))
     return out
@@ -501,8 +497,7 @@ def main(argv=None):
                     help='kernel window in cycles, >= 1 (default 200, --smoke 20)')
     ap.add_argument('--no-node', action='store_true')
     ap.add_argument('--ensemble', action='store_true',
-                    help='the sensitive rows with the pre-load perturbed by 1e-9: fixed '
-                         'and default')
+                    help='sensitive rows, the pre-load perturbed by 1e-9: fixed and default')
     ap.add_argument('--studies', action='store_true',
                     help='also time the CI studies step (make ci-studies; with --baseline '
                          'for both checkouts)')
@@ -534,19 +529,15 @@ def main(argv=None):
     return 0
 
 
-#: The kernel rows after ``default``: (name, method, dt s, coarse).
-KERNEL_ROWS = (('fixed_dt_1e-6', 'fixed', 1e-6, DEFAULT_COARSE),
-               ('fixed_dt_4e-6', 'fixed', 4e-6, DEFAULT_COARSE),
-               ('hybrid_4', 'hybrid', 1e-6, 4), ('hybrid_16', 'hybrid', 1e-6, 16))
-
-
 def _measure(result, args, repeats, cycles):
     kernels, loads = {}, {}
     result['loads'] = loads
     _measured(kernels, loads, 'default', kernel_figure, DEFAULT_METHOD, DEFAULT_DT, cycles,
               repeats)
-    for name, method, dt, coarse in KERNEL_ROWS:
-        kernels[name] = kernel_figure(method, dt, cycles, repeats, coarse)
+    kernels['fixed_dt_1e-6'] = kernel_figure('fixed', 1e-6, cycles, repeats)
+    kernels['fixed_dt_4e-6'] = kernel_figure('fixed', 4e-6, cycles, repeats)
+    kernels['hybrid_4'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=4)
+    kernels['hybrid_16'] = kernel_figure('hybrid', 1e-6, cycles, repeats, coarse=16)
     if args.baseline:
         for method in ('fixed', 'hybrid'):
             _measured(kernels, loads, f'baseline_{method}', baseline_figure, args.baseline,
@@ -629,7 +620,6 @@ def _print_result(result, args, cycles):
             f'clamp_force {rt1["first_sample_s"]:.2f} s (target <= '
             f'{TARGETS["warm_start_s"]:g} s)')))
         if 'sensor_qos' in node:
-            from bolt_vib_ros.bench import node as bench_node
             print('\n'.join(bench_node.report(node['sensor_qos'])))
     if 'jit' in result:
         print(f'JIT: cold cache import + compile {result["jit"]["cold_compile_s"]:.1f} s, '

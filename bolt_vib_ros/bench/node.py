@@ -109,9 +109,8 @@ def figures(window, period_ns=1_000_000):
     stamps = sorted({s for _, s in window})
     expected = (stamps[-1] - stamps[0]) // period_ns + 1
     walls = [w for w, _ in window]
-    gaps = [b - a for a, b in zip(walls, walls[1:])]
-    return dict(received=len(stamps), expected=int(expected),
-                fraction=len(stamps) / expected, max_gap_ms=1e3 * max(gaps),
+    return dict(received=len(stamps), expected=int(expected), fraction=len(stamps) / expected,
+                max_gap_ms=1e3 * max(b - a for a, b in zip(walls, walls[1:])),
                 wall_s=walls[-1] - walls[0],
                 achieved_rtf=(stamps[-1] - stamps[0]) * 1e-9 / max(walls[-1] - walls[0], 1e-9))
 
@@ -182,15 +181,14 @@ def run(seconds=10.0, rtfs=(1.0,), warmup=2.0, repeat=1, topics=TOPICS, ways=('n
 
 def report(result):
     """The figures as text lines."""
-    topics = [t for t in TOPICS if any(t in r for k, r in result.items() if k.startswith('rtf'))]
+    runs = {key: r for key, r in result.items() if key.startswith('rtf')}
+    topics = [t for t in TOPICS if any(t in r for r in runs.values())]
     lines = [f'sim_node to sensor-QoS subscribers (best effort, keep last 5), publish_rate '
              f'1000 Hz; load average {result["loadavg_start"][0]:.2f} -> '
              f'{result["loadavg_end"][0]:.2f}, {os.cpu_count()} cpus',
              f'{"run":<18}{"tick ms":>8}{"node cpu":>10}{"sim/wall":>10}  ' + '  '.join(
                  f'{t + " recv / max gap ms":>34}' for t in topics)]
-    for key, r in result.items():
-        if not key.startswith('rtf'):
-            continue
+    for key, r in runs.items():
         if 'error' in r:
             lines.append(f'{key:<18}{r["error"]}')
             continue

@@ -162,7 +162,7 @@ def run_phase(name, seconds, input_rate, warmup, log_dir, publish_rate=1000.0):
 
 
 def report(r, soak):
-    ok = True
+    """Print the figures of a phase, a PASS/FAIL line per criterion; whether all passed."""
     lines = [f"== {r['phase']}: {r['measured_wall']:.1f} s measured (after warm-up), input "
              + (f"{r['input_rate']:g} Hz on base_accel" if r['input_rate'] else 'sine (internal)')
              + f", output {r['publish_rate']:g} Hz"]
@@ -172,8 +172,6 @@ def report(r, soak):
                      f"irregular {f['irregular']}")
 
     def check(label, passed):
-        nonlocal ok
-        ok = ok and passed
         lines.append(f"  {'PASS' if passed else 'FAIL'}  {label}")
     bad = sum(f['lost'] + f['duplicated'] + f['out_of_order'] + f['irregular']
               for f in r['streams'].values())
@@ -206,7 +204,7 @@ def report(r, soak):
           f"traceback {r['node_traceback']}",
           r['node_exit'] == 0 and r['node_exit_seconds'] < 2.0 and not r['node_traceback'])
     print('\n'.join(lines), flush=True)
-    return ok
+    return not any(line.startswith('  FAIL') for line in lines)
 
 
 def main(argv=None):
