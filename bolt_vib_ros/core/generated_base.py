@@ -16,42 +16,28 @@ from bolt_vib_ros.core.base_input import ACCEPTED, DROP_REASONS, BaseInput
 LOOKAHEAD = 4
 
 
-class GeneratedBase:
+class GeneratedBase(BaseInput):
     """The base acceleration of the generator ``gen`` (``block(n)``, ``reset()``, ``rate`` in
     Hz) integrated to base motion with the high-pass corner ``highpass`` (f_c, Hz), the base
     at rest at ``w_hold`` m to start."""
 
     def __init__(self, gen, highpass=5.0, w_hold=0.0):
+        super().__init__(highpass, max_gap=math.inf)
         self.gen = gen
-        self.base = BaseInput(highpass, max_gap=math.inf)
-        self.base.w_hold = float(w_hold)
+        self.w_hold = float(w_hold)
         #: Simulated time in s of the generator's sample 0 (set by the first fill).
         self.t_start = None
         self._pushed = 0        # generator samples given to the integrator
         self._sum_sq = 0.0      # of the samples pushed since the last take_rms()
         self._count = 0
 
-    @property
-    def w(self):
-        """Current base displacement in m."""
-        return self.base.w
-
-    @property
-    def wd(self):
-        """Current base velocity in m/s."""
-        return self.base.wd
-
-    def set_highpass(self, highpass):
-        """Change the integrator's corner frequency in Hz (the state is kept)."""
-        self.base.set_highpass(highpass)
-
     def fill(self, t0, dt, n_steps):
         """Base motion ``(w, w', w'')`` at the boundaries ``t0 + i dt``, i = 0..n_steps
         (arrays of ``n_steps + 1``); ``t0`` continues from the previous fill. The first
-        fill, and the first after :meth:`hold` or :meth:`restart`, starts the generator's
+        fill, and the first after :meth:`end_segment` or :meth:`restart`, starts the generator's
         next sample at ``t0`` with the base at rest where it is held."""
         rate = self.gen.rate
-        if not self.base.live:
+        if not self.live:
             self.t_start = t0 - self._pushed / rate
         # The generator's samples until the integrator's horizon passes the fill's end.
         need = int(math.ceil((t0 + n_steps * dt - self.t_start) * rate)) + LOOKAHEAD
@@ -60,30 +46,30 @@ class GeneratedBase:
             self._sum_sq += float(block @ block)
             self._count += block.size
             stamps = self.t_start + np.arange(self._pushed, need, dtype=np.float64) / rate
-            code = self.base.push_many(stamps, block, self.t_start + self._pushed / rate)
+            code = self.push_many(stamps, block, self.t_start + self._pushed / rate)
             if code != ACCEPTED:
-                bad = block[~(np.isfinite(block) & (np.abs(block) <= self.base.max_accel))]
+                bad = block[~(np.isfinite(block) & (np.abs(block) <= self.max_accel))]
                 raise ValueError(f'generated base acceleration {bad[:1]} m/s^2 refused by '
                                  f'the integrator ({DROP_REASONS[code]})')
             self._pushed = need
-        return self.base.fill(t0, dt, n_steps)
+        return super().fill(t0, dt, n_steps)
 
-    def hold(self, w_hold=None):
+    def end_segment(self, w_hold=None):
         """Hold the base still where it is, or at ``w_hold`` m (pause, divergence); the next
         fill goes on with the generator's sequence (the few samples pushed ahead are skipped).
 
         :returns: the base jump ``(dw, dv)`` (m, m/s): the velocity drops to 0.
         """
-        w_before, v_before = self.base.w, self.base.wd
-        self.base.end_segment()
+        w_before, v_before = self.w, self.wd
+        super().end_segment()
         if w_hold is not None:
-            self.base.w_hold = float(w_hold)
-        return self.base.w - w_before, -v_before
+            self.w_hold = float(w_hold)
+        return self.w - w_before, -v_before
 
     def restart(self, w_hold=None):
-        """:meth:`hold`, then the generator's sequence again from its start at the next
+        """:meth:`end_segment`, then the generator's sequence again from its start at the next
         fill; returns the base jump ``(dw, dv)``."""
-        jump = self.hold(w_hold)
+        jump = self.end_segment(w_hold)
         self.gen.reset()
         self._pushed = 0
         return jump

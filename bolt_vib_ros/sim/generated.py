@@ -23,11 +23,8 @@ class GeneratedFollower(GeneratedBase):
         #: Measured RMS (m/s^2) of the latest diagnostics window (``None``: none yet).
         self.window_rms = None
 
-    #: Whether the base is moving (a fill since the last hold); base (m, m/s) now.
-    live = property(lambda self: self.base.live)
+    #: Base displacement (m) and velocity (m/s) now.
     base_now = property(lambda self: (self.w, self.wd))
-    #: Hold the base still where it is; returns the base jump ``(dw, dv)``.
-    end_segment = GeneratedBase.hold
 
     def period(self):
         """The statistics window in s now (docs/excitation.md, "The statistics window")."""
