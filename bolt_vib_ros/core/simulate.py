@@ -50,16 +50,10 @@ class Chunk:
 
 
 class Simulator:
-    """Resumable integration of one bolt assembly.
-
-    :param params, dt: :class:`BoltParameters`, step in s (checked against the stability
-        bound); ``t0``: simulated start time in s.
-    :param method, coarse: ``'hybrid'`` (default) or ``'fixed'``; grid steps merged by the
-        hybrid method where the model is smooth (:attr:`step_quantum`).
-
-    ``state`` (``STATE``), ``counters`` (``COUNTER``) and ``cycle_acc`` (``ACCUMULATOR``)
-    are the kernel's in-place arrays.
-    """
+    """Resumable integration of one bolt assembly with ``params`` at the step ``dt`` s
+    (checked against the stability bound) from ``t0`` s, by ``method`` (:data:`METHODS`;
+    ``coarse``: :attr:`step_quantum`). ``state``, ``counters`` and ``cycle_acc`` are the
+    kernel's in-place arrays (layouts ``STATE``, ``COUNTER``, ``ACCUMULATOR``)."""
 
     def __init__(self, params=None, dt=DEFAULT_DT, t0=0.0, method=None,
                  coarse=DEFAULT_COARSE):
@@ -105,8 +99,8 @@ class Simulator:
                 -p.accel_amplitude * math.sin(phase))
 
     def reset(self, t0=None):
-        """Restart from the pre-loaded state at rest at time ``t0`` s (``None``: keep the
-        time); counters and statistics are cleared."""
+        """Restart from the pre-loaded state at rest at ``t0`` s (``None``: now), counters
+        and statistics cleared."""
         t = self.time if t0 is None else float(t0)
         self.state[:] = 0.0
         self.state[STATE.t] = t
@@ -144,16 +138,10 @@ class Simulator:
         self.state[STATE.k1_valid] = 0.0
 
     def advance(self, n_steps, decimation=0, base=None, period=None):
-        """Integrate ``n_steps`` steps in one jitted call.
-
-        :param n_steps: number of steps of ``self.dt``.
-        :param decimation: one sample row every ``decimation`` steps (0: none).
-        :param base: ``None`` for the sine excitation, or three arrays (w in m, w' in m/s,
-            w'' in m/s^2) of the base at the ``n_steps + 1`` step boundaries.
-        :param period: length in s of a statistics cycle; ``None``: ``1 / frequency``
-            (others: :func:`bolt_vib_ros.core.excitation.statistics_period`).
-        :returns: :class:`Chunk`.
-        """
+        """Integrate ``n_steps`` steps of ``dt`` in one jitted call, a sample row every
+        ``decimation`` steps (0: none), into a :class:`Chunk`. ``base``: ``None`` for the
+        sine, or three arrays (w m, w' m/s, w'' m/s^2) at the ``n_steps + 1`` boundaries;
+        ``period``: statistics cycle in s (``None``: ``1 / frequency``)."""
         n_steps = int(n_steps)
         if n_steps < 0:
             raise ValueError('n_steps must be >= 0')
@@ -187,8 +175,7 @@ class Simulator:
 class SimulationResult:
     """Result of :func:`simulate`: rows of ``CYCLE`` and ``SAMPLE``, the
     :class:`~bolt_vib_ros.core.steady.SteadyState` (``None`` if diverged), the wall time and
-    the statistics window in s (the excitation period for the sine).
-    """
+    the statistics window in s."""
 
     params: BoltParameters
     dt: float
@@ -205,18 +192,20 @@ class SimulationResult:
         return self.cycles[:, CYCLE.mean_clamp_force]
 
 
-#: Most integration steps per jitted call with a generated base (three arrays of 8 MB).
+#: Cycles per jitted call (the progress granularity); with a generated base at most
+#: MAX_TABLE_STEPS steps (three arrays of 8 MB).
+CHUNK_CYCLES = 500
 MAX_TABLE_STEPS = 1_000_000
+#: Cycles :func:`simulate` runs at least before ``stop_when_settled`` may stop it.
+MIN_CYCLES = 2000
 #: Corner f_c in Hz of a generated base's drift-free integrator (the node's ``input_highpass``).
 GENERATED_HIGHPASS = 5.0
 
 
 def excitation_of(params, excitation):
     """``(profile, rate Hz, window s)`` of ``excitation`` (``{name: value}`` of the table's
-    'excitation' rows, the rest their defaults; sine, sweep and the first tone take ``params``'
-    amplitude and frequency); profile ``None`` for the analytic sine. A sweep's window is one
-    period of ``sweep_start`` unless given. Raises :class:`ParameterError` naming the parameter.
-    """
+    'excitation' rows, the rest their defaults; amplitude and frequency from ``params``);
+    profile ``None`` for the analytic sine. :class:`ParameterError` names the parameter."""
     from bolt_vib_ros.core.excitation import profile_from_settings, statistics_period
     values = {n: s.default for n, s in PARAMETERS.items() if s.group == 'excitation'}
     values.update(excitation or {}, accel_amplitude=params.accel_amplitude,
@@ -231,35 +220,26 @@ def excitation_of(params, excitation):
     return profile, float(values['excitation_rate']), statistics_period(profile, requested)
 
 
-def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cycles=500,
-             progress=None, stop_when_settled=False, min_cycles=2000, settle_window=None,
-             method=None, coarse=DEFAULT_COARSE, excitation=None):
-    """Integrate from the pre-loaded state for a number of excitation cycles.
-
-    :param params: :class:`BoltParameters` (default: the paper's, 20 N, 750 m/s^2).
-    :param cycles: excitation periods to simulate (the most with ``stop_when_settled``).
-    :param dt, sample_rate: step in s, rate in Hz of the returned samples (0: none).
-    :param chunk_cycles: cycles per jitted call (progress granularity).
-    :param progress: callable ``progress(done_cycles, total_cycles)`` or ``None``.
-    :param stop_when_settled: stop once settled (after ``min_cycles``, once it has held for a
-        quarter of the cycles it took to reach it and at least 1,000 cycles).
-    :param method, coarse: integration method, see :class:`Simulator`.
-    :param excitation: ``None`` (the analytic sine) or ``{name: value}`` (:func:`excitation_of`):
-        a generated base from rest through the drift-free integrator (corner
-        :data:`GENERATED_HIGHPASS`), "cycles" of the statistics window.
-    :returns: :class:`SimulationResult`.
-    """
+def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, progress=None,
+             stop_when_settled=False, method=None, coarse=DEFAULT_COARSE, excitation=None):
+    """Integrate ``params`` (default the paper's) from the pre-loaded state for ``cycles``
+    excitation periods (statistics windows of a generated ``excitation``,
+    :func:`excitation_of`) into a :class:`SimulationResult`, samples at ``sample_rate`` Hz
+    (0: none), ``progress(done, total)`` after each chunk. ``stop_when_settled`` stops once
+    settled (after :data:`MIN_CYCLES`) and held for a quarter of the cycles it took, at least
+    1,000; ``method``, ``coarse``: :class:`Simulator`'s."""
     params = params if params is not None else BoltParameters()
     sim = Simulator(params, dt, method=method, coarse=coarse)
     profile, rate, window = excitation_of(params, excitation)
     period = None if window == params.period else window
     steps_per_cycle = window / sim.dt
     base = None
+    chunk_cycles = CHUNK_CYCLES
     if profile is not None:
         from bolt_vib_ros.core.excitation import generator
         from bolt_vib_ros.core.generated_base import GeneratedBase
         base = GeneratedBase(generator(profile, rate), GENERATED_HIGHPASS)
-        chunk_cycles = max(1, min(chunk_cycles, int(MAX_TABLE_STEPS / steps_per_cycle)))
+        chunk_cycles = max(1, min(CHUNK_CYCLES, int(MAX_TABLE_STEPS / steps_per_cycle)))
     decimation = max(1, int(round(1.0 / (sample_rate * sim.dt)))) if sample_rate > 0 else 0
     started = time.perf_counter()
     cycle_rows = [np.zeros((0, len(CYCLE)))]
@@ -279,9 +259,9 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
             progress(done, total)
         if chunk.diverged:
             break
-        if stop_when_settled and done >= min_cycles:
+        if stop_when_settled and done >= MIN_CYCLES:
             series = np.concatenate(cycle_rows)[:, CYCLE.mean_clamp_force]
-            st = detect_steady_state(series, params.preload, window, settle_window)
+            st = detect_steady_state(series, params.preload, window)
             held = series.size - st.cycles_to_steady
             if st.settled and held >= max(0.25 * st.cycles_to_steady, 1000):
                 break
@@ -289,6 +269,6 @@ def simulate(params=None, cycles=1000, dt=DEFAULT_DT, sample_rate=0.0, chunk_cyc
     steady = None
     if all_cycles.shape[0] and not sim.diverged:
         steady = detect_steady_state(all_cycles[:, CYCLE.mean_clamp_force], params.preload,
-                                     window, settle_window)
+                                     window)
     return SimulationResult(params, sim.dt, all_cycles, np.concatenate(sample_rows), steady,
                             sim.diverged, time.perf_counter() - started, window)

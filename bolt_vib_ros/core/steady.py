@@ -8,6 +8,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Settling band tolerance in N: ``max(ABS_TOL, REL_TOL |F_ss - P|)`` beyond the half range.
+ABS_TOL = 0.02
+REL_TOL = 0.01
+#: Largest difference in N of the means of the final window's two halves of a settled run.
+DRIFT_TOL = 0.02
+#: Fewest cycles of the final window (else a tenth of the run).
+MIN_WINDOW = 500
+
 
 @dataclass(frozen=True)
 class SteadyState:
@@ -25,49 +33,29 @@ class SteadyState:
     drift: float
 
 
-def detect_steady_state(cycle_clamp, preload, period, window=None, abs_tol=0.02,
-                        rel_tol=0.01, drift_tol=0.02):
-    """Detect the steady state of a per-cycle clamp force series.
-
-    The run settled from the first cycle after which every value stays within ``+-(plusminus
-    + tol)`` of F_ss, and counts as settled if that was before the window and the means of
-    the window's halves agree.
-
-    :param cycle_clamp: per-cycle mean clamp force in N, shape (n_cycles,).
-    :param preload: initial pre-load P in N.
-    :param period: excitation period in s.
-    :param window: final window length in cycles (``None``: max(500, n / 10)).
-    :param abs_tol, rel_tol: ``tol = max(abs_tol, rel_tol |F_ss - P|)`` in N.
-    :param drift_tol: largest difference in N of the means of the window's two halves.
-    :returns: :class:`SteadyState`.
-    :raises ValueError: if the series is empty or not finite.
-    """
+def detect_steady_state(cycle_clamp, preload, period):
+    """The :class:`SteadyState` of the per-cycle mean clamp force ``cycle_clamp`` (N) of a
+    run with the pre-load ``preload`` (N) and the excitation period ``period`` (s); the final
+    window is the last max(MIN_WINDOW, n / 10) cycles. ValueError if empty or not finite."""
     f = np.asarray(cycle_clamp, dtype=float)
     n = f.size
     if n == 0:
         raise ValueError('no complete cycle to detect a steady state from')
     if not np.all(np.isfinite(f)):
         raise ValueError('the clamp force series is not finite')
-    if window is None:
-        window = max(500, n // 10)
-    window = int(min(max(window, 2), n))
+    window = int(min(max(MIN_WINDOW, n // 10), n))
     tail = f[n - window:]
-    hi = float(tail.max())
-    lo = float(tail.min())
+    hi, lo = float(tail.max()), float(tail.min())
     steady = 0.5 * (hi + lo)
     plusminus = 0.5 * (hi - lo)
-    tol = max(abs_tol, rel_tol * abs(steady - preload))
+    tol = max(ABS_TOL, REL_TOL * abs(steady - preload))
     outside = np.nonzero(np.abs(f - steady) > plusminus + tol)[0]
     cycles_to_steady = int(outside[-1] + 1) if outside.size else 0
     half = window // 2
     drift = float(tail[half:].mean() - tail[:half].mean()) if half > 0 else 0.0
-    settled = cycles_to_steady <= n - window and abs(drift) <= drift_tol
-    return SteadyState(
-        clamp_force=steady,
-        plusminus=plusminus,
-        change_pct=100.0 * (steady - preload) / preload,
-        cycles_to_steady=cycles_to_steady,
-        time_to_steady=cycles_to_steady * period,
-        settled=bool(settled),
-        drift=drift,
-    )
+    settled = cycles_to_steady <= n - window and abs(drift) <= DRIFT_TOL
+    return SteadyState(clamp_force=steady, plusminus=plusminus,
+                       change_pct=100.0 * (steady - preload) / preload,
+                       cycles_to_steady=cycles_to_steady,
+                       time_to_steady=cycles_to_steady * period, settled=bool(settled),
+                       drift=drift)
