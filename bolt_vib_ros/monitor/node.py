@@ -12,7 +12,6 @@ import sys
 import time
 
 from rclpy.serialization import deserialize_message
-from rclpy.time import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from std_srvs.srv import Trigger
@@ -20,7 +19,8 @@ from std_srvs.srv import Trigger
 from bolt_vib_ros.monitor.core import ERROR, LEVEL_NAMES, OK, MonitorCore
 from bolt_vib_ros.monitor.interface import COMPONENTS, MonitorSettings
 from bolt_vib_ros.ros.table_node import TableNode, change_text, locked, main_for
-from bolt_vib_ros.ros.wire import PUBLISH_QOS, diagnostic_status, drain, read_header, sensor_qos
+from bolt_vib_ros.ros.wire import (
+    PUBLISH_QOS, diagnostic_status, drain, read_header, sensor_qos, stamp_ns, time_msg)
 
 #: Default node name.
 NODE_NAME = 'bolt_monitor'
@@ -40,15 +40,13 @@ def parse_wrench(data):
     try:
         header = read_header(data)
         if header is not None:
-            stamp_ns, frame, off, _ = header
-            return stamp_ns, frame.decode('utf-8', 'replace'), _WRENCH.unpack_from(data, off)
+            ns, frame, off, _ = header
+            return ns, frame.decode('utf-8', 'replace'), _WRENCH.unpack_from(data, off)
     except struct.error:
         pass
     msg = deserialize_message(data, WrenchStamped)
     f, tq = msg.wrench.force, msg.wrench.torque
-    stamp = msg.header.stamp
-    return (stamp.sec * 1_000_000_000 + stamp.nanosec, msg.header.frame_id,
-            (f.x, f.y, f.z, tq.x, tq.y, tq.z))
+    return stamp_ns(msg.header.stamp), msg.header.frame_id, (f.x, f.y, f.z, tq.x, tq.y, tq.z)
 
 
 class BoltMonitorNode(TableNode):
@@ -122,11 +120,10 @@ class BoltMonitorNode(TableNode):
         drain(self._sub, self._take, INPUT_DEPTH)
 
     def _take(self, data):
-        stamp_ns, frame, wrench = parse_wrench(data)
-        k = COMPONENTS.index(self.settings.component)
-        value = wrench[k]
+        ns, frame, wrench = parse_wrench(data)
+        value = wrench[COMPONENTS.index(self.settings.component)]
         wrong = value == 0.0 and any(wrench)     # the force is in another field
-        verdict = self.core.push(stamp_ns, value, time.monotonic(), wrong_field=wrong)
+        verdict = self.core.push(ns, value, time.monotonic(), wrong_field=wrong)
         self._frame_id = frame
         if verdict is not None:
             self._publish_summary(verdict)
@@ -137,7 +134,7 @@ class BoltMonitorNode(TableNode):
 
     def _publish_summary(self, verdict):
         msg = Vector3Stamped()
-        msg.header.stamp = Time(nanoseconds=verdict.stamp_ns).to_msg()
+        msg.header.stamp = time_msg(verdict.stamp_ns)
         msg.header.frame_id = self._frame_id
         msg.vector.x = verdict.window.mean
         msg.vector.y = verdict.trend.slope
@@ -156,8 +153,8 @@ class BoltMonitorNode(TableNode):
     def _publish_diagnostics(self):
         verdict, status = self.diagnostics_status()
         msg = DiagnosticArray()
-        msg.header.stamp = (Time(nanoseconds=verdict.stamp_ns) if verdict.stamp_ns
-                            else self.get_clock().now()).to_msg()
+        msg.header.stamp = (time_msg(verdict.stamp_ns) if verdict.stamp_ns
+                            else self.get_clock().now().to_msg())
         msg.header.frame_id = self._frame_id
         msg.status = [status]
         self._pub_diag.publish(msg)
