@@ -190,44 +190,26 @@ class Psd:
         """Overall RMS in m/s^2 (square root of :attr:`mean_square`)."""
         return math.sqrt(self.mean_square)
 
-    def text(self):
-        """The table in the text form of :func:`parse_psd` ((m/s^2)^2/Hz, every digit: the
-        shortest text that reads back, '20' not '20.0')."""
-        return ', '.join(':'.join(repr(x).removesuffix('.0') for x in pair)
-                         for pair in zip(self.frequencies, self.levels))
 
-
-def parse_psd(value, levels=None, unit='m2/s3'):
+def parse_psd(text):
     """A :class:`Psd` from the text ``'f1:G1, f2:G2, ...'`` (Hz, level), optionally followed
     by a unit (:data:`PSD_UNITS`, default (m/s^2)^2/Hz) after a space, as
-    ``'20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz'``, or from two lists
-    ``parse_psd(frequencies, levels, unit)``. Errors name ``psd`` and what is wrong."""
-    factor = _unit_factor(unit)
-    if isinstance(value, str):
-        if levels is not None:
-            raise ExcitationError('psd', 'give either one text or two lists, not both')
-        text = value.strip()
-        parts = text.rsplit(None, 1)
-        if len(parts) == 2 and ':' not in parts[1] and any(c.isalpha() for c in parts[1]):
-            text, factor = parts[0], _unit_factor(parts[1])
-        value, levels = zip(*_pairs(text.split(','), 'psd', 'breakpoint', 'level',
-                                    "'20:0.01, 80:0.04, 2000:0.0025 g2/Hz'"))
-    elif levels is None:
-        raise ExcitationError('psd', f'must be a text like \'20:0.01, 2000:0.0025 g2/Hz\' '
-                              f'or two lists, got {value!r}')
-    try:
-        scaled = [float(v) * factor for v in levels]
-    except (TypeError, ValueError):
-        raise ExcitationError('psd', f'levels must be numbers, got {levels!r}') from None
-    return Psd(value, scaled)
-
-
-def _unit_factor(unit):
-    factor = PSD_UNITS.get(str(unit).lower())
+    ``'20:0.01, 80:0.04, 350:0.04, 2000:0.0025 g2/Hz'``. Errors name ``psd`` and what is
+    wrong."""
+    if not isinstance(text, str):
+        raise ExcitationError('psd', f'must be a text like \'20:0.01, 2000:0.0025 g2/Hz\', '
+                              f'got {text!r}')
+    text, unit = text.strip(), 'm2/s3'
+    parts = text.rsplit(None, 1)
+    if len(parts) == 2 and ':' not in parts[1] and any(c.isalpha() for c in parts[1]):
+        text, unit = parts
+    factor = PSD_UNITS.get(unit.lower())
     if factor is None:
         raise ExcitationError('psd', f'unit {unit!r} is not one of '
                               f'{", ".join(sorted(set(PSD_UNITS)))}')
-    return factor
+    pairs = _pairs(text.split(','), 'psd', 'breakpoint', 'level',
+                   "'20:0.01, 80:0.04, 2000:0.0025 g2/Hz'")
+    return Psd([f for f, _ in pairs], [g * factor for _, g in pairs])
 
 
 # ------------------------------------------------------------------------------ profiles
@@ -235,17 +217,15 @@ def _unit_factor(unit):
 
 @dataclass(frozen=True)
 class Sine:
-    """Sine ``a = amplitude sin(phase + 2 pi frequency t)``: amplitude in m/s^2 (>= 0),
-    frequency in Hz (> 0), phase at t = 0 in rad."""
+    """Sine ``a = amplitude sin(2 pi frequency t)``: amplitude in m/s^2 (>= 0), frequency in
+    Hz (> 0)."""
 
     amplitude: float
     frequency: float
-    phase: float = 0.0
     mode: ClassVar[str] = 'sine'
 
     def __post_init__(self):
-        _numbers(self, ('amplitude', 'm/s^2', 0.0), ('frequency', 'Hz', 0.0, True),
-                 ('phase', 'rad'))
+        _numbers(self, ('amplitude', 'm/s^2', 0.0), ('frequency', 'Hz', 0.0, True))
 
     def check(self, rate):
         """Refuse what ``rate`` (Hz) does not resolve."""
@@ -369,27 +349,22 @@ class SineOnRandom:
 
 @dataclass(frozen=True)
 class Shock:
-    """Half-sine shock pulses ``polarity peak sin(pi tau / duration)``, 0 <= tau <= duration:
-    peak in m/s^2 (>= 0), duration T in s (> 0; the velocity change is 2 peak T / pi), period
-    in s from one pulse's start to the next (> duration, 0 for a single pulse), delay in s
-    before the first pulse (>= 0), polarity +1 (along the axis) or -1."""
+    """Half-sine shock pulses ``peak sin(pi tau / duration)``, 0 <= tau <= duration: peak in
+    m/s^2 (>= 0), duration T in s (> 0; the velocity change is 2 peak T / pi), period in s
+    from one pulse's start to the next (> duration, 0 for a single pulse)."""
 
     peak: float
     duration: float
     period: float = 0.0
-    delay: float = 0.0
-    polarity: int = 1
     mode: ClassVar[str] = 'shock'
 
     def __post_init__(self):
         _numbers(self, ('peak', 'm/s^2', 0.0), ('duration', 's', 0.0, True),
-                 ('period', 's', 0.0), ('delay', 's', 0.0))
+                 ('period', 's', 0.0))
         if 0.0 < self.period <= self.duration:
             raise ExcitationError('shock.period', f'= {self.period:g} s must be longer than '
                                   f'shock.duration ({self.duration:g} s), or 0 for a single '
                                   'pulse')
-        if self.polarity not in (1, -1) or isinstance(self.polarity, bool):
-            raise ExcitationError('shock.polarity', f'must be 1 or -1, got {self.polarity!r}')
 
     def check(self, rate):
         """Refuse a pulse shorter than :data:`MIN_PULSE_SAMPLES` samples of ``rate``."""
@@ -401,8 +376,7 @@ class Shock:
 
     def pulse(self, tau, inside):
         """The pulse's acceleration in m/s^2 at ``tau`` s into it where ``inside``, else 0."""
-        return np.where(inside, self.polarity * self.peak * np.sin(math.pi * tau
-                                                                   / self.duration), 0.0)
+        return np.where(inside, self.peak * np.sin(math.pi * tau / self.duration), 0.0)
 
 
 #: Profile classes by mode name.
@@ -473,7 +447,7 @@ class SineGenerator(_Generator):
     """:class:`Sine`; a live change keeps the phase continuous."""
 
     def _start(self):
-        self._k0, self._phi0 = self.samples, self.profile.phase
+        self._k0, self._phi0 = self.samples, 0.0
 
     def _phase(self, k, f):
         """Phase in rad of sample ``k`` at ``f`` Hz since the last start or change."""
@@ -692,11 +666,11 @@ class SineOnRandomGenerator(_Generator):
 
 
 class ShockGenerator(_Generator):
-    """:class:`Shock`: pulses start at ``origin + j period`` s (``origin`` = the delay); a
-    live change lets a running pulse finish (docs/excitation.md, "Live changes")."""
+    """:class:`Shock`: pulses start at ``origin + j period`` s; a live change lets a running
+    pulse finish (docs/excitation.md, "Live changes")."""
 
     def _start(self):
-        self._origin = self.time + self.profile.delay
+        self._origin = self.time
         self._old = None        # (start s, profile) of a pulse running through a change
         self._fired = None      # start in s of the last pulse begun (None: none yet)
 
@@ -726,7 +700,6 @@ class ShockGenerator(_Generator):
             running = (self._fired, old)
         self._old = running
         if self._fired is None:
-            self._origin = (self._origin - old.delay) + p.delay     # still in the delay
             return
         if p.period <= 0.0:
             self._origin = None

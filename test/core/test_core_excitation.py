@@ -64,19 +64,15 @@ def _in_blocks(gen, total, rng, largest=5000):
 # ------------------------------------------------------------------------------- PSD
 
 
-def test_psd_text_and_list_forms_and_units():
+def test_psd_text_form_and_units():
     text = parse_psd(PROFILE)
-    lists = parse_psd([20, 80, 350, 2000], [0.01, 0.04, 0.04, 0.0025], unit='g2/Hz')
     si = parse_psd('20:0.9617038422249999, 80:3.8468153689, 350:3.8468153689, '
                    '2000:0.24042596055625')
-    assert text == lists
     assert text.frequencies == (20.0, 80.0, 350.0, 2000.0)
     np.testing.assert_allclose(text.levels, [b[1] for b in BREAKS], rtol=1e-15)
     np.testing.assert_allclose(si.levels, text.levels, rtol=1e-12)
     assert STANDARD_GRAVITY == 9.80665
     assert parse_psd('10:1,100:1 m2/s3') == parse_psd(' 10 : 1 , 100 : 1 ')
-    # The text form round-trips.
-    assert parse_psd(text.text()) == text
 
 
 def test_psd_rms_and_levels_against_quadrature():
@@ -89,20 +85,20 @@ def test_psd_rms_and_levels_against_quadrature():
     assert psd.level(40.0) == pytest.approx(2 * psd.level(20.0), rel=1e-12)
 
 
-@pytest.mark.parametrize('args, words', [
-    (('20:0.01, 80:0.04, 60:0.04',), ('frequencies must increase', '60 Hz')),
-    (('20:0.01, 80:-0.04',), ('level -0.04', 'above 0')),
-    (('20:0.01, 80:0',), ('level 0',)),
-    (('20:0.01',), ('at least 2',)),
-    (('20:0.01, 80',), ("breakpoint 2 '80'",)),
-    (('20:0.01, 80:0.02 g/Hz',), ("unit 'g/Hz'",)),
+@pytest.mark.parametrize('value, words', [
+    ('20:0.01, 80:0.04, 60:0.04', ('frequencies must increase', '60 Hz')),
+    ('20:0.01, 80:-0.04', ('level -0.04', 'above 0')),
+    ('20:0.01, 80:0', ('level 0',)),
+    ('20:0.01', ('at least 2',)),
+    ('20:0.01, 80', ("breakpoint 2 '80'",)),
+    ('20:0.01, 80:0.02 g/Hz', ("unit 'g/Hz'",)),
     (([20, 80], [0.01]), ('2 frequencies but 1 levels',)),
-    (([0, 80], [0.01, 0.01]), ('frequency 0 Hz',)),
-    ((20.0,), ('must be a text',)),
+    ('0:0.01, 80:0.01', ('frequency 0 Hz',)),
+    (20.0, ('must be a text',)),
 ])
-def test_bad_psd_is_refused_naming_the_field(args, words):
+def test_bad_psd_is_refused_naming_the_field(value, words):
     with pytest.raises(ExcitationError) as err:
-        parse_psd(*args)
+        Psd(*value) if isinstance(value, tuple) else parse_psd(value)
     assert err.value.field == 'psd' and str(err.value).startswith('psd')
     for word in words:
         assert word in str(err.value)
@@ -299,22 +295,22 @@ def test_half_sine_peak_duration_and_velocity_change():
     """500 m/s^2, 11 ms every 0.25 s at 20 kHz: each pulse's peak, duration (first to last
     non-zero sample plus one) and integral (2 A T / pi = 3.501 m/s) within 1 %."""
     rate, peak, dur, period = 20_000.0, 500.0, 0.011, 0.25
-    gen = generator(Shock(peak, dur, period, delay=0.05), rate)
+    gen = generator(Shock(peak, dur, period), rate)
     a = gen.block(int(1.0 * rate))
     nz = np.flatnonzero(a)
     pulses = np.split(nz, np.flatnonzero(np.diff(nz) > 1) + 1)
     assert len(pulses) == 4
     for j, idx in enumerate(pulses):
-        assert idx[0] / rate == pytest.approx(0.05 + j * period, abs=1.5 / rate)
+        assert idx[0] / rate == pytest.approx(j * period, abs=1.5 / rate)
         assert a[idx].max() == pytest.approx(peak, rel=0.01)
         assert (idx[-1] - idx[0] + 1) / rate == pytest.approx(dur, rel=0.01)
         assert a[idx].sum() / rate == pytest.approx(2 * peak * dur / math.pi, rel=0.01)
 
 
 def test_single_shock_fires_once_and_reset_fires_it_again():
-    gen = generator(Shock(100.0, 0.005, polarity=-1), 10_000.0)
+    gen = generator(Shock(100.0, 0.005), 10_000.0)
     a = gen.block(20_000)
-    assert np.count_nonzero(a) == 49 and a.min() == pytest.approx(-100.0, rel=1e-3)
+    assert np.count_nonzero(a) == 49 and a.max() == pytest.approx(100.0, rel=1e-3)
     gen.update(Shock(200.0, 0.005))
     assert np.count_nonzero(gen.block(20_000)) == 0
     gen.reset()
@@ -352,7 +348,7 @@ SEAM_CASES = {
     'random': Random(PROFILE, seed=9),
     'sine_on_random': SineOnRandom(Random(PROFILE, seed=9),
                                    (Sine(5.0, 500.0), Sweep(30.0, 300.0, 60.0, 3.0))),
-    'shock': Shock(300.0, 0.006, 0.05, delay=0.0123),
+    'shock': Shock(300.0, 0.006, 0.05),
 }
 
 
@@ -439,8 +435,8 @@ def test_statistics_period_per_mode():
 
 @pytest.mark.parametrize('profile, window', [
     (Sine(3.0, 50.0), 1.0),
-    (Shock(100.0, 0.01, 0.2, delay=0.0), 2.0),
-    (Shock(100.0, 0.01, delay=0.02), 0.1),
+    (Shock(100.0, 0.01, 0.2), 2.0),
+    (Shock(100.0, 0.01), 0.1),
 ])
 def test_expected_rms_is_the_measured_rms_of_a_window(profile, window):
     rate = 20_000.0
@@ -514,11 +510,11 @@ def test_generated_base_hold_and_resume_continue_the_sequence():
     base = GeneratedBase(gen, 5.0)
     base.fill(0.0, dt, 10_000)
     assert base.take_rms() == pytest.approx(amp / math.sqrt(2), rel=0.01)
-    dw, dv = base.hold()
+    dw, dv = base.end_segment()
     assert dw == 0.0 and base.wd == 0.0 and base.take_rms() is None
     k = gen.samples
     w, wd, wdd = base.fill(0.5, dt, 2000)
-    assert w[0] == base.base.w_hold and wd[0] == 0.0
+    assert w[0] == base.w_hold and wd[0] == 0.0
     np.testing.assert_allclose(wdd[0], amp * math.sin(2 * math.pi * 50.0 * k / rate),
                                atol=1e-9)
     assert base.t_start == pytest.approx(0.5 - k / rate)
