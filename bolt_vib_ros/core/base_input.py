@@ -168,10 +168,8 @@ class BaseInput:
         self.offset = 0.0       # s added to stamps (re-anchoring)
         self.last_stamp = None  # raw stamp (s) of the last accepted sample
         self.accepted = 0
-        self.anchors = 0        # segments re-anchored
         self.segments = 0
         self.segment_t0 = None  # simulated time of the first sample of the last segment
-        self.max_accel = MAX_ACCEL
         self.resync = False     # the publisher's stamps jumped: end the segment
         self._jump_last = None  # last stamp-jump sample (raw s) and how many agree
         self._jump_count = 0
@@ -201,7 +199,7 @@ class BaseInput:
         """
         if not (math.isfinite(stamp) and math.isfinite(accel)):
             return DROPPED_NONFINITE
-        if abs(accel) > self.max_accel:
+        if abs(accel) > MAX_ACCEL:
             return DROPPED_OUT_OF_RANGE
         if self.live and self.last_stamp is not None:
             jump = max(self.max_gap, MIN_JUMP)
@@ -228,7 +226,6 @@ class BaseInput:
             t = stamp + self.offset
             if t < sim_time or t > sim_time + self.max_gap:
                 self.offset = sim_time - stamp
-                self.anchors += 1
             self.live = True
             self.started = False
             self.segments += 1
@@ -257,7 +254,7 @@ class BaseInput:
         first = self.push(float(stamps[0]), float(accels[0]), sim_time)
         rest_t, rest_a = stamps[1:], accels[1:]
         steps = np.diff(stamps)        # NaN and inf fail both tests
-        if (first != ACCEPTED or not np.all(np.abs(rest_a) <= self.max_accel)
+        if (first != ACCEPTED or not np.all(np.abs(rest_a) <= MAX_ACCEL)
                 or not np.all((steps > 0.0) & (steps <= max(self.max_gap, MIN_JUMP)))):
             code = first
             for t, a in zip(rest_t, rest_a):

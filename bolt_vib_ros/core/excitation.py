@@ -48,11 +48,8 @@ _TWO_PI = 2.0 * math.pi
 
 
 class ExcitationError(ParameterError):
-    """A profile field the generator cannot use; the message starts with the field.
-
-    :ivar field: the qualified field, e.g. ``'sweep.stop'`` or ``'psd'``.
-    :ivar message: the message after the field.
-    """
+    """A profile field the generator cannot use: ``field`` (qualified, e.g. ``'sweep.stop'``)
+    and ``message``; the text is the field, then the message."""
 
     def __init__(self, field, message):
         super().__init__(f'{field} {message}' if message.startswith('= ')

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from bolt_vib_ros.core.base_input import ACCEPTED, DROP_REASONS, BaseInput
+from bolt_vib_ros.core.base_input import ACCEPTED, DROP_REASONS, MAX_ACCEL, BaseInput
 
 #: Samples pushed beyond the end of a fill (the integrator's interval [t_k, t_k+1] needs
 #: sample k + 3; one more for margin).
@@ -48,7 +48,7 @@ class GeneratedBase(BaseInput):
             stamps = self.t_start + np.arange(self._pushed, need, dtype=np.float64) / rate
             code = self.push_many(stamps, block, self.t_start + self._pushed / rate)
             if code != ACCEPTED:
-                bad = block[~(np.isfinite(block) & (np.abs(block) <= self.max_accel))]
+                bad = block[~(np.isfinite(block) & (np.abs(block) <= MAX_ACCEL))]
                 raise ValueError(f'generated base acceleration {bad[:1]} m/s^2 refused by '
                                  f'the integrator ({DROP_REASONS[code]})')
             self._pushed = need

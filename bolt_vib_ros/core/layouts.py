@@ -31,9 +31,6 @@ class Layout:
     def __len__(self):
         return len(self.fields)
 
-    def __iter__(self):
-        return iter(self.fields)
-
     def __getattr__(self, name):
         try:
             return self.__dict__['_index'][name]

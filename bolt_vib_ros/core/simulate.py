@@ -112,17 +112,12 @@ class Simulator:
         reset_accumulators(self.cycle_acc)
 
     def retighten(self, w=0.0):
-        """Put the joint back to its pre-loaded state (F_c = P) without changing time.
-
-        Relative to a base at ``w`` (m): x = w sin(beta), y = w cos(beta), z = w, at rest
-        (``initial_motion = 'rest'``) or with the sine base's velocity now (``'base'``).
-        """
+        """Put the joint back to its pre-loaded state (F_c = P) without changing time: x =
+        w sin(beta), y = w cos(beta), z = w for a base at ``w`` (m), at rest (``initial_motion
+        = 'rest'``) or with the sine base's velocity now (``'base'``)."""
         p = self.params
-        sb = math.sin(p.beta)
-        cb = math.cos(p.beta)
-        v = 0.0
-        if p.initial_motion == 'base':
-            v = self.base_motion(self.time)[1]
+        sb, cb = math.sin(p.beta), math.cos(p.beta)
+        v = self.base_motion(self.time)[1] if p.initial_motion == 'base' else 0.0
         self.state[0:6] = (w * sb, w * cb, w, v * sb, v * cb, v)
         self.state[STATE.k1_valid] = 0.0
         self.diverged = False

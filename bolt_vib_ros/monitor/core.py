@@ -30,11 +30,8 @@ Trend = namedtuple('Trend', 'slope stderr intercept windows')
 
 
 def fit_trend(times, means):
-    """Ordinary least-squares slope of ``means`` (N) against ``times`` (s).
-
-    :returns: :class:`Trend` with slope in N/s and its standard error (``nan`` for fewer
-        than 3 points or coincident times).
-    """
+    """Ordinary least-squares :class:`Trend` of ``means`` (N) against ``times`` (s): slope in
+    N/s and its standard error (``nan`` for fewer than 3 points or coincident times)."""
     m = len(times)
     if m < 2:
         return Trend(math.nan, math.nan, math.nan, m)
@@ -90,10 +87,8 @@ def _over(value, threshold, band, held, sign):
 
 
 class MonitorCore:
-    """Windowed clamp-force statistics and the verdict (see the module docstring).
-
-    :param settings: :class:`MonitorSettings`.
-    """
+    """Windowed clamp-force statistics and the verdict of the :class:`MonitorSettings`
+    ``settings`` (see the module docstring)."""
 
     def __init__(self, settings):
         self.settings = settings
@@ -221,8 +216,7 @@ class MonitorCore:
         return verdict
 
     def _close(self):
-        o = self._open
-        self._open = None
+        o, self._open = self._open, None
         n = o['n']
         mean_d = o['sum'] / n
         var = max(o['sumsq'] / n - mean_d * mean_d, 0.0)
@@ -323,9 +317,7 @@ class MonitorCore:
         if not math.isfinite(b) or b >= 0.0:
             return math.inf, math.nan
         t_cross = (alarm - trend.intercept) / b
-        tta = max(t_cross - w.t_last, 0.0)
-        err = abs(t_cross - w.t_mean) * trend.stderr / abs(b)
-        return tta, err
+        return max(t_cross - w.t_last, 0.0), abs(t_cross - w.t_mean) * trend.stderr / abs(b)
 
     def counter_values(self):
         """Totals since start: gaps, accepted and rejected samples by reason, restarts."""
@@ -334,10 +326,8 @@ class MonitorCore:
                 + (('restarts', str(self.restarts)),))
 
     def status(self, now):
-        """The current :class:`Verdict`, or a STALE one.
-
-        :param now: the caller's monotonic clock in s (the clock of ``push(arrival=...)``).
-        """
+        """The current :class:`Verdict`, or a STALE one, at ``now`` s of the caller's
+        monotonic clock (that of ``push(arrival=...)``)."""
         s = self.settings
         if self.last_arrival is None:
             return Verdict(STALE, f'no input yet on {s.topic}', self.counter_values(), 0)

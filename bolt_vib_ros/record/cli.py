@@ -90,9 +90,8 @@ def discover_types(node, topics, timeout=DISCOVERY_TIMEOUT):
     found = {}
     deadline = time.monotonic() + timeout
     while True:
-        for name, types in node.get_topic_names_and_types():
-            if name in topics and types:
-                found[name] = types[0]
+        found.update((name, types[0]) for name, types in node.get_topic_names_and_types()
+                     if name in topics and types)
         missing = [t for t in topics if t not in found]
         if not missing or time.monotonic() > deadline:
             break

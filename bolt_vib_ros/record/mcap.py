@@ -97,8 +97,8 @@ class McapRos2Writer:
 # ---------------------------------------------------------------------- core samples
 
 def _header(ts, ns, frame_id):
-    stamp = ts.types['builtin_interfaces/msg/Time'](sec=int(ns // 1_000_000_000),
-                                                    nanosec=int(ns % 1_000_000_000))
+    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    stamp = ts.types['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec)
     return ts.types['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id)
 
 

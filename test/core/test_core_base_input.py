@@ -114,7 +114,7 @@ def test_push_codes_horizon_hold_and_new_segment():
     assert bi.push(1.005, math.nan, 1.0) == DROPPED_NONFINITE
     assert bi.push(math.inf, 1.0, 1.0) == DROPPED_NONFINITE
     assert bi.horizon() == pytest.approx(1.002)        # two samples of look-ahead
-    assert bi.offset == 0.0 and bi.anchors == 0
+    assert bi.offset == 0.0
     w, wd, wdd = bi.fill(1.0, DT, 2000)
     assert np.all(w == 0.0) and np.all(wdd == 0.0)
     bi.end_segment()
@@ -123,7 +123,7 @@ def test_push_codes_horizon_hold_and_new_segment():
     assert np.all(wd == 0.0) and np.all(w == bi.w_hold)
     # After the hold the publisher restarts its stamps at 0: a new, re-anchored segment.
     assert bi.push(0.0, 1.0, 5.0) == ACCEPTED
-    assert bi.offset == pytest.approx(5.0) and bi.anchors == 1 and bi.segments == 2
+    assert bi.offset == pytest.approx(5.0) and bi.segments == 2      # re-anchored
 
 
 def test_segment_starting_later_holds_until_its_first_sample():

@@ -32,7 +32,7 @@ def test_docs_layout_tables_match_the_declarations_by_value():
     tables = _docs_tables(os.path.join(_ROOT, 'docs', 'model.md'))
     assert set(tables) == set(LAYOUTS)
     for key, layout in LAYOUTS.items():
-        assert tables[key] == [(f.name, f.unit, f.description) for f in layout], key
+        assert tables[key] == [(f.name, f.unit, f.description) for f in layout.fields], key
 
 
 def test_packed_parameters_follow_the_layout():
@@ -50,7 +50,7 @@ def test_every_packed_parameter_is_read_by_a_kernel():
     for name in os.listdir(_CORE):
         if name.endswith('.py') and name not in ('layouts.py', 'parameters.py'):
             source += open(os.path.join(_CORE, name)).read()
-    for field in PARAMETER:
+    for field in PARAMETER.fields:
         constant = 'P_' + field.name.upper()
         uses = re.findall(r'\bp\[' + constant + r'\]', source)
         aliases = {'P_SIN_BETA': 'P_SIN_B', 'P_COS_BETA': 'P_COS_B',
