@@ -99,43 +99,28 @@ def build_parser():
     return parser
 
 
-class UsageError(SystemExit):
-    """Bad input: the message (naming the option) goes to stderr at once, the exit status is 2."""
-
-    def __init__(self, message):
-        print(f'error: {message}', file=sys.stderr)
-        super().__init__(2)
-        self.message = message
-
-    def __str__(self):
-        return f'error: {self.message}'
-
-
 def resolve(args):
-    """Parsed options as (base values, sweeps, distributions, cycles); :class:`UsageError`
+    """Parsed options as (base values, sweeps, distributions, cycles); :class:`SpecError`
     naming the option and parameter."""
     preset = PRESETS.get(args.preset, {})
-    try:
-        user_set = parse_set(args.set)
-        for name in ('frequency', 'dt'):
-            text = getattr(args, name)
-            if text is not None:
-                if name in user_set:
-                    raise UsageError(f'--{name} and --set {name} both given')
-                user_set[name] = parse_value(name, text, f'--{name}')
-        sweeps = [parse_sweep(f'{name}={getattr(args, opt)}') for opt, name in
-                  (('preloads', 'preload'), ('levels', 'accel_amplitude'))
-                  if getattr(args, opt) is not None] + [parse_sweep(s) for s in args.sweep]
-        dists = [parse_vary(v) for v in args.vary]
-        own = set(user_set) | {s.name for s in sweeps} | {d.name for d in dists}
-        # The preset's sweeps and values give way to the user's.
-        sweeps = [s for s in preset.get('sweeps', []) if s.name not in own] + sweeps
-        base = {k: v for k, v in preset.get('set', {}).items() if k not in own}
-        base.update(user_set)
-        if 'dt' not in own:
-            base['dt'] = preset.get('dt', DEFAULT_DT)
-    except SpecError as exc:
-        raise UsageError(str(exc))
+    user_set = parse_set(args.set)
+    for name in ('frequency', 'dt'):
+        text = getattr(args, name)
+        if text is not None:
+            if name in user_set:
+                raise SpecError(f'--{name} and --set {name} both given')
+            user_set[name] = parse_value(name, text, f'--{name}')
+    sweeps = [parse_sweep(f'{name}={getattr(args, opt)}') for opt, name in
+              (('preloads', 'preload'), ('levels', 'accel_amplitude'))
+              if getattr(args, opt) is not None] + [parse_sweep(s) for s in args.sweep]
+    dists = [parse_vary(v) for v in args.vary]
+    own = set(user_set) | {s.name for s in sweeps} | {d.name for d in dists}
+    # The preset's sweeps and values give way to the user's.
+    sweeps = [s for s in preset.get('sweeps', []) if s.name not in own] + sweeps
+    base = {k: v for k, v in preset.get('set', {}).items() if k not in own}
+    base.update(user_set)
+    if 'dt' not in own:
+        base['dt'] = preset.get('dt', DEFAULT_DT)
     cycles = args.cycles if args.cycles is not None else preset.get('cycles', 5000)
     for bad, message in (
             (cycles < 10, '--cycles must be at least 10'),
@@ -145,7 +130,7 @@ def resolve(args):
             (not 0.0 <= args.mcap < float('inf'),
              f'--mcap must be a sample rate in Hz >= 0 (0: no MCAP files), got {args.mcap}')):
         if bad:
-            raise UsageError(message)
+            raise SpecError(message)
     return base, sweeps, dists, cycles
 
 
@@ -153,12 +138,12 @@ def _resume_args(args, parser):
     """Re-parse the saved command of ``args.resume`` with this command's execution options."""
     path = os.path.join(args.resume, 'study.json')
     if not os.path.exists(path):
-        raise UsageError(f'--resume {args.resume}: no study.json there (not a study folder)')
+        raise SpecError(f'--resume {args.resume}: no study.json there (not a study folder)')
     defaults = vars(parser.parse_args([]))
     given = [k for k, v in vars(args).items()
              if k not in EXECUTION_OPTIONS and k != 'out' and v != defaults[k]]
     if given:
-        raise UsageError('--resume takes the cases from the folder\'s study.json; do not give '
+        raise SpecError('--resume takes the cases from the folder\'s study.json; do not give '
                          + ', '.join('--' + k.replace('_', '-') for k in given))
     with open(path) as fh:
         saved = json.load(fh)['argv']
@@ -178,7 +163,7 @@ def tls_security(args):
     given = {field: path for field, path in given.items() if path is not None}
     if not (args.scheduler or '').startswith('tls://'):
         if given:
-            raise UsageError('--tls-ca-file, --tls-cert and --tls-key are for --scheduler '
+            raise SpecError('--tls-ca-file, --tls-cert and --tls-key are for --scheduler '
                              f'tls://HOST:PORT, not {args.scheduler or "the local cluster"}')
         return None
     from distributed.security import Security
@@ -186,19 +171,19 @@ def tls_security(args):
     for option, field, key in TLS_FILES:
         value = getattr(security, field)
         if value is None and field != 'tls_client_key':
-            raise UsageError(f'--scheduler {args.scheduler}: TLS needs {option} (or {key} in '
+            raise SpecError(f'--scheduler {args.scheduler}: TLS needs {option} (or {key} in '
                              'the Dask config)')
         if value is None or value.lstrip().startswith('-----BEGIN'):    # PEM text in config
             continue
         try:
             open(value, 'rb').close()
         except OSError as exc:
-            raise UsageError(f"{option if field in given else key} {value}: cannot read it "
+            raise SpecError(f"{option if field in given else key} {value}: cannot read it "
                              f'({exc.strerror})')
     try:
         security.get_connection_args('client')
     except (OSError, ValueError) as exc:         # ssl.SSLError is an OSError
-        raise UsageError(f'--scheduler {args.scheduler}: the TLS files are not a PEM certificate '
+        raise SpecError(f'--scheduler {args.scheduler}: the TLS files are not a PEM certificate '
                          f'and its key (--tls-key when the key is not in --tls-cert): {exc}')
     return security
 
@@ -220,24 +205,30 @@ def _git_commit():
 
 
 def main(argv=None):
+    """The study command; its exit status: 0, 1 (a failed --check), 2 (bad input, the message
+    on stderr), 130 (interrupted)."""
+    try:
+        return _study(list(sys.argv[1:] if argv is None else argv))
+    except SpecError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+
+
+def _study(argv):
     parser = build_parser()
-    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     saved_argv = argv
     if args.resume:
         args, saved_argv = _resume_args(args, parser)
     base, sweeps, dists, cycles = resolve(args)
     security = tls_security(args)
-    try:
-        cases = build_cases(base, sweeps, dists, args.samples, args.seed, cycles, args.method,
-                            not args.no_early_stop, not args.no_check_dt)
-    except SpecError as exc:
-        raise UsageError(str(exc))
+    cases = build_cases(base, sweeps, dists, args.samples, args.seed, cycles, args.method,
+                        not args.no_early_stop, not args.no_check_dt)
     out = args.out
     os.makedirs(out, exist_ok=True)
     if not args.resume and os.path.exists(os.path.join(out, 'results.csv')):
-        raise UsageError(f'{out} already holds a study (results.csv); use --resume {out} to '
-                         'continue it or another --out')
+        raise SpecError(f'{out} already holds a study (results.csv); use --resume {out} to '
+                        'continue it or another --out')
     swept = [s.name for s in sweeps]
     varied = [d.name for d in dists]
     names = columns(cases)
@@ -263,34 +254,25 @@ def main(argv=None):
           f"{'dt and dt/2' if not args.no_check_dt else 'dt only'}, up to {cycles} cycles, "
           f'{len(cases) * (1 if args.no_check_dt else 2)} runs; output {out}', flush=True)
     try:
-        res = execute.execute(cases, out, args.converged_tol, names,
-                              scheduler=args.scheduler, security=security,
-                              workers=args.workers, in_process=args.in_process,
-                              progress_mode='off' if args.quiet else args.progress,
-                              progress_interval=args.progress_interval, mcap_rate=args.mcap)
+        rows, session = execute.execute(
+            cases, out, args.converged_tol, names, scheduler=args.scheduler,
+            security=security, workers=args.workers, in_process=args.in_process,
+            progress_mode='off' if args.quiet else args.progress,
+            progress_interval=args.progress_interval, mcap_rate=args.mcap)
     except (OSError, ValueError) as exc:
-        raise UsageError(f'{type(exc).__name__}: {exc}')
+        raise SpecError(f'{type(exc).__name__}: {exc}')
     except KeyboardInterrupt:
         print(f'\nstudy: interrupted while starting; continue with --resume {out}', flush=True)
         return 130
     types = {n: type(PARAMETERS[n].default) for n in names}
-    rows = [typed(r, types) for r in res['rows']]
-    wall, simulated = res['wall'], res['simulated']
-    busy = wall - res['startup']
-    session = dict(wall_s=wall, simulated_s=simulated, runs=res['runs'],
-                   throughput_sim_s_per_wall_s=simulated / wall if wall > 0 else float('nan'),
-                   startup_s=res['startup'],
-                   throughput_after_startup=simulated / busy if busy > 0 else float('nan'),
-                   client_write_s=res['write_s'], skipped_cases=res['skipped'],
-                   reused_runs=res['reused_runs'], workers=list(res['workers'].values()),
-                   dashboard=res['dashboard'], interrupted=res['interrupted'])
+    rows = [typed(r, types) for r in rows]
     # The first session's figures stay at the top level; every session is listed.
     meta.setdefault('sessions', []).append(session)
-    if res['runs'] or 'wall_s' not in meta:
+    if session['runs'] or 'wall_s' not in meta:
         meta.update(session)
     _write_json(meta_path, meta)
     where = os.path.join(out, 'results.csv')
-    if res['interrupted']:
+    if session['interrupted']:
         print(f'\nstudy: interrupted; {len(rows)} of {len(cases)} cases are in {where}; '
               f'continue with --resume {out}', flush=True)
         return 130
@@ -305,13 +287,13 @@ def main(argv=None):
     status = {s: sum(r['status'] == s for r in rows) for s in STATUSES}
     print(f"\nstatus: {', '.join(f'{v} {k}' for k, v in status.items() if v)}; "
           f"{sum(r['converged'] for r in rows)} of {len(rows)} converged")
-    if res['runs']:
-        print(f"wall time {wall:.1f} s for {simulated:.1f} s simulated over {res['runs']} runs "
-              f"on {len(res['workers'])} worker(s): {session['throughput_sim_s_per_wall_s']:.2f}"
-              f" simulated s per wall s ({session['throughput_after_startup']:.2f} after the "
-              f"{res['startup']:.1f} s cluster start)"
-              + (f"; {res['skipped']} case(s) kept from before" if res['skipped'] else '')
-              + f'; results in {where}')
+    if session['runs']:
+        print('wall time {wall_s:.1f} s for {simulated_s:.1f} s simulated over {runs} runs on '
+              '{n} worker(s): {throughput_sim_s_per_wall_s:.2f} simulated s per wall s '
+              '({throughput_after_startup:.2f} after the {startup_s:.1f} s cluster start)'
+              .format(n=len(session['workers']), **session)
+              + (f"; {session['skipped_cases']} case(s) kept from before"
+                 if session['skipped_cases'] else '') + f'; results in {where}')
     else:
         print(f'nothing to run: all {len(rows)} cases were finished before; results in {where}')
     return report.check(args.preset, rows) if args.check else 0

@@ -255,8 +255,8 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
             progress_mode='auto', progress_interval=30.0, log=print, mcap_rate=0.0,
             security=None):
     """Run every case not already finished in ``out_dir``, writing files as results arrive
-    (``mcap_rate`` Hz > 0: also mcap/<id>.mcap). Returns a dict: ``rows`` (every case's row as
-    text, earlier ones included), times, counts, ``workers`` (start costs), ``interrupted``."""
+    (``mcap_rate`` Hz > 0: also mcap/<id>.mcap). Returns (every case's row as text, earlier ones
+    included; the session: times, counts, throughputs, workers' start costs, interrupted)."""
     os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     path = os.path.join(out_dir, 'results.csv')
     columns = RESULT_COLUMNS + tuple(param_names)
@@ -278,42 +278,46 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
         book.pending[case['id']] = (case, have)
     for cid in list(book.pending):     # the cases whose runs were all on disk already
         tasks += book.settle(cid, log)[1]
-    result = dict(rows=[], wall=0.0, startup=0.0, write_s=0.0, simulated=0.0, runs=0,
-                  skipped=len(finished), reused_runs=reused, workers={}, interrupted=False,
-                  dashboard=None)
+    nan = float('nan')
+    session = dict(wall_s=0.0, simulated_s=0.0, runs=0, throughput_sim_s_per_wall_s=nan,
+                   startup_s=0.0, throughput_after_startup=nan, client_write_s=0.0,
+                   skipped_cases=len(finished), reused_runs=reused, workers=[],
+                   dashboard=None, interrupted=False)
     started = time.perf_counter()
     client = cluster = None
     try:
         if tasks:
             client, cluster = start_client(scheduler, workers, in_process, security)
             _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log,
-                     result, started)
+                     session, started)
     finally:
         close_client(client, cluster, log)
         book.writer.close()
-    result['wall'] = time.perf_counter() - started
+    wall, simulated = time.perf_counter() - started, session['simulated_s']
+    busy = wall - session['startup_s']
+    session.update(wall_s=wall, throughput_sim_s_per_wall_s=simulated / wall if wall > 0 else nan,
+                   throughput_after_startup=simulated / busy if busy > 0 else nan)
     all_rows = old_rows + list(book.rows.values())
-    result['rows'] = rewrite_results(path, columns, all_rows) if all_rows else []
-    return result
+    return (rewrite_results(path, columns, all_rows) if all_rows else []), session
 
 
-def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log, result,
+def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log, session,
              started):
     """Warm the workers, submit ``tasks`` (longest first), write each result as it arrives."""
     from distributed import as_completed
-    result['dashboard'] = client.dashboard_link
+    session['dashboard'] = client.dashboard_link
     log(f'study: Dask scheduler {client.scheduler.address}, '
         f"{len(client.scheduler_info(n_workers=-1)['workers'])} worker(s), "
         f'dashboard {client.dashboard_link}')
     tasks.sort(key=lambda t: (-t['cycles'] / t['dt'], t['key']))
-    costs = result['workers'] = warm_workers(client, tasks[0]['method'])
-    result['startup'] = time.perf_counter() - started
+    costs = warm_workers(client, tasks[0]['method'])
+    session.update(workers=list(costs.values()), startup_s=time.perf_counter() - started)
     if costs:
         imp = [c['import_s'] for c in costs.values()]
         first = [c['first_run_s'] for c in costs.values()]
         log(f'study: per-worker start cost (import, first run incl. numba cache load): '
             f'{min(imp):.2f}-{max(imp):.2f} s, {min(first):.2f}-{max(first):.2f} s '
-            f"over {len(costs)} worker(s); cluster ready in {result['startup']:.1f} s")
+            f"over {len(costs)} worker(s); cluster ready in {session['startup_s']:.1f} s")
     done_cycles = {}
     lock = threading.Lock()
 
@@ -352,9 +356,9 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
                     write_mcap(out_dir, task, res.pop('samples', None))
                 except (OSError, ValueError) as exc:
                     log(f"study: {task['case']}: MCAP not written: {exc}")
-                result['write_s'] += time.perf_counter() - t_write
-                result['runs'] += 1
-                result['simulated'] += res['cycles'] * res.get(
+                session['client_write_s'] += time.perf_counter() - t_write
+                session['runs'] += 1
+                session['simulated_s'] += res['cycles'] * res.get(
                     'window', 1.0 / task['params']['frequency'])
                 with lock:
                     done_cycles[task['key']] = task['cycles']
@@ -372,7 +376,7 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
             progress.set(cases_done, cycles_now)
             time.sleep(0.2)
     except KeyboardInterrupt:
-        result['interrupted'] = True
+        session['interrupted'] = True
         for _, fut in submitted.values():
             fut.cancel()
     finally:

@@ -78,10 +78,10 @@ def test_20N_row_tightens_to_the_paper_value(tmp_path, capsys):
     (['--vary', 'initial_motion=uniform(0,1)', '--samples', '3'], 'is not a number'),
     (['--set', 'preload=0.5'], 'must exceed the weight'),
 ])
-def test_bad_arguments_name_the_parameter(tmp_path, argv, message):
-    with pytest.raises(SystemExit) as info:
-        study.main(argv + ['--out', str(tmp_path / 'x'), '--quiet'])
-    assert info.value.code == 2 and message in str(info.value)
+def test_bad_arguments_name_the_parameter(tmp_path, capsys, argv, message):
+    assert study.main(argv + ['--out', str(tmp_path / 'x'), '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert err.startswith('error: ') and message in err and err.count('error: ') == 1
     assert not (tmp_path / 'x' / 'results.csv').exists()
 
 
@@ -110,18 +110,18 @@ def test_presets():
     assert base['accel_amplitude'] == 750.0 and base['dt'] == 1e-6
 
 
-def test_resume_refuses_case_options(tmp_path):
+def test_resume_refuses_case_options(tmp_path, capsys):
     (tmp_path / 'study.json').write_text('{"argv": ["--preloads", "20"]}')
-    with pytest.raises(SystemExit, match='do not give --preloads'):
-        study.main(['--resume', str(tmp_path), '--preloads', '30'])
-    with pytest.raises(SystemExit, match='no study.json'):
-        study.main(['--resume', str(tmp_path / 'nothing')])
+    assert study.main(['--resume', str(tmp_path), '--preloads', '30']) == 2
+    assert 'do not give --preloads' in capsys.readouterr().err
+    assert study.main(['--resume', str(tmp_path / 'nothing')]) == 2
+    assert 'no study.json' in capsys.readouterr().err
 
 
-def test_existing_study_folder_is_not_overwritten(tmp_path):
+def test_existing_study_folder_is_not_overwritten(tmp_path, capsys):
     (tmp_path / 'results.csv').write_text('case\n')
-    with pytest.raises(SystemExit, match='--resume'):
-        study.main(['--preloads', '20', '--out', str(tmp_path)])
+    assert study.main(['--preloads', '20', '--out', str(tmp_path)]) == 2
+    assert '--resume' in capsys.readouterr().err
 
 
 def test_table1_rows_paper_reference_is_the_paper():

@@ -63,7 +63,6 @@ def test_mcap_of_a_study_run(tmp_path):
     assert max(forces) - min(forces) > 0.1
 
 
-def test_mcap_rate_must_be_a_rate(tmp_path):
-    with pytest.raises(SystemExit) as exc:
-        study.main(['--preloads', '20', '--mcap', '-5', '--out', str(tmp_path / 'o')])
-    assert exc.value.code == 2 and '--mcap must be a sample rate' in str(exc.value)
+def test_mcap_rate_must_be_a_rate(tmp_path, capsys):
+    assert study.main(['--preloads', '20', '--mcap', '-5', '--out', str(tmp_path / 'o')]) == 2
+    assert '--mcap must be a sample rate' in capsys.readouterr().err

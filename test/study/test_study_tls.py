@@ -82,7 +82,7 @@ def test_tls_cluster_gives_the_local_results(tls_cluster, tmp_path):
     ('tcp', 'Connection reset'),               # no TLS at all
     ('foreign', 'SSL'),                        # a certificate the cluster's CA did not sign
 ])
-def test_client_without_the_certificate_is_refused(tls_cluster, tmp_path, how, cause):
+def test_client_without_the_certificate_is_refused(tls_cluster, tmp_path, capsys, how, cause):
     address, ca, _, _ = tls_cluster
     if how == 'tcp':
         argv = ['--scheduler', address.replace('tls://', 'tcp://')]
@@ -91,23 +91,19 @@ def test_client_without_the_certificate_is_refused(tls_cluster, tmp_path, how, c
         argv = ['--scheduler', address, '--tls-ca-file', ca, '--tls-cert', cert,
                 '--tls-key', key]
     # Client(timeout='30s') bounds a hang; a refusal is told by its cause, not a time-out.
-    with pytest.raises(SystemExit) as info:
-        study.main(SMALL + argv + ['--out', str(tmp_path / 'out')])
-    message = str(info.value)
-    assert info.value.code == 2
+    assert study.main(SMALL + argv + ['--out', str(tmp_path / 'out')]) == 2
+    message = capsys.readouterr().err
     assert f'cannot use the Dask scheduler {argv[1]}' in message and cause in message, message
     assert 'Timed out' not in message
     assert not os.path.exists(tmp_path / 'out' / 'cycles') or not os.listdir(
         tmp_path / 'out' / 'cycles')
 
 
-def test_tls_files_are_checked_before_anything_runs(tmp_path):
+def test_tls_files_are_checked_before_anything_runs(tmp_path, capsys):
     def refused(argv):
-        with pytest.raises(SystemExit) as info:
-            study.main(SMALL + argv + ['--out', str(tmp_path / 'out')])
-        assert info.value.code == 2
+        assert study.main(SMALL + argv + ['--out', str(tmp_path / 'out')]) == 2
         assert not (tmp_path / 'out' / 'results.csv').exists()
-        return str(info.value)
+        return capsys.readouterr().err
 
     tls = 'tls://127.0.0.1:1'
     with dask.config.set({'distributed.comm.tls.ca-file': None,
