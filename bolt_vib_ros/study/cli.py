@@ -144,7 +144,7 @@ def _resume_args(args, parser):
              if k not in EXECUTION_OPTIONS and k != 'out' and v != defaults[k]]
     if given:
         raise SpecError('--resume takes the cases from the folder\'s study.json; do not give '
-                         + ', '.join('--' + k.replace('_', '-') for k in given))
+                        + ', '.join('--' + k.replace('_', '-') for k in given))
     with open(path) as fh:
         saved = json.load(fh)['argv']
     new = parser.parse_args(saved)
@@ -158,13 +158,12 @@ def _resume_args(args, parser):
 def tls_security(args):
     """The ``distributed.security.Security`` of a ``--scheduler tls://`` (None otherwise): the
     --tls-* files, else the Dask config's; checked (readable, usable) before anything runs."""
-    given = {field: getattr(args, option[2:].replace('-', '_'))
-             for option, field, _ in TLS_FILES}
-    given = {field: path for field, path in given.items() if path is not None}
+    given = {field: path for option, field, _ in TLS_FILES
+             if (path := getattr(args, option[2:].replace('-', '_'))) is not None}
     if not (args.scheduler or '').startswith('tls://'):
         if given:
             raise SpecError('--tls-ca-file, --tls-cert and --tls-key are for --scheduler '
-                             f'tls://HOST:PORT, not {args.scheduler or "the local cluster"}')
+                            f'tls://HOST:PORT, not {args.scheduler or "the local cluster"}')
         return None
     from distributed.security import Security
     security = Security(require_encryption=True, **given)
@@ -172,19 +171,19 @@ def tls_security(args):
         value = getattr(security, field)
         if value is None and field != 'tls_client_key':
             raise SpecError(f'--scheduler {args.scheduler}: TLS needs {option} (or {key} in '
-                             'the Dask config)')
+                            'the Dask config)')
         if value is None or value.lstrip().startswith('-----BEGIN'):    # PEM text in config
             continue
         try:
             open(value, 'rb').close()
         except OSError as exc:
             raise SpecError(f"{option if field in given else key} {value}: cannot read it "
-                             f'({exc.strerror})')
+                            f'({exc.strerror})')
     try:
         security.get_connection_args('client')
     except (OSError, ValueError) as exc:         # ssl.SSLError is an OSError
         raise SpecError(f'--scheduler {args.scheduler}: the TLS files are not a PEM certificate '
-                         f'and its key (--tls-key when the key is not in --tls-cert): {exc}')
+                        f'and its key (--tls-key when the key is not in --tls-cert): {exc}')
     return security
 
 
@@ -193,12 +192,11 @@ def _git_commit():
     here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     if not os.path.exists(os.path.join(here, '.git')):
         return None
+    def git(*argv):
+        return subprocess.run(['git', '-C', here, *argv], capture_output=True, text=True,
+                              timeout=5).stdout.strip()
     try:
-        head = subprocess.run(['git', '-C', here, 'rev-parse', 'HEAD'], capture_output=True,
-                              text=True, timeout=5).stdout.strip()
-        dirty = subprocess.run(['git', '-C', here, 'status', '--porcelain', '--',
-                                'bolt_vib_ros'], capture_output=True, text=True,
-                               timeout=5).stdout.strip()
+        head, dirty = git('rev-parse', 'HEAD'), git('status', '--porcelain', '--', 'bolt_vib_ros')
     except (OSError, subprocess.SubprocessError):
         return None
     return (head + ('+dirty' if dirty else '')) or None

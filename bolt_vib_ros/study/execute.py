@@ -45,17 +45,12 @@ def run_one(task):
     """Integrate one run, a Dask task (:func:`_task` in, :func:`_result` out; ``body``: the
     per-cycle CSV text, formatted here so that the client only writes it)."""
     started = time.perf_counter()
-    out = _result(task)
-    try:
-        from distributed import get_worker
-        worker = get_worker()
-    except (ImportError, ValueError):
-        worker = None
-    last = [0.0]
+    from distributed import get_worker
+    out, worker, last = _result(task), get_worker(), [0.0]
 
     def progress(done, total):
         now = time.perf_counter()
-        if worker is not None and (now - last[0] > 0.5 or done >= total):
+        if now - last[0] > 0.5 or done >= total:
             last[0] = now
             worker.log_event(PROGRESS_TOPIC, (task['key'], int(done), int(total)))
 
@@ -66,11 +61,10 @@ def run_one(task):
                           stop_when_settled=task['early_stop'], method=task['method'],
                           sample_rate=task['sample_rate'],
                           excitation=task.get('excitation') or None)
-        out.update(window=result.window,
-                   samples=result.samples if task['sample_rate'] > 0 else None)
         series = np.ascontiguousarray(result.cycles[:, [CYCLE.index(n) for n in CYCLE_COLUMNS]])
-        out.update(cycles=int(series.shape[0]), final=final_window_means(series),
-                   body=format_series(series))
+        out.update(window=result.window, cycles=int(series.shape[0]),
+                   samples=result.samples if task['sample_rate'] > 0 else None,
+                   final=final_window_means(series), body=format_series(series))
         if out['cycles']:
             out['final_clamp_force'] = float(result.cycle_clamp_force[-1])
         if result.diverged:
@@ -111,15 +105,15 @@ def start_client(scheduler=None, workers=None, in_process=False, security=None):
     return Client(cluster), cluster
 
 
-def close_client(client, cluster, log=print):
+def close_client(client, cluster):
     """Close the client, then the local cluster. A failure to close (a timeout) is logged, not
     raised: every result is on disk by then, and the exit code is about the study alone."""
     for part in (p for p in (client, cluster) if p is not None):
         try:
             part.close()
         except Exception as exc:        # noqa: BLE001 (any teardown error, logged)
-            log(f'study: closing the Dask {type(part).__name__} failed ({type(exc).__name__}: '
-                f'{exc}); the results are written')
+            print(f'study: closing the Dask {type(part).__name__} failed ({type(exc).__name__}: '
+                  f'{exc}); the results are written')
 
 
 def warm_workers(client, method):
@@ -145,7 +139,7 @@ class Progress:
         self.n_cycles = max(int(n_cycles), 1)
         self.cases = self.cycles = 0
         self.started = self._last_line = time.perf_counter()
-        self._bars = None
+        self._bars = ()
         if mode == 'bar':
             from tqdm import tqdm
             self._bars = tuple(
@@ -156,9 +150,8 @@ class Progress:
 
     def set(self, cases, cycles):
         cycles = min(int(cycles), self.n_cycles)
-        if self._bars is not None:
-            self._bars[0].update(cases - self.cases)
-            self._bars[1].update(cycles - self.cycles)
+        for bar, n in zip(self._bars, (cases - self.cases, cycles - self.cycles)):
+            bar.update(n)
         self.cases, self.cycles = cases, cycles
         now = time.perf_counter()
         if self.mode == 'lines' and now - self._last_line >= self.interval:
@@ -168,7 +161,7 @@ class Progress:
     def add_cycles(self, n):
         """More cycles to run (a case run again in full)."""
         self.n_cycles += int(n)
-        if self._bars is not None:
+        if self._bars:
             self._bars[1].total = self.n_cycles
             self._bars[1].refresh()
 
@@ -181,16 +174,15 @@ class Progress:
               flush=True)
 
     def note(self, text):
-        if self._bars is not None:
+        if self._bars:
             self._bars[0].write(text, file=self.stream)
         elif self.mode != 'off':
             print(text, file=self.stream, flush=True)
 
     def close(self):
-        if self._bars is not None:
-            for bar in self._bars:
-                bar.close()
-        elif self.mode == 'lines':
+        for bar in self._bars:
+            bar.close()
+        if self.mode == 'lines':
             self.line()
 
 
@@ -221,10 +213,8 @@ class _Book:
     """The cases still waiting for runs; a case's row is written once all its runs are in."""
 
     def __init__(self, writer, tol, param_names, mcap_rate):
-        self.writer, self.tol, self.param_names, self.mcap_rate = (writer, tol, param_names,
-                                                                   mcap_rate)
-        self.rows = {}
-        self.pending = {}     # case id -> (case, {role: result})
+        self.writer, self.tol, self.names, self.mcap_rate = writer, tol, param_names, mcap_rate
+        self.rows, self.pending = {}, {}     # pending: case id -> (case, {role: result})
 
     def record(self, case, row):
         self.rows[case['id']] = row
@@ -237,7 +227,7 @@ class _Book:
         case, have = self.pending[case_id]
         if len(have) < len(runs_of(case)):
             return None, []
-        row = case_row(case, have, self.tol, self.param_names)
+        row = case_row(case, have, self.tol, self.names)
         if (case['early_stop'] and case['check_dt'] and row['status'] == 'ok'
                 and not row['converged'] and any(r['cycles'] < case['cycles']
                                                  for r in have.values())):
@@ -252,8 +242,7 @@ class _Book:
 
 
 def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_process=False,
-            progress_mode='auto', progress_interval=30.0, log=print, mcap_rate=0.0,
-            security=None):
+            progress_mode='auto', progress_interval=30.0, mcap_rate=0.0, security=None):
     """Run every case not already finished in ``out_dir``, writing files as results arrive
     (``mcap_rate`` Hz > 0: also mcap/<id>.mcap). Returns (every case's row as text, earlier ones
     included; the session: times, counts, throughputs, workers' start costs, interrupted)."""
@@ -272,12 +261,12 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
         if case['invalid'] is not None:
             book.record(case, case_row(case, {}, tol, param_names))
             continue
-        have, todo = saved_runs(out_dir, case, log)
+        have, todo = saved_runs(out_dir, case)
         reused += len(have)
         tasks += [_task(case, role, dt, case['early_stop'], mcap_rate) for role, dt in todo]
         book.pending[case['id']] = (case, have)
     for cid in list(book.pending):     # the cases whose runs were all on disk already
-        tasks += book.settle(cid, log)[1]
+        tasks += book.settle(cid, print)[1]
     nan = float('nan')
     session = dict(wall_s=0.0, simulated_s=0.0, runs=0, throughput_sim_s_per_wall_s=nan,
                    startup_s=0.0, throughput_after_startup=nan, client_write_s=0.0,
@@ -288,10 +277,10 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
     try:
         if tasks:
             client, cluster = start_client(scheduler, workers, in_process, security)
-            _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log,
-                     session, started)
+            _collect(client, tasks, book, out_dir, progress_mode, progress_interval, session,
+                     started)
     finally:
-        close_client(client, cluster, log)
+        close_client(client, cluster)
         book.writer.close()
     wall, simulated = time.perf_counter() - started, session['simulated_s']
     busy = wall - session['startup_s']
@@ -301,23 +290,22 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
     return (rewrite_results(path, columns, all_rows) if all_rows else []), session
 
 
-def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log, session,
-             started):
+def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, session, started):
     """Warm the workers, submit ``tasks`` (longest first), write each result as it arrives."""
     from distributed import as_completed
     session['dashboard'] = client.dashboard_link
-    log(f'study: Dask scheduler {client.scheduler.address}, '
-        f"{len(client.scheduler_info(n_workers=-1)['workers'])} worker(s), "
-        f'dashboard {client.dashboard_link}')
+    print(f'study: Dask scheduler {client.scheduler.address}, '
+          f"{len(client.scheduler_info(n_workers=-1)['workers'])} worker(s), "
+          f'dashboard {client.dashboard_link}')
     tasks.sort(key=lambda t: (-t['cycles'] / t['dt'], t['key']))
     costs = warm_workers(client, tasks[0]['method'])
     session.update(workers=list(costs.values()), startup_s=time.perf_counter() - started)
     if costs:
         imp = [c['import_s'] for c in costs.values()]
         first = [c['first_run_s'] for c in costs.values()]
-        log(f'study: per-worker start cost (import, first run incl. numba cache load): '
-            f'{min(imp):.2f}-{max(imp):.2f} s, {min(first):.2f}-{max(first):.2f} s '
-            f"over {len(costs)} worker(s); cluster ready in {session['startup_s']:.1f} s")
+        print(f'study: per-worker start cost (import, first run incl. numba cache load): '
+              f'{min(imp):.2f}-{max(imp):.2f} s, {min(first):.2f}-{max(first):.2f} s '
+              f"over {len(costs)} worker(s); cluster ready in {session['startup_s']:.1f} s")
     done_cycles = {}
     lock = threading.Lock()
 
@@ -338,7 +326,6 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
 
     for i, task in enumerate(tasks):
         submit(task, len(tasks) - i)
-    cases_done = 0
     try:
         while not ac.is_empty():
             for fut in ac.next_batch(block=False):
@@ -355,7 +342,7 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
                 try:
                     write_mcap(out_dir, task, res.pop('samples', None))
                 except (OSError, ValueError) as exc:
-                    log(f"study: {task['case']}: MCAP not written: {exc}")
+                    print(f"study: {task['case']}: MCAP not written: {exc}")
                 session['client_write_s'] += time.perf_counter() - t_write
                 session['runs'] += 1
                 session['simulated_s'] += res['cycles'] * res.get(
@@ -369,11 +356,10 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
                     submit(t, len(tasks))
                     progress.add_cycles(t['cycles'])
                 if row is not None:
-                    cases_done += 1
                     progress.note(_describe(case, row))
             with lock:
                 cycles_now = sum(done_cycles.values())
-            progress.set(cases_done, cycles_now)
+            progress.set(progress.n_cases - len(book.pending), cycles_now)
             time.sleep(0.2)
     except KeyboardInterrupt:
         session['interrupted'] = True

@@ -27,9 +27,10 @@ RESULT_COLUMNS = ('case', 'id', 'status', 'error', 'sample', 'steady_clamp_force
                   'settled', 'cycles', 'final_clamp_force_N', 'half_dt_clamp_force_N',
                   'half_dt_diff_N', 'half_dt_settled', 'converged', 'contact_thread_final',
                   'contact_head_final', 'slip_thread_final', 'slip_head_final', 'wall_s')
-_INT_COLUMNS = ('case', 'sample', 'cycles_to_steady', 'cycles')
-_BOOL_COLUMNS = ('settled', 'half_dt_settled', 'converged')
-_TEXT_COLUMNS = ('id', 'status', 'error')
+#: Their values when empty (not run, no result), which give their types: float unless listed.
+_EMPTY = dict(dict.fromkeys(RESULT_COLUMNS, float('nan')), id='', status='', error='', case=-1,
+              sample=-1, cycles_to_steady=-1, cycles=-1, settled=False, half_dt_settled=False,
+              converged=False)
 
 #: Per-cycle fractions averaged over the final window into the row (``<name>_final``).
 FINAL_FRACTIONS = ('contact_thread', 'contact_head', 'slip_thread', 'slip_head')
@@ -91,7 +92,7 @@ def read_run(path):
     return res
 
 
-def saved_runs(out_dir, case, log):
+def saved_runs(out_dir, case):
     """The runs of ``case`` already on disk (``{role: result}``, errors left out) and the
     ``(role, dt)`` pairs still to run: what --resume re-uses."""
     have, todo = {}, []
@@ -101,7 +102,7 @@ def saved_runs(out_dir, case, log):
             try:
                 res = read_run(path)
             except (ValueError, OSError) as exc:     # json.JSONDecodeError is a ValueError
-                log(f'study: re-running {path}: {exc}')
+                print(f'study: re-running {path}: {exc}')
             else:
                 if res['status'] != 'error':
                     have[role] = res
@@ -173,14 +174,12 @@ def rewrite_results(path, columns, rows):
 def typed(row, param_types):
     """One results.csv row (text) as Python values; ``param_types``: ``{name: type}``."""
     out = dict(row)
-    for c in RESULT_COLUMNS:
+    for c, empty in _EMPTY.items():
         text = row.get(c)
-        if c in _BOOL_COLUMNS:
+        if isinstance(empty, bool):
             out[c] = text == 'true'
-        elif c in _INT_COLUMNS:
-            out[c] = int(text) if text not in (None, '') else -1
-        elif c not in _TEXT_COLUMNS:
-            out[c] = float(text) if text not in (None, '') else float('nan')
+        elif not isinstance(empty, str):
+            out[c] = type(empty)(text) if text not in (None, '') else empty
     for name, kind in param_types.items():
         out[name] = row[name] == 'true' if kind is bool else kind(row[name])
     return out
@@ -208,21 +207,15 @@ def case_value(case, name):
 def case_row(case, runs, tol, param_names):
     """A case's results.csv row (dict) from its ``runs`` (``{'dt': result, 'dt/2': result}``);
     ``converged`` needs the two steady clamp forces within ``tol`` N."""
-    nan = float('nan')
-    row = dict(case=case['index'], id=case['id'], status='ok', error='', sample=case['sample'],
-               steady_clamp_force_N=nan, plusminus_N=nan, change_pct=nan, cycles_to_steady=-1,
-               time_to_steady_s=nan, settled=False, cycles=0, final_clamp_force_N=nan,
-               half_dt_clamp_force_N=nan, half_dt_diff_N=nan, half_dt_settled=False,
-               converged=False, wall_s=0.0,
-               **{name + '_final': nan for name in FINAL_FRACTIONS},
-               **{name: case_value(case, name) for name in param_names})
+    row = dict(_EMPTY, case=case['index'], id=case['id'], status='ok', sample=case['sample'],
+               cycles=0, wall_s=0.0, **{name: case_value(case, name) for name in param_names})
     if case['invalid'] is not None:
         row.update(status='invalid', error=case['invalid'])
         return row
     main = runs['dt']
-    row.update(wall_s=sum(r['wall'] for r in runs.values()), cycles=main['cycles'],
+    row.update({name + '_final': value for name, value in main['final'].items()},
+               wall_s=sum(r['wall'] for r in runs.values()), cycles=main['cycles'],
                final_clamp_force_N=main['final_clamp_force'])
-    row.update({name + '_final': value for name, value in main['final'].items()})
     errors = [f"{role}: {r['error']}" for role, r in runs.items() if r['status'] == 'error']
     if errors:
         row.update(status='error', error='; '.join(errors))

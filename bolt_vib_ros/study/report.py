@@ -133,20 +133,20 @@ def check_table1(rows):
 def check_levels(rows):
     """The CI check of the levels preset, (passed, lines): every level ran and, by level, the
     change goes from loosening to tightening once (the paper's section 5)."""
-    ok = sorted((r for r in rows if r['sample'] < 0), key=lambda r: r['accel_amplitude'])
-    bad = [r for r in ok if r['status'] != 'ok']
+    levels = sorted((r for r in rows if r['sample'] < 0), key=lambda r: r['accel_amplitude'])
+    bad = [r for r in levels if r['status'] != 'ok']
+    good = [r for r in levels if r['status'] == 'ok']
     lines = [f"{r['accel_amplitude']:g} m/s^2: {r['status']}: {r['error']}" for r in bad]
-    signs = [np.sign(r['change_pct']) for r in ok if r['status'] == 'ok']
+    signs = [np.sign(r['change_pct']) for r in good]
     text = ' '.join(f"{r['accel_amplitude']:g}:{'-' if r['change_pct'] < 0 else '+'}"
-                    for r in ok if r['status'] == 'ok')
-    first_up = next((i for i, s in enumerate(signs) if s > 0), None)
-    pattern = (first_up is not None and first_up > 0
-               and all(s > 0 for s in signs[first_up:]))
-    conv = sum(r['converged'] for r in ok)
+                    for r in good)
+    first_up = next((i for i, s in enumerate(signs) if s > 0), 0)    # 0: never loosens
+    pattern = first_up > 0 and all(s > 0 for s in signs[first_up:])
     lines += [f'signs of the change by level (m/s^2): {text}',
               'first loosening, then tightening as the level increases: '
               + ('yes' if pattern else 'NO'),
-              f'{conv} of {len(ok)} levels converged (dt against dt/2 within the tolerance)']
+              f"{sum(r['converged'] for r in levels)} of {len(levels)} levels converged "
+              '(dt against dt/2 within the tolerance)']
     return (not bad and pattern), lines
 
 
@@ -204,10 +204,9 @@ def _plt():
 
 
 def _colours(n):
-    plt = _plt()
     if n <= 10:
-        return [plt.get_cmap('tab10')(i) for i in range(n)]
-    cmap = plt.get_cmap('turbo')
+        return [_plt().get_cmap('tab10')(i) for i in range(n)]
+    cmap = _plt().get_cmap('turbo')
     return [cmap(0.05 + 0.9 * i / max(n - 1, 1)) for i in range(n)]
 
 
@@ -217,10 +216,13 @@ def _label(values, units):
                      for n, v in values.items())
 
 
-def _save(plt, fig, path):
+def _save(fig, path):
+    """Grid every panel, write the figure, close it."""
+    for ax in fig.axes:
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _plt().close(fig)
 
 
 def _groups(rows, names):
@@ -234,7 +236,6 @@ def _groups(rows, names):
 def plot_cycles(rows, series, names, units, path, title):
     """Per-cycle mean clamp force against simulated time, one colour per case (``series``:
     ``{case id: (t_end s, mean N)}``); over 6 cases of both signs: a panel for each sign."""
-    plt = _plt()
     runs = [r for r in rows if r['id'] in series]
     if not runs:
         return
@@ -243,7 +244,7 @@ def plot_cycles(rows, series, names, units, path, title):
     panels = ([(tight, 'tightening or steady'), (loos, 'loosening')]
               if len(runs) > 6 and loos and tight else [(runs, '')])
     colour_of = dict(zip((r['id'] for r in runs), _colours(len(runs))))
-    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 3.6 * len(panels)), squeeze=False)
+    fig, axes = _plt().subplots(len(panels), 1, figsize=(8, 3.6 * len(panels)), squeeze=False)
     for ax, (group, what) in zip(axes[:, 0], panels):
         for r in group:
             t, f = series[r['id']]
@@ -251,45 +252,39 @@ def plot_cycles(rows, series, names, units, path, title):
                     label=_label({n: r[n] for n in names}, units) or f"case {r['case']}")
         ax.set_title(title + (f': {what}' if what else ''), fontsize=10)
         ax.set(xlabel='simulated time t (s)', ylabel='clamp force F_c, cycle mean (N)')
-        ax.grid(alpha=0.3)
         if len(group) <= 12:
             ax.legend(fontsize=7, ncol=2 if len(group) > 6 else 1, loc='best')
-    _save(plt, fig, path)
+    _save(fig, path)
 
 
 def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
     """Steady clamp force against one swept parameter, a line per value of ``other``."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = _plt().subplots(figsize=(7, 4))
     groups = _groups([r for r in rows if r['status'] == 'ok'], other)
     for colour, (key, group) in zip(_colours(max(len(groups), 1)), groups):
         group.sort(key=lambda r: r[name])
-        x = np.array([r[name] for r in group], dtype=float)
-        f = np.array([r['steady_clamp_force_N'] for r in group])
-        pm = np.array([r['plusminus_N'] for r in group])
+        x, f, pm, half = (np.array([r[k] for r in group], dtype=float) for k in (
+            name, 'steady_clamp_force_N', 'plusminus_N', 'half_dt_clamp_force_N'))
         conv = np.array([r['converged'] for r in group])
         ax.errorbar(x, f, yerr=pm, color=colour, linewidth=1.2, capsize=2,
                     label=_label(dict(zip(other, key)), units) or None)
         ax.plot(x[conv], f[conv], 'o', color=colour)
         ax.plot(x[~conv], f[~conv], 'o', mfc='white', color=colour)
-        half = np.array([r['half_dt_clamp_force_N'] for r in group])
         if np.isfinite(half).any():
             ax.plot(x, half, 'x', color=colour, markersize=5)
     if log:
         ax.set_xscale('log')
     ax.set(xlabel=f'{name} ({unit})' if unit else name, ylabel='steady clamp force F_ss (N)')
     ax.set_title(title + '\n(filled: converged, open: not, x: dt/2 run)', fontsize=9)
-    ax.grid(alpha=0.3)
-    if len(groups) > 1 and len(groups) <= 12:
+    if 1 < len(groups) <= 12:
         ax.legend(fontsize=7)
-    _save(plt, fig, path)
+    _save(fig, path)
 
 
 def plot_histogram(rows, path, title):
     """Histogram of the steady clamp force over the Monte Carlo samples."""
-    plt = _plt()
     f = np.array([r['steady_clamp_force_N'] for r in rows if r['status'] == 'ok'])
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig, ax = _plt().subplots(figsize=(7, 3.8))
     if f.size:
         bins = max(5, min(40, int(np.sqrt(f.size)) * 2))
         ax.hist(f, bins=bins, color='tab:blue', edgecolor='white')
@@ -299,8 +294,7 @@ def plot_histogram(rows, path, title):
         ax.legend(fontsize=8)
     ax.set(xlabel='steady clamp force F_ss (N)', ylabel='samples')
     ax.set_title(title, fontsize=10)
-    ax.grid(alpha=0.3)
-    _save(plt, fig, path)
+    _save(fig, path)
 
 
 def figures(rows, out, sweeps, varied, units):
