@@ -252,18 +252,13 @@ def _study(argv):
           f"{'dt and dt/2' if not args.no_check_dt else 'dt only'}, up to {cycles} cycles, "
           f'{len(cases) * (1 if args.no_check_dt else 2)} runs; output {out}', flush=True)
     try:
-        rows, session = execute.execute(
-            cases, out, args.converged_tol, names, scheduler=args.scheduler,
-            security=security, workers=args.workers, in_process=args.in_process,
-            progress_mode='off' if args.quiet else args.progress,
-            progress_interval=args.progress_interval, mcap_rate=args.mcap)
+        rows, session = execute.execute(cases, out, names, args, security)
     except (OSError, ValueError) as exc:
         raise SpecError(f'{type(exc).__name__}: {exc}')
     except KeyboardInterrupt:
         print(f'\nstudy: interrupted while starting; continue with --resume {out}', flush=True)
         return 130
-    types = {n: type(PARAMETERS[n].default) for n in names}
-    rows = [typed(r, types) for r in rows]
+    rows = [typed(r, names) for r in rows]
     # The first session's figures stay at the top level; every session is listed.
     meta.setdefault('sessions', []).append(session)
     if session['runs'] or 'wall_s' not in meta:

@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from bolt_vib_ros.study.files import (
-    CYCLE_COLUMNS, FINAL_STATUSES, RESULT_COLUMNS, ResultsWriter, case_row, final_window_means,
+    CYCLE_COLUMNS, FINAL_STATUSES, RESULT_COLUMNS, append_rows, case_row, final_window_means,
     format_series, read_results, rewrite_results, runs_of, saved_runs, write_mcap, write_run)
 from bolt_vib_ros.study.report import fmt_value
 
@@ -60,7 +60,7 @@ def run_one(task):
                           dt=task['dt'], progress=progress,
                           stop_when_settled=task['early_stop'], method=task['method'],
                           sample_rate=task['sample_rate'],
-                          excitation=task.get('excitation') or None)
+                          excitation=task['excitation'])
         series = np.ascontiguousarray(result.cycles[:, [CYCLE.index(n) for n in CYCLE_COLUMNS]])
         out.update(window=result.window, cycles=int(series.shape[0]),
                    samples=result.samples if task['sample_rate'] > 0 else None,
@@ -212,13 +212,14 @@ def _describe(case, row):
 class _Book:
     """The cases still waiting for runs; a case's row is written once all its runs are in."""
 
-    def __init__(self, writer, tol, param_names, mcap_rate):
-        self.writer, self.tol, self.names, self.mcap_rate = writer, tol, param_names, mcap_rate
+    def __init__(self, path, tol, param_names, mcap_rate):
+        self.path, self.tol, self.names, self.mcap_rate = path, tol, param_names, mcap_rate
+        self.columns = RESULT_COLUMNS + tuple(param_names)
         self.rows, self.pending = {}, {}     # pending: case id -> (case, {role: result})
 
     def record(self, case, row):
         self.rows[case['id']] = row
-        self.writer.write(row)
+        append_rows(self.path, self.columns, [row])
         self.pending.pop(case['id'], None)
 
     def settle(self, case_id, note):
@@ -241,29 +242,28 @@ class _Book:
         return row, []
 
 
-def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_process=False,
-            progress_mode='auto', progress_interval=30.0, mcap_rate=0.0, security=None):
-    """Run every case not already finished in ``out_dir``, writing files as results arrive
-    (``mcap_rate`` Hz > 0: also mcap/<id>.mcap). Returns (every case's row as text, earlier ones
+def execute(cases, out_dir, param_names, args, security=None):
+    """Run every case not already finished in ``out_dir`` as the command's options ``args``
+    say, writing files as results arrive. Returns (every case's row as text, earlier ones
     included; the session: times, counts, throughputs, workers' start costs, interrupted)."""
     os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     path = os.path.join(out_dir, 'results.csv')
-    columns = RESULT_COLUMNS + tuple(param_names)
+    book = _Book(path, args.converged_tol, param_names, args.mcap)
     old_rows = read_results(path)
-    if old_rows and tuple(old_rows[0]) != columns:
+    if old_rows and tuple(old_rows[0]) != book.columns:
         raise ValueError(f'{path} has other columns than this study writes; use a new --out')
+    append_rows(path, book.columns, [])     # the header of a new study
     finished = {r['id'] for r in old_rows if r['status'] in FINAL_STATUSES}
-    book = _Book(ResultsWriter(path, columns), tol, param_names, mcap_rate)
     tasks, reused = [], 0
     for case in cases:
         if case['id'] in finished:
             continue
         if case['invalid'] is not None:
-            book.record(case, case_row(case, {}, tol, param_names))
+            book.record(case, case_row(case, {}, book.tol, param_names))
             continue
         have, todo = saved_runs(out_dir, case)
         reused += len(have)
-        tasks += [_task(case, role, dt, case['early_stop'], mcap_rate) for role, dt in todo]
+        tasks += [_task(case, role, dt, case['early_stop'], args.mcap) for role, dt in todo]
         book.pending[case['id']] = (case, have)
     for cid in list(book.pending):     # the cases whose runs were all on disk already
         tasks += book.settle(cid, print)[1]
@@ -276,21 +276,20 @@ def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_p
     client = cluster = None
     try:
         if tasks:
-            client, cluster = start_client(scheduler, workers, in_process, security)
-            _collect(client, tasks, book, out_dir, progress_mode, progress_interval, session,
-                     started)
+            client, cluster = start_client(args.scheduler, args.workers, args.in_process,
+                                           security)
+            _collect(client, tasks, book, out_dir, args, session, started)
     finally:
         close_client(client, cluster)
-        book.writer.close()
     wall, simulated = time.perf_counter() - started, session['simulated_s']
     busy = wall - session['startup_s']
     session.update(wall_s=wall, throughput_sim_s_per_wall_s=simulated / wall if wall > 0 else nan,
                    throughput_after_startup=simulated / busy if busy > 0 else nan)
     all_rows = old_rows + list(book.rows.values())
-    return (rewrite_results(path, columns, all_rows) if all_rows else []), session
+    return (rewrite_results(path, book.columns, all_rows) if all_rows else []), session
 
 
-def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, session, started):
+def _collect(client, tasks, book, out_dir, args, session, started):
     """Warm the workers, submit ``tasks`` (longest first), write each result as it arrives."""
     from distributed import as_completed
     session['dashboard'] = client.dashboard_link
@@ -300,12 +299,10 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, ses
     tasks.sort(key=lambda t: (-t['cycles'] / t['dt'], t['key']))
     costs = warm_workers(client, tasks[0]['method'])
     session.update(workers=list(costs.values()), startup_s=time.perf_counter() - started)
-    if costs:
-        imp = [c['import_s'] for c in costs.values()]
-        first = [c['first_run_s'] for c in costs.values()]
-        print(f'study: per-worker start cost (import, first run incl. numba cache load): '
-              f'{min(imp):.2f}-{max(imp):.2f} s, {min(first):.2f}-{max(first):.2f} s '
-              f"over {len(costs)} worker(s); cluster ready in {session['startup_s']:.1f} s")
+    imp, first = ([c[k] for c in costs.values()] for k in ('import_s', 'first_run_s'))
+    print(f'study: per-worker start cost (import, first run incl. numba cache load): '
+          f'{min(imp):.2f}-{max(imp):.2f} s, {min(first):.2f}-{max(first):.2f} s '
+          f"over {len(costs)} worker(s); cluster ready in {session['startup_s']:.1f} s")
     done_cycles = {}
     lock = threading.Lock()
 
@@ -315,8 +312,8 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, ses
             done_cycles[key] = max(done_cycles.get(key, 0), done)
 
     client.subscribe_topic(PROGRESS_TOPIC, on_progress)
-    progress = Progress(len(book.pending), sum(t['cycles'] for t in tasks), progress_mode,
-                        progress_interval)
+    progress = Progress(len(book.pending), sum(t['cycles'] for t in tasks),
+                        'off' if args.quiet else args.progress, args.progress_interval)
     submitted, ac = {}, as_completed()      # task key -> (task, future)
 
     def submit(task, priority):

@@ -53,7 +53,8 @@ def format_series(series):
     return buf.getvalue()
 
 
-def _atomic_write(path, text):
+def atomic_write(path, text):
+    """Write ``text`` to ``path`` through a temporary file: never a half-written file."""
     with open(path + '.tmp', 'w') as fh:
         fh.write(text)
     os.replace(path + '.tmp', path)
@@ -73,7 +74,7 @@ def write_run(out_dir, res):
     meta = {k: res.get(k) for k in ('case', 'role', 'dt', 'status', 'error', 'steady',
                                     'cycles', 'final_clamp_force', 'final', 'wall', 'host',
                                     'pid')}
-    _atomic_write(run_file(out_dir, res['case'], res['dt']),
+    atomic_write(run_file(out_dir, res['case'], res['dt']),
                   '# ' + json.dumps(meta) + '\n' + ','.join(CYCLE_COLUMNS) + '\n'
                   + res['body'])
 
@@ -132,24 +133,14 @@ def _fmt(value):
     return '' if value is None else str(value)
 
 
-class ResultsWriter:
-    """Append one row per finished case to ``results.csv`` (flushed at once)."""
-
-    def __init__(self, path, columns):
-        self.columns = tuple(columns)
-        new = not os.path.exists(path) or os.path.getsize(path) == 0
-        self._fh = open(path, 'a', newline='')
-        self._writer = csv.writer(self._fh)
+def append_rows(path, columns, rows):
+    """Append ``rows`` to results.csv (a new or empty file gets the header first)."""
+    new = not os.path.exists(path) or os.path.getsize(path) == 0
+    with open(path, 'a', newline='') as fh:
+        out = csv.writer(fh)
         if new:
-            self._writer.writerow(self.columns)
-            self._fh.flush()
-
-    def write(self, row):
-        self._writer.writerow([_fmt(row.get(c)) for c in self.columns])
-        self._fh.flush()
-
-    def close(self):
-        self._fh.close()
+            out.writerow(columns)
+        out.writerows([_fmt(r.get(c)) for c in columns] for r in rows)
 
 
 def read_results(path):
@@ -167,12 +158,12 @@ def rewrite_results(path, columns, rows):
     ordered = sorted(text.values(), key=lambda r: int(r['case']))
     buf = io.StringIO()
     csv.writer(buf).writerows([columns] + [[row[c] for c in columns] for row in ordered])
-    _atomic_write(path, buf.getvalue())
+    atomic_write(path, buf.getvalue())
     return ordered
 
 
-def typed(row, param_types):
-    """One results.csv row (text) as Python values; ``param_types``: ``{name: type}``."""
+def typed(row, param_names):
+    """One results.csv row (text) as Python values (the parameters' types: their defaults')."""
     out = dict(row)
     for c, empty in _EMPTY.items():
         text = row.get(c)
@@ -180,7 +171,8 @@ def typed(row, param_types):
             out[c] = text == 'true'
         elif not isinstance(empty, str):
             out[c] = type(empty)(text) if text not in (None, '') else empty
-    for name, kind in param_types.items():
+    for name in param_names:
+        kind = type(PARAMETERS[name].default)
         out[name] = row[name] == 'true' if kind is bool else kind(row[name])
     return out
 

@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from bolt_vib_ros.study.files import read_series
+from bolt_vib_ros.study.files import atomic_write, read_series
 
 #: Table 1 of the paper (750 m/s^2, 500 Hz): pre-load N -> (steady clamp force N,
 #: +- N, change %, cycles to steady).
@@ -43,9 +43,8 @@ def _diff(row):
 
 def results_table(rows, names):
     """Markdown table of the rows, with the swept/varied parameter columns ``names``."""
-    head = ['case'] + list(names) + ['status', 'F_ss (N)', '+- (N)', 'change %',
-                                     'cycles to steady', 'cycles run', 'F_end (N)',
-                                     'dt/2 - dt (N)', 'converged']
+    head = ['case', *names, 'status', 'F_ss (N)', '+- (N)', 'change %', 'cycles to steady',
+            'cycles run', 'F_end (N)', 'dt/2 - dt (N)', 'converged']
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---:|' * (len(head) - 1) + ':---:|']
     for r in rows:
         cells = [str(r['case'])] + [fmt_value(r[n]) for n in names] + [r['status']]
@@ -96,8 +95,7 @@ def comparison(rows, out):
     lines += ['', f'{sum(map(table1_hit, t1))} of {len(t1)} rows within {TABLE1_TOL:g} N of '
               'the paper with the sign of change right.']
     text = '\n'.join(lines)
-    with open(os.path.join(out, 'comparison.md'), 'w') as fh:
-        fh.write(text + '\n')
+    atomic_write(os.path.join(out, 'comparison.md'), text + '\n')
     return text
 
 
@@ -113,10 +111,8 @@ def check_table1(rows):
     """The CI check of the Table 1 preset, (passed, lines): all 12 rows ran, at least
     :data:`TABLE1_MIN_HITS` are hits (:func:`table1_hit`), every miss a known one."""
     t1 = {r['preload']: r for r in _table1_rows(rows)}
-    lines = []
     missing = sorted(set(TABLE1_PAPER) - set(t1))
-    if missing:
-        lines.append('missing rows: ' + ', '.join(f'{p:g} N' for p in missing))
+    lines = ['missing rows: ' + ', '.join(f'{p:g} N' for p in missing)] if missing else []
     hits = [p for p, r in sorted(t1.items()) if table1_hit(r)]
     misses = [p for p in sorted(t1) if p not in hits]
     unexpected = [p for p in misses if p not in TABLE1_KNOWN_MISSES]
@@ -182,9 +178,8 @@ def montecarlo_text(summary, title):
              f"{summary['n_converged']} converged (dt against dt/2)."]
     if 'percentiles' not in summary:
         return '\n'.join(lines)
-    pct = summary['percentiles']
     lines += ['', '| steady clamp force | N |', '|---|---:|']
-    lines += [f'| {p}th percentile | {v:.3f} |' for p, v in pct.items()]
+    lines += [f'| {p}th percentile | {v:.3f} |' for p, v in summary['percentiles'].items()]
     lines += [f"| mean | {summary['mean']:.3f} |", f"| standard deviation | {summary['sd']:.3f} |",
               f"| min / max | {summary['min']:.3f} / {summary['max']:.3f} |", '',
               '| input | Spearman rank correlation with F_ss | p-value |', '|---|---:|---:|']
@@ -329,8 +324,7 @@ def montecarlo(rows, out, swept, dists, no_plot):
             plot_histogram(group, os.path.join(out, f'histogram{suffix}.png'),
                            f'Steady clamp force, {len(group)} samples{at}\n{inputs}')
     text = '\n\n'.join(texts)
-    with open(os.path.join(out, 'montecarlo.md'), 'w') as fh:
-        fh.write(text + '\n')
+    atomic_write(os.path.join(out, 'montecarlo.md'), text + '\n')
     return text
 
 

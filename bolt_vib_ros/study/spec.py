@@ -270,8 +270,7 @@ def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=500
             if case['invalid'] is not None and not varied:
                 where = ', '.join(f'{n} = {fmt_value(v)}' for n, v in point.items())
                 raise SpecError(case['invalid'] + (f' (at {where})' if where else ''))
-            case['id'] = case_id(case)
-            case['index'] = len(cases)
+            case.update(id=case_id(case), index=len(cases))
             cases.append(case)
     return cases
 
