@@ -142,11 +142,10 @@ class Progress:
         self._bars = ()
         if mode == 'bar':
             from tqdm import tqdm
-            self._bars = tuple(
-                tqdm(total=total, desc=desc, unit=unit, unit_scale=k == 1, position=k,
-                     file=self.stream, dynamic_ncols=True)
-                for k, (total, desc, unit) in enumerate(((n_cases, 'cases', 'case'),
-                                                         (self.n_cycles, 'cycles', 'cyc'))))
+            kw = dict(file=self.stream, dynamic_ncols=True)
+            self._bars = (tqdm(total=n_cases, desc='cases', unit='case', position=0, **kw),
+                          tqdm(total=self.n_cycles, desc='cycles', unit='cyc', unit_scale=True,
+                               position=1, **kw))
 
     def set(self, cases, cycles):
         cycles = min(int(cycles), self.n_cycles)

@@ -228,9 +228,9 @@ def _groups(rows, names):
     return sorted(groups.items(), key=lambda kv: str(kv[0]))
 
 
-def plot_cycles(rows, series, names, units, path, title):
-    """Per-cycle mean clamp force against simulated time, one colour per case (``series``:
-    ``{case id: (t_end s, mean N)}``); over 6 cases of both signs: a panel for each sign."""
+def plot_cycles(rows, series, names, units, out):
+    """clamp_force.png: per-cycle mean clamp force against simulated time, one colour per case
+    (``series``: ``{case id: (t_end s, mean N)}``); over 6 cases of both signs: a panel each."""
     runs = [r for r in rows if r['id'] in series]
     if not runs:
         return
@@ -245,15 +245,17 @@ def plot_cycles(rows, series, names, units, path, title):
             t, f = series[r['id']]
             ax.plot(t, f, color=colour_of[r['id']], linewidth=1.2,
                     label=_label({n: r[n] for n in names}, units) or f"case {r['case']}")
-        ax.set_title(title + (f': {what}' if what else ''), fontsize=10)
+        ax.set_title('Clamp force' + (f': {what}' if what else ''), fontsize=10)
         ax.set(xlabel='simulated time t (s)', ylabel='clamp force F_c, cycle mean (N)')
         if len(group) <= 12:
             ax.legend(fontsize=7, ncol=2 if len(group) > 6 else 1, loc='best')
-    _save(fig, path)
+    _save(fig, os.path.join(out, 'clamp_force.png'))
 
 
-def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
-    """Steady clamp force against one swept parameter, a line per value of ``other``."""
+def plot_vs_parameter(rows, sweep, other, units, out):
+    """steady_vs_<name>.png: the steady clamp force against one swept parameter, a line per
+    value of ``other``."""
+    name, unit = sweep.name, units[sweep.name]
     fig, ax = _plt().subplots(figsize=(7, 4))
     groups = _groups([r for r in rows if r['status'] == 'ok'], other)
     for colour, (key, group) in zip(_colours(max(len(groups), 1)), groups):
@@ -267,13 +269,14 @@ def plot_vs_parameter(rows, name, unit, log, other, units, path, title):
         ax.plot(x[~conv], f[~conv], 'o', mfc='white', color=colour)
         if np.isfinite(half).any():
             ax.plot(x, half, 'x', color=colour, markersize=5)
-    if log:
+    if sweep.log:
         ax.set_xscale('log')
     ax.set(xlabel=f'{name} ({unit})' if unit else name, ylabel='steady clamp force F_ss (N)')
-    ax.set_title(title + '\n(filled: converged, open: not, x: dt/2 run)', fontsize=9)
+    ax.set_title(f'Steady clamp force against {name}\n'
+                 '(filled: converged, open: not, x: dt/2 run)', fontsize=9)
     if 1 < len(groups) <= 12:
         ax.legend(fontsize=7)
-    _save(fig, path)
+    _save(fig, os.path.join(out, f'steady_vs_{name}.png'))
 
 
 def plot_histogram(rows, path, title):
@@ -299,15 +302,11 @@ def figures(rows, out, sweeps, varied, units):
     if len(shown) <= 24:
         series = {r['id']: s for r in shown
                   if (s := read_series(out, r)) is not None and s[0].size}
-        plot_cycles(shown, series, swept + varied, units, os.path.join(out, 'clamp_force.png'),
-                    'Clamp force')
+        plot_cycles(shown, series, swept + varied, units, out)
     for sw in sweeps:
         if len(sw.values) > 1 and isinstance(sw.values[0], float) and (
                 len(sweeps) <= 2 or all(len(s.values) == 1 for s in sweeps if s is not sw)):
-            plot_vs_parameter(rows, sw.name, units[sw.name], sw.log,
-                              [s for s in swept if s != sw.name], units,
-                              os.path.join(out, f'steady_vs_{sw.name}.png'),
-                              f'Steady clamp force against {sw.name}')
+            plot_vs_parameter(rows, sw, [s for s in swept if s != sw.name], units, out)
 
 
 def montecarlo(rows, out, swept, dists, no_plot):

@@ -128,7 +128,7 @@ def parse_sweep(text):
             raise SpecError(f'--sweep: {name} is not a number; list its values with commas')
         parts = rest.split(':')
         log = len(parts) == 4 and parts[3].strip().lower() == 'log'
-        if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
+        if len(parts) != 3 and not log:
             raise SpecError(f'--sweep: {name}={rest!r}: use start:stop:num or '
                             'start:stop:num:log')
         try:
@@ -229,15 +229,12 @@ def case_id(case):
 
 def build_cases(base, sweeps=(), distributions=(), samples=0, seed=0, cycles=5000,
                 method='hybrid', early_stop=True, check_dt=True):
-    """Expand the base values (the rest: the table's defaults), the sweeps (cartesian
-    product, first outermost) and the same ``samples`` Monte Carlo draws at every grid point.
-
-    :returns: case dicts: ``index``, ``id``, ``params`` (every model parameter), ``dt``,
-        ``cycles``, ``method``, ``early_stop``, ``check_dt``, ``swept`` and ``varied``
-        (``{name: value}``), ``sample`` (-1 without Monte Carlo), ``invalid`` (``None`` or
-        why a draw is not usable).
-    :raises SpecError: a grid point (no draw involved) is not a valid parameter set.
-    """
+    """Expand the base values (the rest: the table's defaults), the sweeps (cartesian product,
+    first outermost) and the same ``samples`` Monte Carlo draws at every grid point into case
+    dicts: ``index``, ``id``, ``params`` (every model parameter), ``dt``, ``cycles``, ``method``,
+    ``early_stop``, ``check_dt``, ``excitation``, ``swept`` and ``varied`` (``{name: value}``),
+    ``sample`` (-1 without Monte Carlo), ``invalid`` (None or why a draw is not usable).
+    SpecError if a grid point (no draw involved) is not a valid parameter set."""
     names = [s.name for s in sweeps] + [d.name for d in distributions]
     for name in names:
         if name in base:
