@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from bolt_vib_ros.study.files import (
-    CYCLE_COLUMNS, FINAL_STATUSES, RESULT_COLUMNS, ResultsWriter, case_row, final_window_means,
+    CYCLE_COLUMNS, FINAL_STATUSES, RESULT_COLUMNS, append_rows, case_row, final_window_means,
     format_series, read_results, rewrite_results, runs_of, saved_runs, write_mcap, write_run)
 from bolt_vib_ros.study.report import fmt_value
 
@@ -45,17 +45,12 @@ def run_one(task):
     """Integrate one run, a Dask task (:func:`_task` in, :func:`_result` out; ``body``: the
     per-cycle CSV text, formatted here so that the client only writes it)."""
     started = time.perf_counter()
-    out = _result(task)
-    try:
-        from distributed import get_worker
-        worker = get_worker()
-    except (ImportError, ValueError):
-        worker = None
-    last = [0.0]
+    from distributed import get_worker
+    out, worker, last = _result(task), get_worker(), [0.0]
 
     def progress(done, total):
         now = time.perf_counter()
-        if worker is not None and (now - last[0] > 0.5 or done >= total):
+        if now - last[0] > 0.5 or done >= total:
             last[0] = now
             worker.log_event(PROGRESS_TOPIC, (task['key'], int(done), int(total)))
 
@@ -65,12 +60,11 @@ def run_one(task):
                           dt=task['dt'], progress=progress,
                           stop_when_settled=task['early_stop'], method=task['method'],
                           sample_rate=task['sample_rate'],
-                          excitation=task.get('excitation') or None)
-        out.update(window=result.window,
-                   samples=result.samples if task['sample_rate'] > 0 else None)
+                          excitation=task['excitation'])
         series = np.ascontiguousarray(result.cycles[:, [CYCLE.index(n) for n in CYCLE_COLUMNS]])
-        out.update(cycles=int(series.shape[0]), final=final_window_means(series),
-                   body=format_series(series))
+        out.update(window=result.window, cycles=int(series.shape[0]),
+                   samples=result.samples if task['sample_rate'] > 0 else None,
+                   final=final_window_means(series), body=format_series(series))
         if out['cycles']:
             out['final_clamp_force'] = float(result.cycle_clamp_force[-1])
         if result.diverged:
@@ -111,15 +105,15 @@ def start_client(scheduler=None, workers=None, in_process=False, security=None):
     return Client(cluster), cluster
 
 
-def close_client(client, cluster, log=print):
+def close_client(client, cluster):
     """Close the client, then the local cluster. A failure to close (a timeout) is logged, not
     raised: every result is on disk by then, and the exit code is about the study alone."""
     for part in (p for p in (client, cluster) if p is not None):
         try:
             part.close()
         except Exception as exc:        # noqa: BLE001 (any teardown error, logged)
-            log(f'study: closing the Dask {type(part).__name__} failed ({type(exc).__name__}: '
-                f'{exc}); the results are written')
+            print(f'study: closing the Dask {type(part).__name__} failed ({type(exc).__name__}: '
+                  f'{exc}); the results are written')
 
 
 def warm_workers(client, method):
@@ -145,20 +139,18 @@ class Progress:
         self.n_cycles = max(int(n_cycles), 1)
         self.cases = self.cycles = 0
         self.started = self._last_line = time.perf_counter()
-        self._bars = None
+        self._bars = ()
         if mode == 'bar':
             from tqdm import tqdm
-            self._bars = tuple(
-                tqdm(total=total, desc=desc, unit=unit, unit_scale=k == 1, position=k,
-                     file=self.stream, dynamic_ncols=True)
-                for k, (total, desc, unit) in enumerate(((n_cases, 'cases', 'case'),
-                                                         (self.n_cycles, 'cycles', 'cyc'))))
+            kw = dict(file=self.stream, dynamic_ncols=True)
+            self._bars = (tqdm(total=n_cases, desc='cases', unit='case', position=0, **kw),
+                          tqdm(total=self.n_cycles, desc='cycles', unit='cyc', unit_scale=True,
+                               position=1, **kw))
 
     def set(self, cases, cycles):
         cycles = min(int(cycles), self.n_cycles)
-        if self._bars is not None:
-            self._bars[0].update(cases - self.cases)
-            self._bars[1].update(cycles - self.cycles)
+        for bar, n in zip(self._bars, (cases - self.cases, cycles - self.cycles)):
+            bar.update(n)
         self.cases, self.cycles = cases, cycles
         now = time.perf_counter()
         if self.mode == 'lines' and now - self._last_line >= self.interval:
@@ -168,7 +160,7 @@ class Progress:
     def add_cycles(self, n):
         """More cycles to run (a case run again in full)."""
         self.n_cycles += int(n)
-        if self._bars is not None:
+        if self._bars:
             self._bars[1].total = self.n_cycles
             self._bars[1].refresh()
 
@@ -181,16 +173,15 @@ class Progress:
               flush=True)
 
     def note(self, text):
-        if self._bars is not None:
+        if self._bars:
             self._bars[0].write(text, file=self.stream)
         elif self.mode != 'off':
             print(text, file=self.stream, flush=True)
 
     def close(self):
-        if self._bars is not None:
-            for bar in self._bars:
-                bar.close()
-        elif self.mode == 'lines':
+        for bar in self._bars:
+            bar.close()
+        if self.mode == 'lines':
             self.line()
 
 
@@ -220,15 +211,14 @@ def _describe(case, row):
 class _Book:
     """The cases still waiting for runs; a case's row is written once all its runs are in."""
 
-    def __init__(self, writer, tol, param_names, mcap_rate):
-        self.writer, self.tol, self.param_names, self.mcap_rate = (writer, tol, param_names,
-                                                                   mcap_rate)
-        self.rows = {}
-        self.pending = {}     # case id -> (case, {role: result})
+    def __init__(self, path, tol, param_names, mcap_rate):
+        self.path, self.tol, self.names, self.mcap_rate = path, tol, param_names, mcap_rate
+        self.columns = RESULT_COLUMNS + tuple(param_names)
+        self.rows, self.pending = {}, {}     # pending: case id -> (case, {role: result})
 
     def record(self, case, row):
         self.rows[case['id']] = row
-        self.writer.write(row)
+        append_rows(self.path, self.columns, [row])
         self.pending.pop(case['id'], None)
 
     def settle(self, case_id, note):
@@ -237,7 +227,7 @@ class _Book:
         case, have = self.pending[case_id]
         if len(have) < len(runs_of(case)):
             return None, []
-        row = case_row(case, have, self.tol, self.param_names)
+        row = case_row(case, have, self.tol, self.names)
         if (case['early_stop'] and case['check_dt'] and row['status'] == 'ok'
                 and not row['converged'] and any(r['cycles'] < case['cycles']
                                                  for r in have.values())):
@@ -251,69 +241,67 @@ class _Book:
         return row, []
 
 
-def execute(cases, out_dir, tol, param_names, scheduler=None, workers=None, in_process=False,
-            progress_mode='auto', progress_interval=30.0, log=print, mcap_rate=0.0,
-            security=None):
-    """Run every case not already finished in ``out_dir``, writing files as results arrive
-    (``mcap_rate`` Hz > 0: also mcap/<id>.mcap). Returns a dict: ``rows`` (every case's row as
-    text, earlier ones included), times, counts, ``workers`` (start costs), ``interrupted``."""
+def execute(cases, out_dir, param_names, args, security=None):
+    """Run every case not already finished in ``out_dir`` as the command's options ``args``
+    say, writing files as results arrive. Returns (every case's row as text, earlier ones
+    included; the session: times, counts, throughputs, workers' start costs, interrupted)."""
     os.makedirs(os.path.join(out_dir, 'cycles'), exist_ok=True)
     path = os.path.join(out_dir, 'results.csv')
-    columns = RESULT_COLUMNS + tuple(param_names)
+    book = _Book(path, args.converged_tol, param_names, args.mcap)
     old_rows = read_results(path)
-    if old_rows and tuple(old_rows[0]) != columns:
+    if old_rows and tuple(old_rows[0]) != book.columns:
         raise ValueError(f'{path} has other columns than this study writes; use a new --out')
+    append_rows(path, book.columns, [])     # the header of a new study
     finished = {r['id'] for r in old_rows if r['status'] in FINAL_STATUSES}
-    book = _Book(ResultsWriter(path, columns), tol, param_names, mcap_rate)
     tasks, reused = [], 0
     for case in cases:
         if case['id'] in finished:
             continue
         if case['invalid'] is not None:
-            book.record(case, case_row(case, {}, tol, param_names))
+            book.record(case, case_row(case, {}, book.tol, param_names))
             continue
-        have, todo = saved_runs(out_dir, case, log)
+        have, todo = saved_runs(out_dir, case)
         reused += len(have)
-        tasks += [_task(case, role, dt, case['early_stop'], mcap_rate) for role, dt in todo]
+        tasks += [_task(case, role, dt, case['early_stop'], args.mcap) for role, dt in todo]
         book.pending[case['id']] = (case, have)
     for cid in list(book.pending):     # the cases whose runs were all on disk already
-        tasks += book.settle(cid, log)[1]
-    result = dict(rows=[], wall=0.0, startup=0.0, write_s=0.0, simulated=0.0, runs=0,
-                  skipped=len(finished), reused_runs=reused, workers={}, interrupted=False,
-                  dashboard=None)
+        tasks += book.settle(cid, print)[1]
+    nan = float('nan')
+    session = dict(wall_s=0.0, simulated_s=0.0, runs=0, throughput_sim_s_per_wall_s=nan,
+                   startup_s=0.0, throughput_after_startup=nan, client_write_s=0.0,
+                   skipped_cases=len(finished), reused_runs=reused, workers=[],
+                   dashboard=None, interrupted=False)
     started = time.perf_counter()
     client = cluster = None
     try:
         if tasks:
-            client, cluster = start_client(scheduler, workers, in_process, security)
-            _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log,
-                     result, started)
+            client, cluster = start_client(args.scheduler, args.workers, args.in_process,
+                                           security)
+            _collect(client, tasks, book, out_dir, args, session, started)
     finally:
-        close_client(client, cluster, log)
-        book.writer.close()
-    result['wall'] = time.perf_counter() - started
+        close_client(client, cluster)
+    wall, simulated = time.perf_counter() - started, session['simulated_s']
+    busy = wall - session['startup_s']
+    session.update(wall_s=wall, throughput_sim_s_per_wall_s=simulated / wall if wall > 0 else nan,
+                   throughput_after_startup=simulated / busy if busy > 0 else nan)
     all_rows = old_rows + list(book.rows.values())
-    result['rows'] = rewrite_results(path, columns, all_rows) if all_rows else []
-    return result
+    return (rewrite_results(path, book.columns, all_rows) if all_rows else []), session
 
 
-def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log, result,
-             started):
+def _collect(client, tasks, book, out_dir, args, session, started):
     """Warm the workers, submit ``tasks`` (longest first), write each result as it arrives."""
     from distributed import as_completed
-    result['dashboard'] = client.dashboard_link
-    log(f'study: Dask scheduler {client.scheduler.address}, '
-        f"{len(client.scheduler_info(n_workers=-1)['workers'])} worker(s), "
-        f'dashboard {client.dashboard_link}')
+    session['dashboard'] = client.dashboard_link
+    print(f'study: Dask scheduler {client.scheduler.address}, '
+          f"{len(client.scheduler_info(n_workers=-1)['workers'])} worker(s), "
+          f'dashboard {client.dashboard_link}')
     tasks.sort(key=lambda t: (-t['cycles'] / t['dt'], t['key']))
-    costs = result['workers'] = warm_workers(client, tasks[0]['method'])
-    result['startup'] = time.perf_counter() - started
-    if costs:
-        imp = [c['import_s'] for c in costs.values()]
-        first = [c['first_run_s'] for c in costs.values()]
-        log(f'study: per-worker start cost (import, first run incl. numba cache load): '
-            f'{min(imp):.2f}-{max(imp):.2f} s, {min(first):.2f}-{max(first):.2f} s '
-            f"over {len(costs)} worker(s); cluster ready in {result['startup']:.1f} s")
+    costs = warm_workers(client, tasks[0]['method'])
+    session.update(workers=list(costs.values()), startup_s=time.perf_counter() - started)
+    imp, first = ([c[k] for c in costs.values()] for k in ('import_s', 'first_run_s'))
+    print(f'study: per-worker start cost (import, first run incl. numba cache load): '
+          f'{min(imp):.2f}-{max(imp):.2f} s, {min(first):.2f}-{max(first):.2f} s '
+          f"over {len(costs)} worker(s); cluster ready in {session['startup_s']:.1f} s")
     done_cycles = {}
     lock = threading.Lock()
 
@@ -323,8 +311,8 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
             done_cycles[key] = max(done_cycles.get(key, 0), done)
 
     client.subscribe_topic(PROGRESS_TOPIC, on_progress)
-    progress = Progress(len(book.pending), sum(t['cycles'] for t in tasks), progress_mode,
-                        progress_interval)
+    progress = Progress(len(book.pending), sum(t['cycles'] for t in tasks),
+                        'off' if args.quiet else args.progress, args.progress_interval)
     submitted, ac = {}, as_completed()      # task key -> (task, future)
 
     def submit(task, priority):
@@ -334,7 +322,6 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
 
     for i, task in enumerate(tasks):
         submit(task, len(tasks) - i)
-    cases_done = 0
     try:
         while not ac.is_empty():
             for fut in ac.next_batch(block=False):
@@ -351,10 +338,10 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
                 try:
                     write_mcap(out_dir, task, res.pop('samples', None))
                 except (OSError, ValueError) as exc:
-                    log(f"study: {task['case']}: MCAP not written: {exc}")
-                result['write_s'] += time.perf_counter() - t_write
-                result['runs'] += 1
-                result['simulated'] += res['cycles'] * res.get(
+                    print(f"study: {task['case']}: MCAP not written: {exc}")
+                session['client_write_s'] += time.perf_counter() - t_write
+                session['runs'] += 1
+                session['simulated_s'] += res['cycles'] * res.get(
                     'window', 1.0 / task['params']['frequency'])
                 with lock:
                     done_cycles[task['key']] = task['cycles']
@@ -365,14 +352,13 @@ def _collect(client, tasks, book, out_dir, progress_mode, progress_interval, log
                     submit(t, len(tasks))
                     progress.add_cycles(t['cycles'])
                 if row is not None:
-                    cases_done += 1
                     progress.note(_describe(case, row))
             with lock:
                 cycles_now = sum(done_cycles.values())
-            progress.set(cases_done, cycles_now)
+            progress.set(progress.n_cases - len(book.pending), cycles_now)
             time.sleep(0.2)
     except KeyboardInterrupt:
-        result['interrupted'] = True
+        session['interrupted'] = True
         for _, fut in submitted.values():
             fut.cancel()
     finally:
