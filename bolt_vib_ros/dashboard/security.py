@@ -49,7 +49,7 @@ def parse_host(text, default_port=80):
         return None
     if port is None:
         return host, default_port
-    if not port.isdigit() or not 0 < int(port) < 65536:
+    if not (port.isascii() and port.isdigit()) or not 0 < int(port) < 65536:
         return None
     return host, int(port)
 

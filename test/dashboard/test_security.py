@@ -24,7 +24,8 @@ PORT = 8080
     ('bolt.lan', ('bolt.lan', 80)),
     ('', None), (None, None), ('::1:8080', None), ('[::1', None), ('[::1]x', None),
     ('host:port', None), ('host:0', None), ('host:70000', None), ('a/b:80', None),
-    ('user@host:80', None), ('[bolt.lan]:80', None)])
+    ('user@host:80', None), ('[bolt.lan]:80', None), ('host:\u00b2', None),
+    ('[::1]:\u0663', None)])
 def test_parse_host(text, expected):
     assert parse_host(text) == expected
 
@@ -51,9 +52,9 @@ def test_loopback_needs_no_token_and_checks_host_and_origin():
     assert access.url() == 'http://127.0.0.1:8080/'
     for host in ('127.0.0.1:8080', 'localhost:8080', '[::1]:8080', 'LOCALHOST:8080'):
         assert access.host_refusal(host) is None, host
-    # Rebound names, other ports, the default port, nothing at all.
+    # Rebound names, other ports, the default port, a non-ASCII port, nothing at all.
     for host in ('evil.example:8080', 'evil.example', '127.0.0.1:8081', '127.0.0.1',
-                 'localhost.:8080', '127.0.0.2:8080', '192.0.2.7:8080', '', None):
+                 'localhost.:8080', '127.0.0.2:8080', '192.0.2.7:8080', 'a:\u00b2', '', None):
         assert 'Host' in access.host_refusal(host), host
     own = 'http://127.0.0.1:8080'
     assert access.origin_refusal(own, '127.0.0.1:8080') is None
