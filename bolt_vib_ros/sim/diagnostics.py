@@ -4,10 +4,10 @@ No ROS: :func:`report` turns a :class:`Snapshot` into ``(level, message, [(key, 
 
 import traceback
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
+from bolt_vib_ros.core.base_input import DROP_REASONS
 from bolt_vib_ros.core.layouts import COUNTER, SAMPLE
 
 OK, WARN, ERROR = 0, 1, 2
@@ -93,14 +93,6 @@ class Snapshot:
         return fmt(self.row) if self.row is not None else 'n/a'
 
 
-@dataclass(frozen=True)
-class Key:
-    """One key-value: name, and how a snapshot gives its text."""
-
-    name: str
-    text: Callable
-
-
 def _mode(row, col):
     return MODE_NAMES.get(int(row[col]), '?')
 
@@ -112,68 +104,63 @@ def _base(row):
 _SEP = ('separations_thread', 'separations_head', 'separations_base')
 _TRANS = ('transitions_thread', 'transitions_head')
 
-#: Key-values of every report, in order.
+#: ``(key, text(snapshot))`` of every report, in order.
 KEYS = (
-    Key('simulated_time', lambda s: f'{s.sim_time:.6f}'),
-    Key('cycles', lambda s: s.cycles),
-    Key('clamp_force', lambda s: s.sample(lambda r: f'{r[SAMPLE.clamp_force]:.6f}')),
-    Key('twist', lambda s: s.sample(lambda r: f'{r[SAMPLE.x] / s.params.r_p:.6e}')),
-    Key('cycle_mean_clamp_force', lambda s: f'{s.last_cycle_mean:.6f}'),
-    Key('thread_mode', lambda s: s.sample(lambda r: _mode(r, SAMPLE.thread_mode))),
-    Key('head_mode', lambda s: s.sample(lambda r: _mode(r, SAMPLE.head_mode))),
-    Key('base_contact', lambda s: s.sample(_base)),
-    *(Key(f'contact_fraction_{i}', lambda s, i=i: s.frac(f'contact_{i}'))
+    ('simulated_time', lambda s: f'{s.sim_time:.6f}'),
+    ('cycles', lambda s: s.cycles),
+    ('clamp_force', lambda s: s.sample(lambda r: f'{r[SAMPLE.clamp_force]:.6f}')),
+    ('twist', lambda s: s.sample(lambda r: f'{r[SAMPLE.x] / s.params.r_p:.6e}')),
+    ('cycle_mean_clamp_force', lambda s: f'{s.last_cycle_mean:.6f}'),
+    ('thread_mode', lambda s: s.sample(lambda r: _mode(r, SAMPLE.thread_mode))),
+    ('head_mode', lambda s: s.sample(lambda r: _mode(r, SAMPLE.head_mode))),
+    ('base_contact', lambda s: s.sample(_base)),
+    *((f'contact_fraction_{i}', lambda s, i=i: s.frac(f'contact_{i}'))
       for i in ('thread', 'head', 'base')),
-    *(Key(f'{kind}_fraction_{at}', lambda s, n=f'{kind}_{at}': s.frac(n))
+    *((f'{kind}_fraction_{at}', lambda s, n=f'{kind}_{at}': s.frac(n))
       for at in ('thread', 'head') for kind in ('stick', 'slip')),
-    Key('lower_flank_fraction', lambda s: s.frac('lower_flank')),
-    *(Key(n, lambda s, n=n: s.count(n)) for n in _SEP + _TRANS),
-    Key('separations_total', lambda s: s.total(*_SEP)),
-    Key('transitions_total', lambda s: s.total(*_TRANS)),
-    Key('real_time_factor', lambda s: f'{s.achieved:.4f}'),
-    Key('real_time_factor_target', lambda s: f'{s.target_rtf:g}'),
-    Key('steps_per_second', lambda s: f'{s.window.steps / s.wall:.1f}'),
-    Key('kernel_load', lambda s: f'{s.window.kernel_wall / s.wall:.4f}'),
-    Key('chunk_wall_max', lambda s: f'{s.window.chunk_wall_max:.4f}'),
-    Key('pacing_resyncs', lambda s: s.pacing_resyncs),
-    Key('publish_rate', lambda s: f'{s.window.samples / s.wall:.1f}'),
-    Key('samples_published', lambda s: s.samples_published),
-    Key('published_until', lambda s: f'{s.published_until:.6f}'),
-    Key('dt', lambda s: f'{s.dt:g}'),
-    *(Key(n, lambda s, n=n: f'{getattr(s.params, n):g}')
+    ('lower_flank_fraction', lambda s: s.frac('lower_flank')),
+    *((n, lambda s, n=n: s.count(n)) for n in _SEP + _TRANS),
+    ('separations_total', lambda s: s.total(*_SEP)),
+    ('transitions_total', lambda s: s.total(*_TRANS)),
+    ('real_time_factor', lambda s: f'{s.achieved:.4f}'),
+    ('real_time_factor_target', lambda s: f'{s.target_rtf:g}'),
+    ('steps_per_second', lambda s: f'{s.window.steps / s.wall:.1f}'),
+    ('kernel_load', lambda s: f'{s.window.kernel_wall / s.wall:.4f}'),
+    ('chunk_wall_max', lambda s: f'{s.window.chunk_wall_max:.4f}'),
+    ('pacing_resyncs', lambda s: s.pacing_resyncs),
+    ('publish_rate', lambda s: f'{s.window.samples / s.wall:.1f}'),
+    ('samples_published', lambda s: s.samples_published),
+    ('published_until', lambda s: f'{s.published_until:.6f}'),
+    ('dt', lambda s: f'{s.dt:g}'),
+    *((n, lambda s, n=n: f'{getattr(s.params, n):g}')
       for n in ('preload', 'accel_amplitude', 'frequency')),
-    *(Key(n, lambda s, n=n: getattr(s, n))
+    *((n, lambda s, n=n: getattr(s, n))
       for n in ('excitation', 'paused', 'diverged', 'internal_errors')),
-    *(Key(n, lambda s, n=n: s.excitation_values.get(n, 'n/a')) for n in (
+    *((n, lambda s, n=n: s.excitation_values.get(n, 'n/a')) for n in (
         'excitation_frequency', 'base_accel_rms', 'base_accel_rms_profile',
         'statistics_period')),
 )
-
-
-def input_keys(reasons):
-    """Key-values added with ``excitation: topic`` (``reasons``: the drop reasons)."""
-    return (
-        Key('input_state', lambda s: s.input.state),
-        Key('input_rate', lambda s: f'{s.input_window.get("samples", 0) / s.wall:.1f}'),
-        Key('input_accepted', lambda s: s.input.accepted),
-        Key('input_buffered', lambda s: s.input.buffered),
-        Key('input_age', lambda s: f'{s.now - s.input.last_rx:.3f}'),
-        Key('input_offset', lambda s: f'{s.input.offset:.6f}'),
-        Key('input_segments', lambda s: s.input.segments),
-        *(Key('input_dropped_' + r.replace('-', '_'), lambda s, r=r: s.input.drops[r])
-          for r in reasons),
-        Key('input_discarded', lambda s: s.input.discarded + s.input.ignored),
-        Key('input_backlog_resets', lambda s: s.input.backlog_resets),
-    )
+#: Keys added with ``excitation: topic``.
+INPUT_KEYS = (
+    ('input_state', lambda s: s.input.state),
+    ('input_rate', lambda s: f'{s.input_window.get("samples", 0) / s.wall:.1f}'),
+    ('input_accepted', lambda s: s.input.accepted),
+    ('input_buffered', lambda s: s.input.buffered),
+    ('input_age', lambda s: f'{s.now - s.input.last_rx:.3f}'),
+    ('input_offset', lambda s: f'{s.input.offset:.6f}'),
+    ('input_segments', lambda s: s.input.segments),
+    *(('input_dropped_' + r.replace('-', '_'), lambda s, r=r: s.input.drops[r])
+      for r in DROP_REASONS.values()),
+    ('input_discarded', lambda s: s.input.discarded + s.input.ignored),
+    ('input_backlog_resets', lambda s: s.input.backlog_resets),
+)
 
 
 def assess(s):
     """Level and one-line message of a snapshot."""
-    win = s.window
-    level = OK
-    problems = []
-    if s.diverged or win.diverged:
-        level = ERROR
+    win, problems = s.window, []
+    diverged = s.diverged or win.diverged
+    if diverged:
         problems.append('integration diverged: publishing stopped, call ~/reset')
     separations = sum(s.count(n) for n in _SEP)
     open_steps = s.steps and min(s.delta[COUNTER.index(f'contact_{i}')]
@@ -188,20 +175,19 @@ def assess(s):
         problems.append(f'behind real time: real_time_factor {s.achieved:.3f} of '
                         f'{s.target_rtf:g}')
     if s.internal_errors:
-        level = ERROR
         problems.append(f'{s.internal_errors} internal errors (see the log)')
     if s.paused:
         problems.append('paused')
-    if level != ERROR and len(problems) > (1 if s.paused else 0):
-        level = WARN
+    level = (ERROR if diverged or s.internal_errors
+             else WARN if len(problems) > (1 if s.paused else 0) else OK)
     return level, '; '.join(problems) if problems else 'OK'
 
 
-def report(s, input_key_list=()):
+def report(s):
     """``(level, message, [(key, text)])`` of a snapshot."""
     level, message = assess(s)
-    keys = KEYS + (tuple(input_key_list) if s.input is not None else ())
-    return level, message, [(k.name, str(k.text(s))) for k in keys]
+    keys = KEYS + (INPUT_KEYS if s.input is not None else ())
+    return level, message, [(key, str(text(s))) for key, text in keys]
 
 
 def start_line(v, dt, decimation):

@@ -12,7 +12,6 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from std_srvs.srv import SetBool, Trigger
 
-from bolt_vib_ros.core.base_input import DROP_REASONS
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.ros.table_node import TableNode, locked, main_for
 from bolt_vib_ros.ros.wire import (PUBLISH_QOS, SAMPLE_QOS, DrainedGroup, diagnostic_status,
@@ -28,7 +27,6 @@ from bolt_vib_ros.sim.run import Change, Run, decimation, warm
 #: Default node name.
 NODE_NAME = 'bolt_sim'
 INPUT_QOS = sensor_qos(INPUT_DEPTH)
-_INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
 
 
 class BoltSimNode(TableNode):
@@ -230,8 +228,7 @@ class BoltSimNode(TableNode):
                 time.perf_counter(), target_rtf=s.real_time_factor,
                 samples_published=self.outputs.sent[0], published_until=self.outputs.sent[1],
                 excitation=s.excitation,
-                internal_errors=self.errors.count, input_timeout=s.input_timeout),
-                _INPUT_KEYS)
+                internal_errors=self.errors.count, input_timeout=s.input_timeout))
         return diagnostic_status(level, self.get_fully_qualified_name(), message,
                                  f'bolt_vib_ros/{s.frame_id}', pairs)
 

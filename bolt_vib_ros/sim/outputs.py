@@ -1,8 +1,6 @@
-"""The output topics as a table: one :class:`Channel` per topic, and the ``/clock`` grid.
-
-A tick's samples become serialized messages here, which the main loop publishes at their wall
-times. A new output topic is an entry of :data:`CHANNELS` and a row of docs/node.md's topics.
-"""
+"""The output topics as a table (one :class:`Channel` per topic) and the ``/clock`` grid: a
+tick's samples become serialized messages here, published by the main loop at their wall times.
+A new output topic is an entry of :data:`CHANNELS` and a row of docs/node.md's topics."""
 
 from dataclasses import dataclass
 import math
@@ -63,10 +61,8 @@ CHANNELS = (
 
 
 def _canonical(data, msg):
-    """The CDR bytes of ``msg`` as a strict reader (rosbags) wants them: the middleware pads
-    after a trailing empty sequence of doubles (JointState's ``effort``), which a reader
-    that checks the message size refuses; that trailing padding is cut (the bytes read back
-    as the same message, checked)."""
+    """``data`` (CDR of ``msg``) without the padding the middleware puts after a trailing empty
+    sequence of doubles (JointState's ``effort``), which a strict reader (rosbags) refuses."""
     from rclpy.serialization import deserialize_message
     fields = msg.get_fields_and_field_types()
     last = list(fields)[-1]
@@ -77,9 +73,8 @@ def _canonical(data, msg):
 
 
 class Encoder:
-    """Serialized messages of one channel, written straight into a template's bytes: the
-    message with marker values, serialized by the middleware, the markers giving the offsets
-    of the stamp and of each value (skips building a Python message, most of a publish)."""
+    """Serialized messages of one channel, written into a template's bytes at the offsets of
+    marker values (skips building a Python message, most of a publish)."""
 
     def __init__(self, channel, frame_id):
         from rclpy.serialization import serialize_message
@@ -108,10 +103,8 @@ class Encoder:
 
 
 class Outputs:
-    """Publishers of :data:`CHANNELS` (QoS ``qos``) and, given ``clock_rate`` (ticks per
-    simulated s), the ``/clock`` grid; samples -> serialized messages. The ``/clock``
-    publisher is made by :meth:`enable_clock`, so a bolt that never publishes the clock
-    (``publish_clock`` false, e.g. all but the first of several) is no publisher of it."""
+    """Publishers of :data:`CHANNELS` and, given ``clock_rate`` (Hz of simulated time), the
+    ``/clock`` grid, whose publisher only a bolt that publishes the clock makes."""
 
     def __init__(self, create_publisher, qos, clock_rate=None):
         self._create = create_publisher
@@ -124,15 +117,14 @@ class Outputs:
         self.clock_grid = None if clock_rate is None else ClockGrid(clock_rate)
 
     def enable_clock(self, enabled):
-        """Make the ``/clock`` publisher the first time ``enabled`` is true (it is kept
-        afterwards: destroying it could race the main loop's publishing)."""
+        """Make the ``/clock`` publisher the first time ``enabled`` is true (then kept:
+        destroying it could race the main loop's publishing)."""
         if enabled and self._pub_clock is None and self.clock_grid is not None:
             self._pub_clock = self._create(Clock, '/clock', PUBLISH_QOS)
 
     def messages(self, tick, settings, start_ns, r_p):
-        """One :class:`~bolt_vib_ros.sim.run.Tick`'s messages, ``[(simulated times in s,
-        items, tag)]`` for the main loop (``start_ns``: stamp of simulated time 0; ``r_p``
-        the pitch radius in m)."""
+        """A :class:`~bolt_vib_ros.sim.run.Tick`'s ``[(simulated times s, items, tag)]`` for
+        the main loop (``start_ns``: stamp of simulated time 0; ``r_p``: pitch radius in m)."""
         out = []
         if tick.samples.shape[0]:
             out.append((tick.samples[:, SAMPLE.t], self.encode(
@@ -153,9 +145,8 @@ class Outputs:
             self.send(items)
 
     def encode(self, rows, start_ns, frame_id, inv_r):
-        """Serialize every SAMPLE row for every channel, stamped ``start_ns + round(t 1e9)``:
-        per row ``(t, [bytes per channel])`` for :meth:`send` (a chunk is encoded while it
-        is computed, so a wake-up of the main loop only publishes)."""
+        """Per SAMPLE row ``(t, [bytes per channel])``, stamped ``start_ns + round(t 1e9)``
+        (encoded with the chunk, so a wake-up of the main loop only publishes)."""
         key, work = self._work
         if key != (frame_id, inv_r):            # built once per frame_id and r_p
             work = [(Encoder(c, frame_id).encode,
@@ -186,8 +177,8 @@ class Outputs:
 
 
 class ClockGrid:
-    """``/clock`` ticks at the multiples k / rate of simulated time, from an integer index
-    (in integer arithmetic for a whole number of Hz: they never leave the grid)."""
+    """``/clock`` ticks at the multiples k / rate of simulated time (integer arithmetic for a
+    whole number of Hz: they never leave the grid)."""
 
     #: Most ticks published after one chunk (the newest; a subscriber only needs the last).
     MAX_PER_CHUNK = 100
@@ -208,8 +199,8 @@ class ClockGrid:
         return start_ns + int(round(k * 1e9 / self.rate))
 
     def ticks(self, t_before, t_after):
-        """Indices of the ticks in (t_before - 1 / rate, t_after], the newest at most
-        :attr:`MAX_PER_CHUNK`; the grid skips ahead after a jump (pause, time changes)."""
+        """Indices of the ticks in (t_before - 1 / rate, t_after], the newest
+        :attr:`MAX_PER_CHUNK` at most; skips ahead after a jump (pause, time changes)."""
         if self._next < t_before * self.rate - 1.0:
             self._next = math.floor(t_before * self.rate + 1e-9) + 1
         last = math.floor(t_after * self.rate + 1e-9)

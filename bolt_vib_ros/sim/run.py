@@ -45,16 +45,15 @@ class Change:
     @property
     def input(self):
         """``'start'`` or ``'stop'`` the base_accel follower, or ``None`` (no switch)."""
-        if 'excitation' not in self.names:
-            return None
-        return 'start' if self.new.excitation == 'topic' else 'stop'
+        if 'excitation' in self.names:
+            return 'start' if self.new.excitation == 'topic' else 'stop'
+        return None
 
     def log_line(self, diverged=False):
-        """The log line (``diverged``: the change restarts the run, so ``initial_motion``
-        applies now)."""
+        """The log line (``diverged``: the run restarts, so ``initial_motion`` applies now)."""
         waits = 'initial_motion' in self.names and not ('preload' in self.names or diverged)
-        return change_text(self.old, self.new, self.names) + (INITIAL_MOTION_NOTE if waits
-                                                              else '')
+        note = INITIAL_MOTION_NOTE if waits else ''
+        return change_text(self.old, self.new, self.names) + note
 
 
 def warm(model, dt, highpass):
@@ -68,15 +67,13 @@ def warm(model, dt, highpass):
 
 
 def decimation(publish_rate, dt):
-    """Integration steps per published sample (``publish_rate`` Hz on the grid of ``dt``
-    s), at least 1."""
+    """Integration steps (``dt`` s) per sample published at ``publish_rate`` Hz, at least 1."""
     return max(1, int(round(1.0 / (publish_rate * dt))))
 
 
 @dataclass
 class Tick:
-    """What one tick integrated: simulated times in s before and after, the samples
-    (SAMPLE rows; none if it diverged), the steps run, whether it diverged."""
+    """What one tick integrated: simulated times (s), SAMPLE rows (none if it diverged)."""
 
     t_before: float
     t_after: float
@@ -96,16 +93,18 @@ class Run:
         self.input = None
         #: The :class:`~bolt_vib_ros.sim.generated.GeneratedFollower` (``None``: sine, topic).
         self.generated = None
-        #: Settings of the sine's statistics window: ``statistics_period`` s (0: one period).
+        #: The sine's statistics window: ``statistics_period`` s (0: one period).
         self.statistics_request = 0.0
-        self.paused = self.diverged = False
+        self.paused = self._input_limited = False
+        self._status_mark = self.window = None
+        self._restart(now)
+
+    def _restart(self, now):
+        self.diverged = False
         #: Statistics cycles completed and the mean clamp force (N) of the latest one.
-        self.cycles = 0
-        self.last_cycle_mean = float('nan')
+        self.cycles, self.last_cycle_mean = 0, float('nan')
         #: Last sample of the latest chunk (SAMPLE layout), ``None`` before the first.
         self.last_sample = None
-        self._input_limited = False
-        self._status_mark = self.window = None
         self.new_window(now)
 
     def new_window(self, now):
@@ -162,8 +161,7 @@ class Run:
                     statistics_period=f'{self.statistics_request or p.period:.6g}')
 
     def snapshot(self, now, **node_values):
-        """The diagnostics Snapshot of the window up to ``now``, with the node's values; a
-        new window starts, for the follower too."""
+        """The diagnostics Snapshot up to ``now`` with the node's values; a new window starts."""
         sim, follower = self.sim, self.input
         return diagnostics.Snapshot(
             now=now, window=self.new_window(now), sim_time=sim.time,
@@ -184,9 +182,9 @@ class Run:
             self.diverged, self.input.state if self.input is not None else None)
 
     def apply(self, change, model, dt, before, now):
-        """Apply an accepted :class:`Change` (the input already switched; ``before``: the
-        base (w, wd) before it): a new pre-load re-tightens at the new base, another change
-        moves the assembly with the base jump; a diverged run restarts (returns True)."""
+        """Apply a :class:`Change` (input already switched; ``before``: the base (w, wd) before
+        it): a new pre-load re-tightens, another change moves the assembly with the base jump;
+        a diverged run restarts (returns True)."""
         if change.does('model'):
             self.sim.set_params(model, dt)
         restarted = self.diverged
@@ -204,15 +202,13 @@ class Run:
         return restarted
 
     def take_input(self, data, start_ns, now):
-        """Offer one raw base_accel message to the follower (ignored while paused or
-        diverged) and move the assembly with the base jump it returns."""
+        """Offer a raw base_accel message to the follower; move with the jump it returns."""
         if self.input is not None:
             self.shift(self.input.take(data, start_ns, self.sim.time, now,
                                        blocked=self.paused or self.diverged))
 
     def pause(self, paused, now):
-        """Hold (the follower's base held still) or resume (the pacing re-anchored, no lag
-        caught up)."""
+        """Hold (the follower's base still) or resume (re-anchored: no lag caught up)."""
         self.paused = paused
         if not paused:
             self.pacer.reanchor(now, self.sim.time)
@@ -231,30 +227,23 @@ class Run:
         self.sim.state[0:6] += (dw * sb, dw * cb, dw, dv * sb, dv * cb, dv)
 
     def retighten(self, w, wd):
-        """Back to the pre-load at base position ``w`` (m), and velocity ``wd`` (m/s) with
-        ``initial_motion`` 'base'."""
+        """Back to the pre-load at base ``w`` (m), velocity ``wd`` (m/s) if initial_motion base."""
         self.sim.retighten(w)
         if self.sim.params.initial_motion == 'base':
             self.shift((0.0, wd - self.sim.state[5]))
 
     def reset(self, now, w, wd):
-        """Restart from the pre-loaded state at base ``(w, wd)``; clears divergence. A
-        generated excitation restarts its sequence, the base at rest at 0."""
+        """Restart pre-loaded at base ``(w, wd)`` (a generated excitation: from its start)."""
         if self.generated is not None:
             self.generated.restart(0.0)
             w, wd = 0.0, 0.0
         self.sim.reset()
         self.retighten(w, wd)
-        self.diverged = False
-        self.cycles = 0
-        self.last_cycle_mean = float('nan')
-        self.last_sample = None
-        self.new_window(now)
+        self._restart(now)
         self.pacer.reanchor(now, self.sim.time)
 
     def tick(self, now, rtf, decimation):
-        """Advance the chunk due at ``now`` (``rtf`` the target factor, ``decimation`` steps
-        per sample); ``None`` if nothing ran."""
+        """Advance the chunk due at ``now`` at the factor ``rtf``; ``None`` if nothing ran."""
         sim, win, follower = self.sim, self.window, self.follower
         if self.paused or self.diverged:
             win.paused = True

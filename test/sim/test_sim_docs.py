@@ -5,7 +5,6 @@ import re
 
 import yaml
 
-from bolt_vib_ros.core.base_input import DROP_REASONS
 from bolt_vib_ros.sim.interface import NODE_SPECS, SPECS as PARAMETERS
 from bolt_vib_ros.sim import diagnostics
 from bolt_vib_ros.sim.outputs import CHANNELS
@@ -79,8 +78,7 @@ def test_diagnostics_keys_table_matches_the_key_list():
     documented = set()
     for row in rows:
         documented |= set(re.findall(r'`([a-z_]+)`', row[0]))
-    keys = {k.name for k in diagnostics.KEYS}
-    keys |= {k.name for k in diagnostics.input_keys(DROP_REASONS.values())}
+    keys = {key for key, _ in diagnostics.KEYS + diagnostics.INPUT_KEYS}
     assert len(keys) > 40
     assert documented == keys, (documented - keys, keys - documented)
 
