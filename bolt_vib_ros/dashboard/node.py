@@ -28,9 +28,7 @@ from bolt_vib_ros.dashboard.interface import CONTROLLED, DashboardSettings
 from bolt_vib_ros.dashboard.security import is_loopback
 from bolt_vib_ros.dashboard.server import DashboardServer
 from bolt_vib_ros.ros.table_node import TableNode, main_for
-from bolt_vib_ros.ros.wire import DrainedGroup, drain, read_header, sensor_qos
-
-NODE_NAME = 'bolt_dashboard'
+from bolt_vib_ros.ros.wire import drain, read_header, sensor_qos, stamp_ns
 
 #: Period (s) of the timer that takes the queued samples of both topics in bulk.
 DRAIN_PERIOD = 0.02
@@ -39,8 +37,7 @@ SAMPLE_DEPTH = 1000
 SENSOR_QOS = sensor_qos(SAMPLE_DEPTH)
 DIAG_QOS = QoSProfile(depth=100)               # reliable, volatile
 
-LEVEL_TEXT = {DiagnosticStatus.OK: 'OK', DiagnosticStatus.WARN: 'WARN',
-              DiagnosticStatus.ERROR: 'ERROR', DiagnosticStatus.STALE: 'STALE'}
+LEVEL_TEXT = {getattr(DiagnosticStatus, n): n for n in ('OK', 'WARN', 'ERROR', 'STALE')}
 #: Keys of the bolt's status the page shows (the rest stays in /diagnostics).
 STATUS_KEYS = (
     'simulated_time', 'clamp_force', 'twist', 'real_time_factor', 'real_time_factor_target',
@@ -49,10 +46,6 @@ STATUS_KEYS = (
     'contact_fraction_thread', 'contact_fraction_head', 'contact_fraction_base',
     'stick_fraction_thread', 'slip_fraction_thread', 'stick_fraction_head',
     'slip_fraction_head', 'publish_rate', 'samples_published')
-
-
-def _ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 _U32 = struct.Struct('<I')
@@ -88,9 +81,9 @@ def parse_sample(data, kind):
         pass
     if kind == 'clamp_force':
         msg = deserialize_message(bytes(data), WrenchStamped)
-        return _ns(msg.header.stamp), msg.wrench.force.z
+        return stamp_ns(msg.header.stamp), msg.wrench.force.z
     msg = deserialize_message(bytes(data), JointState)
-    return _ns(msg.header.stamp), msg.position[0] if len(msg.position) else math.nan
+    return stamp_ns(msg.header.stamp), msg.position[0] if len(msg.position) else math.nan
 
 
 class Series:
@@ -134,12 +127,12 @@ class DashboardNode(TableNode):
     stops it; the lock guards the buffers and status the server reads via :meth:`snapshot`."""
 
     SETTINGS = DashboardSettings
-    NODE_NAME, PROG, MODULE = NODE_NAME, 'dashboard', 'bolt_vib_ros.dashboard'
+    NODE_NAME, PROG, MODULE = 'bolt_dashboard', 'dashboard', 'bolt_vib_ros.dashboard'
     ABOUT, INTERFACE = interface.ABOUT, interface.INTERFACE
     REFERENCE = 'docs/dashboard.md of bolt_vib_ros (page, element ids, parameters, load figures).'
 
-    def __init__(self, node_name=NODE_NAME, **kwargs):
-        super().__init__(node_name, **kwargs)
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
         self.server = None
         ns = self.settings.namespace.strip('/')
         prefix = f'/{ns}' if ns else ''
@@ -150,9 +143,7 @@ class DashboardNode(TableNode):
         self.status = self.status_wall = self.sim_offset_ns = None
         self.status_count = 0
         self.monitors = {}
-        drained = DrainedGroup()             # read by the drain timer only
-        self._samples = [(self.create_subscription(kind, self.topics[topic], lambda _: None,
-                                                   SENSOR_QOS, raw=True, callback_group=drained),
+        self._samples = [(self.drained_subscription(kind, self.topics[topic], SENSOR_QOS),
                           topic, series) for kind, topic, series in (
             (WrenchStamped, 'clamp_force', self.clamp), (JointState, 'bolt_twist', self.twist))]
         self.create_timer(DRAIN_PERIOD, self._drain)
@@ -217,7 +208,7 @@ class DashboardNode(TableNode):
                     except ValueError:
                         t = math.nan
                     if math.isfinite(t):
-                        self.sim_offset_ns = _ns(msg.header.stamp) - int(round(t * 1e9))
+                        self.sim_offset_ns = stamp_ns(msg.header.stamp) - int(round(t * 1e9))
                 elif st.hardware_id == self.topics['clamp_force']:
                     self.monitors[st.name] = (entry, now)
 
@@ -242,8 +233,7 @@ class DashboardNode(TableNode):
                       'diagnostics': self.status_count}
             settings = self.settings
         window = settings.window
-        stale = age is None or age > settings.stale_after
-        if status is not None and stale:
+        if status is not None and age > settings.stale_after:
             status['level'] = 'STALE'
         for m in monitors:
             if m['age'] > settings.stale_after:
@@ -279,13 +269,12 @@ class DashboardNode(TableNode):
         an rclpy Future, or a reason (text) if it cannot be sent."""
         if name not in CONTROLLED:
             return f'{name} cannot be set from the dashboard (only {", ".join(CONTROLLED)})'
+        value = str(text).strip()
         if CONTROLLED[name] is float:
             try:
-                value = float(str(text).strip())
+                value = float(value)
             except ValueError:
                 return f'{name}: {text!r} is not a number'
-        else:
-            value = str(text).strip()
         request = SetParameters.Request(parameters=[Parameter(name, value=value)
                                                     .to_parameter_msg()])
         return self._call(self._set, request)

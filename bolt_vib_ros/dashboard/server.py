@@ -172,17 +172,18 @@ class DashboardServer:
             except (TypeError, ValueError):
                 self._bad(f'bad view width {req.get("width")!r}')
             return
-        if op == 'pause':
-            result = await self._answer(self.node.pause(bool(req.get('value'))))
-        elif op == 'reset':
-            result = await self._answer(self.node.reset())
-        elif op == 'set':
-            name = str(req.get('name', ''))
-            result = await self._answer(self.node.set_parameter(name, req.get('value', '')))
-            result['name'] = name
-        else:
+        name = str(req.get('name', ''))
+        calls = {'pause': lambda: self.node.pause(bool(req.get('value'))),
+                 'reset': self.node.reset,
+                 'set': lambda: self.node.set_parameter(name, req.get('value', ''))}
+        call = calls.get(op) if isinstance(op, str) else None     # a list is no key
+        if call is None:
             self._bad(f'unknown op {op!r}')
             return
+        ok, message = await self._answer(call())
+        result = {'ok': ok, 'message': message}
+        if op == 'set':
+            result['name'] = name
         result.update(type='result', op=op)
         if not ws.closed:
             await ws.send_str(json.dumps(result))
@@ -194,9 +195,9 @@ class DashboardServer:
                                            'only)')
 
     async def _answer(self, future):
-        """``{'ok': bool, 'message': text}`` of a service call (or of a refusal text)."""
+        """``(ok, message)`` of a service call (or of a refusal text)."""
         if isinstance(future, str):
-            return {'ok': False, 'message': future}
+            return False, future
         done = self.loop.create_future()
 
         def on_done(f):
@@ -206,16 +207,14 @@ class DashboardServer:
             f = await asyncio.wait_for(done, CALL_TIMEOUT)
         except asyncio.TimeoutError:
             future.cancel()
-            return {'ok': False, 'message': f'no answer from {self.node.bolt} within '
-                                            f'{CALL_TIMEOUT:g} s'}
+            return False, f'no answer from {self.node.bolt} within {CALL_TIMEOUT:g} s'
         response = f.result()
         if response is None:
-            return {'ok': False, 'message': f'call to {self.node.bolt} failed'}
+            return False, f'call to {self.node.bolt} failed'
         if hasattr(response, 'results'):            # SetParameters
             r = response.results[0]
-            return {'ok': bool(r.successful),
-                    'message': 'set' if r.successful else (r.reason or 'rejected')}
-        return {'ok': bool(response.success), 'message': response.message}
+            return bool(r.successful), 'set' if r.successful else (r.reason or 'rejected')
+        return bool(response.success), response.message
 
 
 def _clean(obj):

@@ -15,6 +15,7 @@ from rclpy.parameter import Parameter
 from bolt_vib_ros.core.parameters import ParameterError
 from bolt_vib_ros.ros import process
 from bolt_vib_ros.ros.settings import Settings, change_text
+from bolt_vib_ros.ros.wire import DrainedGroup
 
 _PARAM_TYPES = {bool: Parameter.Type.BOOL, str: Parameter.Type.STRING,
                 float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER}
@@ -99,13 +100,14 @@ class TableNode(Node):
 
     #: The node's Settings subclass, and guards of rclpy's own parameters (``use_sim_time``).
     SETTINGS, GUARDS = Settings, {}
-    #: ``--help``: executable, module, what the node is and its interface (lines), reference.
-    PROG = MODULE = REFERENCE = ''
+    #: Default node name; ``--help``: executable, module, what the node is and its interface
+    #: (lines), reference.
+    NODE_NAME = PROG = MODULE = REFERENCE = ''
     ABOUT = INTERFACE = ()
 
-    def __init__(self, node_name, **kwargs):
+    def __init__(self, node_name=None, **kwargs):
         self._lock = threading.RLock()
-        super().__init__(node_name, **kwargs)
+        super().__init__(node_name or self.NODE_NAME, **kwargs)
         self.settings = self.SETTINGS.validated(self._declare())
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self.check_parameters)
@@ -155,6 +157,12 @@ class TableNode(Node):
         if changed:
             self.settings = self.SETTINGS.validated(values)
             self.apply(old, changed)
+
+    def drained_subscription(self, msg_type, topic, qos):
+        """A raw subscription read in bulk by :func:`~bolt_vib_ros.ros.wire.drain` only, never
+        by the executor (no wake-up and no callback per message)."""
+        return self.create_subscription(msg_type, topic, lambda _: None, qos, raw=True,
+                                        callback_group=DrainedGroup())
 
     def apply(self, old, changed):
         """Act on an accepted change (``self.settings`` is new, ``old`` the one before,

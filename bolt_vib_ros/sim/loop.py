@@ -1,10 +1,7 @@
-"""The node's main loop: one thread runs the ticks and releases each message at its wall time.
-
-A chunk's samples leave one by one at their release times (a burst per chunk overflows
-best-effort subscribers' queues); wake-ups are at least ``release_period`` s apart, and ticks
-run after a wake-up's publishing (no wake-ups of their own). No ROS: the caller passes the
-publishing function. Why and measurements: docs/node.md, "Pacing".
-"""
+"""The node's main loop: one thread runs the ticks and releases each message at its wall time
+(a burst per chunk overflows best-effort subscribers' queues); wake-ups are at least
+``release_period`` s apart, ticks add none. No ROS: the caller passes the publishing function.
+Why: docs/node.md, "Pacing"."""
 
 import bisect
 import collections
@@ -30,10 +27,9 @@ MAX_SLEEP = 0.01
 
 
 class MainLoop:
-    """A queue of batches (due wall times, items, tag) and the thread that runs the ticks
-    and publishes them (:meth:`start`; or :meth:`set_tick` and drive :meth:`step`):
-    ``publish(tag, items)`` a slice of one batch, in order; ``clock`` the wall clock in s;
-    ``on_error()`` inside the ``except`` of a failed publish."""
+    """Queued batches (due wall times, items, tag) and the thread that runs the ticks and calls
+    ``publish(tag, items)`` on their slices in order (:meth:`start`, or :meth:`set_tick` and
+    :meth:`step`); ``on_error()`` runs inside the ``except`` of a failed publish."""
 
     def __init__(self, publish, clock=time.perf_counter, on_error=None,
                  granularity=GRANULARITY):
@@ -61,9 +57,9 @@ class MainLoop:
             return sum(len(b[1]) - b[3] for b in self._queue)
 
     def release_due(self, now):
-        """Publish the items due at ``now``: at most :data:`MAX_BATCH` more than came due
-        since the previous call (within :data:`FRESH_WINDOW` s), and those more than
-        :data:`MAX_LATE` s late; return the wall time of the next one due (``None``: none)."""
+        """Publish the items due at ``now``: those due since the last call (:data:`FRESH_WINDOW`
+        s at most) plus :data:`MAX_BATCH`, and all over :data:`MAX_LATE` s late; return the
+        next due time."""
         with self._lock:
             q = self._queue
             since = now - FRESH_WINDOW
@@ -112,10 +108,9 @@ class MainLoop:
         self._thread.start()
 
     def step(self):
-        """One wake-up: the items due, then the tick if one is due before the next wake-up
-        (up to :attr:`granularity` s early: ticks add no wake-ups). Returns the wall time of
-        the next wake-up: the next item due, at least :attr:`granularity` s after the start
-        of this one, no later than the next tick."""
+        """One wake-up: the items due, then the tick if due within :attr:`granularity` s;
+        returns the next wake-up's wall time (next item due, not before :attr:`granularity`
+        s from now, not after the next tick)."""
         start = self._clock()
         granularity = self.granularity
         nxt = self._release()

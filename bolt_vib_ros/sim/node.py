@@ -14,8 +14,8 @@ from std_srvs.srv import SetBool, Trigger
 
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.ros.table_node import TableNode, locked, main_for
-from bolt_vib_ros.ros.wire import (PUBLISH_QOS, SAMPLE_QOS, DrainedGroup, diagnostic_status,
-                                   drain, sensor_qos, time_msg)
+from bolt_vib_ros.ros.wire import (PUBLISH_QOS, SAMPLE_QOS, diagnostic_status, drain,
+                                   sensor_qos, time_msg)
 from bolt_vib_ros.sim import diagnostics, interface
 from bolt_vib_ros.sim.input import INPUT_DEPTH, INPUT_TYPES
 from bolt_vib_ros.sim.interface import NODE_SPECS, SimSettings  # noqa: F401
@@ -24,8 +24,6 @@ from bolt_vib_ros.sim.outputs import CHANNELS, NO_EVENTS, Outputs
 from bolt_vib_ros.sim.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.sim.run import Change, Run, decimation, warm
 
-#: Default node name.
-NODE_NAME = 'bolt_sim'
 INPUT_QOS = sensor_qos(INPUT_DEPTH)
 
 
@@ -35,7 +33,7 @@ class BoltSimNode(TableNode):
 
     SETTINGS = SimSettings
     GUARDS = interface.GUARDS
-    NODE_NAME, PROG, MODULE = NODE_NAME, 'sim_node', 'bolt_vib_ros.sim.node'
+    NODE_NAME, PROG, MODULE = 'bolt_sim', 'sim_node', 'bolt_vib_ros.sim.node'
     ABOUT = ('The virtual bolt: the Basava-Hess single-bolt assembly model integrated in '
              '(scaled)', 'real time, publishing clamp force, bolt twist and contact forces '
              '(SI units).')
@@ -52,8 +50,8 @@ class BoltSimNode(TableNode):
         'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)')
     REFERENCE = 'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys).'
 
-    def __init__(self, node_name=NODE_NAME, **kwargs):
-        super().__init__(node_name, **kwargs)
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
         s = self.settings
         model = s.model()
         warm(model, s.dt, s.input_highpass)
@@ -75,9 +73,7 @@ class BoltSimNode(TableNode):
                              on_error=functools.partial(self.errors.record, 'publishing'),
                              granularity=s.release_period)
         self._pub_diag = create(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
-        #: base_accel is drained by the tick only, never the executor: one thread, in order.
-        self._input_group = DrainedGroup()
-        self._input_sub = None
+        self._input_sub = None          # drained by the tick only: one thread, in order
         #: Integration steps per published sample.
         self.decimation = decimation(s.publish_rate, s.dt)
         if s.excitation == 'topic':
@@ -86,7 +82,7 @@ class BoltSimNode(TableNode):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.loop.start(self._tick, TICK_PERIOD)
-        self._diag_timer = self._status_timer = None
+        self._timers = []
         self._make_timers()
         self.get_logger().info(diagnostics.start_line(s, s.dt, self.decimation))
 
@@ -131,22 +127,18 @@ class BoltSimNode(TableNode):
         self.get_logger().info(change.log_line(diverged=was_diverged))
 
     def _make_timers(self):
-        for timer in (self._diag_timer, self._status_timer):
-            if timer is not None:
-                self.destroy_timer(timer)
+        for timer in self._timers:
+            self.destroy_timer(timer)
         s = self.settings
-        self._diag_timer = self.create_timer(1.0 / s.diagnostics_rate,
-                                             self._publish_diagnostics)
-        self._status_timer = None
+        self._timers = [self.create_timer(1.0 / s.diagnostics_rate, self._publish_diagnostics)]
         if s.status_period > 0:
-            self._status_timer = self.create_timer(s.status_period, self._log_status)
+            self._timers.append(self.create_timer(s.status_period, self._log_status))
 
     def _start_input(self):
         self.run.start_input(self.settings, self.get_logger(), time.perf_counter())
         if self._input_sub is None:
-            self._input_sub = self.create_subscription(
-                INPUT_TYPES[self.settings.input_type], 'base_accel', self._take_input,
-                INPUT_QOS, raw=True, callback_group=self._input_group)
+            self._input_sub = self.drained_subscription(
+                INPUT_TYPES[self.settings.input_type], 'base_accel', INPUT_QOS)
 
     def _stop_input(self):
         if self._input_sub is not None:
