@@ -153,8 +153,6 @@ class DashboardNode(TableNode):
         self._reset = self.create_client(Trigger, f'{bolt}/reset')
         self._set = self.create_client(SetParameters, f'{bolt}/set_parameters')
 
-    # ------------------------------------------------------------------ web server
-
     def serve(self):
         """Start the web server on ``bind_address``:``port`` and log its address; OSError if
         it cannot be bound."""
@@ -176,8 +174,6 @@ class DashboardNode(TableNode):
             self.server.stop()
             self.server = None
         super().destroy_node()
-
-    # ------------------------------------------------------------------ subscriptions
 
     def _drain(self):
         """Take every queued sample of both topics (timer, every :data:`DRAIN_PERIOD`)."""
@@ -211,8 +207,6 @@ class DashboardNode(TableNode):
                         self.sim_offset_ns = stamp_ns(msg.header.stamp) - int(round(t * 1e9))
                 elif st.hardware_id == self.topics['clamp_force']:
                     self.monitors[st.name] = (entry, now)
-
-    # ------------------------------------------------------------------ page data
 
     def snapshot(self, width):
         """Everything the page shows, for plots ``width`` pixels wide (JSON-ready dict)."""
@@ -253,8 +247,6 @@ class DashboardNode(TableNode):
                                 width)
                 out[name] = {'t': np.round(td, 6).tolist(), 'y': yd.tolist()}
         return out
-
-    # ------------------------------------------------------------------ controls
 
     def pause(self, paused):
         """Call the bolt's ``~/pause``: an rclpy Future or a reason (text)."""

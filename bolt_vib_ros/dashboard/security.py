@@ -37,7 +37,7 @@ def parse_host(text, default_port=80):
     text = (text or '').strip().lower()
     if text.startswith('['):
         host, sep, rest = text[1:].partition(']')
-        if not sep or rest[:1] not in ('', ':') or ':' not in host or not _is_ip(host):
+        if not sep or rest[:1] not in ('', ':') or ':' not in host or _ip(host) is None:
             return None
         port = rest[1:] if rest else None
     else:
@@ -70,22 +70,17 @@ def parse_origin(text):
     return (parts.scheme,) + host
 
 
-def _is_ip(text):
+def _ip(text):
     try:
-        ipaddress.ip_address(text)
+        return ipaddress.ip_address(text)
     except ValueError:
-        return False
-    return True
+        return None
 
 
 def is_loopback(address):
     """Whether the bind address ``address`` is loopback only (``localhost``, 127/8, ::1)."""
-    if address.lower() == 'localhost':
-        return True
-    try:
-        return ipaddress.ip_address(address).is_loopback
-    except ValueError:
-        return False
+    ip = _ip(address)
+    return address.lower() == 'localhost' or (ip is not None and ip.is_loopback)
 
 
 def check_settings(values):
@@ -149,7 +144,7 @@ class Access:
         host, port = parsed
         if parsed in self.hosts or host in self.any_port:
             return None
-        if self.wildcard and port == self.port and _is_ip(host):
+        if self.wildcard and port == self.port and _ip(host) is not None:
             return None                # an address typed by the user: not a rebound name
         return (f'Host {header!r} is not this dashboard (allowed: the bind address, '
                 'localhost, 127.0.0.1, [::1] with its port, or a name in allowed_hosts)')

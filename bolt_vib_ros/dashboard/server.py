@@ -37,8 +37,6 @@ class DashboardServer:
         self._sockets = set()
         self._started = threading.Event()
 
-    # ------------------------------------------------------------------ lifecycle
-
     def start(self, timeout=10.0):
         """Start the thread and listen; raises ``OSError`` if the address cannot be bound."""
         self._thread = threading.Thread(target=self._run, name='dashboard-http', daemon=True)
@@ -90,8 +88,6 @@ class DashboardServer:
         if self.loop is not None and self._thread is not None and self._thread.is_alive():
             self.loop.call_soon_threadsafe(self.loop.stop)
             self._thread.join(timeout)
-
-    # ------------------------------------------------------------------ handlers
 
     @web.middleware
     async def _guard(self, request, handler):

@@ -6,19 +6,15 @@ import struct
 from builtin_interfaces.msg import Time
 from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import InvalidHandle
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
-#: Reliable, volatile, keep last 10: /diagnostics, /clock, the monitor's summary.
-PUBLISH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.VOLATILE)
-
+#: Reliable, volatile, keep last 10 (rclpy's defaults): /diagnostics, /clock, the monitor's
+#: summary.
+PUBLISH_QOS = QoSProfile(depth=10)
 #: The sample topics keep 1 s at 1 kHz: a lost sample is resent to reliable subscribers only
 #: while still in the history.
-SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                        reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
+SAMPLE_QOS = QoSProfile(depth=1000)
 
 #: Nanoseconds per second, of builtin_interfaces/Time.
 NS = 1_000_000_000
@@ -28,9 +24,7 @@ _ALIGN = {b'\x00\x01\x00\x00': 8, b'\x00\x07\x00\x00': 4}   # XCDR1, XCDR2 littl
 
 def sensor_qos(depth):
     """Sensor-data QoS (best effort, volatile) with a deeper queue than rclpy's preset 5."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.VOLATILE)
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def stamp_ns(stamp):

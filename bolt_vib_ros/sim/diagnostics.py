@@ -206,17 +206,18 @@ def start_line(v, dt, decimation):
             + (f"at {v.clock_rate:g} Hz" if v.publish_clock else 'off'))
 
 
-def status_line(t, row, r_p, rtf, target, paused, diverged, input_state):
-    """The periodic status log line (``row``: last sample or None; ``rtf``: achieved since
-    the previous line, or None)."""
+def status_line(run, rtf, target):
+    """The periodic status log line of a :class:`~bolt_vib_ros.sim.run.Run` (``rtf``: achieved
+    since the previous line, or None)."""
+    row = run.last_sample
     state = 'no samples yet' if row is None else (
-        f'F_c {row[SAMPLE.clamp_force]:.3f} N, twist {row[SAMPLE.x] / r_p:+.3e} rad, thread '
-        f'{_mode(row, SAMPLE.thread_mode)}, head {_mode(row, SAMPLE.head_mode)}, base '
-        f'{_base(row)}')
-    flags = ''.join([' PAUSED' if paused else '', ' DIVERGED' if diverged else '',
-                     f' input {input_state}' if input_state is not None else ''])
+        f'F_c {row[SAMPLE.clamp_force]:.3f} N, twist {row[SAMPLE.x] / run.sim.params.r_p:+.3e} '
+        f'rad, thread {_mode(row, SAMPLE.thread_mode)}, head {_mode(row, SAMPLE.head_mode)}, '
+        f'base {_base(row)}')
+    flags = ''.join([' PAUSED' if run.paused else '', ' DIVERGED' if run.diverged else '',
+                     f' input {run.input.state}' if run.input is not None else ''])
     rtf_text = 'n/a' if rtf is None else f'{rtf:.2f}'
-    return f't {t:.3f} s: {state}; RTF {rtf_text} (target {target:g}){flags}'
+    return f't {run.sim.time:.3f} s: {state}; RTF {rtf_text} (target {target:g}){flags}'
 
 
 def divergence_line(t_before, t_after, p, dt):

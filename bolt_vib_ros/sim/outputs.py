@@ -23,8 +23,7 @@ NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 
 #: Marker values the templates are built with, found again in the serialized bytes.
 _SEC, _NANOSEC = 0x7A5A5A5A, 987654321
-_MARKS = (1.0e-300 * 1.2345678901, 2.0e-300 * 1.2345678901, 3.0e-300 * 1.2345678901,
-          4.0e-300 * 1.2345678901)
+_MARKS = tuple(k * 1.2345678901e-300 for k in (1.0, 2.0, 3.0, 4.0))
 _STAMP = struct.Struct('<iI')
 _DOUBLE = struct.Struct('<d')
 
@@ -202,7 +201,7 @@ class ClockGrid:
         """Indices of the ticks in (t_before - 1 / rate, t_after], the newest
         :attr:`MAX_PER_CHUNK` at most; skips ahead after a jump (pause, time changes)."""
         if self._next < t_before * self.rate - 1.0:
-            self._next = math.floor(t_before * self.rate + 1e-9) + 1
+            self.set_rate(self.rate, t_before)
         last = math.floor(t_after * self.rate + 1e-9)
         if last < self._next:
             return range(0)

@@ -177,9 +177,7 @@ class Run:
         sim = self.sim
         last, self._status_mark = self._status_mark, (now, sim.time)
         rtf = None if last is None else (sim.time - last[1]) / max(now - last[0], 1e-9)
-        return diagnostics.status_line(
-            sim.time, self.last_sample, sim.params.r_p, rtf, target_rtf, self.paused,
-            self.diverged, self.input.state if self.input is not None else None)
+        return diagnostics.status_line(self, rtf, target_rtf)
 
     def apply(self, change, model, dt, before, now):
         """Apply a :class:`Change` (input already switched; ``before``: the base (w, wd) before
