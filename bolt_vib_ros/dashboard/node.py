@@ -1,10 +1,7 @@
-"""ROS side of the dashboard: node ``bolt_dashboard``, its buffers and controls.
-
-It reads one bolt's samples (best effort, in bulk by a timer: a slow page never holds the bolt
-back) and ``/diagnostics`` (the bolt's status and its monitors'), keeps ``history`` s, and
-gives the web server thread :meth:`DashboardNode.snapshot` and the controls (the bolt's
-services).
-"""
+"""ROS side of the dashboard, node ``bolt_dashboard``: one bolt's samples (best effort, in bulk
+by a timer: a slow page never holds the bolt back) and ``/diagnostics`` (its status and its
+monitors'), kept ``history`` s, for :meth:`DashboardNode.snapshot`; controls call the bolt's
+services."""
 
 import math
 import struct
@@ -154,8 +151,7 @@ class DashboardNode(TableNode):
         self._set = self.create_client(SetParameters, f'{bolt}/set_parameters')
 
     def serve(self):
-        """Start the web server on ``bind_address``:``port`` and log its address; OSError if
-        it cannot be bound."""
+        """Start the web server on ``bind_address``:``port``, log its address; OSError if not."""
         s = self.settings
         server = DashboardServer(self, s.bind_address, s.port, {
             name: getattr(s, name) for name in ('allowed_hosts', 'allowed_origins', 'token')})

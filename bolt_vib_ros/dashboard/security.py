@@ -150,12 +150,9 @@ class Access:
                 'localhost, 127.0.0.1, [::1] with its port, or a name in allowed_hosts)')
 
     def origin_refusal(self, origin, host_header):
-        """``None`` if a WebSocket handshake from ``origin`` may drive the bolt.
-
-        Allowed: ``http://`` + the request's own (already checked) ``Host``, i.e. the page
-        this dashboard served, or an origin listed in ``allowed_origins``. No ``Origin``
-        header (not a browser; a script can send one) and ``null`` are refused.
-        """
+        """``None`` if a WebSocket handshake from ``origin`` may drive the bolt: ``http://`` +
+        the request's own (checked) ``Host`` (a page this dashboard served) or one listed in
+        ``allowed_origins``; no ``Origin`` (not a browser, or a script) and ``null`` are not."""
         if not origin:
             return 'WebSocket handshake without an Origin header'
         try:

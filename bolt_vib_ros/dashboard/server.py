@@ -53,10 +53,10 @@ class DashboardServer:
             self.loop.run_until_complete(self._listen())
         except OSError as exc:
             self._error = OSError(f'cannot listen on {self.host}:{self.port}: {exc.strerror}')
-            self._started.set()
+        self._started.set()
+        if self._error is not None:
             self.loop.close()
             return
-        self._started.set()
         try:
             self.loop.run_forever()
         finally:

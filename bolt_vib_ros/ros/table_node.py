@@ -100,8 +100,7 @@ class TableNode(Node):
 
     #: The node's Settings subclass, and guards of rclpy's own parameters (``use_sim_time``).
     SETTINGS, GUARDS = Settings, {}
-    #: Default node name; ``--help``: executable, module, what the node is and its interface
-    #: (lines), reference.
+    #: Default node name; ``--help``: executable, module, what the node is, interface, reference.
     NODE_NAME = PROG = MODULE = REFERENCE = ''
     ABOUT = INTERFACE = ()
 
@@ -159,8 +158,7 @@ class TableNode(Node):
             self.apply(old, changed)
 
     def drained_subscription(self, msg_type, topic, qos):
-        """A raw subscription read in bulk by :func:`~bolt_vib_ros.ros.wire.drain` only, never
-        by the executor (no wake-up and no callback per message)."""
+        """A raw subscription read in bulk by ``wire.drain``, never by the executor."""
         return self.create_subscription(msg_type, topic, lambda _: None, qos, raw=True,
                                         callback_group=DrainedGroup())
 

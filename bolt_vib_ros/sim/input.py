@@ -53,10 +53,9 @@ def parse_input(data, msg_type, axis):
 
 
 class InputFollower(BaseInput):
-    """Follows base_accel samples (docs/node.md, "How the input is followed"), as the
-    node's ``settings`` say, with the integrator it is (``max_gap``: ``input_timeout``);
-    warns through an rclpy ``logger``; holds the base at ``w_hold`` (m) until the first
-    sample (``now``: wall time in s)."""
+    """Follows base_accel samples as the node's ``settings`` say (docs/node.md, "How the input
+    is followed"), warning through an rclpy ``logger``; the base is held at ``w_hold`` (m)
+    until the first sample (``now``: wall time in s)."""
 
     def __init__(self, settings, logger, now, w_hold=0.0):
         super().__init__(settings.input_highpass, settings.input_timeout)
@@ -97,8 +96,8 @@ class InputFollower(BaseInput):
         return self.w - w_before, -v_before
 
     def take(self, data, start_ns, sim_time, now, blocked=False):
-        """Offer one raw message (``start_ns``: node stamp of simulated time 0; ``blocked``:
-        paused or diverged, ignored); return a base jump ``(dw, dv)`` or ``None``."""
+        """Offer one raw message (``start_ns``: stamp of simulated time 0; ``blocked``: ignore
+        it); return a base jump ``(dw, dv)`` or ``None``."""
         self.last_rx = now
         if blocked:
             self.ignored += 1
@@ -156,9 +155,7 @@ class InputFollower(BaseInput):
                 self.window['limited'] = True
                 n_steps = max(0, n_in - n_in % quantum)
             self.state = 'live'
-            if n_steps == 0:
-                return 0, None, jump
-            return n_steps, self.fill(sim_time, dt, n_steps), jump
+            return n_steps, self.fill(sim_time, dt, n_steps) if n_steps else None, jump
         if silent:
             self.state = 'stale'
             self.window['stale'] = True

@@ -24,8 +24,6 @@ from bolt_vib_ros.sim.outputs import CHANNELS, NO_EVENTS, Outputs
 from bolt_vib_ros.sim.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.sim.run import Change, Run, decimation, warm
 
-INPUT_QOS = sensor_qos(INPUT_DEPTH)
-
 
 class BoltSimNode(TableNode):
     """The virtual bolt node (see the module docstring and ``docs/node.md``); its tick period
@@ -138,17 +136,12 @@ class BoltSimNode(TableNode):
         self.run.start_input(self.settings, self.get_logger(), time.perf_counter())
         if self._input_sub is None:
             self._input_sub = self.drained_subscription(
-                INPUT_TYPES[self.settings.input_type], 'base_accel', INPUT_QOS)
+                INPUT_TYPES[self.settings.input_type], 'base_accel', sensor_qos(INPUT_DEPTH))
 
     def _stop_input(self):
         if self._input_sub is not None:
             self.destroy_subscription(self._input_sub)
         self._input_sub = self.run.input = None
-
-    def _drain_input(self):
-        """Take every queued base_accel message at once."""
-        if self._input_sub is not None:
-            drain(self._input_sub, self._take_input, INPUT_DEPTH)
 
     def _take_input(self, data):
         try:
@@ -161,7 +154,8 @@ class BoltSimNode(TableNode):
         """Advance one chunk, paced by the wall clock, and queue its messages."""
         try:
             started = time.perf_counter()
-            self._drain_input()
+            if self._input_sub is not None:         # every queued base_accel message
+                drain(self._input_sub, self._take_input, INPUT_DEPTH)
             s = self.settings
             tick = self.run.tick(started, s.real_time_factor, self.decimation)
             if tick is None:
@@ -185,8 +179,7 @@ class BoltSimNode(TableNode):
 
     @locked
     def reset(self, why='~/reset'):
-        """Restart from the pre-loaded state at the current base (clears a divergence);
-        return what was done."""
+        """Restart pre-loaded at the current base (clears a divergence); return what was done."""
         self.run.reset(time.perf_counter(), *self.run.base_now())
         return self._reset_done(why)
 
@@ -211,9 +204,9 @@ class BoltSimNode(TableNode):
         return response
 
     def diagnostics_status(self):
-        """The DiagnosticStatus of the window since the last report (and restart it), named
-        by the fully qualified node name (``/bolt_1/bolt_sim``): bolts in different namespaces
-        are told apart; hardware_id ``bolt_vib_ros/<frame_id>``."""
+        """The DiagnosticStatus of the window since the last report (a new one starts), named
+        by the fully qualified node name (bolts in namespaces apart), hardware_id
+        ``bolt_vib_ros/<frame_id>``."""
         with self._lock:
             s = self.settings
             level, message, pairs = diagnostics.report(self.run.snapshot(

@@ -30,9 +30,8 @@ _DOUBLE = struct.Struct('<d')
 
 @dataclass(frozen=True)
 class Channel:
-    """One output topic, a message per decimated sample: ``build(*values)`` makes it (header
-    aside) from the SAMPLE ``columns`` (each multiplied by 1 / r_p where ``scaled``:
-    displacement -> angle); ``doc`` says what it carries, for ``--help``."""
+    """One output topic: ``build(*values)`` makes its message (header aside) from the SAMPLE
+    ``columns`` (times 1 / r_p where ``scaled``: displacement -> angle); ``doc`` for --help."""
 
     topic: str
     msg_type: type

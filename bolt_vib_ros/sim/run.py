@@ -83,12 +83,10 @@ class Tick:
 
 
 class Run:
-    """The simulator stepped against the wall clock (``now``: ``time.perf_counter()`` s),
-    and what the diagnostics count of it."""
+    """The simulator stepped against the wall clock (``now``: perf_counter s), and its counts."""
 
     def __init__(self, sim, pacer, now):
-        self.sim = sim
-        self.pacer = pacer
+        self.sim, self.pacer = sim, pacer
         #: The base_accel :class:`~bolt_vib_ros.sim.input.InputFollower` (``None``: sine).
         self.input = None
         #: The :class:`~bolt_vib_ros.sim.generated.GeneratedFollower` (``None``: sine, topic).
