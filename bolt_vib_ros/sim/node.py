@@ -12,11 +12,10 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from std_srvs.srv import SetBool, Trigger
 
-from bolt_vib_ros.core.base_input import DROP_REASONS
 from bolt_vib_ros.core.simulate import Simulator
 from bolt_vib_ros.ros.table_node import TableNode, locked, main_for
-from bolt_vib_ros.ros.wire import (PUBLISH_QOS, SAMPLE_QOS, DrainedGroup, diagnostic_status,
-                                   drain, sensor_qos, time_msg)
+from bolt_vib_ros.ros.wire import (PUBLISH_QOS, SAMPLE_QOS, diagnostic_status, drain,
+                                   sensor_qos, time_msg)
 from bolt_vib_ros.sim import diagnostics, interface
 from bolt_vib_ros.sim.input import INPUT_DEPTH, INPUT_TYPES
 from bolt_vib_ros.sim.interface import NODE_SPECS, SimSettings  # noqa: F401
@@ -25,11 +24,6 @@ from bolt_vib_ros.sim.outputs import CHANNELS, NO_EVENTS, Outputs
 from bolt_vib_ros.sim.pacer import TICK_PERIOD, Pacer
 from bolt_vib_ros.sim.run import Change, Run, decimation, warm
 
-#: Default node name.
-NODE_NAME = 'bolt_sim'
-INPUT_QOS = sensor_qos(INPUT_DEPTH)
-_INPUT_KEYS = diagnostics.input_keys(DROP_REASONS.values())
-
 
 class BoltSimNode(TableNode):
     """The virtual bolt node (see the module docstring and ``docs/node.md``); its tick period
@@ -37,7 +31,7 @@ class BoltSimNode(TableNode):
 
     SETTINGS = SimSettings
     GUARDS = interface.GUARDS
-    NODE_NAME, PROG, MODULE = NODE_NAME, 'sim_node', 'bolt_vib_ros.sim.node'
+    NODE_NAME, PROG, MODULE = 'bolt_sim', 'sim_node', 'bolt_vib_ros.sim.node'
     ABOUT = ('The virtual bolt: the Basava-Hess single-bolt assembly model integrated in '
              '(scaled)', 'real time, publishing clamp force, bolt twist and contact forces '
              '(SI units).')
@@ -54,8 +48,8 @@ class BoltSimNode(TableNode):
         'services: ~/reset (std_srvs/Trigger), ~/pause (std_srvs/SetBool)')
     REFERENCE = 'docs/node.md of bolt_vib_ros (interface, parameters, diagnostics keys).'
 
-    def __init__(self, node_name=NODE_NAME, **kwargs):
-        super().__init__(node_name, **kwargs)
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
         s = self.settings
         model = s.model()
         warm(model, s.dt, s.input_highpass)
@@ -77,9 +71,7 @@ class BoltSimNode(TableNode):
                              on_error=functools.partial(self.errors.record, 'publishing'),
                              granularity=s.release_period)
         self._pub_diag = create(DiagnosticArray, '/diagnostics', PUBLISH_QOS)
-        #: base_accel is drained by the tick only, never the executor: one thread, in order.
-        self._input_group = DrainedGroup()
-        self._input_sub = None
+        self._input_sub = None          # drained by the tick only: one thread, in order
         #: Integration steps per published sample.
         self.decimation = decimation(s.publish_rate, s.dt)
         if s.excitation == 'topic':
@@ -88,7 +80,7 @@ class BoltSimNode(TableNode):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self.loop.start(self._tick, TICK_PERIOD)
-        self._diag_timer = self._status_timer = None
+        self._timers = []
         self._make_timers()
         self.get_logger().info(diagnostics.start_line(s, s.dt, self.decimation))
 
@@ -133,32 +125,23 @@ class BoltSimNode(TableNode):
         self.get_logger().info(change.log_line(diverged=was_diverged))
 
     def _make_timers(self):
-        for timer in (self._diag_timer, self._status_timer):
-            if timer is not None:
-                self.destroy_timer(timer)
+        for timer in self._timers:
+            self.destroy_timer(timer)
         s = self.settings
-        self._diag_timer = self.create_timer(1.0 / s.diagnostics_rate,
-                                             self._publish_diagnostics)
-        self._status_timer = None
+        self._timers = [self.create_timer(1.0 / s.diagnostics_rate, self._publish_diagnostics)]
         if s.status_period > 0:
-            self._status_timer = self.create_timer(s.status_period, self._log_status)
+            self._timers.append(self.create_timer(s.status_period, self._log_status))
 
     def _start_input(self):
         self.run.start_input(self.settings, self.get_logger(), time.perf_counter())
         if self._input_sub is None:
-            self._input_sub = self.create_subscription(
-                INPUT_TYPES[self.settings.input_type], 'base_accel', self._take_input,
-                INPUT_QOS, raw=True, callback_group=self._input_group)
+            self._input_sub = self.drained_subscription(
+                INPUT_TYPES[self.settings.input_type], 'base_accel', sensor_qos(INPUT_DEPTH))
 
     def _stop_input(self):
         if self._input_sub is not None:
             self.destroy_subscription(self._input_sub)
         self._input_sub = self.run.input = None
-
-    def _drain_input(self):
-        """Take every queued base_accel message at once."""
-        if self._input_sub is not None:
-            drain(self._input_sub, self._take_input, INPUT_DEPTH)
 
     def _take_input(self, data):
         try:
@@ -171,7 +154,8 @@ class BoltSimNode(TableNode):
         """Advance one chunk, paced by the wall clock, and queue its messages."""
         try:
             started = time.perf_counter()
-            self._drain_input()
+            if self._input_sub is not None:         # every queued base_accel message
+                drain(self._input_sub, self._take_input, INPUT_DEPTH)
             s = self.settings
             tick = self.run.tick(started, s.real_time_factor, self.decimation)
             if tick is None:
@@ -195,8 +179,7 @@ class BoltSimNode(TableNode):
 
     @locked
     def reset(self, why='~/reset'):
-        """Restart from the pre-loaded state at the current base (clears a divergence);
-        return what was done."""
+        """Restart pre-loaded at the current base (clears a divergence); return what was done."""
         self.run.reset(time.perf_counter(), *self.run.base_now())
         return self._reset_done(why)
 
@@ -221,17 +204,16 @@ class BoltSimNode(TableNode):
         return response
 
     def diagnostics_status(self):
-        """The DiagnosticStatus of the window since the last report (and restart it), named
-        by the fully qualified node name (``/bolt_1/bolt_sim``): bolts in different namespaces
-        are told apart; hardware_id ``bolt_vib_ros/<frame_id>``."""
+        """The DiagnosticStatus of the window since the last report (a new one starts), named
+        by the fully qualified node name (bolts in namespaces apart), hardware_id
+        ``bolt_vib_ros/<frame_id>``."""
         with self._lock:
             s = self.settings
             level, message, pairs = diagnostics.report(self.run.snapshot(
                 time.perf_counter(), target_rtf=s.real_time_factor,
                 samples_published=self.outputs.sent[0], published_until=self.outputs.sent[1],
                 excitation=s.excitation,
-                internal_errors=self.errors.count, input_timeout=s.input_timeout),
-                _INPUT_KEYS)
+                internal_errors=self.errors.count, input_timeout=s.input_timeout))
         return diagnostic_status(level, self.get_fully_qualified_name(), message,
                                  f'bolt_vib_ros/{s.frame_id}', pairs)
 
