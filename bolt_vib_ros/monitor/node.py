@@ -22,8 +22,6 @@ from bolt_vib_ros.ros.table_node import TableNode, change_text, locked, main_for
 from bolt_vib_ros.ros.wire import (
     PUBLISH_QOS, diagnostic_status, drain, read_header, sensor_qos, stamp_ns, time_msg)
 
-#: Default node name.
-NODE_NAME = 'bolt_monitor'
 #: Depth of the best-effort input subscription (1 s at 1 kHz).
 INPUT_DEPTH = 1000
 INPUT_QOS = sensor_qos(INPUT_DEPTH)
@@ -53,7 +51,7 @@ class BoltMonitorNode(TableNode):
     """The loosening monitor (see the module docstring and ``docs/monitor.md``)."""
 
     SETTINGS = MonitorSettings
-    NODE_NAME, PROG, MODULE = NODE_NAME, 'monitor', 'bolt_vib_ros.monitor.node'
+    NODE_NAME, PROG, MODULE = 'bolt_monitor', 'monitor', 'bolt_vib_ros.monitor.node'
     ABOUT = ('The loosening monitor: windowed mean, change against a reference, least-squares',
              'trend and projected time to the alarm threshold of a clamp-force stream.')
     INTERFACE = (
@@ -67,8 +65,8 @@ class BoltMonitorNode(TableNode):
         'services: ~/reset (std_srvs/Trigger)')
     REFERENCE = 'docs/monitor.md of bolt_vib_ros (interface, parameters, diagnostics keys).'
 
-    def __init__(self, node_name=NODE_NAME, **kwargs):
-        super().__init__(node_name, **kwargs)
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
         s = self.settings
         self.core = MonitorCore(s)
         self._frame_id = ''
