@@ -68,8 +68,6 @@ def serve(way, path, args):
     made = []
 
     def factory(**kw):
-        if os.environ.get('TRACE_TICK'):
-            kw['tick_period'] = float(os.environ['TRACE_TICK'])
         node = sim_node.BoltSimNode(**kw)        # the node's one way (the burst way is gone)
         if 'TRACE_MARGIN' in os.environ:
             node.pacer.release_margin = float(os.environ['TRACE_MARGIN'])
