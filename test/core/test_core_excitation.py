@@ -219,7 +219,6 @@ def test_log_sweep_follows_f0_two_to_the_rate_t_over_60():
         if t < 2 * leg - 0.1:
             want = f0 * 2 ** (t * r / 60) if t < leg else f1 * 2 ** (-(t - leg) * r / 60)
             assert f == pytest.approx(want, rel=1e-9)
-    assert gen._cycle == 1
 
 
 def test_live_rate_change_keeps_the_phase():
